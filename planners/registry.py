@@ -1,0 +1,113 @@
+"""The planner registry: every planner's id, the problem kinds it accepts, its options type.
+
+A planner is a function ``solve(problem, options, seed, time_limit) -> Result`` registered
+with ``@register_planner(id, kinds, Options)``. ``problem`` is the kind's planner-layer
+problem object (e.g. ``IKProblem``); planners never see problem files.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib import import_module
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict
+
+from .result import Result, Status
+
+
+class PlannerOptions(BaseModel):
+    """Base of every planner's typed options: immutable, unknown keys rejected."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True)
+
+
+class UnknownPlannerError(KeyError):
+    """No planner with that id; the message lists the known ids."""
+
+
+SolveFn = Callable[[Any, PlannerOptions, int, float], Result]
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    id: str
+    kinds: tuple[str, ...]
+    options: type[PlannerOptions]
+    fn: SolveFn
+    summary: str = ""
+
+    def solve(self, problem: Any, options: PlannerOptions | dict | None = None, seed: int = 0,
+              time_limit: float = 10.0) -> Result:
+        """Run the planner; fills in planner id, params, seed and wall time of the Result."""
+        if options is None:
+            options = self.options()
+        elif isinstance(options, dict):
+            options = self.options(**options)
+        t0 = time.perf_counter()
+        result = self.fn(problem, options, seed, time_limit)
+        elapsed = time.perf_counter() - t0
+        result.planner = self.id
+        result.params = options.model_dump(mode="json")
+        result.seed = seed
+        if not result.solve_time_s:
+            result.solve_time_s = elapsed
+        if result.status == Status.SOLVED and (result.validation is None or not result.validation.valid):
+            # The contract: nothing unvalidated is ever called solved.
+            result.status = Status.FAILED
+            result.message = "solution did not pass validation: " + (result.message or "")
+        return result
+
+
+_REGISTRY: dict[str, PlannerSpec] = {}
+
+# Modules that register planners on import; loaded lazily so `import motionkit.planners`
+# stays fast (casadi, OMPL and toppra are heavy).
+_PLANNER_MODULES = (
+    "motionkit.planners.ik",
+    "motionkit.planners.trajectory",
+    "motionkit.planners.cspace",
+    "motionkit.planners.mobile",
+    "motionkit.planners.arm",
+)
+_loaded = False
+
+
+def register_planner(id: str, kinds: tuple[str, ...] | list[str], options: type[PlannerOptions],
+                     summary: str = "") -> Callable[[SolveFn], SolveFn]:
+    """Decorator registering ``fn`` under ``id`` for the given problem ``kinds``."""
+
+    def deco(fn: SolveFn) -> SolveFn:
+        if id in _REGISTRY and _REGISTRY[id].fn is not fn:
+            raise ValueError(f"planner id {id!r} registered twice")
+        doc = summary or (fn.__doc__ or "").strip().splitlines()[0] if (summary or fn.__doc__) else ""
+        _REGISTRY[id] = PlannerSpec(id=id, kinds=tuple(kinds), options=options, fn=fn, summary=doc)
+        return fn
+
+    return deco
+
+
+def _load_all() -> None:
+    global _loaded
+    if _loaded:
+        return
+    for mod in _PLANNER_MODULES:
+        import_module(mod)
+    _loaded = True
+
+
+def get_planner(id: str) -> PlannerSpec:
+    _load_all()
+    try:
+        return _REGISTRY[id]
+    except KeyError:
+        known = ", ".join(sorted(_REGISTRY))
+        raise UnknownPlannerError(f"unknown planner {id!r}; known planners: {known}") from None
+
+
+def list_planners(kind: str | None = None) -> list[PlannerSpec]:
+    _load_all()
+    specs = sorted(_REGISTRY.values(), key=lambda s: s.id)
+    return [s for s in specs if kind is None or kind in s.kinds]

@@ -1,0 +1,131 @@
+"""The Result every planner returns, and its JSON form (documented in docs/FORMATS.md)."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+
+class Status(str, Enum):
+    """How a run ended. Only ``SOLVED`` carries a solution that passed validation."""
+
+    SOLVED = "solved"
+    FAILED = "failed"
+    INFEASIBLE = "infeasible"
+    TIMEOUT = "timeout"
+    ERROR = "error"
+
+
+@dataclass
+class Validation:
+    """The final check of a solution.
+
+    ``valid`` is True only when every configuration is within limits and the motion is
+    collision-free. ``min_clearance_m`` is the smallest robot–obstacle/self distance seen
+    (m; negative = penetration; ``None`` when not computed). ``checked_at`` says how: e.g.
+    ``"fcl:discrete(0.005 m)+continuous"`` or ``"limits-only"``.
+    """
+
+    valid: bool
+    collision_free: bool | None = None
+    min_clearance_m: float | None = None
+    within_limits: bool | None = None
+    checked_at: str = ""
+    details: dict[str, Any] = field(default_factory=dict)
+
+
+def to_jsonable(value: Any) -> Any:
+    """Turn numpy arrays/scalars, enums, tuples and dataclasses into plain JSON values.
+
+    Non-finite floats become the strings "inf", "-inf", "nan" so the JSON stays standard.
+    """
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, Enum):
+        return value.value
+    if isinstance(value, np.generic):
+        return to_jsonable(value.item())
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return value
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [to_jsonable(v) for v in value]
+    if hasattr(value, "__dataclass_fields__"):
+        return to_jsonable(asdict(value))
+    return value
+
+
+@dataclass
+class Result:
+    """The contract between every planner and its caller.
+
+    ``solution`` is kind-specific (see docs/FORMATS.md): joint solutions for ``ik``, a path
+    (waypoints (M, dof)) for ``arm_plan``/``mobile_plan``, a sampled trajectory for
+    ``trajectory``/``time_parameterization``, a grid for ``cspace``. Arrays stay numpy in
+    memory and become lists in JSON. ``stats`` holds planner-specific figures (iterations,
+    cost, path length, …).
+    """
+
+    status: Status
+    planner: str
+    message: str = ""
+    params: dict[str, Any] = field(default_factory=dict)
+    seed: int | None = None
+    solve_time_s: float = 0.0
+    solution: dict[str, Any] = field(default_factory=dict)
+    validation: Validation | None = None
+    stats: dict[str, Any] = field(default_factory=dict)
+    problem: str = ""
+
+    @property
+    def solved(self) -> bool:
+        return self.status == Status.SOLVED
+
+    def to_dict(self) -> dict[str, Any]:
+        return to_jsonable(
+            {
+                "status": self.status,
+                "message": self.message,
+                "problem": self.problem,
+                "planner": self.planner,
+                "params": self.params,
+                "seed": self.seed,
+                "solve_time_s": self.solve_time_s,
+                "solution": self.solution,
+                "validation": self.validation,
+                "stats": self.stats,
+            }
+        )
+
+    def to_json(self, indent: int | None = 2) -> str:
+        return json.dumps(self.to_dict(), indent=indent, sort_keys=False)
+
+    @staticmethod
+    def from_dict(d: dict[str, Any]) -> Result:
+        v = d.get("validation")
+        return Result(
+            status=Status(d["status"]),
+            planner=d["planner"],
+            message=d.get("message", ""),
+            params=d.get("params", {}),
+            seed=d.get("seed"),
+            solve_time_s=float(d.get("solve_time_s", 0.0)),
+            solution=d.get("solution", {}),
+            validation=Validation(**v) if v else None,
+            stats=d.get("stats", {}),
+            problem=d.get("problem", ""),
+        )
+
+    @staticmethod
+    def from_json(text: str) -> Result:
+        return Result.from_dict(json.loads(text))

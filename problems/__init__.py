@@ -1,0 +1,1 @@
+"""Problem files, the problem library, the motionkit CLI, comparisons and regression baselines."""

@@ -1,0 +1,1 @@
+"""Kind-specific sections of problem files (one module per kind)."""
