@@ -51,7 +51,7 @@ def _dh_matrices(theta: np.ndarray, d: np.ndarray, a: float, alpha: float) -> np
     return A
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, repr=False)
 class SerialChain(ArmModel):
     """An arm defined by a standard DH table, with optional fixed base and tool transforms.
 

@@ -66,7 +66,9 @@ class ArmModel(ABC):
         """``q`` as a float (dof,) array; ValueError naming the expected length otherwise."""
         q = np.asarray(q, dtype=float)
         if q.shape != (self.dof,):
-            raise ValueError(f"{self.name}: expected a configuration of {self.dof} joints, got shape {q.shape}")
+            raise ValueError(
+                f"{self.name}: expected a configuration of {self.dof} joints, got shape {q.shape}"
+            )
         return q
 
     def __repr__(self) -> str:

@@ -1,1 +1,14 @@
-"""(filled in by its issue)"""
+"""Configuration-space obstacles: arm C-space maps (and Minkowski sums for translating polygons)."""
+
+from .arm_map import CSpaceMap, cell_margin_for, compute_cspace_map
+from .planner import CSpaceGridOptions, CSpaceProblem, solve_cspace_grid, unpack_map_bits
+
+__all__ = [
+    "CSpaceGridOptions",
+    "CSpaceMap",
+    "CSpaceProblem",
+    "cell_margin_for",
+    "compute_cspace_map",
+    "solve_cspace_grid",
+    "unpack_map_bits",
+]

@@ -1,0 +1,218 @@
+"""The solve flow every arm planner shares.
+
+1. Goals become configurations (``goals.goal_configurations``).
+2. Start and goals are checked exactly (limits + FCL): a colliding or out-of-limit start, or no
+   usable goal, returns ``infeasible`` at once, naming the contact pair or the joint.
+3. The planner's search runs on a ``MotionChecker`` over the fast sphere checker (or exact FCL).
+4. The raw path is shortcut (batched), then checked by the FCL validator (discrete at the
+   robot-derived resolution plus continuous). A path that fails is never reported: the search is
+   re-run with a fresh random stream while time and attempts remain, and the last failure's
+   segment and contact pair are reported otherwise.
+5. Time parameterization is not applied yet (the trajectory layer's API is not available to
+   this module); the solution is a geometric path.
+"""
+
+from __future__ import annotations
+
+import time
+import weakref
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ..registry import PlannerOptions
+from ..result import Result, Status, Validation
+from .goals import goal_configurations
+from .motion_check import MotionChecker
+from .problem import ArmPlanProblem
+from .shortcut import path_length, shortcut_path
+
+
+class ArmPlannerOptions(PlannerOptions):
+    """Options shared by every arm planner.
+
+    ``checker``: "spheres" (fast conservative sphere model, the default) or "fcl" (exact,
+    slow) for the search. ``edge_resolution_m``: edges are sampled so that no point of the robot
+    moves more than this between checked samples (m). ``simplify``: "shortcut" (our batched
+    shortcutter) or "none". ``shortcut_rounds``: rounds of random shortcuts (24 candidates each).
+    ``validation_eps_m``: resolution of the final FCL validation (m). ``max_attempts``: searches
+    tried when a path fails final validation.
+    """
+
+    checker: Literal["spheres", "fcl"] = "spheres"
+    edge_resolution_m: float = 0.01
+    simplify: Literal["shortcut", "none"] = "shortcut"
+    shortcut_rounds: int = 40
+    validation_eps_m: float = 0.005
+    max_attempts: int = 4
+
+
+@dataclass
+class SearchContext:
+    """What a search function gets: the problem, its valid start and goals, and the checker."""
+
+    problem: ArmPlanProblem
+    start: np.ndarray
+    goals: np.ndarray
+    checker: MotionChecker
+    seed: int
+    attempt: int
+    deadline: float
+    stats: dict = field(default_factory=dict)
+
+
+SearchFn = Callable[[SearchContext], np.ndarray | None]
+
+_SPHERE_CHECKERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def batch_collision_function(problem: ArmPlanProblem, kind: str) -> Callable[[np.ndarray], np.ndarray]:
+    """(N, dof) -> (N,) bool collision test for the problem's scene: sphere model or exact FCL."""
+    scene = problem.scene
+    if kind == "fcl":
+        return scene.in_collision_batch
+    checker = _SPHERE_CHECKERS.get(scene)
+    if checker is None:
+        from ..spheres import SphereChecker
+
+        checker = SphereChecker(scene)
+        _SPHERE_CHECKERS[scene] = checker
+    return checker.in_collision_batch
+
+
+def edge_step(problem: ArmPlanProblem, resolution_m: float) -> float:
+    """Joint-space L2 step (rad) that moves no point of the robot more than ``resolution_m``."""
+    from ..validate import joint_step_for
+
+    return float(joint_step_for(problem.robot, resolution_m))
+
+
+def _limit_problems(robot, q: np.ndarray) -> str:
+    bad = robot.limits.violations(q)
+    return "; ".join(f"{robot.joint_names[i]} = {v:.4f} outside [{lo:.4f}, {hi:.4f}]" for i, v, lo, hi in bad)
+
+
+def _check_endpoints(problem: ArmPlanProblem, goals: np.ndarray) -> tuple[Result | None, np.ndarray]:
+    """An ``infeasible`` Result when the start or every goal is unusable; else the usable goals."""
+    robot, scene = problem.robot, problem.scene
+    why = _limit_problems(robot, problem.start)
+    if why:
+        return _infeasible(f"start configuration outside the joint limits: {why}", where="start"), goals
+    contacts = scene.contacts(problem.start)
+    if contacts:
+        return _infeasible(f"start configuration in collision: {_pairs_text(contacts)}", where="start",
+                           contacts=contacts), goals
+    usable, reasons, all_contacts = [], [], []
+    for i, g in enumerate(goals):
+        why = _limit_problems(robot, g)
+        if why:
+            reasons.append(f"goal {i} outside the joint limits: {why}")
+            continue
+        contacts = scene.contacts(g)
+        if contacts:
+            reasons.append(f"goal {i} in collision: {_pairs_text(contacts)}")
+            all_contacts.extend(contacts)
+            continue
+        usable.append(i)
+    if not usable:
+        return _infeasible("; ".join(reasons), where="goal", contacts=all_contacts), goals
+    return None, goals[usable]
+
+
+def _pairs_text(pairs) -> str:
+    return ", ".join(f"{a} <-> {b}" for a, b in pairs)
+
+
+def _infeasible(message: str, where: str, contacts=()) -> Result:
+    return Result(status=Status.INFEASIBLE, planner="", message=message,
+                  stats={"infeasible_at": where, "contacts": [list(p) for p in contacts]})
+
+
+def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOptions, seed: int,
+               time_limit: float, name: str) -> Result:
+    """Run the shared flow with ``search`` as the path finder; ``name`` goes into messages."""
+    from ..validate import validate_path
+
+    t0 = time.perf_counter()
+    deadline = t0 + float(time_limit)
+    goals = goal_configurations(problem, seed=seed, deadline=deadline)
+    if goals is None or len(goals) == 0:
+        return _infeasible("no goal configuration: IK found no solution for the pose goal", where="goal")
+    early, goals = _check_endpoints(problem, goals)
+    if early is not None:
+        early.problem = problem.name
+        return early
+    lim = problem.robot.limits
+    collide = batch_collision_function(problem, options.checker)
+    checker = MotionChecker(collide, lim.lower, lim.upper, edge_step(problem, options.edge_resolution_m))
+    stats: dict = {"attempts": 0, "search_time_s": 0.0, "simplify_time_s": 0.0, "validation_time_s": 0.0}
+    if not checker.valid(problem.start) or not checker.valid_batch(goals).any():
+        # The sphere model is conservative: an FCL-free start or goal can still touch its spheres.
+        # Plan with the exact checker then rather than fail.
+        checker = MotionChecker(problem.scene.in_collision_batch, lim.lower, lim.upper, checker.step)
+        stats["checker"] = "fcl (start or goal touches the sphere model)"
+    else:
+        stats["checker"] = options.checker
+    goals = goals[checker.valid_batch(goals)]
+    last_failure: Validation | None = None
+    rng_root = np.random.SeedSequence(seed)
+    streams = rng_root.spawn(options.max_attempts)
+    for attempt in range(options.max_attempts):
+        if time.perf_counter() >= deadline:
+            break
+        stats["attempts"] = attempt + 1
+        ctx = SearchContext(problem, problem.start, goals, checker, int(streams[attempt].generate_state(1)[0]),
+                            attempt, deadline, stats)
+        ts = time.perf_counter()
+        raw = search(ctx)
+        stats["search_time_s"] += time.perf_counter() - ts
+        if raw is None:
+            continue
+        raw = _snap_endpoints(raw, problem.start, goals)
+        ts = time.perf_counter()
+        path = raw
+        if options.simplify == "shortcut":
+            path = shortcut_path(raw, checker, np.random.default_rng(streams[attempt]),
+                                 rounds=options.shortcut_rounds, deadline=deadline)
+        stats["simplify_time_s"] += time.perf_counter() - ts
+        ts = time.perf_counter()
+        validation = validate_path(problem.scene, path, eps_m=options.validation_eps_m, continuous=True)
+        stats["validation_time_s"] += time.perf_counter() - ts
+        if validation.valid:
+            stats.update(
+                planning_time_s=time.perf_counter() - t0,
+                path_length_rad=path_length(path),
+                raw_path_length_rad=path_length(raw),
+                waypoints=len(path),
+                checker_calls=checker.calls,
+                checker_states=checker.states,
+                checker_time_s=checker.time_s,
+            )
+            goal_index = int(np.argmin(np.linalg.norm(goals - path[-1], axis=1)))
+            return Result(status=Status.SOLVED, planner=name, message="path found and validated",
+                          solution={"path": path, "joint_names": list(problem.robot.joint_names),
+                                    "goal": goals[goal_index], "time_parameterized": False},
+                          validation=validation, stats=stats, problem=problem.name)
+        last_failure = validation
+    stats.update(planning_time_s=time.perf_counter() - t0, checker_calls=checker.calls,
+                 checker_states=checker.states, checker_time_s=checker.time_s)
+    if last_failure is not None:
+        message = f"{name}: every path found failed final FCL validation: {last_failure.details}"
+    else:
+        message = f"{name}: no path found within the time limit of {time_limit:.3g} s"
+    return Result(status=Status.FAILED, planner=name, message=message, validation=last_failure, stats=stats,
+                  problem=problem.name)
+
+
+def _snap_endpoints(path: np.ndarray, start: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """The path with its first and last waypoints set exactly to the start and the nearest goal.
+
+    Planners return copies of the states they were given, equal to round-off; snapping makes
+    "starts and ends at the requested configuration" exact.
+    """
+    path = np.array(path, dtype=float)
+    path[0] = start
+    path[-1] = goals[int(np.argmin(np.linalg.norm(goals - path[-1], axis=1)))]
+    return path

@@ -1,0 +1,138 @@
+"""RRT-Connect in numpy with batched edge checks (Kuffner & LaValle, ICRA 2000).
+
+Two trees grow towards each other: the active tree takes one ``extend`` step of length at most
+``range`` towards a uniform sample; the other tree then tries to ``connect`` to the new node
+greedily. The greedy connect checks the whole straight segment in ONE batched call and keeps its
+valid prefix, adding nodes every ``range`` rad along it, so the Python work per iteration is two
+nearest-neighbour queries and two checker calls. The goal tree is a forest rooted at every goal
+configuration, so goal sets cost nothing extra. Trees live in preallocated arrays; the nearest
+neighbour is a brute-force squared-distance argmin (fast enough for the few thousand nodes these
+problems need).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .motion_check import MotionChecker
+
+
+@dataclass
+class RRTConnectStats:
+    iterations: int = 0
+    nodes_start_tree: int = 0
+    nodes_goal_tree: int = 0
+    direct: bool = False
+    goal_index: int = -1
+
+
+class _Tree:
+    """Nodes (n, dof) with parent indices (-1 for a root)."""
+
+    def __init__(self, roots: np.ndarray, capacity: int = 4096) -> None:
+        roots = np.atleast_2d(roots)
+        dof = roots.shape[1]
+        self.nodes = np.empty((max(capacity, 2 * len(roots)), dof))
+        self.parent = np.empty(len(self.nodes), dtype=np.int64)
+        self.root_id = np.empty(len(self.nodes), dtype=np.int64)
+        self.n = len(roots)
+        self.nodes[: self.n] = roots
+        self.parent[: self.n] = -1
+        self.root_id[: self.n] = np.arange(self.n)
+
+    def nearest(self, q: np.ndarray) -> int:
+        d = self.nodes[: self.n] - q
+        return int(np.einsum("ij,ij->i", d, d).argmin())
+
+    def add(self, q: np.ndarray, parent: int) -> int:
+        if self.n == len(self.nodes):
+            grow = len(self.nodes)
+            self.nodes = np.concatenate([self.nodes, np.empty_like(self.nodes[:grow])])
+            self.parent = np.concatenate([self.parent, np.empty_like(self.parent[:grow])])
+            self.root_id = np.concatenate([self.root_id, np.empty_like(self.root_id[:grow])])
+        i = self.n
+        self.nodes[i] = q
+        self.parent[i] = parent
+        self.root_id[i] = self.root_id[parent]
+        self.n += 1
+        return i
+
+    def branch(self, i: int) -> np.ndarray:
+        """Nodes from node ``i`` back to its root, (k, dof)."""
+        out = []
+        while i >= 0:
+            out.append(self.nodes[i])
+            i = int(self.parent[i])
+        return np.array(out)
+
+
+def plan_rrt_connect(start: np.ndarray, goals: np.ndarray, checker: MotionChecker, rng: np.random.Generator,
+                     deadline: float, step_range: float = 1.0, try_direct: bool = True,
+                     max_iterations: int = 1_000_000) -> tuple[np.ndarray | None, RRTConnectStats]:
+    """A path (M, dof) from ``start`` (dof,) to one of ``goals`` (G, dof), or None at ``deadline``.
+
+    ``deadline`` is a ``time.perf_counter()`` value; ``step_range`` is the extend step (rad,
+    L2). Start and goals must be valid (the caller checks). Samples are drawn from ``rng``
+    uniformly inside the checker's bounds.
+    """
+    stats = RRTConnectStats()
+    start = np.asarray(start, dtype=float)
+    goals = np.atleast_2d(np.asarray(goals, dtype=float))
+    if try_direct:
+        ok = checker.edges_valid(np.broadcast_to(start, goals.shape), goals)
+        if ok.any():
+            g = int(np.flatnonzero(ok)[np.argmin(np.linalg.norm(goals[ok] - start, axis=1))])
+            stats.direct = True
+            stats.goal_index = g
+            return np.vstack([start, goals[g]]), stats
+    ta, tb = _Tree(start[None]), _Tree(goals)
+    a_is_start = True
+    lo, hi = checker.lower, checker.upper
+    batch = 256
+    samples = rng.uniform(lo, hi, size=(batch, len(lo)))
+    k = 0
+    while stats.iterations < max_iterations and time.perf_counter() < deadline:
+        stats.iterations += 1
+        if k == batch:
+            samples = rng.uniform(lo, hi, size=(batch, len(lo)))
+            k = 0
+        q_rand = samples[k]
+        k += 1
+        # Extend the active tree one step towards the sample.
+        i_near = ta.nearest(q_rand)
+        q_near = ta.nodes[i_near]
+        delta = q_rand - q_near
+        dist = float(np.sqrt(delta @ delta))
+        q_new = q_rand if dist <= step_range else q_near + delta * (step_range / dist)
+        if checker.edge_valid(q_near, q_new):
+            i_new = ta.add(q_new, i_near)
+            # Greedy connect of the other tree towards the new node: one batched check.
+            j_near = tb.nearest(q_new)
+            q_from = tb.nodes[j_near]
+            frac = checker.edge_valid_fraction(q_from, q_new)
+            if frac > 0.0:
+                seg = q_new - q_from
+                length = float(np.sqrt(seg @ seg)) * frac
+                m = max(1, int(np.ceil(length / step_range)))
+                j = j_near
+                for s in range(1, m + 1):
+                    j = tb.add(q_from + seg * (frac * s / m), j)
+                if frac >= 1.0:
+                    path_a = ta.branch(i_new)[::-1]
+                    path_b = tb.branch(j)[1:]
+                    root_goal = int(tb.root_id[j])
+                    path = np.vstack([path_a, path_b]) if a_is_start else np.vstack([path_b[::-1], path_a[::-1]])
+                    if not a_is_start:
+                        root_goal = int(ta.root_id[i_new])
+                    stats.goal_index = root_goal
+                    stats.nodes_start_tree = ta.n if a_is_start else tb.n
+                    stats.nodes_goal_tree = tb.n if a_is_start else ta.n
+                    return path, stats
+        ta, tb = tb, ta
+        a_is_start = not a_is_start
+    stats.nodes_start_tree = ta.n if a_is_start else tb.n
+    stats.nodes_goal_tree = tb.n if a_is_start else ta.n
+    return None, stats

@@ -1,0 +1,128 @@
+"""The ``cspace`` problem kind: compute an arm's C-space map and, optionally, a grid path on it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from motionkit.robots.model import ArmModel
+
+from ..registry import PlannerOptions, register_planner
+from ..result import Result, Status, Validation
+from .arm_map import CSpaceMap, cell_margin_for, compute_cspace_map
+
+
+@dataclass
+class CSpaceProblem:
+    """An arm, its obstacles and the joints to map.
+
+    ``start``/``goal`` give values of the mapped ``joints`` only (rad); the other joints
+    stay at ``fixed`` (dof,), default the robot's home.
+    """
+
+    robot: ArmModel
+    obstacles: list = field(default_factory=list)
+    joints: tuple[int, ...] = (0, 1)
+    fixed: np.ndarray | None = None
+    start: np.ndarray | None = None
+    goal: np.ndarray | None = None
+    scene: object = None
+    name: str = ""
+
+
+class CSpaceGridOptions(PlannerOptions):
+    """Options of ``cspace.grid``.
+
+    ``resolution``: cells per joint; ``conservative``: grow every shape by the cell margin
+    so a path through free cells is free between cell centres too; ``connectivity``: 8
+    (or 26 in 3-D) for diagonal moves, 4 (6) for axis moves only; ``spot_checks``: cells
+    re-checked with FCL to validate the map.
+    """
+
+    resolution: int = 180
+    conservative: bool = True
+    connectivity: int = 8
+    spot_checks: int = 200
+
+
+def _pack(mask: np.ndarray) -> dict:
+    import base64
+
+    return {"shape": list(mask.shape), "packed_bits_b64": base64.b64encode(np.packbits(mask.reshape(-1))).decode()}
+
+
+def unpack_map_bits(d: dict) -> np.ndarray:
+    """The boolean grid stored by ``cspace.grid`` in ``solution['colliding']``."""
+    import base64
+
+    shape = tuple(d["shape"])
+    bits = np.unpackbits(np.frombuffer(base64.b64decode(d["packed_bits_b64"]), np.uint8))
+    return bits[: int(np.prod(shape))].astype(bool).reshape(shape)
+
+
+def _spot_check(problem: CSpaceProblem, cmap: CSpaceMap, scene, n: int, seed: int) -> dict:
+    """Compare ``n`` random cells of a margin-free map with FCL."""
+    rng = np.random.default_rng(seed)
+    idx = np.column_stack([rng.integers(0, s, n) for s in cmap.shape])
+    Q = cmap.configurations(idx)
+    fcl_hit = np.asarray(scene.in_collision_batch(Q))
+    map_hit = cmap.colliding[tuple(idx.T)]
+    return {"cells": int(n), "agree": int((fcl_hit == map_hit).sum()),
+            "map_free_fcl_colliding": int((~map_hit & fcl_hit).sum())}
+
+
+@register_planner("cspace.grid", kinds=("cspace",), options=CSpaceGridOptions)
+def solve_cspace_grid(problem: CSpaceProblem, options: CSpaceGridOptions, seed: int, time_limit: float) -> Result:
+    """C-space map on a grid, checked against FCL, plus a shortest grid path when start/goal are given."""
+    from ..scene import Scene
+    from ..validate import validate_path
+
+    robot = problem.robot
+    scene = problem.scene if problem.scene is not None else Scene(problem.obstacles, robot=robot)
+    obstacles = list(problem.obstacles) or list(scene.obstacles)
+    n = len(problem.joints)
+    fixed = robot.home.copy() if problem.fixed is None else np.asarray(problem.fixed, float)
+    exact = compute_cspace_map(robot, obstacles, problem.joints, options.resolution, fixed, scene=scene)
+    cmap = exact
+    if options.conservative and exact.stats["method"] == "exact":
+        margin = cell_margin_for(robot, exact.axes, problem.joints)
+        cmap = compute_cspace_map(robot, obstacles, problem.joints, options.resolution, fixed, margin_m=margin)
+    checks = _spot_check(problem, exact, scene, options.spot_checks, seed)
+    solution = {
+        "joints": list(problem.joints),
+        "axes": [[float(a[0]), float(a[-1]), len(a)] for a in cmap.axes],
+        "colliding": _pack(cmap.colliding),
+        "free_fraction": cmap.free_fraction,
+        "exact_free_fraction": exact.free_fraction,
+        "margin_m": cmap.margin_m,
+    }
+    stats = {"compute_s": exact.stats["compute_s"], "method": exact.stats["method"], "cells": exact.stats["cells"],
+             "free_fraction": cmap.free_fraction, "spot_check": checks}
+    map_ok = checks["agree"] == checks["cells"]
+    if problem.start is None or problem.goal is None:
+        validation = Validation(valid=map_ok, collision_free=None, within_limits=True,
+                                checked_at=f"fcl spot check of {checks['cells']} cells", details=checks)
+        status = Status.SOLVED if map_ok else Status.FAILED
+        msg = "map computed" if map_ok else "map disagrees with FCL on spot-checked cells"
+        return Result(status=status, planner="cspace.grid", message=msg, solution=solution, validation=validation,
+                      stats=stats)
+    start = np.asarray(problem.start, float).reshape(n)
+    goal = np.asarray(problem.goal, float).reshape(n)
+    path_values = cmap.plan(start, goal, options.connectivity)
+    if path_values is None:
+        blocked = [name for name, v in (("start", start), ("goal", goal)) if cmap.colliding[cmap.index_of(v)]]
+        status = Status.INFEASIBLE if blocked else Status.FAILED
+        msg = (f"{' and '.join(blocked)} in a C-obstacle cell" if blocked
+               else "no free grid path between start and goal")
+        return Result(status=status, planner="cspace.grid", message=msg, solution=solution, stats=stats)
+    path = np.tile(fixed, (len(path_values), 1))
+    path[:, list(problem.joints)] = path_values
+    validation = validate_path(scene, path)
+    solution["path"] = path
+    stats["path_length_rad"] = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+    stats["waypoints"] = len(path)
+    status = Status.SOLVED if validation.valid and map_ok else Status.FAILED
+    msg = "grid path found" if status == Status.SOLVED else "grid path failed validation"
+    return Result(status=status, planner="cspace.grid", message=msg, solution=solution, validation=validation,
+                  stats=stats)

@@ -1,0 +1,311 @@
+"""All closed-form IK solutions of an arm: dispatch by kinematic structure, single pose and batch.
+
+Supported structures: planar 2R and 3R (SerialChain, all α = 0, d = 0), PUMA-560-type 6R
+(SerialChain with the PUMA α pattern) and UR-type 6R (a UR SerialChain, or the UR5 URDF
+model whose base and tool frames are calibrated once against the model's own FK).
+
+Frames: target poses are the end-effector pose in the robot's base frame, as ``robot.fk``
+returns it (base and tool transforms included).
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .angles import copies_within_limits, wrap_to_pi
+from .closed_form_common import (
+    ELBOW,
+    OK,
+    REASON_TEXT,
+    SHOULDER,
+    SINGULAR_NAMES,
+    WRIST,
+    BatchSolutions,
+    NoClosedFormError,
+    dh_matrix,
+    inv_transform,
+    translation_z,
+)
+from .closed_form_planar import solve_2r_batch, solve_3r_batch
+from .closed_form_puma import solve_puma_batch
+from .closed_form_ur import solve_ur_batch
+from .problem import IKSolutions, check_pose, check_poses
+
+# UR5 standard DH (Universal Robots' published parameters), m.
+UR5_DH = {"d1": 0.089159, "a2": -0.425, "a3": -0.39225, "d4": 0.10915, "d5": 0.09465, "d6": 0.0823}
+
+_HALF_PI = np.pi / 2
+
+
+@dataclass
+class ClosedFormSolver:
+    """A closed-form solver bound to one robot: ``kind`` names the structure.
+
+    ``pre``/``post`` map a robot end-effector pose T to the chain pose ``pre · T · post``;
+    ``offset`` (dof,) is subtracted from the chain's joint angles to give robot joint values.
+    """
+
+    kind: str
+    dof: int
+    params: dict
+    pre: np.ndarray
+    post: np.ndarray
+    offset: np.ndarray
+    notes: list[str] = field(default_factory=list)
+
+    def solve_batch(self, T: np.ndarray, nominal: np.ndarray) -> BatchSolutions:
+        Tc = self.pre @ T @ self.post
+        nom = np.asarray(nominal, dtype=float) + self.offset
+        if self.kind == "planar2r":
+            out = solve_2r_batch(Tc, (self.params["a1"], self.params["a2"]), nom)
+        elif self.kind == "planar3r":
+            out = solve_3r_batch(Tc, (self.params["a1"], self.params["a2"], self.params["a3"]), nom)
+        elif self.kind == "puma":
+            p = self.params
+            out = solve_puma_batch(Tc, p["a2"], p["a3"], p["d23"], p["d4"], nom)
+        else:
+            p = self.params
+            out = solve_ur_batch(Tc, p["a2"], p["a3"], p["d4"], p["d5"], p["d6"], nom)
+        if np.any(self.offset):
+            out.q = wrap_to_pi(out.q - self.offset)
+        return out
+
+
+def _close(x: float, y: float, tol: float = 1e-12) -> bool:
+    return abs(x - y) <= tol
+
+
+def _rows(robot) -> list:
+    return list(robot.joints)
+
+
+def _planar_solver(robot) -> ClosedFormSolver | None:
+    rows = _rows(robot)
+    if len(rows) not in (2, 3) or any(j.prismatic or not _close(j.alpha, 0) or not _close(j.d, 0) for j in rows):
+        return None
+    a = {f"a{i + 1}": float(j.a) for i, j in enumerate(rows)}
+    if any(v <= 0 for v in a.values()):
+        return None
+    if len(rows) == 2 and np.abs(robot.tool[:3, 3]).max() > 1e-12:
+        return None  # a 2R tool offset couples position to the unknown heading
+    offset = np.array([j.offset for j in rows])
+    kind = "planar2r" if len(rows) == 2 else "planar3r"
+    notes = ["planar 2R: only the target position is used (the heading is set by the arm)"] if kind == "planar2r" \
+        else []
+    return ClosedFormSolver(kind, len(rows), a, inv_transform(robot.base), inv_transform(robot.tool), offset, notes)
+
+
+def _puma_solver(robot) -> ClosedFormSolver | None:
+    rows = _rows(robot)
+    if len(rows) != 6 or any(j.prismatic for j in rows):
+        return None
+    al = [j.alpha for j in rows]
+    pattern = [_HALF_PI, 0.0, -_HALF_PI, _HALF_PI, -_HALF_PI]
+    if not all(_close(x, y) for x, y in zip(al[:5], pattern, strict=True)):
+        return None
+    if not (_close(rows[0].a, 0) and _close(rows[3].a, 0) and _close(rows[4].a, 0) and _close(rows[4].d, 0)):
+        return None
+    # d1 commutes with Rz(q1): fold it into the base. Row 6 minus Rz(q6) is constant: fold into the tool.
+    pre = inv_transform(robot.base @ translation_z(rows[0].d))
+    c6 = dh_matrix(0.0, rows[5].d, rows[5].a, rows[5].alpha)
+    post = inv_transform(c6 @ robot.tool)
+    params = {"a2": rows[1].a, "a3": rows[2].a, "d23": rows[1].d + rows[2].d, "d4": rows[3].d}
+    if _close(params["a2"], 0):
+        return None
+    return ClosedFormSolver("puma", 6, params, pre, post, np.array([j.offset for j in rows]))
+
+
+def _ur_solver_dh(robot) -> ClosedFormSolver | None:
+    rows = _rows(robot)
+    if len(rows) != 6 or any(j.prismatic for j in rows):
+        return None
+    pattern = [_HALF_PI, 0.0, 0.0, _HALF_PI, -_HALF_PI]
+    if not all(_close(j.alpha, y) for j, y in zip(rows[:5], pattern, strict=True)):
+        return None
+    if not all(_close(rows[k].a, 0) for k in (0, 3, 4)) or _close(rows[5].d, 0):
+        return None
+    pre = inv_transform(robot.base @ translation_z(rows[0].d))
+    post = inv_transform(dh_matrix(0.0, 0.0, rows[5].a, rows[5].alpha) @ robot.tool)
+    params = {"a2": rows[1].a, "a3": rows[2].a, "d4": rows[1].d + rows[2].d + rows[3].d, "d5": rows[4].d,
+              "d6": rows[5].d}
+    return ClosedFormSolver("ur", 6, params, pre, post, np.array([j.offset for j in rows]))
+
+
+def _ur_dh_fk(Q: np.ndarray, dh: dict) -> np.ndarray:
+    """UR standard-DH forward kinematics (N, 4, 4), frame 0 at the base (d1 included)."""
+    table = [(dh["d1"], 0.0, _HALF_PI), (0.0, dh["a2"], 0.0), (0.0, dh["a3"], 0.0),
+             (dh["d4"], 0.0, _HALF_PI), (dh["d5"], 0.0, -_HALF_PI), (dh["d6"], 0.0, 0.0)]
+    T = np.broadcast_to(np.eye(4), (Q.shape[0], 4, 4))
+    for i, (d, a, alpha) in enumerate(table):
+        T = T @ dh_matrix(Q[:, i], d, a, alpha)
+    return T
+
+
+def _ur_solver_urdf(robot, dh: dict) -> ClosedFormSolver:
+    """Calibrate the URDF model's base and tool frames against the UR DH chain.
+
+    The URDF pose is U(q) = B · F_DH(q) · T with B a rotation about the base z axis (the URDF
+    base_link differs from the DH frame 0 by a quarter or half turn) and T constant. B is found
+    among the four quarter turns, T = (B F(0))⁻¹ U(0), and the pair is verified on random
+    configurations against the model's own FK (pinocchio); a mismatch raises NoClosedFormError.
+    """
+    rng = np.random.default_rng(0)
+    Qcheck = rng.uniform(-np.pi, np.pi, size=(8, 6))
+    U0 = robot.fk(np.zeros(6))
+    Uc = robot.fk_batch(Qcheck)
+    Fc = _ur_dh_fk(Qcheck, dh)
+    F0 = _ur_dh_fk(np.zeros((1, 6)), dh)[0]
+    for k in range(4):
+        B = dh_matrix(k * _HALF_PI, 0.0, 0.0, 0.0)
+        T = inv_transform(B @ F0) @ U0
+        if np.abs(B @ Fc @ T - Uc).max() < 1e-8:
+            pre = inv_transform(B @ translation_z(dh["d1"]))
+            params = {key: dh[key] for key in ("a2", "a3", "d4", "d5", "d6")}
+            note = f"UR5 URDF: base = Rz({k}·π/2) · DH frame 0, tool calibrated against the model FK"
+            return ClosedFormSolver("ur", 6, params, pre, inv_transform(T), np.zeros(6), [note])
+    raise NoClosedFormError(f"{robot.name}: the model does not match the UR5 DH chain under any base rotation")
+
+
+_cache: dict[tuple, ClosedFormSolver] = {}
+_lock = threading.Lock()
+
+
+def _cache_key(robot) -> tuple:
+    if hasattr(robot, "joints") and hasattr(robot, "base"):
+        table = tuple((j.a, j.alpha, j.d, j.theta, j.offset, j.prismatic) for j in robot.joints)
+        return ("dh", robot.name, table, robot.base.tobytes(), robot.tool.tobytes())
+    return ("model", robot.name, id(getattr(robot, "pin_model", robot)), getattr(robot, "ee_frame", ""))
+
+
+def closed_form_for(robot) -> ClosedFormSolver:
+    """The closed-form solver for ``robot`` (built once per structure and cached).
+
+    Raises NoClosedFormError when the arm matches none of the supported structures.
+    """
+    key = _cache_key(robot)
+    with _lock:
+        solver = _cache.get(key)
+    if solver is not None:
+        return solver
+    if key[0] == "dh":
+        solver = _planar_solver(robot) or _puma_solver(robot) or _ur_solver_dh(robot)
+    elif robot.name.lower().startswith("ur5") and robot.dof == 6:
+        solver = _ur_solver_urdf(robot, UR5_DH)
+    if solver is None:
+        raise NoClosedFormError(
+            f"{robot.name}: no closed-form IK for this arm (supported: planar 2R/3R, PUMA-560-type and "
+            "UR-type 6R chains); use ik.numeric or ik.nlp")
+    with _lock:
+        _cache[key] = solver
+    return solver
+
+
+def has_closed_form(robot) -> bool:
+    """True when ``closed_form_for(robot)`` would succeed."""
+    try:
+        closed_form_for(robot)
+    except NoClosedFormError:
+        return False
+    return True
+
+
+def solve_ik_analytic_batch(robot, T, nominal=None) -> BatchSolutions:
+    """Every closed-form branch for N poses at once, vectorized.
+
+    ``T``: (N, 4, 4) or (4, 4) end-effector poses in the base frame. ``nominal``: (dof,) values
+    used for joints a singular pose leaves free (default: ``robot.home``). Returns a
+    ``BatchSolutions`` with ``q`` (N, S, dof) wrapped to (-π, π] (limits not applied; see
+    ``solve_ik_analytic`` for the 2π copies inside the limits), ``valid``, ``singular``, ``reason``.
+    Poses are not checked for rigidity here (speed); pass proper rotation matrices.
+    """
+    T = np.asarray(T, dtype=float)
+    if T.ndim == 2:
+        T = T[None]
+    if T.ndim != 3 or T.shape[1:] != (4, 4):
+        raise ValueError(f"expected poses of shape (N, 4, 4), got {T.shape}")
+    solver = closed_form_for(robot)
+    nom = robot.home if nominal is None else np.asarray(nominal, dtype=float)
+    return solver.solve_batch(T, nom)
+
+
+def _singular_notes(kind: str, bits: int, q: np.ndarray, nominal: np.ndarray) -> list[str]:
+    notes = []
+    if bits & WRIST:
+        if kind == "puma":
+            notes.append(f"wrist aligned (q5 = {q[4]:.3g}): only q4 ± q6 is determined; q4 fixed at {nominal[3]:.6g}")
+        else:
+            notes.append(f"wrist aligned (q5 = {q[4]:.3g}): q6 is free; fixed at {nominal[5]:.6g}")
+    if bits & SHOULDER:
+        if kind.startswith("planar"):
+            notes.append(f"target at the base: q1 is free; fixed at {nominal[0]:.6g}")
+        else:
+            notes.append("shoulder singular: the two shoulder branches coincide")
+    if bits & ELBOW:
+        notes.append("fully stretched or folded: the two elbow branches coincide")
+    return notes
+
+
+def _dedupe(Q: np.ndarray, tol: float = 1e-8) -> list[int]:
+    keep: list[int] = []
+    for i in range(Q.shape[0]):
+        if all(np.abs(wrap_to_pi(Q[i] - Q[j])).max() > tol for j in keep):
+            keep.append(i)
+    return keep
+
+
+def solve_ik_analytic(robot, T, *, within_limits: bool = True, nominal=None) -> IKSolutions:
+    """All closed-form solutions of one pose ``T`` (4, 4) (base frame, m / rad).
+
+    With ``within_limits`` every 2π copy of every branch that lies inside the joint limits is
+    returned (a UR5 joint spanning ±2π gives two copies); branches with no copy inside are
+    listed in ``rejected``. Without it, one representative per branch, wrapped to (-π, π].
+    Coincident branches (singular poses) are returned once. Unreachable poses give
+    ``status == "infeasible"`` with the reason; never an exception for a reachable-or-not pose.
+    Raises NoClosedFormError for an arm without a closed form and IKInputError for a bad pose.
+    """
+    T = check_pose(T)
+    solver = closed_form_for(robot)
+    nom = np.asarray(robot.home if nominal is None else nominal, dtype=float)
+    out = solver.solve_batch(T[None], nom)
+    valid = out.valid[0]
+    notes = list(solver.notes)
+    if not valid.any():
+        codes = [c for c in out.reason[0] if c != OK]
+        reason = REASON_TEXT[max(set(codes), key=codes.count)]
+        return IKSolutions(configurations=np.zeros((0, robot.dof)), status="infeasible", reason=reason, notes=notes)
+    idx = [int(i) for i in np.flatnonzero(valid)]
+    idx = [idx[k] for k in _dedupe(out.q[0, idx])]
+    configs, branches, singular, rejected = [], [], [], []
+    lim = robot.limits
+    revolute = np.asarray(getattr(robot, "revolute", np.ones(robot.dof, bool)), dtype=bool)
+    for i in idx:
+        q = out.q[0, i]
+        bits = int(out.singular[0, i])
+        names = [SINGULAR_NAMES[b] for b in (SHOULDER, ELBOW, WRIST) if bits & b]
+        for note in _singular_notes(solver.kind, bits, q, nom):
+            if note not in notes:
+                notes.append(note)
+        copies = copies_within_limits(q, lim.lower, lim.upper, revolute) if within_limits else q[None]
+        if copies.shape[0] == 0:
+            bad = [f"joint {j + 1} = {v:.4f} outside [{lo:.4f}, {hi:.4f}] (no 2π copy inside)"
+                   for j, v, lo, hi in lim.violations(q)]
+            rejected.append({"branch": out.branches[i], "configuration": q, "reason": "; ".join(bad)})
+            continue
+        for c in copies:
+            configs.append(c)
+            branches.append(out.branches[i])
+            singular.append(names)
+    if not configs:
+        return IKSolutions(configurations=np.zeros((0, robot.dof)), status="infeasible",
+                           reason="no solution within the joint limits", notes=notes, rejected=rejected)
+    return IKSolutions(configurations=np.array(configs), branches=branches, singular=singular, notes=notes,
+                       rejected=rejected)
+
+
+def solve_ik_analytic_many(robot, T, *, within_limits: bool = True, nominal=None) -> list[IKSolutions]:
+    """``solve_ik_analytic`` for a stack of poses (N, 4, 4): one IKSolutions per pose."""
+    T = check_poses(T)
+    return [solve_ik_analytic(robot, T[k], within_limits=within_limits, nominal=nominal) for k in range(T.shape[0])]

@@ -1,0 +1,115 @@
+"""Shared pieces of the closed-form IK solvers: the batch answer type, flags and DH helpers.
+
+Every closed-form solver works on a stack of N poses at once and returns S branches per pose
+(S fixed per arm: 2 for planar 2R/3R, 8 for PUMA 560 and UR5), with a validity mask, a
+singularity bitmask and a reason code per branch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+# Singularity bits (per branch).
+SHOULDER = 1  # wrist centre over the base axis / shoulder double root
+ELBOW = 2  # fully stretched or folded: elbow branches coincide
+WRIST = 4  # wrist axes aligned: only a sum of two wrist joints is determined
+
+SINGULAR_NAMES = {SHOULDER: "shoulder over base", ELBOW: "fully stretched", WRIST: "wrist aligned"}
+
+# Reason codes (per branch); 0 = solved.
+OK = 0
+OUT_OF_REACH = 1
+ORIENTATION = 2
+OUT_OF_PLANE = 3
+
+REASON_TEXT = {
+    OUT_OF_REACH: "out of reach",
+    ORIENTATION: "orientation not attainable",
+    OUT_OF_PLANE: "out of reach: target is not in the arm's plane",
+}
+
+# How close to a double root counts as singular (dimensionless cosine / sine margin).
+SINGULAR_TOL = 1e-9
+# How far past the reach boundary (in cosine units) still counts as on it (rounding of FK).
+REACH_TOL = 1e-10
+
+
+class NoClosedFormError(ValueError):
+    """The robot has no closed-form solver here (its structure matches none of them)."""
+
+
+@dataclass
+class BatchSolutions:
+    """Closed-form solutions of N poses, S branches each.
+
+    ``q``: (N, S, dof) joint values, revolute ones wrapped to (-π, π] (NaN where invalid);
+    ``valid``: (N, S) bool; ``singular``: (N, S) int bitmask (SHOULDER | ELBOW | WRIST);
+    ``reason``: (N, S) int codes (OK, OUT_OF_REACH, ORIENTATION, OUT_OF_PLANE);
+    ``branches``: S labels.
+    """
+
+    q: np.ndarray
+    valid: np.ndarray
+    singular: np.ndarray
+    reason: np.ndarray
+    branches: tuple[str, ...]
+
+    @property
+    def count(self) -> np.ndarray:
+        """(N,) number of valid branches per pose (coincident branches counted twice)."""
+        return self.valid.sum(axis=1)
+
+
+def dh_matrix(theta, d: float, a: float, alpha: float) -> np.ndarray:
+    """Standard DH transforms Rz(θ)·Tz(d)·Tx(a)·Rx(α) for θ of any shape -> (..., 4, 4)."""
+    theta = np.asarray(theta, dtype=float)
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    A = np.zeros(theta.shape + (4, 4))
+    A[..., 0, 0] = ct
+    A[..., 0, 1] = -st * ca
+    A[..., 0, 2] = st * sa
+    A[..., 0, 3] = a * ct
+    A[..., 1, 0] = st
+    A[..., 1, 1] = ct * ca
+    A[..., 1, 2] = -ct * sa
+    A[..., 1, 3] = a * st
+    A[..., 2, 1] = sa
+    A[..., 2, 2] = ca
+    A[..., 2, 3] = d
+    A[..., 3, 3] = 1.0
+    return A
+
+
+def inv_transform(T: np.ndarray) -> np.ndarray:
+    """Inverse of rigid transforms (..., 4, 4)."""
+    R = T[..., :3, :3]
+    Rt = np.swapaxes(R, -1, -2)
+    out = np.zeros_like(T)
+    out[..., :3, :3] = Rt
+    out[..., :3, 3] = -(Rt @ T[..., :3, 3, None])[..., 0]
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def translation_z(d: float) -> np.ndarray:
+    T = np.eye(4)
+    T[2, 3] = d
+    return T
+
+
+def wrap(a):
+    """Angles wrapped into (-π, π]."""
+    w = np.mod(a + np.pi, 2 * np.pi) - np.pi
+    return np.where(w == -np.pi, np.pi, w)
+
+
+def clamp_cos(c):
+    """(clipped cosine, out-of-reach mask, on-the-boundary mask) for a computed cosine array."""
+    c = np.asarray(c, dtype=float)
+    out = np.abs(c) > 1.0 + REACH_TOL
+    cc = np.clip(c, -1.0, 1.0)
+    edge = ~out & (1.0 - np.abs(cc) < SINGULAR_TOL)
+    return cc, out, edge

@@ -1,0 +1,557 @@
+"""Run planner runs in isolated processes with a hard time limit, locally or on dask.distributed.
+
+A *run* is one planner on one problem file with one seed (``RunTask``). Whoever executes it —
+the local scheduler in this process or a dask worker — loads the problem itself (cached per
+process), then forks a fresh child that only solves it. The parent kills the child's process
+group at ``time_limit + grace_s``; a child that raises, calls ``os._exit``, dies of a signal or
+exceeds its memory limit becomes a Result with status ``error`` (or ``timeout``) carrying the
+reason, and the batch goes on.
+
+Both executors share one interface (``Executor.run(tasks)`` yields ``(task, record)`` as runs
+finish); ``record`` is the JSON form of the ``Result`` (``Result.to_dict()``) plus a ``"run"``
+block (see ``run_metadata`` keys in ``execute_task``).
+
+Pointing at a real cluster: start ``dask scheduler`` on one host and ``dask worker
+tcp://HOST:8786 --nthreads 1`` on each machine (one thread per worker: every run is its own
+child process anyway), with the same motionkit install on every worker. Problems from the
+built-in library travel as ``library:<relative path>`` and resolve inside each worker's own
+install; other problem files must exist at the same absolute path on the workers (shared
+file system). Then ``motionkit compare SUITE --dask tcp://HOST:8786 --out DIR``; results come
+back to the client, which writes them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import pickle
+import select
+import signal
+import socket
+import tempfile
+import time
+import traceback
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+from importlib import import_module
+from pathlib import Path
+from typing import Any
+
+from motionkit.planners.result import Result, Status
+
+LIBRARY_PREFIX = "library:"
+
+
+def library_root() -> Path:
+    """Folder of the problem library inside the installed package (``problems/library``)."""
+    return Path(__file__).resolve().parent / "library"
+
+
+def resolve_problem_ref(ref: str) -> Path:
+    """Turn a problem reference (``library:<rel>`` or a file path) into a path on this machine."""
+    if ref.startswith(LIBRARY_PREFIX):
+        return library_root() / ref[len(LIBRARY_PREFIX):]
+    return Path(ref)
+
+
+def problem_ref_for(path: Path) -> str:
+    """The portable reference of a problem file: ``library:<rel>`` inside the library, else absolute."""
+    path = Path(path).resolve()
+    try:
+        return LIBRARY_PREFIX + path.relative_to(library_root()).as_posix()
+    except ValueError:
+        return str(path)
+
+
+@dataclass(frozen=True, eq=False)
+class RunTask:
+    """One planner run: everything a worker needs, nothing it has to share.
+
+    ``problem``: a problem reference (see ``resolve_problem_ref``); ``planner_id``: registry id;
+    ``options``: planner options (None: the problem file's own for that planner, else defaults);
+    ``label``: the planner's name in reports (defaults to the id); ``seed``: planner seed;
+    ``repeat``: repeat index; ``time_limit``: s, passed to the planner; ``grace_s``: extra
+    seconds before the hard kill; ``memory_limit_mb``: address space the run may add on top of
+    what its worker process already has (None: no limit); ``imports``: modules to import in the
+    worker before loading (plugins registering extra kinds or planners); ``problem_name``: used
+    for the run key.
+    """
+
+    problem: str
+    planner_id: str
+    seed: int = 0
+    repeat: int = 0
+    time_limit: float = 10.0
+    options: dict[str, Any] | None = None
+    label: str = ""
+    grace_s: float = 2.0
+    memory_limit_mb: float | None = None
+    imports: tuple[str, ...] = ()
+    problem_name: str = ""
+
+    @property
+    def planner_label(self) -> str:
+        return self.label or self.planner_id
+
+    @property
+    def key(self) -> str:
+        """A file-name-safe unique name of the run: ``PROBLEM__PLANNER__sSEED__rREPEAT``."""
+        name = self.problem_name or Path(resolve_problem_ref(self.problem)).stem
+        return f"{_safe(name)}__{_safe(self.planner_label)}__s{self.seed}__r{self.repeat}"
+
+
+def _safe(text: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "-" for c in text)
+
+
+# ---------------------------------------------------------------------------------------------
+# Loading (in the worker, cached per process so repeats and planners share one load)
+
+_LOADED: dict[str, Any] = {}
+
+
+_PLUGINS_DONE: set[str] = set()
+
+
+def import_plugins(modules: Iterable[str]) -> None:
+    """Import plugin modules that register kinds/planners, once per process.
+
+    An entry is ``module`` (registers on import) or ``module:function`` (then ``function()``
+    is called once after the import, for plugins that register on request).
+    """
+    for entry in modules:
+        if entry in _PLUGINS_DONE:
+            continue
+        name, _, func = entry.partition(":")
+        module = import_module(name)
+        if func:
+            getattr(module, func)()
+        _PLUGINS_DONE.add(entry)
+
+
+def preload_planners() -> None:
+    """Import every planner module now, so forked children start with them in memory."""
+    from motionkit.planners.registry import list_planners
+
+    with contextlib.suppress(Exception):
+        # A broken planner module shows up as the error of the runs that need it.
+        list_planners()
+
+
+def load_cached(ref: str) -> Any:
+    """``load_problem`` of a reference, cached in this process."""
+    if ref not in _LOADED:
+        from motionkit.problems.loader import load_problem
+
+        _LOADED[ref] = load_problem(resolve_problem_ref(ref))
+    return _LOADED[ref]
+
+
+def solve_loaded(loaded: Any, task: RunTask) -> Result:
+    """Run ``task``'s planner on an already loaded problem (in the current process)."""
+    from dataclasses import replace
+
+    from motionkit.problems.run import solve_problem
+
+    if task.options is not None:
+        # Run exactly the requested options: the problem's planner list becomes this one entry.
+        loaded = replace(loaded, planners=[(task.planner_id, dict(task.options))])
+    elif task.planner_id not in [pid for pid, _ in loaded.planners]:
+        loaded = replace(loaded, planners=[(task.planner_id, {})])
+    results = solve_problem(loaded, planner_id=task.planner_id, seed=task.seed, time_limit=task.time_limit)
+    if not results:
+        return Result(status=Status.ERROR, planner=task.planner_id, seed=task.seed,
+                      message="solve_problem returned no result", problem=loaded.name)
+    return results[0]
+
+
+# ---------------------------------------------------------------------------------------------
+# One isolated run: fork, solve in the child, collect or kill in the parent
+
+
+def _error_result(task: RunTask, status: Status, message: str, elapsed: float = 0.0) -> Result:
+    return Result(status=status, planner=task.planner_id, message=message, seed=task.seed,
+                  solve_time_s=elapsed, problem=task.problem_name, params=dict(task.options or {}))
+
+
+def _current_address_space() -> int:
+    """Virtual size of this process in bytes (Linux ``/proc/self/statm``), 0 if unknown."""
+    try:
+        pages = int(Path("/proc/self/statm").read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return 0
+    return pages * os.sysconf("SC_PAGE_SIZE")
+
+
+def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str) -> None:
+    """Body of the forked child; never returns (``os._exit``)."""
+    code = 0
+    try:
+        os.setpgid(0, 0)  # own process group, so a kill also ends anything the planner spawned
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        log_fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        os.dup2(log_fd, 1)
+        os.dup2(log_fd, 2)
+        os.close(log_fd)
+        if task.memory_limit_mb is not None:
+            import resource
+
+            limit = _current_address_space() + int(task.memory_limit_mb * 2**20)
+            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+        t0 = time.perf_counter()
+        try:
+            result = solve_loaded(loaded, task)
+        except MemoryError:
+            result = _error_result(task, Status.ERROR, f"memory limit exceeded ({task.memory_limit_mb} MB)")
+        except BaseException as exc:  # noqa: BLE001 - everything a planner throws becomes a Result
+            tb = traceback.format_exc(limit=-3)
+            result = _error_result(task, Status.ERROR, f"{type(exc).__name__}: {exc}")
+            result.stats["traceback"] = tb
+        payload = {"result": result.to_dict(), "solve_call_s": time.perf_counter() - t0}
+        data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
+        view = memoryview(data)
+        while view:
+            n = os.write(write_fd, view)
+            view = view[n:]
+        os.close(write_fd)
+    except BaseException:  # noqa: BLE001 - the child must never fall back into the parent's code
+        code = 70
+        with contextlib.suppress(BaseException):
+            traceback.print_exc()
+    finally:
+        with contextlib.suppress(BaseException):
+            import sys
+
+            sys.stdout.flush()
+            sys.stderr.flush()
+        os._exit(code)
+
+
+class _ChildRun:
+    """A forked child solving one task; the parent side of the pipe and the deadline."""
+
+    def __init__(self, task: RunTask, loaded: Any) -> None:
+        self.task = task
+        fd, self.log_path = tempfile.mkstemp(prefix="motionkit-run-", suffix=".log")
+        os.close(fd)
+        read_fd, write_fd = os.pipe()
+        self.started = time.perf_counter()
+        self.started_wall = time.time()
+        pid = os.fork()
+        if pid == 0:
+            os.close(read_fd)
+            _child_main(task, loaded, write_fd, self.log_path)
+        os.close(write_fd)
+        os.set_blocking(read_fd, False)
+        self.pid = pid
+        self.fd = read_fd
+        self.chunks: list[bytes] = []
+        self.eof = False
+        self.deadline = self.started + task.time_limit + task.grace_s
+
+    def read_available(self) -> None:
+        """Drain whatever the child has written so far (never blocks)."""
+        while not self.eof:
+            try:
+                chunk = os.read(self.fd, 1 << 20)
+            except BlockingIOError:
+                return
+            except OSError as exc:
+                if exc.errno == errno.EINTR:
+                    continue
+                raise
+            if not chunk:
+                self.eof = True
+                os.close(self.fd)
+            else:
+                self.chunks.append(chunk)
+
+    def kill(self) -> None:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(self.pid, signal.SIGKILL)
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(self.pid, signal.SIGKILL)
+
+    def finish(self, timed_out: bool) -> dict[str, Any]:
+        """Reap the child and build the run record (after EOF, or after a kill on timeout)."""
+        if timed_out:
+            self.kill()
+        _, wait_status = os.waitpid(self.pid, 0)
+        if timed_out:
+            # The group may hold grandchildren that still have the pipe open.
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(self.pid, signal.SIGKILL)
+        if not self.eof:
+            with contextlib.suppress(OSError):
+                self.read_available()
+            if not self.eof:
+                os.close(self.fd)
+                self.eof = True
+        elapsed = time.perf_counter() - self.started
+        log_tail = _read_tail(self.log_path)
+        with contextlib.suppress(OSError):
+            os.unlink(self.log_path)
+        task = self.task
+        solve_call_s = None
+        if timed_out:
+            result = _error_result(task, Status.TIMEOUT,
+                                   f"killed after {elapsed:.2f} s (time limit {task.time_limit:g} s "
+                                   f"+ grace {task.grace_s:g} s)", elapsed)
+            record = result.to_dict()
+        else:
+            payload = None
+            data = b"".join(self.chunks)
+            if data:
+                with contextlib.suppress(Exception):
+                    payload = pickle.loads(data)
+            if payload is not None:
+                record = payload["result"]
+                solve_call_s = payload["solve_call_s"]
+            else:
+                result = _error_result(task, Status.ERROR, _describe_exit(wait_status, log_tail), elapsed)
+                record = result.to_dict()
+        record["run"] = run_metadata(task, elapsed, self.started_wall, solve_call_s,
+                                     log_tail if record.get("status") != Status.SOLVED.value else "")
+        return record
+
+
+def _describe_exit(wait_status: int, log_tail: str) -> str:
+    if os.WIFSIGNALED(wait_status):
+        sig = os.WTERMSIG(wait_status)
+        try:
+            name = signal.Signals(sig).name
+        except ValueError:
+            name = str(sig)
+        text = f"planner process killed by signal {name}"
+        if sig == signal.SIGKILL:
+            text += " (out of memory?)"
+    else:
+        text = f"planner process exited with code {os.WEXITSTATUS(wait_status)} without a result"
+    last = [line for line in log_tail.splitlines() if line.strip()]
+    if last:
+        text += ": " + last[-1][:300]
+    return text
+
+
+def _read_tail(path: str, max_bytes: int = 4000) -> str:
+    try:
+        with open(path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            size = f.tell()
+            f.seek(max(0, size - max_bytes))
+            return f.read().decode("utf-8", "replace")
+    except OSError:
+        return ""
+
+
+def run_metadata(task: RunTask, wall_time_s: float, started_at: float, solve_call_s: float | None,
+                 log_tail: str = "") -> dict[str, Any]:
+    """The ``"run"`` block of a record: how and where the run was executed.
+
+    Keys: ``key``, ``problem_ref``, ``problem_name``, ``planner_id``, ``planner_label``,
+    ``options``, ``seed``, ``repeat``, ``time_limit_s``, ``grace_s``, ``wall_time_s`` (fork to
+    reap, s), ``solve_call_s`` (time inside the child's solve call, s; None when it never
+    returned), ``started_at`` (Unix time), ``host``, ``worker_pid``, ``log_tail`` (captured
+    stdout/stderr of runs that did not solve).
+    """
+    return {
+        "key": task.key,
+        "problem_ref": task.problem,
+        "problem_name": task.problem_name,
+        "planner_id": task.planner_id,
+        "planner_label": task.planner_label,
+        "options": task.options,
+        "seed": task.seed,
+        "repeat": task.repeat,
+        "time_limit_s": task.time_limit,
+        "grace_s": task.grace_s,
+        "wall_time_s": wall_time_s,
+        "solve_call_s": solve_call_s,
+        "started_at": started_at,
+        "host": socket.gethostname(),
+        "worker_pid": os.getpid(),
+        "log_tail": log_tail[-2000:],
+    }
+
+
+def _prepare(task: RunTask) -> tuple[Any, dict[str, Any] | None]:
+    """Load the task's problem in this process; on failure return the error record instead."""
+    t0 = time.time()
+    try:
+        import_plugins(task.imports)
+        loaded = load_cached(task.problem)
+    except Exception as exc:  # noqa: BLE001 - a bad problem file is the run's error, not the batch's
+        result = _error_result(task, Status.ERROR, f"could not load problem: {type(exc).__name__}: {exc}")
+        record = result.to_dict()
+        record["run"] = run_metadata(task, 0.0, t0, None)
+        return None, record
+    return loaded, None
+
+
+def execute_task(task: RunTask) -> dict[str, Any]:
+    """Run one task to completion in an isolated child (blocking); returns its record.
+
+    This is what a dask worker runs; the local executor uses the same pieces without blocking.
+    """
+    loaded, record = _prepare(task)
+    if record is not None:
+        return record
+    run = _ChildRun(task, loaded)
+    while True:
+        run.read_available()
+        if run.eof:
+            return run.finish(timed_out=False)
+        remaining = run.deadline - time.perf_counter()
+        if remaining <= 0:
+            return run.finish(timed_out=True)
+        with contextlib.suppress(InterruptedError):
+            select.select([run.fd], [], [], min(remaining, 0.5))
+
+
+# ---------------------------------------------------------------------------------------------
+# Executors
+
+
+class Executor:
+    """Runs tasks and yields ``(task, record)`` as each finishes (in completion order)."""
+
+    workers: int = 1
+
+    def run(self, tasks: Sequence[RunTask]) -> Iterator[tuple[RunTask, dict[str, Any]]]:
+        raise TypeError(f"{type(self).__name__} does not implement run()")
+
+    def close(self) -> None:
+        """Release workers/cluster; the base executor holds nothing."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+@dataclass
+class LocalExecutor(Executor):
+    """Up to ``workers`` forked children at once, scheduled from this process.
+
+    This process loads each problem once (cache) and imports every planner module before the
+    first fork, so a child starts with everything in memory: the cost per run is one fork.
+    """
+
+    workers: int = 1
+    _running: dict[int, _ChildRun] = field(default_factory=dict, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.workers < 1:
+            raise ValueError(f"workers must be >= 1, got {self.workers}")
+
+    def run(self, tasks: Sequence[RunTask]) -> Iterator[tuple[RunTask, dict[str, Any]]]:
+        pending = list(tasks)[::-1]
+        preloaded = False
+        try:
+            while pending or self._running:
+                while pending and len(self._running) < self.workers:
+                    task = pending.pop()
+                    loaded, record = _prepare(task)
+                    if record is not None:
+                        yield task, record
+                        continue
+                    if not preloaded:
+                        preload_planners()
+                        preloaded = True
+                    child = _ChildRun(task, loaded)
+                    self._running[child.fd] = child
+                if not self._running:
+                    continue
+                now = time.perf_counter()
+                wait = max(0.0, min(min(c.deadline for c in self._running.values()) - now, 0.25))
+                try:
+                    ready, _, _ = select.select(list(self._running), [], [], wait)
+                except InterruptedError:
+                    ready = []
+                for fd in ready:
+                    child = self._running[fd]
+                    child.read_available()
+                    if child.eof:
+                        del self._running[fd]
+                        yield child.task, child.finish(timed_out=False)
+                now = time.perf_counter()
+                for fd, child in list(self._running.items()):
+                    if now >= child.deadline:
+                        del self._running[fd]
+                        yield child.task, child.finish(timed_out=True)
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        for child in self._running.values():
+            child.kill()
+            with contextlib.suppress(ChildProcessError):
+                os.waitpid(child.pid, 0)
+            with contextlib.suppress(OSError):
+                os.close(child.fd)
+            with contextlib.suppress(OSError):
+                os.unlink(child.log_path)
+        self._running.clear()
+
+
+class DaskExecutor(Executor):
+    """Runs each task as one dask task (``execute_task``) on a dask.distributed cluster.
+
+    ``address``: a scheduler address (``tcp://host:8786``) or ``"local"`` for a LocalCluster of
+    ``workers`` single-threaded worker processes on this machine.
+    """
+
+    def __init__(self, address: str, workers: int = 2) -> None:
+        from dask.distributed import Client, LocalCluster
+
+        self.address = address
+        self._cluster = None
+        if address == "local":
+            self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                         dashboard_address=None, silence_logs=40)
+            self._client = Client(self._cluster)
+        else:
+            self._client = Client(address, timeout=20)
+        self.workers = max(1, sum(w.get("nthreads", 1) for w in
+                                  self._client.scheduler_info().get("workers", {}).values()))
+
+    def run(self, tasks: Sequence[RunTask]) -> Iterator[tuple[RunTask, dict[str, Any]]]:
+        from dask.distributed import as_completed
+
+        futures = {}
+        for task in tasks:
+            fut = self._client.submit(execute_task, task, key=f"motionkit-run-{task.key}-{id(task)}",
+                                      pure=False, retries=0)
+            futures[fut] = task
+        try:
+            for fut in as_completed(list(futures)):
+                task = futures[fut]
+                try:
+                    record = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a lost worker is this run's error
+                    message = f"dask task failed: {type(exc).__name__}: {exc}"
+                    result = _error_result(task, Status.ERROR, message)
+                    record = result.to_dict()
+                    record["run"] = run_metadata(task, 0.0, time.time(), None)
+                yield task, record
+        finally:
+            for fut in futures:
+                if not fut.done():
+                    fut.cancel()
+
+    def close(self) -> None:
+        with contextlib.suppress(Exception):
+            self._client.close()
+        if self._cluster is not None:
+            with contextlib.suppress(Exception):
+                self._cluster.close()
+
+
+def make_executor(workers: int = 1, dask: str | None = None) -> Executor:
+    """The local process pool, or a dask executor when ``dask`` is an address or ``"local"``."""
+    if dask:
+        return DaskExecutor(dask, workers=max(1, workers))
+    return LocalExecutor(workers=workers)

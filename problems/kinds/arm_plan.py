@@ -1,0 +1,132 @@
+"""The ``arm_plan:`` section: a joint-space motion from a start to a goal among obstacles.
+
+Schema (all angles in rad, poses in the robot's base frame)::
+
+    arm_plan:
+      start: [q1, ..., qn]                 # required unless moveit_request gives it
+      # exactly one goal source:
+      goal: [q1, ..., qn]                  # one goal configuration
+      goals: [[...], [...]]                # a goal set: reaching any one solves the problem
+      goal_pose: {position: [x, y, z], rpy: [r, p, y]   # or quaternion: [x, y, z, w]
+                  position_tolerance: 0.001, orientation_tolerance: 0.01, max_solutions: 8}
+      moveit_request: request0001.yaml     # a MoveIt MotionPlanRequest, relative to this file:
+                                           # its start state (unless start is given) and its
+                                           # joint goal constraints (each one a goal)
+
+The scene comes from the file's shared ``scene:`` part (``moveit: scene0001.yaml`` included).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from pydantic import Field, model_validator
+from pydantic_core import PydanticCustomError
+
+from ..errors import ProblemFileNotFoundError, ProblemValidationError
+from ..types import Number, PoseSpec, PositiveNumber, StrictModel, Vector
+from . import BuildContext, Section, register_kind
+
+
+class GoalPoseSpec(StrictModel):
+    """An end-effector pose goal with the accepted IK residual (m, rad)."""
+
+    position: list[Number]
+    quaternion: list[Number] | None = None
+    rpy: list[Number] | None = None
+    position_tolerance: PositiveNumber = 1e-3
+    orientation_tolerance: PositiveNumber = 1e-2
+    max_solutions: int = Field(default=8, ge=1, le=64)
+
+    def pose(self) -> PoseSpec:
+        return PoseSpec(position=self.position, quaternion=self.quaternion, rpy=self.rpy)
+
+
+class ArmPlanSection(Section):
+    start: Vector | None = None
+    goal: Vector | None = None
+    goals: list[Vector] | None = None
+    goal_pose: GoalPoseSpec | None = None
+    moveit_request: str | None = None
+
+    @model_validator(mode="after")
+    def _one_goal_source(self) -> ArmPlanSection:
+        given = [k for k in ("goal", "goals", "goal_pose", "moveit_request") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise PydanticCustomError(
+                "arm_plan_goal",
+                "give exactly one of 'goal', 'goals', 'goal_pose' or 'moveit_request' (got {given})",
+                {"given": ", ".join(given) or "none"},
+            )
+        if self.start is None and self.moveit_request is None:
+            raise PydanticCustomError("missing", "'start' is required unless 'moveit_request' gives it")
+        if self.goals is not None and len(self.goals) == 0:
+            raise PydanticCustomError("arm_plan_goals", "'goals' must list at least one configuration")
+        return self
+
+
+def _joint_vector(values, dof: int, field: str, file: str | None) -> np.ndarray:
+    if len(values) != dof:
+        raise ProblemValidationError(f"expected {dof} joint values", field=field, expected=f"{dof} numbers",
+                                     got=len(values), file=file)
+    return np.asarray(values, dtype=float)
+
+
+def _from_names(values: dict[str, float], robot, field: str, file: str | None) -> np.ndarray:
+    """A (dof,) vector from a name -> value map (extra names, e.g. finger joints, are ignored)."""
+    missing = [n for n in robot.joint_names if n not in values]
+    if missing:
+        raise ProblemValidationError("the MoveIt request does not set every arm joint", field=field,
+                                     expected=", ".join(robot.joint_names), got=sorted(values), file=file)
+    return np.array([float(values[n]) for n in robot.joint_names])
+
+
+def build(section: ArmPlanSection, ctx: BuildContext):
+    """The ``ArmPlanProblem`` for this section (robot and scene from the shared part)."""
+    from motionkit.planners.arm.problem import ArmPlanProblem, ArmProblemError, JointGoal, PoseGoal
+
+    robot = ctx.robot
+    if robot is None or not hasattr(robot, "joint_names"):
+        raise ProblemValidationError("arm_plan needs an arm robot", field="robot", file=ctx.file)
+    dof = robot.dof
+    start = None if section.start is None else _joint_vector(section.start, dof, "arm_plan.start", ctx.file)
+    metadata: dict = {}
+    if section.moveit_request is not None:
+        from ..moveit import load_moveit_request
+
+        path = Path(ctx.base_dir) / section.moveit_request
+        if not path.is_file():
+            raise ProblemFileNotFoundError(f"MoveIt request file not found: {path}", field="arm_plan.moveit_request",
+                                           file=ctx.file)
+        req = load_moveit_request(path)
+        if start is None:
+            start = _from_names(req.start, robot, "arm_plan.moveit_request.start_state", ctx.file)
+        if not req.goals:
+            raise ProblemValidationError("the MoveIt request has no joint goal constraints",
+                                         field="arm_plan.moveit_request", file=ctx.file)
+        goal = JointGoal(np.array([_from_names(g, robot, "arm_plan.moveit_request.goal_constraints", ctx.file)
+                                   for g in req.goals]))
+        metadata["moveit_request"] = str(path)
+        metadata["allowed_planning_time"] = req.planning_time
+    elif section.goal is not None:
+        goal = JointGoal(_joint_vector(section.goal, dof, "arm_plan.goal", ctx.file)[None])
+    elif section.goals is not None:
+        goal = JointGoal(np.array([_joint_vector(g, dof, f"arm_plan.goals[{i}]", ctx.file)
+                                   for i, g in enumerate(section.goals)]))
+    else:
+        gp = section.goal_pose
+        try:
+            pose = gp.pose().to_matrix()
+        except ValueError as exc:
+            raise ProblemValidationError(str(exc), field="arm_plan.goal_pose", file=ctx.file) from None
+        goal = PoseGoal(pose, position_tolerance_m=gp.position_tolerance,
+                        orientation_tolerance_rad=gp.orientation_tolerance, max_solutions=gp.max_solutions)
+    try:
+        return ArmPlanProblem(robot=robot, scene=ctx.scene, start=start, goal=goal, name=ctx.name,
+                              metadata=metadata)
+    except ArmProblemError as exc:
+        raise ProblemValidationError(str(exc), field="arm_plan", file=ctx.file) from None
+
+
+register_kind("arm_plan", ArmPlanSection, build, "joint-space motion planning for an arm among obstacles")

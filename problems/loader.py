@@ -1,0 +1,378 @@
+"""Problem file -> ``LoadedProblem``: YAML, the shared schema, robot, scene, planners, kind section.
+
+Order of checks (the first failure raises a typed ``ProblemError`` naming the file, the
+dotted field path and what was expected): file exists and is YAML (duplicate keys refused);
+``format_version``; ``kind``; the shared part (``problems/schema.py``); the robot (catalog);
+the scene (obstacles, MoveIt file); each planner id, that it accepts the kind, and its
+options; the kind section (its ``Section`` model, then its ``build``, which checks lengths
+and limits against the robot).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from pydantic import ValidationError
+
+from .errors import (
+    FieldTypeError,
+    MissingFieldError,
+    PlannerOptionsError,
+    ProblemError,
+    ProblemFileNotFoundError,
+    ProblemSyntaxError,
+    ProblemValidationError,
+    UnknownKeyError,
+    UnknownOptionError,
+    UnknownPlannerIdError,
+    UnknownRobotError,
+    from_validation_error,
+)
+from .kinds import BuildContext, Section, get_kind
+from .schema import FORMAT_VERSIONS, ObstacleSpec, ProblemFile, RobotSpec, allowed_keys
+
+
+@dataclass
+class LoadedProblem:
+    """A validated problem file, ready to solve.
+
+    ``robot``: the catalog model (``ArmModel``) or None; ``scene``: a ``planners.scene.Scene``
+    with the obstacles and the robot attached (None when there is neither); ``obstacles``: the
+    obstacle list; ``planners``: ``(id, options dict)`` per run, options already checked by
+    the planner's options model; ``time_limit`` in s; ``problem``: the planner-layer object
+    built by the kind; ``section``: the validated kind section; ``spec``: the shared part.
+    """
+
+    name: str
+    kind: str
+    description: str
+    robot: Any
+    scene: Any
+    obstacles: list
+    planners: list[tuple[str, dict]]
+    time_limit: float
+    seed: int
+    expected: Any
+    problem: Any
+    section: Section
+    spec: ProblemFile
+    path: Path | None = None
+    base_dir: Path = field(default_factory=Path.cwd)
+
+
+# ---- YAML ---------------------------------------------------------------------------------
+
+
+class _StrictLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """SafeLoader (libyaml's when available) that refuses duplicate mapping keys (PyYAML
+    silently keeps the last one)."""
+
+
+def _mapping_without_duplicates(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    loader.flatten_mapping(node)
+    out = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            hash(key)
+        except TypeError:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"unhashable key {key!r}", key_node.start_mark
+            ) from None
+        if key in out:
+            raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", key_node.start_mark)
+        out[key] = loader.construct_object(value_node, deep=deep)
+    return out
+
+
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_duplicates)
+
+
+def parse_yaml(text: str, file: str | None = None) -> Any:
+    """``text`` parsed as YAML; ``ProblemSyntaxError`` with the line and column on failure."""
+    try:
+        return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else None
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ProblemSyntaxError(f"YAML syntax error: {problem}", file=file, field=where) from None
+
+
+# ---- entry points -----------------------------------------------------------------------------
+
+
+def load_problem(path: str | Path) -> LoadedProblem:
+    """Read, validate and build the problem file at ``path`` (relative paths inside it are
+    resolved against its folder)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ProblemFileNotFoundError(
+            "problem file not found" if not path.exists() else "not a file",
+            file=str(path),
+            expected="an existing YAML file",
+        )
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProblemSyntaxError(f"cannot read file: {exc}", file=str(path)) from None
+    loaded = load_problem_text(text, path.parent, file=str(path))
+    loaded.path = path
+    return loaded
+
+
+def load_problem_text(text: str, base_dir: str | Path = ".", file: str | None = None) -> LoadedProblem:
+    """As ``load_problem`` for YAML ``text``; ``base_dir`` resolves relative paths, ``file`` names
+    the source in error messages (default ``<text>``)."""
+    file = file or "<text>"
+    data = parse_yaml(text, file)
+    try:
+        return _load(data, Path(base_dir), file)
+    except ProblemError as err:
+        raise err.with_file(file) from None
+
+
+def _load(data: Any, base_dir: Path, file: str) -> LoadedProblem:
+    if not isinstance(data, dict):
+        raise FieldTypeError(
+            "the file is not a YAML mapping",
+            field="(top level)",
+            expected="a mapping of format_version, name, kind, ...",
+            got=type(data).__name__,
+        )
+    _check_format_version(data)
+    kind = data.get("kind")
+    if not isinstance(kind, str):
+        if "kind" not in data:
+            raise MissingFieldError("missing required field", field="kind")
+        raise FieldTypeError("wrong type", field="kind", expected="a string", got=kind)
+    kind_spec = get_kind(kind)
+    shared = {k: v for k, v in data.items() if k != kind}
+    if kind not in data:
+        raise MissingFieldError(f"missing the {kind!r} section of a {kind} problem", field=kind)
+    try:
+        spec = ProblemFile.model_validate(shared)
+    except ValidationError as exc:
+        raise _shared_error(exc, kind) from None
+
+    robot = _load_robot(spec.robot)
+    obstacles = _load_obstacles(spec, base_dir)
+    scene = _make_scene(obstacles, robot)
+    planners = _check_planners(spec, kind)
+
+    raw_section = data[kind] if data[kind] is not None else {}
+    try:
+        section = kind_spec.section.model_validate(raw_section)
+    except ValidationError as exc:
+        raise from_validation_error(
+            exc, prefix=kind, keys_at=lambda loc: allowed_keys(kind_spec.section, loc)
+        ) from None
+    ctx = BuildContext(
+        name=spec.name,
+        kind=kind,
+        robot=robot,
+        scene=scene,
+        base_dir=base_dir,
+        file=file,
+        robot_spec=spec.robot,
+    )
+    try:
+        problem = kind_spec.build(section, ctx)
+    except ProblemError:
+        raise
+    except ValueError as exc:
+        # the planner-layer constructors validate too; their ValueErrors are bad input here
+        raise ProblemValidationError(f"invalid {kind} problem: {_one_line(exc)}", field=kind) from None
+    return LoadedProblem(
+        name=spec.name,
+        kind=kind,
+        description=spec.description,
+        robot=robot,
+        scene=scene,
+        obstacles=obstacles,
+        planners=planners,
+        time_limit=spec.time_limit,
+        seed=spec.seed,
+        expected=spec.expected,
+        problem=problem,
+        section=section,
+        spec=spec,
+        base_dir=base_dir,
+    )
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
+
+
+def _check_format_version(data: dict) -> None:
+    from .errors import FormatVersionError
+
+    expected = " or ".join(map(str, FORMAT_VERSIONS))
+    if "format_version" not in data:
+        raise FormatVersionError("missing format_version", field="format_version", expected=expected)
+    v = data["format_version"]
+    if isinstance(v, bool) or not isinstance(v, int) or v not in FORMAT_VERSIONS:
+        raise FormatVersionError(
+            "unsupported format_version", field="format_version", expected=expected, got=v
+        )
+
+
+def _shared_error(exc: ValidationError, kind: str) -> ProblemError:
+    def keys_at(loc: tuple) -> list[str] | None:
+        keys = allowed_keys(ProblemFile, loc)
+        return keys + [kind] if keys is not None and loc == () else keys
+
+    return from_validation_error(exc, keys_at=keys_at)
+
+
+# ---- robot, scene, planners -------------------------------------------------------------------------
+
+
+def _load_robot(spec: RobotSpec | None) -> Any:
+    if spec is None:
+        return None
+    from motionkit.robots import catalog
+
+    try:
+        return catalog.load_robot(spec.name, **spec.params)
+    except catalog.UnknownRobotError:
+        raise UnknownRobotError(
+            f"unknown robot {spec.name!r}",
+            field="robot.name" if spec.params else "robot",
+            expected="one of " + ", ".join(catalog.list_robots()),
+            got=spec.name,
+        ) from None
+    except catalog.RobotParameterError as exc:
+        raise ProblemValidationError(
+            f"bad robot parameters: {_one_line(exc)}", field="robot.params"
+        ) from None
+
+
+def _obstacle_shape(ob: ObstacleSpec, base_dir: Path, where: str) -> Any:
+    from motionkit.robots.geometry import Box, Capsule, Cylinder, Mesh, Sphere
+
+    if ob.type == "box":
+        return Box(size=tuple(ob.size))
+    if ob.type == "sphere":
+        return Sphere(radius=ob.radius)
+    if ob.type == "cylinder":
+        return Cylinder(radius=ob.radius, length=ob.length)
+    if ob.type == "capsule":
+        return Capsule(radius=ob.radius, length=ob.length)
+    from motionkit.planners.scene import SceneError, load_stl
+
+    path = base_dir / ob.file
+    if not path.is_file():
+        raise ProblemFileNotFoundError(
+            f"mesh file {str(path)!r} not found",
+            field=f"{where}.file",
+            expected="an STL file (relative to the problem file)",
+            got=ob.file,
+        )
+    try:
+        mesh = load_stl(path)
+    except SceneError as exc:
+        raise ProblemValidationError(f"bad mesh file: {_one_line(exc)}", field=f"{where}.file") from None
+    if ob.scale is not None:
+        mesh = Mesh(vertices=mesh.vertices * np.asarray(ob.scale), faces=mesh.faces, source=mesh.source)
+    return mesh
+
+
+def _load_obstacles(spec: ProblemFile, base_dir: Path) -> list:
+    from motionkit.planners.scene import Obstacle
+
+    obstacles = [
+        Obstacle(
+            name=ob.name,
+            shape=_obstacle_shape(ob, base_dir, f"scene.obstacles[{i}]"),
+            pose=ob.pose.to_matrix(),
+        )
+        for i, ob in enumerate(spec.scene.obstacles)
+    ]
+    if spec.scene.moveit is not None:
+        from .moveit import load_moveit_scene
+
+        path = base_dir / spec.scene.moveit
+        if not path.is_file():
+            raise ProblemFileNotFoundError(
+                f"MoveIt scene file {str(path)!r} not found",
+                field="scene.moveit",
+                expected="a PlanningScene YAML file (relative to the problem file)",
+                got=spec.scene.moveit,
+            )
+        names = {o.name for o in obstacles}
+        for ob in load_moveit_scene(path, field="scene.moveit"):
+            if ob.name in names:
+                raise ProblemValidationError(
+                    f"obstacle {ob.name!r} is both in scene.obstacles and in the MoveIt scene",
+                    field="scene.moveit",
+                )
+            obstacles.append(ob)
+    return obstacles
+
+
+def _make_scene(obstacles: list, robot: Any) -> Any:
+    from motionkit.robots.model import ArmModel
+
+    if not obstacles and robot is None:
+        return None
+    from motionkit.planners.scene import Scene, SceneError
+
+    try:
+        return Scene(obstacles, robot=robot if isinstance(robot, ArmModel) else None)
+    except SceneError as exc:
+        raise ProblemValidationError(f"bad scene: {_one_line(exc)}", field="scene") from None
+
+
+def _check_planners(spec: ProblemFile, kind: str) -> list[tuple[str, dict]]:
+    out = []
+    for i, entry in enumerate(spec.planners):
+        planner = resolve_planner(entry.id, kind, field=f"planners[{i}].id")
+        options = check_planner_options(planner, entry.options, field=f"planners[{i}].options")
+        out.append((entry.id, options))
+    return out
+
+
+def resolve_planner(planner_id: str, kind: str, field: str = "planner") -> Any:
+    """The registry's ``PlannerSpec`` for ``planner_id``; ``UnknownPlannerIdError`` (listing the
+    planners for ``kind``) when it is not registered or does not accept ``kind``."""
+    from motionkit.planners.registry import UnknownPlannerError, get_planner, list_planners
+
+    for_kind = [p.id for p in list_planners(kind)]
+    listing = ", ".join(for_kind) if for_kind else f"none registered for kind {kind!r}"
+    try:
+        planner = get_planner(planner_id)
+    except UnknownPlannerError:
+        raise UnknownPlannerIdError(
+            f"unknown planner {planner_id!r}", field=field, expected="one of " + listing, got=planner_id
+        ) from None
+    if kind not in planner.kinds:
+        raise UnknownPlannerIdError(
+            f"planner {planner_id!r} does not accept {kind} problems (it accepts {', '.join(planner.kinds)})",
+            field=field,
+            expected="one of " + listing,
+            got=planner_id,
+        )
+    return planner
+
+
+def check_planner_options(planner: Any, options: dict, field: str = "options") -> dict:
+    """``options`` validated by the planner's options model; returns them as given.
+    ``PlannerOptionsError`` naming ``<field>.<key>`` otherwise."""
+    try:
+        planner.options(**options)
+    except ValidationError as exc:
+        err = from_validation_error(exc, prefix=field, keys_at=lambda loc: allowed_keys(planner.options, loc))
+        cls = UnknownOptionError if isinstance(err, UnknownKeyError) else PlannerOptionsError
+        raise cls(
+            f"{planner.id}: {err.message}", field=err.field, expected=err.expected, got=err.got
+        ) from None
+    except TypeError as exc:
+        raise PlannerOptionsError(f"{planner.id}: {_one_line(exc)}", field=field) from None
+    return dict(options)

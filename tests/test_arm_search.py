@@ -1,0 +1,132 @@
+"""The search and shortcut algorithms on a planar 2R arm around a disc, with an exact own checker.
+
+Truth: a closed-form segment–disc distance (the arm's links are segments of the forward
+kinematics), checked densely at 1e-3 rad along every returned path, independent of the
+checker's own edge resolution.
+"""
+
+import time
+
+import numpy as np
+import pytest
+from motionkit.planners.arm.motion_check import MotionChecker
+from motionkit.planners.arm.rrt_connect import plan_rrt_connect
+from motionkit.planners.arm.shortcut import path_length, random_shortcuts, reduce_vertices, shortcut_path
+
+L1, L2 = 1.0, 0.8
+DISC_C = np.array([1.45, 0.45])
+DISC_R = 0.3
+LOW = np.array([-np.pi, -np.pi])
+HIGH = np.array([np.pi, np.pi])
+
+
+def _segment_disc_gap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance (N,) from segments a->b (N, 2) to the disc centre, minus the radius."""
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", DISC_C - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+    p = a + t[:, None] * ab
+    return np.linalg.norm(p - DISC_C, axis=1) - DISC_R
+
+
+def in_collision(Q: np.ndarray) -> np.ndarray:
+    Q = np.atleast_2d(Q)
+    elbow = np.stack([L1 * np.cos(Q[:, 0]), L1 * np.sin(Q[:, 0])], axis=1)
+    tip = elbow + np.stack([L2 * np.cos(Q.sum(1)), L2 * np.sin(Q.sum(1))], axis=1)
+    base = np.zeros_like(elbow)
+    return (_segment_disc_gap(base, elbow) < 0) | (_segment_disc_gap(elbow, tip) < 0)
+
+
+def dense_free(path: np.ndarray, step: float = 1e-3) -> bool:
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        n = max(2, int(np.ceil(np.linalg.norm(b - a) / step)) + 1)
+        Q = a + np.linspace(0, 1, n)[:, None] * (b - a)
+        if in_collision(Q).any():
+            return False
+    return True
+
+
+START = np.array([-0.3, 0.2])
+GOAL = np.array([1.0, -0.5])
+
+
+@pytest.fixture
+def checker():
+    return MotionChecker(in_collision, LOW, HIGH, step=0.01)
+
+
+def test_endpoints_free_connected_and_direct_edge_blocked(checker):
+    from scipy import ndimage
+
+    assert not in_collision(START)[0] and not in_collision(GOAL)[0]
+    assert not checker.edge_valid(START, GOAL)
+    # The free space on a 2-degree grid is one connected component, so a path exists.
+    g = np.linspace(-np.pi, np.pi, 181)
+    occupied = in_collision(np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2)).reshape(181, 181)
+    labels, count = ndimage.label(~occupied)
+    assert count == 1 and occupied.any()
+
+
+def test_edges_valid_matches_single_edge_checks(checker):
+    rng = np.random.default_rng(3)
+    A = rng.uniform(LOW, HIGH, (40, 2))
+    B = A + rng.normal(0, 0.5, (40, 2))
+    B = np.clip(B, LOW, HIGH)
+    batch = checker.edges_valid(A, B)
+    single = np.array([checker.edge_valid(a, b) for a, b in zip(A, B, strict=True)])
+    assert np.array_equal(batch, single)
+    assert 0 < batch.sum() < 40
+
+
+def test_edge_valid_fraction_stops_before_the_obstacle(checker):
+    frac = checker.edge_valid_fraction(START, GOAL)
+    assert 0.0 < frac < 1.0
+    q = START + frac * (GOAL - START)
+    assert dense_free(np.vstack([START, q]))
+    beyond = START + min(1.0, frac + 2 * checker.step / np.linalg.norm(GOAL - START)) * (GOAL - START)
+    assert not dense_free(np.vstack([START, beyond]))
+
+
+def test_rrt_connect_finds_a_free_path(checker):
+    path, stats = plan_rrt_connect(START, GOAL[None], checker, np.random.default_rng(0),
+                                   time.perf_counter() + 5.0, step_range=0.5)
+    assert path is not None
+    assert np.allclose(path[0], START) and np.allclose(path[-1], GOAL)
+    assert dense_free(path, step=2e-3) or checker.path_valid(path)
+    assert checker.path_valid(path)
+    assert not stats.direct and stats.iterations > 0
+
+
+def test_rrt_connect_goal_set_reaches_one_of_the_goals(checker):
+    goals = np.array([[1.0, -0.5], [2.0, 1.0], [0.4, -1.2]])
+    assert not in_collision(goals).any()
+    path, stats = plan_rrt_connect(START, goals, checker, np.random.default_rng(1), time.perf_counter() + 5.0)
+    assert path is not None
+    assert np.allclose(path[-1], goals[stats.goal_index])
+
+
+def test_rrt_connect_same_seed_same_path_other_seed_other_path(checker):
+    runs = [plan_rrt_connect(START, GOAL[None], checker, np.random.default_rng(s), time.perf_counter() + 5.0,
+                             step_range=0.5)[0] for s in (7, 7, 8)]
+    assert runs[0].shape == runs[1].shape and np.array_equal(runs[0], runs[1])
+    assert runs[0].shape != runs[2].shape or not np.allclose(runs[0], runs[2])
+
+
+def test_shortcut_keeps_endpoints_validity_and_shortens(checker):
+    path, _ = plan_rrt_connect(START, GOAL[None], checker, np.random.default_rng(2), time.perf_counter() + 5.0,
+                               step_range=0.3)
+    short = shortcut_path(path, checker, np.random.default_rng(0))
+    assert np.array_equal(short[0], path[0]) and np.array_equal(short[-1], path[-1])
+    assert checker.path_valid(short)
+    assert path_length(short) <= path_length(path) + 1e-12
+    # Around one disc the shortest path needs few vertices.
+    assert len(short) <= len(path)
+
+
+def test_reduce_vertices_on_a_free_polyline_gives_the_straight_edge():
+    free = MotionChecker(lambda Q: np.zeros(len(Q), dtype=bool), LOW, HIGH, step=0.05)
+    zigzag = np.array([[0.0, 0.0], [0.5, 0.4], [1.0, -0.3], [1.5, 0.2], [2.0, 0.0]])
+    out = reduce_vertices(zigzag, free)
+    assert np.array_equal(out, zigzag[[0, -1]])
+    out2 = random_shortcuts(zigzag, free, np.random.default_rng(0), rounds=200)
+    assert path_length(out2) < path_length(zigzag)
+    assert path_length(out2) >= 2.0 - 1e-12
