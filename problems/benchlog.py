@@ -113,7 +113,7 @@ def format_benchmark_log(experiment: str, rows: Iterable[dict[str, Any]], *, set
             status = str(row.get("status", "error"))
             values = dict(row)
             values["_solved"] = status == "solved"
-            values["_status"] = STATUS_ENUM.index(status) if status in STATUS_ENUM else STATUS_ENUM.index("error")
+            values["_status"] = STATUS_ENUM.index(status if status in STATUS_ENUM else "error")
             w("".join(_field(values.get(key), t) + "; " for _, t, key in RUN_PROPERTIES) + "\n")
         w(".\n")
     return out.getvalue()

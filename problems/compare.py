@@ -30,16 +30,14 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
-
 from motionkit.problems.errors import ProblemError
 from motionkit.problems.executor import (
     RunTask,
     load_cached,
     make_executor,
     problem_ref_for,
-    resolve_problem_ref,
 )
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 
 class CompareInputError(ValueError):
@@ -146,7 +144,8 @@ def load_suite(path: Path) -> Suite:
     root = library_root()
     for item in spec.problems:
         entry = SuiteEntry(path=item) if isinstance(item, str) else item
-        base = root if (root / entry.path).exists() or any(c in entry.path for c in "*?[") else Path(path).parent
+        in_library = (root / entry.path).exists() or any(c in entry.path for c in "*?[")
+        base = root if in_library else Path(path).parent
         for p in _expand(entry.path, base, where=str(path)):
             suite.problems.append(SuiteProblem(path=p, planners=entry.planners))
     if not suite.problems:
@@ -284,11 +283,11 @@ def plan_runs(suite: Suite, *, planners: list[str] | None = None, repeat: int | 
 
 def _unique_labels(choices: list[PlannerChoice]) -> list[str]:
     """Labels for reports: the given label, else the id, numbered when an id appears twice."""
-    labels = [c.label or c.id for c in choices]
-    for i, lab in enumerate(labels):
-        if labels.count(lab) > 1:
-            same = [j for j, other in enumerate(labels) if other == lab]
-            labels[i] = f"{lab}#{same.index(i) + 1}"
+    base = [c.label or c.id for c in choices]
+    labels = []
+    for i, lab in enumerate(base):
+        same = [j for j, other in enumerate(base) if other == lab]
+        labels.append(f"{lab}#{same.index(i) + 1}" if len(same) > 1 else lab)
     return labels
 
 
@@ -444,8 +443,14 @@ class _Progress:
         if not enabled:
             return
         from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-        from rich.progress import TimeRemainingColumn
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
 
         self._progress = Progress(
             TextColumn("[bold]runs"), BarColumn(), MofNCompleteColumn(),

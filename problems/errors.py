@@ -181,12 +181,15 @@ def from_validation_error(err, prefix: str = "", file: str | None = None, keys_a
         return MissingFieldError(msg + more, file=file, field=field)
     if etype in ("too_short", "too_long"):
         n_min, n_max = ctx.get("min_length"), ctx.get("max_length")
+        def entries(n):
+            return f"{n} entr{'y' if n == 1 else 'ies'}"
+
         if etype == "too_short" and "max_length" not in ctx:
-            expected = f"at least {n_min} entries"
+            expected = f"at least {entries(n_min)}"
         elif etype == "too_long" and "min_length" not in ctx:
-            expected = f"at most {n_max} entries"
+            expected = f"at most {entries(n_max)}"
         else:
-            expected = f"{n_min if etype == 'too_short' else n_max} entries"
+            expected = entries(n_min if etype == "too_short" else n_max)
         actual = ctx.get("actual_length", len(got) if hasattr(got, "__len__") else None)
         return ArrayLengthError(
             f"wrong number of entries{more}",

@@ -29,6 +29,7 @@ import pickle
 import select
 import signal
 import socket
+import sys
 import tempfile
 import time
 import traceback
@@ -108,7 +109,7 @@ def _safe(text: str) -> str:
 # ---------------------------------------------------------------------------------------------
 # Loading (in the worker, cached per process so repeats and planners share one load)
 
-_LOADED: dict[str, Any] = {}
+_LOADED: dict[str, tuple[Any, Any]] = {}
 
 
 _PLUGINS_DONE: set[str] = set()
@@ -140,12 +141,19 @@ def preload_planners() -> None:
 
 
 def load_cached(ref: str) -> Any:
-    """``load_problem`` of a reference, cached in this process."""
-    if ref not in _LOADED:
+    """``load_problem`` of a reference, cached in this process while the file is unchanged."""
+    path = resolve_problem_ref(ref)
+    try:
+        st = path.stat()
+        stamp = (st.st_mtime_ns, st.st_size)
+    except OSError:
+        stamp = None
+    hit = _LOADED.get(ref)
+    if hit is None or hit[0] != stamp or stamp is None:
         from motionkit.problems.loader import load_problem
 
-        _LOADED[ref] = load_problem(resolve_problem_ref(ref))
-    return _LOADED[ref]
+        _LOADED[ref] = (stamp, load_problem(path))
+    return _LOADED[ref][1]
 
 
 def solve_loaded(loaded: Any, task: RunTask) -> Result:
@@ -195,6 +203,11 @@ def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str) -> Non
         os.dup2(log_fd, 1)
         os.dup2(log_fd, 2)
         os.close(log_fd)
+        import faulthandler
+
+        if faulthandler.is_enabled():
+            # e.g. under pytest: keep crash tracebacks, but in this run's log, not the parent's stderr
+            faulthandler.enable(file=sys.stderr)
         if task.memory_limit_mb is not None:
             import resource
 
@@ -222,8 +235,6 @@ def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str) -> Non
             traceback.print_exc()
     finally:
         with contextlib.suppress(BaseException):
-            import sys
-
             sys.stdout.flush()
             sys.stderr.flush()
         os._exit(code)
@@ -329,9 +340,10 @@ def _describe_exit(wait_status: int, log_tail: str) -> str:
             text += " (out of memory?)"
     else:
         text = f"planner process exited with code {os.WEXITSTATUS(wait_status)} without a result"
-    last = [line for line in log_tail.splitlines() if line.strip()]
-    if last:
-        text += ": " + last[-1][:300]
+    lines = [line.strip() for line in log_tail.splitlines() if line.strip()]
+    fatal = [line for line in lines if line.startswith("Fatal Python error")]
+    if fatal or lines:
+        text += ": " + (fatal[0] if fatal else lines[-1])[:300]
     return text
 
 

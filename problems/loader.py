@@ -142,7 +142,7 @@ def _load(data: Any, base_dir: Path, file: str) -> LoadedProblem:
             "the file is not a YAML mapping",
             field="(top level)",
             expected="a mapping of format_version, name, kind, ...",
-            got=type(data).__name__,
+            got="an empty file" if data is None else type(data).__name__,
         )
     _check_format_version(data)
     kind = data.get("kind")

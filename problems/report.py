@@ -25,7 +25,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
 from motionkit.planners.result import Result
 
 STATUS_COLORS = {"solved": "#2e7d32", "failed": "#f9a825", "infeasible": "#ef6c00",
@@ -290,9 +289,11 @@ def plot_problem_solutions(loaded: Any, records: list[dict[str, Any]]) -> tuple[
 
 CSS = """
 body{font-family:-apple-system,'Segoe UI',Helvetica,Arial,sans-serif;margin:24px;color:#222;max-width:1200px}
-h1{font-size:22px;margin-bottom:4px} h2{font-size:18px;border-bottom:1px solid #ddd;padding-bottom:4px;margin-top:28px}
+h1{font-size:22px;margin-bottom:4px}
+h2{font-size:18px;border-bottom:1px solid #ddd;padding-bottom:4px;margin-top:28px}
 h3{font-size:15px;margin:18px 0 6px} .meta{color:#666;font-size:13px}
-table{border-collapse:collapse;font-size:12px;margin:6px 0} th,td{border:1px solid #ddd;padding:3px 7px;text-align:left}
+table{border-collapse:collapse;font-size:12px;margin:6px 0}
+th,td{border:1px solid #ddd;padding:3px 7px;text-align:left}
 th{background:#f3f3f3} td.num{text-align:right;font-variant-numeric:tabular-nums}
 .badge{display:inline-block;padding:1px 6px;border-radius:8px;color:#fff;font-size:11px;margin-right:2px}
 .bar{display:inline-block;height:9px;background:#2e7d32;vertical-align:middle;margin-right:4px}
@@ -335,14 +336,15 @@ def _summary_table(groups: list[dict[str, Any]]) -> str:
     body = []
     for g in groups:
         width = int(round(60 * g["success"]))
-        bar = f'<span class="bar" style="width:{width}px"></span><span class="bar0" style="width:{60 - width}px">'
-        bar += f'</span> {g["n_solved"]}/{g["n"]}'
+        bar = (f'<span class="bar" style="width:{width}px"></span>'
+               f'<span class="bar0" style="width:{60 - width}px"></span> {g["n_solved"]}/{g["n"]}')
         statuses = "".join(_badge(s, c) for s, c in sorted(g["statuses"].items()))
         body.append(
             f"<tr><td><a href='#p-{_anchor(g['problem'])}'>{html.escape(g['problem'])}</a></td>"
             f"<td>{html.escape(g['kind'])}</td><td>{html.escape(g['planner'])}</td><td>{bar}</td>"
             f"<td>{statuses}</td><td class='num'>{_fmt(g['median_time'])}</td>"
-            f"<td class='num'>{_fmt(g['median_path_length'])}</td><td class='num'>{_fmt(g['median_cost'])}</td>"
+            f"<td class='num'>{_fmt(g['median_path_length'])}</td>"
+            f"<td class='num'>{_fmt(g['median_cost'])}</td>"
             f"<td>{_verdict(g)}</td></tr>")
     return f"<table>{head}{''.join(body)}</table>"
 

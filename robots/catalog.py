@@ -242,8 +242,13 @@ def _freeze_arrays(model: ArmModel) -> None:
             ro(g.shape.vertices)
             ro(g.shape.faces)
     if isinstance(model, SerialChain):
-        for arr in model._table.values():  # noqa: SLF001 - warm the cache so copies share it
+        # Warm the lazily built tables so that every copy shares them.
+        for arr in model._table.values():
             ro(arr)
+        model._rows  # noqa: B018
+    for joint in getattr(model, "_chain", ()):
+        ro(joint.placement)
+        ro(joint.axis)
 
 
 def _param_key(params: dict) -> tuple:

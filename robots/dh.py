@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from math import cos, sin
 
 import numpy as np
 
@@ -29,6 +30,9 @@ class DHJoint:
     offset: float = 0.0
     prismatic: bool = False
     name: str = ""
+
+
+_IDENTITY = np.eye(4)
 
 
 def _dh_matrices(theta: np.ndarray, d: np.ndarray, a: float, alpha: float) -> np.ndarray:
@@ -115,54 +119,115 @@ class SerialChain(ArmModel):
         return frozenset(pairs)
 
     # ---- kinematics ------------------------------------------------------------------
-    def link_poses_batch(self, Q) -> np.ndarray:
+    # Both paths below use the column form of T_i = T_{i-1} · A_i: with x, y, z the rotation
+    # columns of frame i-1 and c, s = cos θ_i, sin θ_i,
+    #   x' = c·x + s·y,  y₁ = c·y − s·x,  p' = p + a_i·x' + d_i·z,
+    #   y' = cos α_i·y₁ + sin α_i·z,  z' = cos α_i·z − sin α_i·y₁,
+    # which costs a few multiply-adds per joint instead of a 4x4 product.
+    @cached_property
+    def _rows(self) -> tuple[tuple[float, float, float, float, float, float, bool], ...]:
+        """Per joint (a, cos α, sin α, d, θ, offset, prismatic) as Python floats."""
+        return tuple(
+            (float(j.a), float(np.cos(j.alpha)), float(np.sin(j.alpha)), float(j.d), float(j.theta),
+             float(j.offset), bool(j.prismatic))
+            for j in self.joints
+        )
+
+    def _check_batch(self, Q) -> np.ndarray:
         Q = np.asarray(Q, dtype=float)
         if Q.ndim != 2 or Q.shape[1] != self.dof:
             raise ValueError(f"{self.name}: expected configurations of shape (N, {self.dof}), got {Q.shape}")
+        return Q
+
+    def _walk_batch(self, Q: np.ndarray, keep: bool) -> list[tuple[np.ndarray, ...]]:
+        """Frames as (x, y, z, p) column arrays (N, 3) each; all n+1 frames if ``keep``, else the last."""
         N = Q.shape[0]
         theta, d = self._joint_params(Q)
-        t = self._table
-        out = np.empty((N, self.dof + 1, 4, 4))
-        out[:, 0] = self.base
-        for i in range(self.dof):
-            A = _dh_matrices(theta[:, i], d[:, i], t["a"][i], t["alpha"][i])
-            np.matmul(out[:, i], A, out=out[:, i + 1])
+        ct, st = np.cos(theta), np.sin(theta)
+        B = self.base
+        x, y, z, p = (np.broadcast_to(B[:3, k], (N, 3)) for k in range(4))
+        frames = [(x, y, z, p)]
+        for i, (a, ca, sa, _, _, _, prismatic) in enumerate(self._rows):
+            c, s = ct[:, i, None], st[:, i, None]
+            x1 = c * x + s * y
+            y1 = c * y - s * x
+            if a != 0.0:
+                p = p + a * x1
+            if prismatic or self._rows[i][3] != 0.0:
+                p = p + d[:, i, None] * z
+            if sa == 0.0:
+                y2, z2 = (y1, z) if ca > 0 else (-y1, -z)
+            else:
+                y2 = ca * y1 + sa * z
+                z2 = ca * z - sa * y1
+            x, y, z = x1, y2, z2
+            if keep:
+                frames.append((x, y, z, p))
+        return frames if keep else [(x, y, z, p)]
+
+    @staticmethod
+    def _assemble(frames: list[tuple[np.ndarray, ...]]) -> np.ndarray:
+        """(N, len(frames), 4, 4) homogeneous transforms from column arrays."""
+        N = frames[0][0].shape[0]
+        out = np.zeros((N, len(frames), 4, 4))
+        for k, (x, y, z, p) in enumerate(frames):
+            out[:, k, :3, 0] = x
+            out[:, k, :3, 1] = y
+            out[:, k, :3, 2] = z
+            out[:, k, :3, 3] = p
+        out[:, :, 3, 3] = 1.0
         return out
 
+    def _walk(self, q: np.ndarray) -> list[tuple[tuple[float, float, float], ...]]:
+        """The n+1 frames (x, y, z, p) of one configuration, in plain Python floats (fast for n ≈ 6)."""
+        B = self.base
+        x, y, z, p = (tuple(float(v) for v in B[:3, k]) for k in range(4))
+        frames = [(x, y, z, p)]
+        for (a, ca, sa, d0, th0, off, prismatic), qi in zip(self._rows, q.tolist(), strict=True):
+            th, d = (th0, qi + off) if prismatic else (qi + off, d0)
+            c, s = cos(th), sin(th)
+            x1 = (c * x[0] + s * y[0], c * x[1] + s * y[1], c * x[2] + s * y[2])
+            y1 = (c * y[0] - s * x[0], c * y[1] - s * x[1], c * y[2] - s * x[2])
+            p = (p[0] + a * x1[0] + d * z[0], p[1] + a * x1[1] + d * z[1], p[2] + a * x1[2] + d * z[2])
+            y2 = (ca * y1[0] + sa * z[0], ca * y1[1] + sa * z[1], ca * y1[2] + sa * z[2])
+            z = (ca * z[0] - sa * y1[0], ca * z[1] - sa * y1[1], ca * z[2] - sa * y1[2])
+            x, y = x1, y2
+            frames.append((x, y, z, p))
+        return frames
+
+    @staticmethod
+    def _matrix(frame) -> np.ndarray:
+        x, y, z, p = frame
+        return np.array([[x[0], y[0], z[0], p[0]], [x[1], y[1], z[1], p[1]], [x[2], y[2], z[2], p[2]],
+                         [0.0, 0.0, 0.0, 1.0]])
+
+    def link_poses_batch(self, Q) -> np.ndarray:
+        return self._assemble(self._walk_batch(self._check_batch(Q), keep=True))
+
     def link_poses(self, q) -> np.ndarray:
-        return self.link_poses_batch(self.check_configuration(q)[None])[0]
+        return np.array([self._matrix(f) for f in self._walk(self.check_configuration(q))])
 
     def fk_batch(self, Q) -> np.ndarray:
-        Q = np.asarray(Q, dtype=float)
-        if Q.ndim != 2 or Q.shape[1] != self.dof:
-            raise ValueError(f"{self.name}: expected configurations of shape (N, {self.dof}), got {Q.shape}")
-        theta, d = self._joint_params(Q)
-        t = self._table
-        T = np.broadcast_to(self.base, (Q.shape[0], 4, 4))
-        for i in range(self.dof):
-            T = T @ _dh_matrices(theta[:, i], d[:, i], t["a"][i], t["alpha"][i])
-        return T @ self.tool
+        T = self._assemble(self._walk_batch(self._check_batch(Q), keep=False))[:, 0]
+        # Checked on every call (not cached) so that a reassigned ``tool`` is always honoured.
+        return T if np.array_equal(self.tool, _IDENTITY) else T @ self.tool
 
     def fk(self, q) -> np.ndarray:
-        q = self.check_configuration(q)
-        theta, d = self._joint_params(q)
-        t = self._table
-        T = self.base.copy()
-        for i in range(self.dof):
-            T = T @ _dh_matrices(np.asarray(theta[i]), np.asarray(d[i]), t["a"][i], t["alpha"][i])
-        return T @ self.tool
+        return self._matrix(self._walk(self.check_configuration(q))[-1]) @ self.tool
 
     def jacobian(self, q) -> np.ndarray:
-        frames = self.link_poses(q)
-        p_ee = (frames[-1] @ self.tool)[:3, 3]
+        frames = self._walk(self.check_configuration(q))
+        x, y, z, p = frames[-1]
+        t = self.tool[:3, 3].tolist()
+        pe = tuple(p[k] + x[k] * t[0] + y[k] * t[1] + z[k] * t[2] for k in range(3))
         J = np.zeros((6, self.dof))
         for i in range(self.dof):
-            z = frames[i][:3, 2]
-            o = frames[i][:3, 3]
+            _, _, z, o = frames[i]
             if self.joints[i].prismatic:
                 J[:3, i] = z
             else:
-                J[:3, i] = np.cross(z, p_ee - o)
+                r = (pe[0] - o[0], pe[1] - o[1], pe[2] - o[2])
+                J[:3, i] = (z[1] * r[2] - z[2] * r[1], z[2] * r[0] - z[0] * r[2], z[0] * r[1] - z[1] * r[0])
                 J[3:, i] = z
         return J
 

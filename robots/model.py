@@ -22,6 +22,13 @@ class ArmModel(ABC):
     ``home`` (a configuration inside the limits and free of self-collision), ``ee_frame``,
     ``geometries``, ``allowed_collisions`` (set of frozenset({geom_a, geom_b}) never checked),
     ``revolute`` (bool (dof,)).
+
+    Symbolic kinematics (every catalog arm has both; casadi is imported on first use):
+    ``fk_expression(q)`` is the end-effector pose as a casadi 4x4 expression of a symbolic
+    ``q`` (SX or MX, dof×1) built from the same table or joint tree as ``fk``, and
+    ``casadi_fk`` is the cached casadi Function ``fk(q[dof]) -> T[4x4]``.
+
+    Models from ``load_robot`` are shared: their arrays are read-only; copy before editing.
     """
 
     name: str

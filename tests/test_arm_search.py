@@ -130,3 +130,21 @@ def test_reduce_vertices_on_a_free_polyline_gives_the_straight_edge():
     out2 = random_shortcuts(zigzag, free, np.random.default_rng(0), rounds=200)
     assert path_length(out2) < path_length(zigzag)
     assert path_length(out2) >= 2.0 - 1e-12
+
+
+@pytest.mark.parametrize("stride", [1, 3, 8])
+def test_coarse_to_fine_gives_the_same_answers_as_a_plain_pass(stride):
+    plain = MotionChecker(in_collision, LOW, HIGH, step=0.01, stride=1)
+    staged = MotionChecker(in_collision, LOW, HIGH, step=0.01, stride=stride)
+    rng = np.random.default_rng(11)
+    A = rng.uniform(LOW, HIGH, (60, 2))
+    A = A[~in_collision(A)]
+    B = np.clip(A + rng.normal(0, 0.8, A.shape), LOW, HIGH)
+    assert np.array_equal(plain.edges_valid(A, B), staged.edges_valid(A, B))
+    for a, b in zip(A, B, strict=True):
+        # Brute force: the first colliding sample of the edge, one state at a time.
+        Q = plain.samples_of(a, b)
+        bad = [k for k in range(len(Q)) if in_collision(Q[k])[0]]
+        n = len(Q)
+        expect = 1.0 if not bad else (0.0 if bad[0] == 0 else bad[0] / n)
+        assert staged.edge_valid_fraction(a, b) == pytest.approx(expect)

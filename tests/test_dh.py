@@ -6,7 +6,6 @@ from math import pi
 
 import numpy as np
 import pytest
-
 from motionkit.robots import DHJoint, JointLimits, SerialChain, load_robot
 from motionkit.robots.spatial import rotz
 
@@ -60,7 +59,10 @@ def test_planar2r_closed_form_and_params():
 
 def _rp_chain() -> SerialChain:
     """A revolute joint then a prismatic one along the rotated x axis (α = π/2 twists z2 onto -y1)."""
-    joints = (DHJoint(a=0.0, alpha=pi / 2, d=0.3), DHJoint(a=0.0, alpha=0.0, theta=pi / 2, offset=0.1, prismatic=True))
+    joints = (
+        DHJoint(a=0.0, alpha=pi / 2, d=0.3),
+        DHJoint(a=0.0, alpha=0.0, theta=pi / 2, offset=0.1, prismatic=True),
+    )
     return SerialChain("rp", joints, JointLimits.make([-pi, 0.0], [pi, 1.0]), home=np.zeros(2))
 
 

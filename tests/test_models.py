@@ -7,10 +7,8 @@ import struct
 import numpy as np
 import pinocchio as pin
 import pytest
-
 from motionkit.robots import Mesh, load_robot
 from motionkit.robots.urdf import example_robot_data_path, example_robot_data_share
-
 
 
 def numeric_jacobian(arm, q, h=1e-6) -> np.ndarray:

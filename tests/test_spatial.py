@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
-
 from motionkit.robots import spatial as sp
+from scipy.spatial.transform import Rotation
 
 N_RANDOM = 1000
 TOL = 1e-9
@@ -40,8 +39,10 @@ def test_elementary_rotations_match_scipy():
 def test_euler_forward_maps_match_scipy():
     rng = np.random.default_rng(1)
     for a, b, c in rng.uniform(-np.pi, np.pi, (50, 3)):
-        assert np.allclose(sp.euler_zyx_to_matrix([a, b, c]), Rotation.from_euler("ZYX", [a, b, c]).as_matrix())
-        assert np.allclose(sp.euler_zyz_to_matrix([a, b, c]), Rotation.from_euler("ZYZ", [a, b, c]).as_matrix())
+        zyx = Rotation.from_euler("ZYX", [a, b, c]).as_matrix()
+        zyz = Rotation.from_euler("ZYZ", [a, b, c]).as_matrix()
+        assert np.allclose(sp.euler_zyx_to_matrix([a, b, c]), zyx)
+        assert np.allclose(sp.euler_zyz_to_matrix([a, b, c]), zyz)
         # rpy = rotations about the fixed x, y, z axes (scipy's extrinsic "xyz").
         assert np.allclose(sp.rpy_to_matrix([a, b, c]), Rotation.from_euler("xyz", [a, b, c]).as_matrix())
 

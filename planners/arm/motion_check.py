@@ -2,9 +2,11 @@
 
 A ``MotionChecker`` wraps any vectorized configuration checker
 ``in_collision_batch(Q (N, dof)) -> (N,) bool`` (the sphere checker in practice) together with
-the joint bounds. An edge ``q0 -> q1`` is checked by sampling it at a joint-space step (L2 norm,
-rad) and testing every sample in ONE batched call; several edges can go in one call too. It
-counts calls and states so planners can report where time went.
+the joint bounds. An edge ``q0 -> q1`` is checked by sampling it at a fixed spacing and testing
+every sample in ONE batched call; several edges can go in one call too. The spacing is measured
+either as the L2 joint distance (rad) or, given per-joint ``weights`` (m/rad, e.g. the
+validator's ``motion_bound(robot).weights``), as the bound ``Σ_j w_j |Δq_j|`` (m) on how far any
+point of the robot moves. It counts calls and states so planners can report where time went.
 """
 
 from __future__ import annotations
@@ -19,18 +21,24 @@ class MotionChecker:
     """Vectorized validity of states and straight joint-space edges.
 
     ``in_collision_batch``: (N, dof) -> (N,) bool; ``lower``/``upper``: (dof,) joint bounds;
-    ``step``: largest L2 joint distance (rad) between consecutive checked samples of an edge.
-    A state is valid when within bounds and not in collision.
+    ``step``: largest distance between consecutive checked samples of an edge: L2 joint distance
+    (rad) when ``weights`` is None, else the point-displacement bound ``|Δq| · weights`` (m).
+    A state is valid when within bounds and not in collision. Edges are checked coarse to fine:
+    every ``stride``-th sample first, so a colliding edge usually costs a fraction of its samples.
     """
 
     def __init__(self, in_collision_batch: Callable[[np.ndarray], np.ndarray], lower: np.ndarray,
-                 upper: np.ndarray, step: float) -> None:
+                 upper: np.ndarray, step: float, weights: np.ndarray | None = None, stride: int = 8) -> None:
         if not step > 0:
             raise ValueError(f"edge check step must be positive, got {step}")
         self._collide = in_collision_batch
+        self.weights = None if weights is None else np.asarray(weights, dtype=float)
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)
         self.step = float(step)
+        if stride < 1:
+            raise ValueError(f"coarse stride must be >= 1, got {stride}")
+        self.stride = int(stride)
         self.calls = 0
         self.states = 0
         self.time_s = 0.0
@@ -48,42 +56,82 @@ class MotionChecker:
         self.time_s += time.perf_counter() - t0
         return ok
 
+    def sample_counts(self, dQ: np.ndarray) -> np.ndarray:
+        """Samples needed (K,) int >= 1 for edge differences dQ (K, dof)."""
+        if self.weights is None:
+            d = np.sqrt(np.einsum("ij,ij->i", dQ, dQ))
+        else:
+            d = np.abs(dQ) @ self.weights
+        return np.maximum(1, np.ceil(d / self.step).astype(int))
+
     def valid(self, q: np.ndarray) -> bool:
         return bool(self.valid_batch(np.asarray(q, dtype=float)[None])[0])
 
     def samples_of(self, q0: np.ndarray, q1: np.ndarray, include_start: bool = False) -> np.ndarray:
         """Samples along q0 -> q1 at ``step`` spacing, q1 included, (k, dof); q0 only if asked."""
-        n = max(1, int(np.ceil(np.linalg.norm(q1 - q0) / self.step)))
+        n = int(self.sample_counts((q1 - q0)[None])[0])
         t = np.arange(0 if include_start else 1, n + 1) / n
         return q0 + t[:, None] * (q1 - q0)
 
+    def _coarse_mask(self, n: int) -> np.ndarray:
+        """(n,) bool: which of an edge's n samples go into the coarse pass (every ``stride``-th and the last)."""
+        m = np.zeros(n, dtype=bool)
+        m[self.stride - 1:: self.stride] = True
+        m[-1] = True
+        return m
+
     def edge_valid(self, q0: np.ndarray, q1: np.ndarray) -> bool:
         """True when every sample of q0 -> q1 (q0 excluded) is valid."""
-        return bool(self.valid_batch(self.samples_of(q0, q1)).all())
+        return bool(self.edges_valid(np.asarray(q0, dtype=float)[None], np.asarray(q1, dtype=float)[None])[0])
 
     def edge_valid_fraction(self, q0: np.ndarray, q1: np.ndarray) -> float:
-        """Largest t in [0, 1] such that the samples of q0 -> q0 + t (q1 - q0) are valid (q0 assumed valid)."""
-        n = max(1, int(np.ceil(np.linalg.norm(q1 - q0) / self.step)))
+        """Largest t in [0, 1] such that the samples of q0 -> q0 + t (q1 - q0) are valid (q0 assumed valid).
+
+        Coarse pass first; on a coarse failure only the fine samples before it are checked.
+        """
+        n = int(self.sample_counts((q1 - q0)[None])[0])
         t = np.arange(1, n + 1) / n
-        ok = self.valid_batch(q0 + t[:, None] * (q1 - q0))
-        if ok.all():
-            return 1.0
-        first_bad = int(np.argmin(ok))
+        Q = q0 + t[:, None] * (q1 - q0)
+        coarse = np.flatnonzero(self._coarse_mask(n))
+        okc = self.valid_batch(Q[coarse])
+        if okc.all():
+            rest = np.setdiff1d(np.arange(n), coarse, assume_unique=True)
+            okr = self.valid_batch(Q[rest]) if rest.size else np.ones(0, dtype=bool)
+            if okr.all():
+                return 1.0
+            first_bad = int(rest[np.argmin(okr)])
+        else:
+            first_bad = int(coarse[np.argmin(okc)])
+            before = np.setdiff1d(np.arange(first_bad), coarse, assume_unique=True)
+            if before.size:
+                okb = self.valid_batch(Q[before])
+                if not okb.all():
+                    first_bad = int(before[np.argmin(okb)])
         return 0.0 if first_bad == 0 else float(t[first_bad - 1])
 
     def edges_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-        """(K,) bool for K edges A[k] -> B[k] (A, B: (K, dof)), all samples in one batched call."""
+        """(K,) bool for K edges A[k] -> B[k] (A, B: (K, dof)).
+
+        Two batched calls at most: the coarse samples of every edge, then the remaining samples
+        of the edges that passed (most colliding edges are rejected by the first call).
+        """
         A = np.asarray(A, dtype=float)
         B = np.asarray(B, dtype=float)
-        n = np.maximum(1, np.ceil(np.linalg.norm(B - A, axis=1) / self.step).astype(int))
+        n = self.sample_counts(B - A)
         owner = np.repeat(np.arange(len(A)), n)
-        # Per-sample fraction along its own edge: 1/n, 2/n, ..., 1.
         start = np.cumsum(n) - n
-        t = (np.arange(owner.size) - start[owner] + 1) / n[owner]
-        Q = A[owner] + t[:, None] * (B[owner] - A[owner])
-        ok = self.valid_batch(Q)
+        local = np.arange(owner.size) - start[owner]
+        # Per-sample fraction along its own edge: 1/n, 2/n, ..., 1.
+        t = (local + 1) / n[owner]
+        coarse = ((local + 1) % self.stride == 0) | (local == n[owner] - 1)
         bad = np.zeros(len(A), dtype=bool)
-        np.logical_or.at(bad, owner, ~ok)
+        idx = np.flatnonzero(coarse)
+        ok = self.valid_batch(A[owner[idx]] + t[idx, None] * (B[owner[idx]] - A[owner[idx]]))
+        np.logical_or.at(bad, owner[idx], ~ok)
+        idx = np.flatnonzero(~coarse & ~bad[owner])
+        if idx.size:
+            ok = self.valid_batch(A[owner[idx]] + t[idx, None] * (B[owner[idx]] - A[owner[idx]]))
+            np.logical_or.at(bad, owner[idx], ~ok)
         return ~bad
 
     def path_valid(self, path: np.ndarray) -> bool:

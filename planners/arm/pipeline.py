@@ -82,11 +82,17 @@ def batch_collision_function(problem: ArmPlanProblem, kind: str) -> Callable[[np
     return checker.in_collision_batch
 
 
-def edge_step(problem: ArmPlanProblem, resolution_m: float) -> float:
-    """Joint-space L2 step (rad) that moves no point of the robot more than ``resolution_m``."""
-    from ..validate import joint_step_for
+def make_motion_checker(problem: ArmPlanProblem, collide: Callable[[np.ndarray], np.ndarray],
+                        resolution_m: float) -> MotionChecker:
+    """Edges sampled so that no point of the robot moves more than ``resolution_m`` (m) between samples.
 
-    return float(joint_step_for(problem.robot, resolution_m))
+    Uses the validator's per-joint motion bound (``validate.motion_bound``), the same one the final
+    FCL validation densifies with.
+    """
+    from ..validate import motion_bound
+
+    lim = problem.robot.limits
+    return MotionChecker(collide, lim.lower, lim.upper, resolution_m, weights=motion_bound(problem.robot).weights)
 
 
 def _limit_problems(robot, q: np.ndarray) -> str:
@@ -144,14 +150,13 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
     if early is not None:
         early.problem = problem.name
         return early
-    lim = problem.robot.limits
     collide = batch_collision_function(problem, options.checker)
-    checker = MotionChecker(collide, lim.lower, lim.upper, edge_step(problem, options.edge_resolution_m))
+    checker = make_motion_checker(problem, collide, options.edge_resolution_m)
     stats: dict = {"attempts": 0, "search_time_s": 0.0, "simplify_time_s": 0.0, "validation_time_s": 0.0}
     if not checker.valid(problem.start) or not checker.valid_batch(goals).any():
         # The sphere model is conservative: an FCL-free start or goal can still touch its spheres.
         # Plan with the exact checker then rather than fail.
-        checker = MotionChecker(problem.scene.in_collision_batch, lim.lower, lim.upper, checker.step)
+        checker = make_motion_checker(problem, problem.scene.in_collision_batch, options.edge_resolution_m)
         stats["checker"] = "fcl (start or goal touches the sphere model)"
     else:
         stats["checker"] = options.checker

@@ -11,6 +11,7 @@ returns it (base and tool transforms included).
 from __future__ import annotations
 
 import threading
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -169,37 +170,34 @@ def _ur_solver_urdf(robot, dh: dict) -> ClosedFormSolver:
     raise NoClosedFormError(f"{robot.name}: the model does not match the UR5 DH chain under any base rotation")
 
 
-_cache: dict[tuple, ClosedFormSolver] = {}
+_cache: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _lock = threading.Lock()
 
 
-def _cache_key(robot) -> tuple:
+def _build(robot) -> ClosedFormSolver | None:
     if hasattr(robot, "joints") and hasattr(robot, "base"):
-        table = tuple((j.a, j.alpha, j.d, j.theta, j.offset, j.prismatic) for j in robot.joints)
-        return ("dh", robot.name, table, robot.base.tobytes(), robot.tool.tobytes())
-    return ("model", robot.name, id(getattr(robot, "pin_model", robot)), getattr(robot, "ee_frame", ""))
+        return _planar_solver(robot) or _puma_solver(robot) or _ur_solver_dh(robot)
+    if robot.name.lower().startswith("ur5") and robot.dof == 6:
+        return _ur_solver_urdf(robot, UR5_DH)
+    return None
 
 
 def closed_form_for(robot) -> ClosedFormSolver:
-    """The closed-form solver for ``robot`` (built once per structure and cached).
+    """The closed-form solver for ``robot`` (built once per robot object and cached).
 
     Raises NoClosedFormError when the arm matches none of the supported structures.
     """
-    key = _cache_key(robot)
     with _lock:
-        solver = _cache.get(key)
+        solver = _cache.get(robot)
     if solver is not None:
         return solver
-    if key[0] == "dh":
-        solver = _planar_solver(robot) or _puma_solver(robot) or _ur_solver_dh(robot)
-    elif robot.name.lower().startswith("ur5") and robot.dof == 6:
-        solver = _ur_solver_urdf(robot, UR5_DH)
+    solver = _build(robot)
     if solver is None:
         raise NoClosedFormError(
             f"{robot.name}: no closed-form IK for this arm (supported: planar 2R/3R, PUMA-560-type and "
             "UR-type 6R chains); use ik.numeric or ik.nlp")
     with _lock:
-        _cache[key] = solver
+        _cache[robot] = solver
     return solver
 
 

@@ -223,6 +223,17 @@ class PiecewisePolynomial:
         """The same trajectory delayed by ``dt`` seconds."""
         return PiecewisePolynomial(self.breaks + dt, self.coeffs)
 
+    def time_scaled(self, factor: float) -> PiecewisePolynomial:
+        """The same path ``factor`` times slower: q_new(t) = q(t0 + (t - t0)/factor).
+
+        Velocities scale by 1/factor, accelerations by 1/factor², jerks by 1/factor³.
+        """
+        if not factor > 0:
+            raise TrajectoryError(f"time scaling factor must be > 0, got {factor}")
+        m = np.arange(self.degree + 1)
+        b = self.t_start + (self.breaks - self.t_start) * factor
+        return PiecewisePolynomial(b, self.coeffs / factor ** m[None, :, None])
+
     def with_degree(self, degree: int) -> PiecewisePolynomial:
         """The same trajectory with coefficients zero-padded to ``degree`` (never truncated)."""
         if degree < self.degree:

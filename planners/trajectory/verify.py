@@ -131,7 +131,7 @@ def verify_trajectory(
     deviation. A derivative may exceed its limit by the relative ``rel_tol`` (rounding of
     solvers that sit exactly on a limit). With a ``scene`` (planners.scene.Scene) the
     sampled positions also go through ``planners.validate.validate_path``; with only a
-    ``robot``, through ``validate_configurations`` (limits + self-collision).
+    ``robot``, through ``validate_path`` on the robot alone (self-collision); both on 100 Hz samples.
     """
     if traj.dof != limits.dof:
         raise TrajectoryError(f"trajectory has {traj.dof} joints but the limits have {limits.dof}")
@@ -211,12 +211,16 @@ def verify_trajectory(
     if scene is not None or robot is not None:
         from .. import validate as _validate
 
+        # Straight segments between 100 Hz samples deviate from the curve by at most
+        # max|q̈| dt²/8 (2.5e-5 rad at 2 rad/s²), far below the validator's resolution.
+        tc = np.linspace(traj.t_start, traj.t_end, max(2, int(np.ceil(traj.duration * 100.0)) + 1))
+        qc = traj.evaluate(tc)
         if scene is not None:
             if robot is not None and getattr(scene, "robot", None) is None:
                 scene = scene.with_robot(robot)
-            collision = _validate.validate_path(scene, q, eps_m=eps_m)
+            collision = _validate.validate_path(scene, qc, eps_m=eps_m)
         else:
-            collision = _validate.validate_configurations(robot, q)
+            collision = _validate.validate_path(robot, qc, eps_m=eps_m)
     return TrajectoryReport(duration=traj.duration, max_abs=max_abs, ratio=ratio, sampled_max_abs=sampled,
                             position_min=qmin, position_max=qmax, position_margin=margin, via_deviation=via_dev,
                             violations=violations, sample_hz=sample_hz, collision=collision)

@@ -1,0 +1,268 @@
+"""Trajectory planners registered for the `trajectory` and `time_parameterization` kinds.
+
+Every planner builds a ``PiecewisePolynomial``, runs it through ``verify_trajectory`` and
+returns a Result whose ``solution`` holds the trajectory sampled at ``sample_period``
+(``times`` (N,), ``q``, ``qd``, ``qdd`` (N, dof)), the via points and their times. Only a
+trajectory that passes the verifier is ``solved``.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from ..registry import PlannerOptions, register_planner
+from ..result import Result, Status
+from .lspb import LSPBInfeasibleError, lspb_through_vias, trapezoid_min_time
+from .piecewise import PiecewisePolynomial, TrajectoryError
+from .polynomial import cubic_spline, cubic_through_vias, quintic_through_vias
+from .problem import TrajectoryProblem
+from .ruckig_chain import RateLimits, blend_through_vias, state_to_state, stop_at_vias
+from .verify import TrajectoryReport, verify_trajectory
+
+KINDS = ("trajectory", "time_parameterization")
+
+
+class TrajectoryOptions(PlannerOptions):
+    """Options shared by every trajectory planner."""
+
+    sample_period: float = Field(0.01, gt=0, description="period (s) of the sampled solution")
+    verify_hz: float = Field(1000.0, gt=0, description="sampling rate (Hz) of the verifier, besides exact extrema")
+
+
+class PolynomialOptions(TrajectoryOptions):
+    """Polynomial planners: timing from the problem's ``times`` or from per-segment trapezoid times.
+
+    ``time_scaling``: ``none`` keeps the times; ``slow_down`` stretches time uniformly just
+    enough to meet every velocity/acceleration/jerk limit; ``fit`` stretches or shrinks it so
+    that the tightest limit is met exactly.
+    """
+
+    time_scaling: Literal["none", "slow_down", "fit"] = "slow_down"
+
+
+class CubicOptions(PolynomialOptions):
+    via_velocities: Literal["heuristic", "spline"] = Field(
+        "heuristic", description="Craig's heuristic (C1) or the clamped cubic spline (C2)")
+
+
+class LSPBOptions(PolynomialOptions):
+    acceleration_fraction: float = Field(1.0, gt=0, le=1.0, description="blend acceleration as a fraction of amax")
+    pseudo_vias: bool = Field(False, description="pass exactly through the vias with pseudo-via points")
+    max_stretch_steps: int = Field(30, ge=1, description="times the durations may be stretched by 10 % to fit")
+
+
+class RuckigOptions(TrajectoryOptions):
+    pass
+
+
+class BlendOptions(TrajectoryOptions):
+    max_sweeps: int = Field(30, ge=1)
+    time_budget_s: float = Field(0.05, gt=0, description="wall-clock budget of the via-state search (s)")
+
+
+class ToppraOptions(TrajectoryOptions):
+    gridpoints: int = Field(100, ge=2)
+    max_attempts: int = Field(4, ge=1, description="re-solves with scaled limits when the output overshoots")
+    safety: float = Field(0.002, ge=0, lt=0.5, description="extra relative margin of each repair")
+
+
+def _estimate_times(problem: TrajectoryProblem) -> np.ndarray:
+    """Per-segment rest-to-rest trapezoid times of the slowest joint (finite limits needed)."""
+    L = problem.limits
+    if not (np.all(np.isfinite(L.velocity)) and np.all(np.isfinite(L.acceleration))):
+        raise TrajectoryError("problem has no times and infinite velocity/acceleration limits: cannot choose times")
+    d = np.abs(np.diff(problem.waypoints, axis=0))
+    T = np.max(trapezoid_min_time(d, L.velocity[None, :], L.acceleration[None, :]), axis=1)
+    return np.concatenate([[0.0], np.cumsum(np.maximum(T, 1e-3))])
+
+
+def _scale_factor(traj: PiecewisePolynomial, problem: TrajectoryProblem, mode: str) -> float:
+    if mode == "none":
+        return 1.0
+    L = problem.limits
+    need = []
+    for order, lim, root in ((1, L.velocity, 1.0), (2, L.acceleration, 2.0), (3, L.jerk, 3.0)):
+        m, _ = traj.max_abs(order)
+        jumps = traj.jumps(order - 1)
+        if jumps.size:
+            m = np.where((jumps > 1e-6 * (1 + m)).any(axis=0), np.inf, m)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.where(np.isfinite(lim), m / lim, 0.0)
+        r = r[np.isfinite(r)]
+        if r.size:
+            need.append(float(np.max(r)) ** (1.0 / root))
+    lam = max(need) if need else 1.0
+    if lam == 0.0:
+        return 1.0
+    return max(lam, 1.0) if mode == "slow_down" else lam
+
+
+def _finish(problem: TrajectoryProblem, traj: PiecewisePolynomial, via_times: np.ndarray | None,
+            options: TrajectoryOptions, stats: dict, message: str = "", t_start: float | None = None) -> Result:
+    report = verify_trajectory(traj, problem.limits, vias=problem.waypoints, via_times=via_times,
+                               via_tolerance=problem.via_tolerance, sample_hz=options.verify_hz,
+                               scene=problem.scene, robot=problem.robot)
+    return result_from(report, traj, problem, via_times, options.sample_period, stats, message, t_start)
+
+
+def result_from(report: TrajectoryReport, traj: PiecewisePolynomial, problem: TrajectoryProblem,
+                via_times: np.ndarray | None, period: float, stats: dict, message: str = "",
+                t_start: float | None = None) -> Result:
+    """A Result from a verified trajectory: solved only when the report is valid."""
+    t, q, qd, qdd = traj.sample(period)
+    solution = {"period": period, "times": t, "q": q, "qd": qd, "qdd": qdd, "duration": traj.duration,
+                "via_points": problem.waypoints, "via_times": via_times,
+                "breaks": traj.breaks, "coefficients": traj.coeffs}
+    validation = report.to_validation()
+    st = dict(stats)
+    st.update(report.summary())
+    if report.valid:
+        status = Status.SOLVED
+        msg = message or f"duration {traj.duration:.4f} s, all limits met"
+    else:
+        status = Status.FAILED
+        reasons = list(report.violations)
+        if report.collision is not None and not report.collision.valid:
+            reasons.append("collision check failed")
+        msg = (message + "; " if message else "") + "; ".join(reasons[:3])
+    r = Result(status=status, planner="", message=msg, solution=solution, validation=validation, stats=st,
+               problem=problem.name)
+    if t_start is not None:
+        r.solve_time_s = time.perf_counter() - t_start
+    return r
+
+
+def _failed(problem: TrajectoryProblem, message: str, status: Status = Status.FAILED) -> Result:
+    return Result(status=status, planner="", message=message, problem=problem.name)
+
+
+def _times(problem: TrajectoryProblem) -> np.ndarray:
+    return problem.times if problem.times is not None else _estimate_times(problem)
+
+
+@register_planner("traj.cubic", kinds=KINDS, options=CubicOptions,
+                  summary="cubic segments through the vias (Craig heuristic C1, or clamped C2 spline)")
+def solve_cubic(problem: TrajectoryProblem, options: CubicOptions, seed: int, time_limit: float) -> Result:
+    t0 = time.perf_counter()
+    T = _times(problem)
+    build = cubic_spline if options.via_velocities == "spline" else cubic_through_vias
+    traj = build(problem.waypoints, T)
+    lam = _scale_factor(traj, problem, options.time_scaling)
+    if lam != 1.0:
+        traj = traj.time_scaled(lam)
+    return _finish(problem, traj, T * lam, options, {"time_scale": lam}, t_start=t0)
+
+
+@register_planner("traj.quintic", kinds=KINDS, options=PolynomialOptions,
+                  summary="quintic segments with heuristic via velocities and accelerations (C2)")
+def solve_quintic(problem: TrajectoryProblem, options: PolynomialOptions, seed: int, time_limit: float) -> Result:
+    t0 = time.perf_counter()
+    T = _times(problem)
+    traj = quintic_through_vias(problem.waypoints, T)
+    lam = _scale_factor(traj, problem, options.time_scaling)
+    if lam != 1.0:
+        traj = traj.time_scaled(lam)
+    return _finish(problem, traj, T * lam, options, {"time_scale": lam}, t_start=t0)
+
+
+@register_planner("traj.lspb", kinds=KINDS, options=LSPBOptions,
+                  summary="linear segments with parabolic blends through the vias (Craig 7.3)")
+def solve_lspb(problem: TrajectoryProblem, options: LSPBOptions, seed: int, time_limit: float) -> Result:
+    t0 = time.perf_counter()
+    L = problem.limits
+    if not np.all(np.isfinite(L.acceleration)):
+        return _failed(problem, "LSPB needs finite acceleration limits (the blend acceleration)")
+    if np.all(np.isfinite(L.jerk)):
+        return _failed(problem, "LSPB has unbounded jerk at every blend; the problem limits jerk")
+    td = np.diff(_times(problem))
+    acc = options.acceleration_fraction * L.acceleration
+    last_err: LSPBInfeasibleError | None = None
+    for step in range(options.max_stretch_steps):
+        try:
+            traj, via_times, passed = lspb_through_vias(problem.waypoints, td, acc, pseudo_vias=options.pseudo_vias)
+        except LSPBInfeasibleError as err:
+            last_err = err
+            if options.time_scaling == "none":
+                break
+            td = td * 1.1
+            continue
+        vel_ratio = float(np.max(traj.max_abs(1)[0] / L.velocity))
+        if options.time_scaling != "none" and vel_ratio > 1.0:
+            td = td * max(vel_ratio, 1.0 + 1e-9)
+            continue
+        stats = {"stretch_steps": step, "vias_passed_exactly": passed.tolist()}
+        # Blended vias are only passed near by design: measure deviation at the closest point.
+        vt = via_times if passed.all() else None
+        if not passed.all():
+            problem = TrajectoryProblem(problem.waypoints, problem.limits, problem.times,
+                                        max(problem.via_tolerance, _lspb_tolerance(traj, problem)),
+                                        problem.kind, problem.name, problem.scene, problem.robot)
+            stats["blend_deviation_allowed"] = problem.via_tolerance
+        return _finish(problem, traj, vt, options, stats, t_start=t0)
+    msg = f"LSPB infeasible: {last_err} (condition: {last_err.condition})" if last_err else "LSPB did not fit the limits"
+    return _failed(problem, msg, Status.INFEASIBLE)
+
+
+def _lspb_tolerance(traj: PiecewisePolynomial, problem: TrajectoryProblem) -> float:
+    """LSPB without pseudo-vias rounds the vias by design: accept the measured closest distance."""
+    t = np.linspace(traj.t_start, traj.t_end, 2001)
+    q = traj.evaluate(t)
+    return float(max(np.min(np.linalg.norm(q - w, axis=1)) for w in problem.waypoints[1:-1])) + 1e-9
+
+
+def _rate_limits(problem: TrajectoryProblem, jerk: bool = True) -> RateLimits:
+    L = problem.limits
+    return RateLimits.make(problem.dof, L.velocity, L.acceleration, L.jerk if jerk else np.inf)
+
+
+@register_planner("traj.ruckig", kinds=KINDS, options=RuckigOptions,
+                  summary="Ruckig time-optimal jerk-limited state-to-state motion (two waypoints)")
+def solve_ruckig(problem: TrajectoryProblem, options: RuckigOptions, seed: int, time_limit: float) -> Result:
+    t0 = time.perf_counter()
+    if problem.waypoints.shape[0] != 2:
+        return _failed(problem, "traj.ruckig moves between two states; use traj.ruckig_blend or "
+                                "traj.stop_at_vias for via points")
+    traj = state_to_state(_rate_limits(problem), problem.waypoints[0], problem.waypoints[1])
+    return _finish(problem, traj, np.array([0.0, traj.duration]), options, {}, t_start=t0)
+
+
+@register_planner("traj.stop_at_vias", kinds=KINDS, options=RuckigOptions,
+                  summary="time-optimal jerk-limited segments, at rest at every via (the baseline chain)")
+def solve_stop_at_vias(problem: TrajectoryProblem, options: RuckigOptions, seed: int, time_limit: float) -> Result:
+    t0 = time.perf_counter()
+    traj, vt = stop_at_vias(_rate_limits(problem), problem.waypoints)
+    return _finish(problem, traj, vt, options, {}, t_start=t0)
+
+
+@register_planner("traj.ruckig_blend", kinds=KINDS, options=BlendOptions,
+                  summary="time-optimal jerk-limited motion through every via without stopping (chained Ruckig)")
+def solve_ruckig_blend(problem: TrajectoryProblem, options: BlendOptions, seed: int, time_limit: float) -> Result:
+    t0 = time.perf_counter()
+    traj, vt, st = blend_through_vias(_rate_limits(problem), problem.waypoints, max_sweeps=options.max_sweeps,
+                                      time_budget_s=min(options.time_budget_s, time_limit))
+    stats = {"stop_chain_duration_s": st.stop_duration, "ruckig_calls": st.ruckig_calls, "sweeps": st.sweeps,
+             "search_time_s": st.compute_s,
+             "shortening": 1.0 - traj.duration / st.stop_duration if st.stop_duration > 0 else 0.0}
+    return _finish(problem, traj, vt, options, stats, t_start=t0)
+
+
+@register_planner("traj.toppra", kinds=KINDS, options=ToppraOptions,
+                  summary="TOPP-RA along the cubic-spline path, verified between gridpoints and repaired")
+def solve_toppra(problem: TrajectoryProblem, options: ToppraOptions, seed: int, time_limit: float) -> Result:
+    from .toppra_param import ToppraFailure, toppra_parameterize
+
+    t0 = time.perf_counter()
+    L = problem.limits
+    if np.any(np.isfinite(L.jerk)):
+        return _failed(problem, "TOPP-RA does not limit jerk, and this problem has jerk limits")
+    try:
+        res = toppra_parameterize(problem.waypoints, L.velocity, L.acceleration, gridpoints=options.gridpoints,
+                                  max_attempts=options.max_attempts, safety=options.safety)
+    except ToppraFailure as err:
+        return _failed(problem, str(err))
+    stats = {"scaling": res.scaling, "margin": res.margin, "attempts": res.attempts, "gridpoints": res.gridpoints}
+    return _finish(problem, res.trajectory, res.waypoint_times, options, stats, t_start=t0)

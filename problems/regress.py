@@ -1,0 +1,421 @@
+"""``motionkit regress``: solver regression baselines and the check against them.
+
+A baseline (``problems/baselines/SUITE.json``, readable JSON, one entry per problem ×
+planner × seed, key ``"PROBLEM | PLANNER | seed N"``) holds:
+
+- ``status`` — must match exactly;
+- ``figures`` — the key figures of ``compare.key_figures`` (``cost``, ``path_length``,
+  ``duration_s``, ``n_solutions``) that the run has, each ``{value, abs_tol, rel_tol}``; a
+  change is ``|now - value| > abs_tol + rel_tol * |value|``. Tolerances: for a deterministic
+  run ``DETERMINISTIC_TOL``; for a run whose solution changed between the two ``--update``
+  passes, ``rel_tol = max(0.25, 3 × the relative spread seen)``; a figure the problem file
+  states in ``expected.figures`` keeps the file's tolerance;
+- ``solution_hash`` — SHA-256 (16 hex digits) of the solution with every number rounded to
+  ``HASH_DECIMALS`` decimals, only where the run is deterministic (both ``--update`` passes
+  gave the same hash), else null;
+- ``time_ratio`` — solve time divided by the reference operation (``reference_operation_s``)
+  timed in the same regress run. Timing is only warned about (``TIME_WARN_FACTOR``), never
+  fails, because machines are noisy.
+
+The problem file's own ``expected`` (status and figures) is checked too, and a miss is a
+change like any other.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import hashlib
+import json
+import math
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from motionkit.problems.compare import (
+    CompareInputError,
+    Comparison,
+    Suite,
+    add_run_arguments,
+    check_run_arguments,
+    key_figures,
+    resolve_inputs,
+    run_comparison,
+    write_json_atomic,
+)
+
+BASELINE_FORMAT = "motionkit-baseline/1"
+HASH_DECIMALS = 6
+DETERMINISTIC_TOL = {"abs_tol": 1e-9, "rel_tol": 1e-6}
+NONDETERMINISTIC_MIN_REL_TOL = 0.25
+TIME_WARN_FACTOR = 2.0
+TIME_WARN_MIN_S = 0.05  # runs faster than this are too noisy to warn about
+
+
+def baselines_root() -> Path:
+    """Folder of the baselines of the built-in suites inside the package."""
+    return Path(__file__).resolve().parent / "baselines"
+
+
+# ---------------------------------------------------------------------------------------------
+# Hash, reference operation, entries
+
+
+def _rounded(value: Any, decimals: int) -> Any:
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            return str(value)
+        r = round(value, decimals)
+        return 0.0 if r == 0 else r  # one zero: -0.0 and 0.0 hash alike
+    if isinstance(value, dict):
+        return {str(k): _rounded(v, decimals) for k, v in sorted(value.items())}
+    if isinstance(value, list | tuple):
+        return [_rounded(v, decimals) for v in value]
+    return str(value)
+
+
+def solution_hash(solution: dict[str, Any], decimals: int = HASH_DECIMALS) -> str:
+    """SHA-256 (first 16 hex digits) of ``solution`` (JSON form) with numbers rounded to ``decimals``."""
+    text = json.dumps(_rounded(solution or {}, decimals), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def reference_operation_s(repeats: int = 5) -> float:
+    """Best-of-``repeats`` time (s) of a fixed CPU workload (numpy solve + a Python loop).
+
+    Solve times are divided by it, so a baseline's timing survives a move to a faster or a
+    busier machine.
+    """
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    a = rng.standard_normal((160, 160)) + 160 * np.eye(160)
+    b = rng.standard_normal(160)
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(10):
+            np.linalg.solve(a, b)
+        acc = 0.0
+        for i in range(20000):
+            acc += i * 0.5
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def entry_key(problem: str, planner: str, seed: Any) -> str:
+    return f"{problem} | {planner} | seed {seed}"
+
+
+@dataclass
+class Observation:
+    """One run seen by regress: its key, status, figures, hash and solve time."""
+
+    key: str
+    problem: str
+    planner: str
+    planner_id: str
+    seed: Any
+    status: str
+    figures: dict[str, float | None]
+    solution_hash: str
+    solve_time_s: float
+    expected: Any = None
+
+
+def observe(comparison: Comparison) -> dict[str, Observation]:
+    """Observations of every run of a comparison, by entry key."""
+    out: dict[str, Observation] = {}
+    loaded_by_ref = comparison.plan.problems
+    for task in comparison.plan.tasks:
+        rec = comparison.records.get(task.key)
+        if rec is None:
+            continue
+        loaded = loaded_by_ref.get(task.problem)
+        expected = None
+        if loaded is not None and getattr(loaded, "expected", None) is not None:
+            expected = loaded.expected.for_planner(task.planner_id)
+        key = entry_key(task.problem_name, task.planner_label, task.seed)
+        out[key] = Observation(
+            key=key, problem=task.problem_name, planner=task.planner_label, planner_id=task.planner_id,
+            seed=task.seed, status=rec.get("status", "error"), figures=key_figures(rec),
+            solution_hash=solution_hash(rec.get("solution") or {}),
+            solve_time_s=float(rec.get("solve_time_s") or 0.0), expected=expected)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Baseline files
+
+
+def make_baseline(suite: Suite, first: dict[str, Observation], second: dict[str, Observation] | None,
+                  reference_s: float) -> dict[str, Any]:
+    """The baseline document from one or two passes over the suite (two detect determinism)."""
+    runs: dict[str, Any] = {}
+    for key, obs in sorted(first.items()):
+        again = (second or {}).get(key)
+        deterministic = again is not None and again.solution_hash == obs.solution_hash \
+            and again.status == obs.status
+        figures = {}
+        for name, value in obs.figures.items():
+            if value is None:
+                continue
+            if deterministic:
+                tol = dict(DETERMINISTIC_TOL)
+            else:
+                other = again.figures.get(name) if again is not None else None
+                spread = abs(other - value) / max(abs(value), 1e-12) if other is not None else 0.0
+                tol = {"abs_tol": DETERMINISTIC_TOL["abs_tol"],
+                       "rel_tol": round(max(NONDETERMINISTIC_MIN_REL_TOL, 3.0 * spread), 6)}
+            stated = obs.expected.figures.get(name) if obs.expected is not None else None
+            if stated is not None and stated.value is not None:
+                tol = {"abs_tol": stated.abs_tol or 0.0, "rel_tol": stated.rel_tol or 0.0}
+            figures[name] = {"value": value, **tol}
+        runs[key] = {
+            "problem": obs.problem, "planner": obs.planner, "planner_id": obs.planner_id, "seed": obs.seed,
+            "status": obs.status, "deterministic": deterministic,
+            "solution_hash": obs.solution_hash if deterministic else None,
+            "figures": figures, "time_ratio": round(obs.solve_time_s / reference_s, 3),
+        }
+    return {
+        "format": BASELINE_FORMAT,
+        "suite": suite.name,
+        "updated": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "hash_decimals": HASH_DECIMALS,
+        "reference_operation_s": reference_s,
+        "runs": runs,
+    }
+
+
+def read_baseline(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise CompareInputError(f"cannot read baseline {path}: {exc.strerror}") from None
+    except ValueError as exc:
+        raise CompareInputError(f"baseline {path} is not valid JSON: {exc}") from None
+    if not isinstance(data, dict) or data.get("format") != BASELINE_FORMAT or "runs" not in data:
+        raise CompareInputError(f"baseline {path} is not a {BASELINE_FORMAT} file")
+    return data
+
+
+# ---------------------------------------------------------------------------------------------
+# Comparing
+
+
+@dataclass
+class Change:
+    """A difference beyond tolerance: ``kind`` is CHANGED, NEW, MISSING or EXPECTED."""
+
+    kind: str
+    key: str
+    figure: str
+    baseline: str
+    now: str
+    note: str = ""
+
+
+@dataclass
+class RegressReport:
+    changes: list[Change] = field(default_factory=list)
+    warnings: list[Change] = field(default_factory=list)
+    checked: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return not self.changes
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def check_expected(obs: Observation) -> list[Change]:
+    """Misses of the problem file's own ``expected`` status and figures."""
+    exp = obs.expected
+    if exp is None:
+        return []
+    out = []
+    if exp.status is not None and exp.status != obs.status:
+        out.append(Change("EXPECTED", obs.key, "status", exp.status, obs.status, "problem file"))
+    for name, spec in exp.figures.items():
+        now = obs.solve_time_s if name == "solve_time_s" else obs.figures.get(name)
+        if now is None:
+            out.append(Change("EXPECTED", obs.key, name, "stated", "absent", "problem file"))
+            continue
+        bad = False
+        if spec.value is not None:
+            bad = abs(now - spec.value) > (spec.abs_tol or 0.0) + (spec.rel_tol or 0.0) * abs(spec.value)
+        if spec.min is not None and now < spec.min or spec.max is not None and now > spec.max:
+            bad = True
+        if bad:
+            stated = _fmt(spec.value) if spec.value is not None else f"[{_fmt(spec.min)}, {_fmt(spec.max)}]"
+            out.append(Change("EXPECTED", obs.key, name, stated, _fmt(now), "problem file"))
+    return out
+
+
+def compare_to_baseline(baseline: dict[str, Any], now: dict[str, Observation], reference_s: float,
+                        check_missing: bool = True) -> RegressReport:
+    """Every change beyond tolerance (and the timing warnings) of ``now`` against ``baseline``."""
+    report = RegressReport()
+    runs = baseline.get("runs", {})
+    for key, obs in now.items():
+        report.checked += 1
+        report.changes.extend(check_expected(obs))
+        base = runs.get(key)
+        if base is None:
+            report.changes.append(Change("NEW", key, "status", "-", obs.status, "no baseline for this run"))
+            continue
+        if base["status"] != obs.status:
+            report.changes.append(Change("CHANGED", key, "status", base["status"], obs.status))
+        for name, spec in (base.get("figures") or {}).items():
+            value = obs.figures.get(name)
+            if value is None:
+                report.changes.append(Change("CHANGED", key, name, _fmt(spec["value"]), "absent"))
+                continue
+            tol = spec.get("abs_tol", 0.0) + spec.get("rel_tol", 0.0) * abs(spec["value"])
+            if abs(value - spec["value"]) > tol:
+                report.changes.append(Change("CHANGED", key, name, _fmt(spec["value"]), _fmt(value),
+                                             f"tolerance {tol:.3g}"))
+        for name, value in obs.figures.items():
+            if value is not None and name not in (base.get("figures") or {}):
+                report.changes.append(Change("CHANGED", key, name, "absent", _fmt(value)))
+        if base.get("solution_hash") and base["solution_hash"] != obs.solution_hash:
+            report.changes.append(Change("CHANGED", key, "solution_hash", base["solution_hash"],
+                                         obs.solution_hash, "solution differs"))
+        ratio_then = base.get("time_ratio")
+        ratio_now = obs.solve_time_s / reference_s
+        slower = ratio_then and ratio_now > TIME_WARN_FACTOR * ratio_then
+        if slower and obs.solve_time_s > TIME_WARN_MIN_S:
+            note = f"x{ratio_now / ratio_then:.1f} (solve time / reference operation)"
+            report.warnings.append(Change("SLOWER", key, "time_ratio", _fmt(ratio_then), _fmt(ratio_now),
+                                          note))
+    if check_missing:
+        for key in sorted(set(runs) - set(now)):
+            report.changes.append(Change("MISSING", key, "status", runs[key]["status"], "-", "not run now"))
+    return report
+
+
+def format_changes(items: list[Change]) -> str:
+    """An aligned table: kind, run, figure, baseline, now, note."""
+    if not items:
+        return ""
+    rows = [("", "run", "figure", "baseline", "now", "")] + [
+        (c.kind, c.key, c.figure, c.baseline, c.now, c.note) for c in items]
+    widths = [max(len(r[i]) for r in rows) for i in range(5)]
+    return "\n".join("  ".join(r[i].ljust(widths[i]) for i in range(5)) + "  " + r[5] for r in rows).rstrip()
+
+
+# ---------------------------------------------------------------------------------------------
+# Running
+
+
+@dataclass
+class RegressOutcome:
+    report: RegressReport
+    baseline_path: Path
+    updated: bool = False
+    previous: RegressReport | None = None
+
+
+def run_regress(suite: Suite, baseline_path: Path, *, update: bool = False, out_dir: Path | None = None,
+                **run_options: Any) -> RegressOutcome:
+    """Run ``suite`` and compare with (or, with ``update``, rewrite) the baseline file.
+
+    ``run_options`` go to ``compare.run_comparison`` (planners, repeat, seed, time_limit,
+    workers, dask, imports, progress, ...). Runs go to ``out_dir`` (default: a temporary folder,
+    removed afterwards), always computed afresh.
+    """
+    baseline_path = Path(baseline_path)
+    if not update and not baseline_path.is_file():
+        raise CompareInputError(f"no baseline at {baseline_path}; create it with --update")
+    run_options.setdefault("report", False)
+    tmp = Path(tempfile.mkdtemp(prefix="motionkit-regress-"))
+    try:
+        first_dir = Path(out_dir) if out_dir is not None else tmp / "run1"
+        if first_dir.exists() and any((first_dir / "runs").glob("*.json")):
+            raise CompareInputError(f"{first_dir} already holds runs; regress needs a fresh folder")
+        ref_before = reference_operation_s()
+        first = observe(run_comparison(suite, first_dir, **run_options))
+        reference_s = min(ref_before, reference_operation_s())
+        if not update:
+            report = compare_to_baseline(read_baseline(baseline_path), first, reference_s)
+            return RegressOutcome(report=report, baseline_path=baseline_path)
+        second = observe(run_comparison(suite, tmp / "run2", **run_options))
+        previous = None
+        if baseline_path.is_file():
+            previous = compare_to_baseline(read_baseline(baseline_path), first, reference_s)
+            previous.changes = [c for c in previous.changes if c.kind != "EXPECTED"]
+        document = make_baseline(suite, first, second, reference_s)
+        write_json_atomic(baseline_path, document)
+        # The written baseline must accept the run it came from.
+        report = compare_to_baseline(document, first, reference_s)
+        report.changes = [c for c in report.changes if c.kind == "EXPECTED"]
+        return RegressOutcome(report=report, baseline_path=baseline_path, updated=True, previous=previous)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def default_baseline_path(suite: Suite) -> Path:
+    return baselines_root() / f"{suite.name}.json"
+
+
+def cli_main(argv: list[str] | None = None) -> int:
+    """``motionkit regress``: 0 no change beyond tolerance, 1 changes, 2 bad input."""
+    p = argparse.ArgumentParser(prog="motionkit regress", description="Run a suite and compare every "
+                                "run with its regression baseline (or bless a new baseline with --update).")
+    p.add_argument("inputs", nargs="+", metavar="SUITE_OR_FILES")
+    p.add_argument("--update", action="store_true",
+                   help="write the baseline from this run (shows what changed)")
+    p.add_argument("--baseline", type=Path, default=None,
+                   help="baseline file (default: problems/baselines/SUITE.json in the package)")
+    p.add_argument("--out", type=Path, default=None, help="keep the runs in this (fresh) folder")
+    add_run_arguments(p)
+    args = p.parse_args(argv)
+    try:
+        check_run_arguments(args)
+        suite = resolve_inputs(args.inputs)
+        path = args.baseline or default_baseline_path(suite)
+        workers = args.workers or (2 if args.dask == "local" else 1)
+        outcome = run_regress(
+            suite, path, update=args.update, out_dir=args.out, planners=args.planners, repeat=args.repeat,
+            seed=args.seed, time_limit=args.time_limit, workers=workers, dask=args.dask, grace_s=args.grace,
+            memory_limit_mb=args.memory_limit, imports=tuple(args.imports), progress=not args.quiet)
+    except CompareInputError as exc:
+        print(f"motionkit regress: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("motionkit regress: interrupted", file=sys.stderr)
+        return 1
+    report = outcome.report
+    if outcome.updated:
+        prev = outcome.previous
+        if prev is None:
+            print(f"new baseline {outcome.baseline_path}: {report.checked} runs")
+        elif prev.changes:
+            print(f"updated {outcome.baseline_path}; changes blessed:")
+            print(format_changes(prev.changes))
+        else:
+            print(f"updated {outcome.baseline_path}: no change beyond tolerance ({report.checked} runs)")
+    if report.warnings:
+        print("timing warnings (not failures):")
+        print(format_changes(report.warnings))
+    if report.changes:
+        print(f"{len(report.changes)} change(s) beyond tolerance in {report.checked} runs:")
+        print(format_changes(report.changes))
+        return 1
+    if not outcome.updated:
+        print(f"regress: {report.checked} runs match {outcome.baseline_path}")
+    return 0

@@ -1,0 +1,1 @@
+# defect: the file holds only this comment (no mapping)

@@ -1,0 +1,3 @@
+# defect: the top level is a list, not a mapping
+- format_version: 1
+- name: x

@@ -1,0 +1,77 @@
+"""Each run in its own process: crashes, hangs, exits and memory hogs are contained."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+import test_compare_probe as probe
+from motionkit.problems.executor import LocalExecutor, RunTask, execute_task, problem_ref_for
+
+
+@pytest.fixture(scope="module", autouse=True)
+def probe_planners():
+    probe.register()
+    yield
+    probe.unregister()
+
+
+def _task(path, planner_id, **kw):
+    kw.setdefault("time_limit", 0.5)
+    kw.setdefault("grace_s", 0.3)
+    return RunTask(problem=problem_ref_for(path), planner_id=planner_id, problem_name="p", **kw)
+
+
+def test_bad_planners_become_error_or_timeout_and_the_batch_goes_on(tmp_path):
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.ok"}])
+    tasks = [_task(path, "probe.ok", seed=1), _task(path, "probe.raise"), _task(path, "probe.hang"),
+             _task(path, "probe.exit"), _task(path, "probe.segfault"),
+             _task(path, "probe.hog", options={"mb": 4000.0}, memory_limit_mb=300.0),
+             _task(path, "probe.ok", seed=2)]
+    t0 = time.perf_counter()
+    out = {(t.planner_id, t.seed): rec for t, rec in LocalExecutor(workers=2).run(tasks)}
+    elapsed = time.perf_counter() - t0
+    assert len(out) == len(tasks)
+    assert out[("probe.ok", 1)]["status"] == "solved"
+    assert out[("probe.ok", 2)]["status"] == "solved"
+    assert out[("probe.raise", 0)]["status"] == "error"
+    assert "planted failure" in out[("probe.raise", 0)]["message"]
+    hang = out[("probe.hang", 0)]
+    assert hang["status"] == "timeout"
+    # killed at time limit + grace (0.8 s), not after the planner's 1000 s sleep
+    assert 0.8 <= hang["run"]["wall_time_s"] < 3.0
+    assert out[("probe.exit", 0)]["status"] == "error"
+    assert "exited with code 3" in out[("probe.exit", 0)]["message"]
+    assert out[("probe.segfault", 0)]["status"] == "error"
+    assert "SIGSEGV" in out[("probe.segfault", 0)]["message"]
+    hog = out[("probe.hog", 0)]
+    assert hog["status"] == "error" and "MemoryError" in hog["message"]
+    assert elapsed < 6.0
+
+
+def test_the_same_hog_without_a_memory_limit_runs(tmp_path):
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.hog"}])
+    rec = execute_task(_task(path, "probe.hog", options={"mb": 50.0}, time_limit=5.0))
+    assert rec["status"] == "solved"
+    assert rec["stats"]["sum"] == pytest.approx(50 * 2**20 / 8)
+
+
+def test_a_child_result_equals_the_in_process_solve(tmp_path):
+    from motionkit.problems.executor import load_cached, solve_loaded
+
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.ok", "options": {"points": 7}}])
+    task = _task(path, "probe.ok", seed=5, options={"points": 7, "jitter": 0.1})
+    rec = execute_task(task)
+    direct = solve_loaded(load_cached(task.problem), task).to_dict()
+    assert rec["solution"] == direct["solution"]
+    assert rec["stats"] == direct["stats"]
+    assert rec["run"]["seed"] == 5 and rec["run"]["key"] == task.key
+
+
+def test_a_problem_that_does_not_load_is_that_runs_error(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("format_version: 1\nname: bad\nkind: probe\nplanners: [{id: probe.ok}]\nprobe: {nope: 1}\n")
+    rec = execute_task(_task(bad, "probe.ok"))
+    assert rec["status"] == "error"
+    assert rec["message"].startswith("could not load problem")
+    assert "nope" in rec["message"]
