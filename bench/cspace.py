@@ -33,7 +33,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
-    obstacles = [Obstacle("disc", Sphere(0.25), _at(1.4, 0.7)), Obstacle("crate", Box((0.4, 0.3, 0.2)), _at(-1.0, -0.8))]
+    obstacles = [Obstacle("disc", Sphere(0.25), _at(1.4, 0.7)),
+                 Obstacle("crate", Box((0.4, 0.3, 0.2)), _at(-1.0, -0.8))]
     r2 = load_robot("planar2r", l1=1.0, l2=0.8)
     r3 = load_robot("planar3r", l1=1.0, l2=0.8, l3=0.5)
     rows = []

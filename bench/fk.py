@@ -52,8 +52,9 @@ def rows(n_puma: int, n_urdf: int, n_single: int, repeat: int, seed: int) -> lis
     us = best_time(lambda: puma.fk_batch(Q), repeat) / n_puma * 1e6
     verdict = "meets" if us <= PUMA_TARGET_US else "MISSES"
     out.append(("puma560 fk_batch", n_puma, us, f"target <= {PUMA_TARGET_US} us: {verdict}"))
-    us = best_time(lambda: puma.link_poses_batch(Q), repeat) / n_puma * 1e6
-    out.append(("puma560 link_poses_batch (7 frames)", n_puma, us, ""))
+    m = min(n_puma, 200_000)  # 7 frames per configuration: keep the output below 100 MB
+    us = best_time(lambda: puma.link_poses_batch(Q[:m]), repeat) / m * 1e6
+    out.append(("puma560 link_poses_batch (7 frames)", m, us, ""))
     out.append(("puma560 fk (one configuration)", n_single, per_call(puma.fk, Q[:n_single], repeat), ""))
     out.append(("puma560 jacobian", n_single, per_call(puma.jacobian, Q[:n_single], repeat), ""))
     f = puma.casadi_fk
@@ -70,9 +71,12 @@ def rows(n_puma: int, n_urdf: int, n_single: int, repeat: int, seed: int) -> lis
         m = min(n_puma, 10000)
         Qr = Q[:m]
         us = best_time(lambda: ref.fkine(Qr), repeat) / m * 1e6
-        T_ref = np.array(ref.fkine(Qr[0]).A)
-        agree = np.abs(T_ref - puma.fk(Qr[0])).max()
-        out.append(("roboticstoolbox Puma560 fkine (trajectory)", m, us, f"max |dT| vs ours {agree:.1e}"))
+        # The toolbox's table has d1 = shoulder height; ours has d1 = 0, so T_rtb = Tz(d1) · T_ours.
+        lift = np.eye(4)
+        lift[2, 3] = ref.links[0].d
+        agree = max(np.abs(np.array(ref.fkine(q).A) - lift @ puma.fk(q)).max() for q in Qr[:100])
+        out.append(("roboticstoolbox Puma560 fkine (trajectory)", m, us,
+                    f"max |T_rtb - Tz(d1) T_ours| = {agree:.1e} on 100 configurations"))
         out.append(("roboticstoolbox Puma560 fkine (one)", n_single // 10,
                     per_call(ref.fkine, Qr[: n_single // 10], repeat), ""))
 

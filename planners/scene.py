@@ -71,9 +71,7 @@ def fcl_geometry(shape: Shape) -> fcl.CollisionGeometry:
         V = np.ascontiguousarray(shape.vertices, dtype=float)
         F = np.ascontiguousarray(shape.faces, dtype=np.int64)
         if V.ndim != 2 or V.shape[1] != 3 or F.ndim != 2 or F.shape[1] != 3 or len(F) == 0:
-            raise SceneError(
-                f"mesh {shape.source!r}: need vertices (V, 3) and faces (F, 3), got {V.shape}, {F.shape}"
-            )
+            raise SceneError(f"mesh {shape.source!r}: need vertices (V, 3) and faces (F, 3), got {V.shape}, {F.shape}")
         m = fcl.BVHModel()
         m.beginModel(len(V), len(F))
         m.addSubModel(V, F)
@@ -217,9 +215,7 @@ class Scene:
         rg = self._need_robot()
         q = np.asarray(q, dtype=float)
         if q.shape != (rg.dof,):
-            raise SceneError(
-                f"{self.robot.name}: expected a configuration of {rg.dof} joints, got shape {q.shape}"
-            )
+            raise SceneError(f"{self.robot.name}: expected a configuration of {rg.dof} joints, got shape {q.shape}")
         if not np.all(np.isfinite(q)):
             raise SceneError(f"{self.robot.name}: configuration has non-finite values: {q}")
         return q
@@ -228,9 +224,7 @@ class Scene:
         rg = self._need_robot()
         Q = np.asarray(Q, dtype=float)
         if Q.ndim != 2 or Q.shape[1] != rg.dof:
-            raise SceneError(
-                f"{self.robot.name}: expected configurations of shape (N, {rg.dof}), got {Q.shape}"
-            )
+            raise SceneError(f"{self.robot.name}: expected configurations of shape (N, {rg.dof}), got {Q.shape}")
         if not np.all(np.isfinite(Q)):
             raise SceneError(f"{self.robot.name}: configurations contain non-finite values")
         return Q
@@ -482,6 +476,9 @@ class _World:
         return hits
 
 
+_SMALL_BATCH = 4
+
+
 class _RobotGeometry:
     """A robot's collision geometries as FCL objects (built once) and their bounding spheres."""
 
@@ -516,5 +513,9 @@ class _RobotGeometry:
 
     def poses_batch(self, Q: np.ndarray) -> np.ndarray:
         """(N, G, 4, 4) geometry poses: link pose times the geometry's fixed offset."""
-        L = self.robot.link_poses_batch(Q)
+        if len(Q) <= _SMALL_BATCH:
+            # Batched FK has a fixed numpy overhead; single-configuration FK is cheaper here.
+            L = np.array([self.robot.link_poses(q) for q in Q]).reshape(len(Q), -1, 4, 4)
+        else:
+            L = self.robot.link_poses_batch(Q)
         return L[:, self.links] @ self.offsets

@@ -72,7 +72,7 @@ class MotionBound:
         return float(self.weights @ np.abs(np.asarray(dq, dtype=float)))
 
 
-_BOUNDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_BOUNDS: dict[tuple[str, int], tuple[tuple, MotionBound]] = {}
 
 
 def _extreme_points(shape: Shape, pose: np.ndarray) -> tuple[np.ndarray, float]:
@@ -100,15 +100,13 @@ def motion_bound(robot: ArmModel) -> MotionBound:
     about its axis leaves the axis fixed), so this works for DH and URDF arms alike; the
     chain must be serial (each joint moves every link the next joint moves).
     """
-    try:
-        return _BOUNDS[robot]
-    except (KeyError, TypeError):
-        pass
+    # Catalog robots are shallow copies sharing one geometry tuple: key the cache on it.
+    key = (robot.name, id(robot.geometries))
+    hit = _BOUNDS.get(key)
+    if hit is not None and hit[0] is robot.geometries:
+        return hit[1]
     bound = _compute_motion_bound(robot)
-    try:
-        _BOUNDS[robot] = bound
-    except TypeError:
-        pass
+    _BOUNDS[key] = (robot.geometries, bound)
     return bound
 
 
@@ -148,18 +146,12 @@ def _compute_motion_bound(robot: ArmModel) -> MotionBound:
             cands.append(L0[k][:3, 3][None])
     for j in range(n - 1):
         if not moved[j + 1] <= moved[j]:
-            raise ValueError(
-                f"{robot.name}: not a serial chain (joint {j + 2} moves links joint {j + 1} does not)"
-            )
+            raise ValueError(f"{robot.name}: not a serial chain (joint {j + 2} moves links joint {j + 1} does not)")
     # Prismatic joints slide the bodies beyond them: distances measured at q0 grow by the travel.
     travel = np.where(robot.revolute, 0.0, np.maximum(hi - q0, q0 - lo))
 
     def body(j: int) -> list[int]:
-        return [
-            i
-            for i, g in enumerate(geoms)
-            if g.link in moved[j] and (j == n - 1 or g.link not in moved[j + 1])
-        ]
+        return [i for i, g in enumerate(geoms) if g.link in moved[j] and (j == n - 1 or g.link not in moved[j + 1])]
 
     # point_reach[j][c]: max |p - x| over every geometry point beyond joint j and every
     # configuration, x = cands[j][c]. Consecutive axis points are fixed in the body between
@@ -234,9 +226,7 @@ def _as_scene(scene_or_robot) -> Scene:
         return scene_or_robot
     if isinstance(scene_or_robot, ArmModel):
         return Scene((), scene_or_robot)
-    raise ValidationInputError(
-        f"expected a Scene with a robot or an ArmModel, got {type(scene_or_robot).__name__}"
-    )
+    raise ValidationInputError(f"expected a Scene with a robot or an ArmModel, got {type(scene_or_robot).__name__}")
 
 
 def _as_path(robot: ArmModel, path, what: str = "path") -> np.ndarray:
@@ -427,9 +417,7 @@ def validate_trajectory(
     elif len(P) > 1:
         rate_checks.append(("velocity", np.diff(P, axis=0) / np.diff(t)[:, None], lim.velocity, t[:-1]))
     if accelerations is not None:
-        rate_checks.append(
-            ("acceleration", _as_path(robot, accelerations, "accelerations"), lim.acceleration, t)
-        )
+        rate_checks.append(("acceleration", _as_path(robot, accelerations, "accelerations"), lim.acceleration, t))
     if jerks is not None:
         rate_checks.append(("jerk", _as_path(robot, jerks, "jerks"), lim.jerk, t))
     rate_fail = None
@@ -587,9 +575,7 @@ class _Sweeper:
                     self.robot_objects[g], T0[s, g], T1[s, g], self.world_objects[o], None, self.world_end[o]
                 )
                 if toc is not None:
-                    return self._report(
-                        P, seg[s], f0[s], f1[s], toc, (self.names[g], scene.obstacles[o].name)
-                    )
+                    return self._report(P, seg[s], f0[s], f1[s], toc, (self.names[g], scene.obstacles[o].name))
             for k in np.flatnonzero(scand[s]):
                 ga, gb = self.pairs[k]
                 toc = self._sweep(

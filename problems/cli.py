@@ -167,13 +167,14 @@ def _cmd_list(args: argparse.Namespace) -> int:
     return EXIT_SOLVED
 
 
-def library_problems(root: Path = LIBRARY) -> list[tuple[str, str, list[str], str]]:
+def library_problems(root: Path | None = None) -> list[tuple[str, str, list[str], str]]:
     """``(relative path, kind, planner ids, note)`` for every YAML file under the library, sorted.
 
     Files are parsed, not built (fast); ``note`` says why a file could not be read.
     """
     from .loader import parse_yaml
 
+    root = LIBRARY if root is None else Path(root)
     out = []
     for path in sorted(root.glob("**/*.yaml")) if root.is_dir() else []:
         rel = path.relative_to(root).as_posix()

@@ -115,8 +115,12 @@ def _is_problem_file(path: Path) -> bool:
     return isinstance(data, dict) and "kind" in data
 
 
+def _is_glob(pattern: str) -> bool:
+    return any(c in pattern for c in "*?[")
+
+
 def _expand(pattern: str, base: Path, *, where: str) -> list[Path]:
-    if any(c in pattern for c in "*?["):
+    if _is_glob(pattern):
         hits = sorted(Path(p) for p in glob.glob(str(base / pattern), recursive=True))
         return [p.resolve() for p in hits if p.is_file() and _is_problem_file(p)]
     path = base / pattern
@@ -126,7 +130,12 @@ def _expand(pattern: str, base: Path, *, where: str) -> list[Path]:
 
 
 def load_suite(path: Path) -> Suite:
-    """Parse a suite file; problem paths are relative to the library (or the suite's folder)."""
+    """Parse a suite file.
+
+    Problem paths and glob patterns of a built-in suite are relative to the library; those of
+    any other suite file are relative to its folder (a plain path not found there is looked up
+    in the library).
+    """
     from motionkit.problems.executor import library_root
 
     try:
@@ -144,8 +153,11 @@ def load_suite(path: Path) -> Suite:
     root = library_root()
     for item in spec.problems:
         entry = SuiteEntry(path=item) if isinstance(item, str) else item
-        in_library = (root / entry.path).exists() or any(c in entry.path for c in "*?[")
-        base = root if in_library else Path(path).parent
+        here = Path(path).resolve().parent
+        if here == suites_root() or not ((here / entry.path).exists() or _is_glob(entry.path)):
+            base = root
+        else:
+            base = here
         for p in _expand(entry.path, base, where=str(path)):
             suite.problems.append(SuiteProblem(path=p, planners=entry.planners))
     if not suite.problems:

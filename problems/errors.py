@@ -181,6 +181,7 @@ def from_validation_error(err, prefix: str = "", file: str | None = None, keys_a
         return MissingFieldError(msg + more, file=file, field=field)
     if etype in ("too_short", "too_long"):
         n_min, n_max = ctx.get("min_length"), ctx.get("max_length")
+
         def entries(n):
             return f"{n} entr{'y' if n == 1 else 'ies'}"
 

@@ -203,6 +203,9 @@ def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str) -> Non
         os.dup2(log_fd, 1)
         os.dup2(log_fd, 2)
         os.close(log_fd)
+        # The parent's sys.stdout/err may be objects without a file descriptor (captured output).
+        sys.stdout = open(1, "w", buffering=1, closefd=False)  # noqa: SIM115 - lives until os._exit
+        sys.stderr = open(2, "w", buffering=1, closefd=False)  # noqa: SIM115
         import faulthandler
 
         if faulthandler.is_enabled():

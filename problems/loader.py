@@ -133,6 +133,9 @@ def load_problem_text(text: str, base_dir: str | Path = ".", file: str | None = 
     try:
         return _load(data, Path(base_dir), file)
     except ProblemError as err:
+        if err.file is not None and err.file != file and "(read for " not in err.message:
+            # the defect is in a file this one refers to (a MoveIt scene or request)
+            err.message += f" (read for {file})"
         raise err.with_file(file) from None
 
 
@@ -184,6 +187,11 @@ def _load(data: Any, base_dir: Path, file: str) -> LoadedProblem:
         problem = kind_spec.build(section, ctx)
     except ProblemError:
         raise
+    except ValidationError as exc:
+        # a model the kind built from already-validated values (e.g. a PoseSpec): no field path
+        # inside the section is known, so the error names the section
+        err = from_validation_error(exc)
+        raise type(err)(err.message, field=kind, expected=err.expected, got=err.got) from None
     except ValueError as exc:
         # the planner-layer constructors validate too; their ValueErrors are bad input here
         raise ProblemValidationError(f"invalid {kind} problem: {_one_line(exc)}", field=kind) from None

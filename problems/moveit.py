@@ -546,3 +546,54 @@ def mbm_problems(root: str | Path, extract_to: str | Path | None = None) -> list
         family = scene.parent.name.removesuffix("_panda")
         out.append((family, int(m.group(1)), scene, request))
     return out
+
+
+# ---- a whole arm_plan problem from a scene + request pair -----------------------------------
+
+
+def moveit_problem_data(
+    scene_path: str | Path,
+    request_path: str | Path,
+    planners=("arm.rrt_connect",),
+    name: str | None = None,
+    time_limit: float | None = None,
+    seed: int = 0,
+    robot: str = "panda",
+) -> dict:
+    """The problem-file mapping of an ``arm_plan`` problem for a MoveIt scene + request pair.
+
+    ``planners``: ids, or ``(id, options)`` pairs. ``time_limit`` defaults to the request's
+    ``allowed_planning_time``. Paths are stored absolute, so the mapping loads from anywhere.
+    """
+    scene_path, request_path = Path(scene_path).resolve(), Path(request_path).resolve()
+    if time_limit is None:
+        time_limit = load_moveit_request(request_path).planning_time
+    entries = []
+    for p in planners:
+        pid, options = (p, {}) if isinstance(p, str) else (p[0], dict(p[1]))
+        entries.append({"id": pid, "options": options})
+    return {
+        "format_version": 1,
+        "name": name
+        or f"{scene_path.parent.name.removesuffix('_panda')}/{scene_path.stem.removeprefix('scene')}",
+        "kind": "arm_plan",
+        "description": f"MoveIt scene {scene_path.name} with request {request_path.name}",
+        "robot": robot,
+        "scene": {"moveit": str(scene_path)},
+        "planners": entries,
+        "time_limit": float(time_limit),
+        "seed": int(seed),
+        "arm_plan": {"moveit_request": str(request_path)},
+    }
+
+
+def load_moveit_problem(scene_path: str | Path, request_path: str | Path, **kwargs):
+    """``load_problem`` for the ``arm_plan`` problem of a MoveIt pair (see ``moveit_problem_data``)."""
+    import yaml
+
+    from .loader import load_problem_text
+
+    data = moveit_problem_data(scene_path, request_path, **kwargs)
+    return load_problem_text(
+        yaml.safe_dump(data, sort_keys=False), base_dir=Path(scene_path).parent, file=str(request_path)
+    )

@@ -16,7 +16,8 @@ _START_ATTRS = ("start", "q_start", "q0", "start_q")
 
 
 def problem_configuration(loaded: Any) -> np.ndarray | None:
-    """The configuration to draw: the problem's start if it has one of the robot's length, else home."""
+    """The configuration to draw: the problem's start (or first waypoint) if it has the robot's
+    length, else the robot's home."""
     robot = loaded.robot
     problem = loaded.problem
     for attr in _START_ATTRS:
@@ -28,6 +29,11 @@ def problem_configuration(loaded: Any) -> np.ndarray | None:
             return q
         if robot is None and q.ndim == 1:
             return q
+    waypoints = getattr(problem, "waypoints", None)
+    if waypoints is not None and robot is not None and hasattr(robot, "dof"):
+        W = np.asarray(waypoints, dtype=float)
+        if W.ndim == 2 and W.shape[1] == robot.dof and len(W):
+            return W[0]
     home = getattr(robot, "home", None)
     return None if home is None else np.asarray(home, dtype=float)
 

@@ -89,23 +89,22 @@ def solution_hash(solution: dict[str, Any], decimals: int = HASH_DECIMALS) -> st
 
 
 def reference_operation_s(repeats: int = 5) -> float:
-    """Best-of-``repeats`` time (s) of a fixed CPU workload (numpy solve + a Python loop).
+    """Best-of-``repeats`` time (s) of a fixed single-threaded CPU workload (about 5 ms).
 
-    Solve times are divided by it, so a baseline's timing survives a move to a faster or a
-    busier machine.
+    Element-wise numpy work plus a Python loop, like a planner's inner loops; no BLAS call,
+    whose thread pool makes timings swing on a shared machine. Solve times are divided by it,
+    so a baseline's timing survives a move to a faster or a busier machine.
     """
     import numpy as np
 
-    rng = np.random.default_rng(0)
-    a = rng.standard_normal((160, 160)) + 160 * np.eye(160)
-    b = rng.standard_normal(160)
+    x = np.linspace(0.0, 1.0, 50_000)
     best = math.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
-        for _ in range(10):
-            np.linalg.solve(a, b)
         acc = 0.0
-        for i in range(20000):
+        for _ in range(5):
+            acc += float(np.sin(x).sum() + np.sqrt(x).sum())
+        for i in range(20_000):
             acc += i * 0.5
         best = min(best, time.perf_counter() - t0)
     return best

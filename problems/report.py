@@ -110,6 +110,9 @@ def plot_time_cdf(rows: list[dict[str, Any]]) -> str | None:
             ax.step(np.concatenate([[times[0]], times]), np.concatenate([[0.0], frac]), where="post",
                     label=f"{planner} ({times.size}/{len(rs)})")
         ax.set_xscale("log")
+        from matplotlib.ticker import NullFormatter
+
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_ylim(0, 1.02)
         ax.set_xlabel("solve time (s)")
         ax.set_ylabel("fraction solved")
@@ -120,13 +123,21 @@ def plot_time_cdf(rows: list[dict[str, Any]]) -> str | None:
     return _png(fig)
 
 
+SECOND_PANEL = (("path length", "path_length"), ("duration (s)", "duration_s"), ("cost", "cost"),
+                ("IK solutions", "n_solutions"))
+
+
 def plot_problem_stats(rows: list[dict[str, Any]]) -> str | None:
-    """Box plots of solve time (all runs) and path length (solved runs) by planner, base64 PNG."""
+    """Box plots by planner: solve time (all runs) and, over solved runs, the path length (or,
+    when no run has one, the trajectory duration, the cost or the number of IK solutions).
+    Returns base64 PNG."""
     planners = list(dict.fromkeys(r["planner"] for r in rows))
     if not planners:
         return None
     fig = _figure(8.0, 2.6 + 0.05 * len(planners))
-    panels = (("solve time (s)", "solve_time_s", False), ("path length", "path_length", True))
+    solved = [r for r in rows if r["status"] == "solved"]
+    second = next((p for p in SECOND_PANEL if any(r.get(p[1]) is not None for r in solved)), SECOND_PANEL[0])
+    panels = (("solve time (s)", "solve_time_s", False), (second[0], second[1], True))
     for i, (title, key, solved_only) in enumerate(panels):
         ax = fig.add_subplot(1, 2, i + 1)
         data = []
@@ -159,34 +170,57 @@ def _array(value: Any) -> np.ndarray | None:
     return arr
 
 
+def _grid(value: Any) -> np.ndarray | None:
+    """A 2-D occupancy grid: a nested list, or ``{"shape", "packed_bits_b64"}`` (numpy packbits)."""
+    if isinstance(value, dict) and "packed_bits_b64" in value and "shape" in value:
+        try:
+            shape = tuple(int(n) for n in value["shape"])
+            bits = np.unpackbits(np.frombuffer(base64.b64decode(value["packed_bits_b64"]), np.uint8))
+            return bits[: int(np.prod(shape))].reshape(shape).astype(bool)
+        except (ValueError, TypeError):
+            return None
+    grid = _array(value)
+    return grid if grid is not None and grid.ndim == 2 else None
+
+
+def _times(solution: dict[str, Any]) -> np.ndarray | None:
+    for key in ("t", "times", "time"):
+        t = _array(solution.get(key))
+        if t is not None and t.ndim == 1:
+            return t
+    return None
+
+
 def plot_solutions(loaded: Any, results: list[Result], fig: Any) -> bool:
     """Generic figure of solutions (the fallback of kinds without a plot hook).
 
     Draws from the first kind of content found: ``solution["colliding"]`` (2-D C-space grid,
-    with ``path`` on top), ``path`` (x-y for 2-column paths, else joint value against
-    waypoint index), ``t`` + ``q`` (joint positions over time), ``solutions`` (each IK
-    solution as a line over the joint index). Returns False when nothing could be drawn.
+    a nested list or numpy-packed bits, with ``axes`` [[first, last, n], ...] and ``path`` on
+    top), ``path`` (x-y for 2-column paths, else joint value against waypoint index),
+    ``t``/``times`` + ``q`` (joint positions over time), ``solutions`` (each IK solution as a
+    line over the joint index). Returns False when nothing could be drawn.
     """
     solved = [r for r in results if r.solved and r.solution] or [r for r in results if r.solution]
     if not solved:
         return False
     ax = fig.add_subplot(1, 1, 1)
     first = solved[0].solution
-    grid = _array(first.get("colliding"))
+    grid = _grid(first.get("colliding"))
     colors = [f"C{i}" for i in range(10)]
-    if grid is not None and grid.ndim == 2:
-        lo = _array(first.get("lower")) if first.get("lower") is not None else None
-        hi = _array(first.get("upper")) if first.get("upper") is not None else None
+    if grid is not None:
+        axes = _array(first.get("axes"))
         extent = None
-        if lo is not None and hi is not None and lo.size >= 2 and hi.size >= 2:
-            extent = (lo[0], hi[0], lo[1], hi[1])
+        if axes is not None and axes.shape == (2, 3):
+            extent = (axes[0, 0], axes[0, 1], axes[1, 0], axes[1, 1])
         ax.imshow(grid.T, origin="lower", cmap="Greys", extent=extent, aspect="auto", interpolation="nearest")
         for i, r in enumerate(solved[:6]):
             path = _array(r.solution.get("path"))
             if path is not None and path.ndim == 2 and path.shape[1] >= 2:
                 ax.plot(path[:, 0], path[:, 1], color=colors[i % 10], lw=1.5, label=r.planner)
-        ax.set_xlabel("q1")
-        ax.set_ylabel("q2")
+        joints = _array(first.get("joints"))
+        names = [f"q{int(j) + 1}" for j in joints] if joints is not None and joints.size == 2 else ["q1", "q2"]
+        ax.set_xlabel(f"{names[0]} (rad)")
+        ax.set_ylabel(f"{names[1]} (rad)")
         ax.set_title("C-space (black: colliding)", fontsize=9)
     elif any(_array(r.solution.get("path")) is not None for r in solved):
         planar = getattr(loaded, "kind", "") == "mobile_plan"
@@ -208,10 +242,9 @@ def plot_solutions(loaded: Any, results: list[Result], fig: Any) -> bool:
                 ax.set_xlabel("waypoint (normalised index)")
                 ax.set_ylabel("joint value")
         ax.set_title("paths", fontsize=9)
-    elif any(_array(r.solution.get("t")) is not None and _array(r.solution.get("q")) is not None
-             for r in solved):
+    elif any(_times(r.solution) is not None and _array(r.solution.get("q")) is not None for r in solved):
         for i, r in enumerate(solved[:6]):
-            t, q = _array(r.solution.get("t")), _array(r.solution.get("q"))
+            t, q = _times(r.solution), _array(r.solution.get("q"))
             if t is None or q is None:
                 continue
             q = q.reshape(len(t), -1) if q.size % max(len(t), 1) == 0 else q
@@ -295,7 +328,8 @@ h3{font-size:15px;margin:18px 0 6px} .meta{color:#666;font-size:13px}
 table{border-collapse:collapse;font-size:12px;margin:6px 0}
 th,td{border:1px solid #ddd;padding:3px 7px;text-align:left}
 th{background:#f3f3f3} td.num{text-align:right;font-variant-numeric:tabular-nums}
-.badge{display:inline-block;padding:1px 6px;border-radius:8px;color:#fff;font-size:11px;margin-right:2px}
+.badge{display:inline-block;white-space:nowrap;padding:1px 6px;border-radius:8px;color:#fff;
+  font-size:11px;margin-right:2px}
 .bar{display:inline-block;height:9px;background:#2e7d32;vertical-align:middle;margin-right:4px}
 .bar0{display:inline-block;height:9px;background:#e0e0e0;vertical-align:middle}
 .totals span{margin-right:14px;font-size:14px} img{max-width:100%;border:1px solid #eee;margin:4px 0}

@@ -147,7 +147,10 @@ def _planar3r(l1: float = 1.0, l2: float = 1.0, l3: float = 1.0, lower=None, upp
 # (the MBM start states say 0.065, beyond that limit).
 PANDA_FINGER_OPENING = 0.04
 
-_PUMA_QLIM_DEG = np.array([160.0, 110.0, 135.0, 266.0, 100.0, 266.0])
+# Corke's joint limits (deg): roboticstoolbox-python 1.5 models.DH.Puma560 and the MATLAB
+# toolbox's mdl_puma560; (lower, upper) per joint.
+_PUMA_QLIM_DEG = ((-160.0, 160.0), (-45.0, 225.0), (-225.0, 45.0), (-110.0, 170.0), (-100.0, 100.0),
+                  (-266.0, 266.0))
 
 
 def _puma560(radius: float = 0.05) -> SerialChain:
@@ -156,6 +159,8 @@ def _puma560(radius: float = 0.05) -> SerialChain:
     Table (a, α, d) per joint, θ = q, no offsets, d1 = 0 so frame 0 is at the shoulder:
     (0, π/2, 0), (0.4318, 0, 0), (0.0203, −π/2, 0.15005), (0, π/2, 0.4318), (0, −π/2, 0),
     (0, 0, 0). The end-effector is frame 6 (the wrist centre; no tool transform).
+    roboticstoolbox's model has d1 = 0.6718 (the shoulder height); here d1 = 0, so frame 0
+    sits at the shoulder and its poses are ``Tz(−0.6718)`` times the toolbox's.
     """
     radius = _number(radius, "puma560: radius")
     if radius <= 0:
@@ -168,12 +173,12 @@ def _puma560(radius: float = 0.05) -> SerialChain:
         DHJoint(a=0.0, alpha=-pi / 2, d=0.0, name="joint5"),
         DHJoint(a=0.0, alpha=0.0, d=0.0, name="joint6"),
     )
-    qlim = np.deg2rad(_PUMA_QLIM_DEG)
+    qlim = np.deg2rad(np.array(_PUMA_QLIM_DEG))
     limits = JointLimits.make(
-        -qlim, qlim,
-        source=("position: Corke, roboticstoolbox-python models.DH.Puma560 qlim "
-                "(±160, ±110, ±135, ±266, ±100, ±266 deg); velocity/acceleration/jerk: not in that "
-                "model, unknown (inf)"),
+        qlim[:, 0], qlim[:, 1],
+        source=("position: Corke, roboticstoolbox-python 1.5 models.DH.Puma560 qlim (= MATLAB RTB "
+                "mdl_puma560): [-160,160], [-45,225], [-225,45], [-110,170], [-100,100], [-266,266] deg; "
+                "velocity/acceleration/jerk: not in that model, unknown (inf)"),
     )
     geoms = _dh_link_capsules(joints, radius, "")
     # Links 4-6 form a spherical wrist whose frames share one origin; a sphere there stands

@@ -20,6 +20,7 @@ import sysconfig
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import cached_property
+from types import MappingProxyType
 
 import numpy as np
 
@@ -121,7 +122,7 @@ def _chain_joint(model, j: int) -> _ChainJoint:
         axis = np.eye(3)[k]
         prismatic = short[-2] == "P"
     elif short in ("JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"):
-        axis = np.array(jm.axis, dtype=float)
+        axis = np.array(jm.extract().axis, dtype=float)
         axis /= np.linalg.norm(axis)
         k = -1
         prismatic = short == "JointModelPrismaticUnaligned"
@@ -170,6 +171,11 @@ class UrdfArm(ArmModel):
     ) -> None:
         import pinocchio as pin
 
+        self._init_args = (name, urdf_path, dict(
+            ee_frame=ee_frame, home=np.array(home, dtype=float), package_dirs=list(package_dirs or []),
+            locked_joints=dict(locked_joints or {}), srdf_path=srdf_path, velocity=velocity,
+            acceleration=acceleration, jerk=jerk, limits_source=limits_source,
+        ))
         self.name = name
         self.urdf_path = urdf_path
         self.srdf_path = srdf_path
@@ -193,7 +199,7 @@ class UrdfArm(ArmModel):
             model, geom = pin.buildReducedModel(full, geom, ids, q_ref)
         else:
             model = full
-        self.locked_joints = locked_joints
+        self.locked_joints = MappingProxyType(locked_joints)
         self.pin_model = model
         self.pin_data = model.createData()
         self._pin_geometry = geom
@@ -230,7 +236,10 @@ class UrdfArm(ArmModel):
             )
             for g in geom.geometryObjects
         )
-        self.geometry_links = {g.name: model.frames[g.parentFrame].name for g in geom.geometryObjects}
+        # Geometry name -> the URDF link it was declared on (before fixed/locked joints merged links).
+        self.geometry_links = MappingProxyType(
+            {g.name: model.frames[g.parentFrame].name for g in geom.geometryObjects}
+        )
         self.allowed_collisions = self._allowed_pairs(srdf_path)
 
     def _link_name(self, j: int) -> str:
@@ -269,6 +278,11 @@ class UrdfArm(ArmModel):
         new.pin_model = pin.Model(self.pin_model)
         new.pin_data = new.pin_model.createData()
         return new
+
+    def __reduce__(self):
+        """Pickled as its construction arguments (pinocchio and coal objects are rebuilt)."""
+        name, urdf_path, kwargs = self._init_args
+        return (_rebuild_urdf_arm, (name, urdf_path, kwargs))
 
     # ---- single configuration (pinocchio) --------------------------------------------
     def fk(self, q) -> np.ndarray:
@@ -388,6 +402,10 @@ class UrdfArm(ArmModel):
 
         q = ca.SX.sym("q", self.dof)
         return ca.Function("fk", [q], [self.fk_expression(q)], ["q"], ["T"])
+
+
+def _rebuild_urdf_arm(name: str, urdf_path: str, kwargs: dict) -> UrdfArm:
+    return UrdfArm(name, urdf_path, **kwargs)
 
 
 # ---- the catalog's URDF robots -------------------------------------------------------

@@ -22,14 +22,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
 _DEGENERATE_COS = 1e-9
 
 
-class WheelType(str, Enum):
+class WheelType(StrEnum):
     FIXED = "fixed"
     STEERED = "steered"
     CASTOR = "castor"

@@ -79,8 +79,9 @@ def test_planar_parameters_and_defaults():
 def test_puma_limits_are_corkes_qlim():
     puma = load_robot("puma560")
     assert isinstance(puma, SerialChain)
-    assert np.allclose(np.rad2deg(puma.limits.upper), [160, 110, 135, 266, 100, 266])
-    assert np.allclose(puma.limits.lower, -puma.limits.upper)
+    assert np.allclose(np.rad2deg(puma.limits.lower), [-160, -45, -225, -110, -100, -266])
+    assert np.allclose(np.rad2deg(puma.limits.upper), [160, 225, 45, 170, 100, 266])
+    assert puma.limits.within([0, np.pi / 2, -np.pi / 2, 0, 0, 0])  # Corke's "ready" pose qr
     assert "Corke" in puma.limits.source
 
 
@@ -112,3 +113,16 @@ def test_cached_urdf_copies_have_their_own_pinocchio_model():
 def test_parameterised_models_are_cached_per_parameters():
     assert load_robot("planar2r", l1=0.5).joints[0].a == 0.5
     assert load_robot("planar2r", l1=0.7).joints[0].a == 0.7
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_models_pickle_round_trip(name):
+    """Models travel to worker processes: a pickled copy computes the same kinematics."""
+    import pickle
+
+    arm = load_robot(name)
+    back = pickle.loads(pickle.dumps(arm))
+    Q = arm.limits.sample(np.random.default_rng(0), 5)
+    assert np.array_equal(back.fk_batch(Q), arm.fk_batch(Q))
+    assert back.allowed_collisions == arm.allowed_collisions
+    assert [g.name for g in back.geometries] == [g.name for g in arm.geometries]

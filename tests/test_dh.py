@@ -75,9 +75,20 @@ def test_prismatic_chain_hand_derived():
     assert np.allclose(arm.fk([q1, q2])[:3, 3], p, atol=1e-12)
 
 
+def _mounted_puma() -> SerialChain:
+    """The PUMA on a raised, turned base with a 0.1 m tool offset (base and tool not identity)."""
+    puma = load_robot("puma560")
+    base = np.eye(4)
+    base[:3, :3] = rotz(0.4)
+    base[:3, 3] = [0.2, -0.1, 0.6]
+    tool = np.eye(4)
+    tool[:3, 3] = [0.0, 0.02, 0.1]
+    return SerialChain("puma_mounted", puma.joints, puma.limits, puma.home, base=base, tool=tool)
+
+
 def _all_chains():
     return [load_robot("planar2r"), load_robot("planar3r", l1=0.7, l2=0.4, l3=0.2), load_robot("puma560"),
-            _rp_chain()]
+            _rp_chain(), _mounted_puma()]
 
 
 @pytest.mark.parametrize("arm", _all_chains(), ids=lambda a: a.name)

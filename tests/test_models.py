@@ -170,3 +170,65 @@ def test_home_is_free_of_self_collision(arm):
 
 def test_data_dir_found_without_fixed_paths():
     assert example_robot_data_share().endswith("share")
+
+
+TOY_URDF = """<?xml version="1.0"?>
+<robot name="toy">
+  <link name="base"/>
+  <link name="l1"><collision><origin xyz="0 0 0.1" rpy="0.1 0 0"/><geometry><box size="0.1 0.2 0.3"/></geometry>
+  </collision></link>
+  <link name="l2"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <link name="l3"><collision><geometry><cylinder radius="0.02" length="0.2"/></geometry></collision></link>
+  <link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0.1 0 0.2" rpy="0.3 -0.2 0.1"/><axis xyz="0.6 0 0.8"/>
+    <limit lower="-2" upper="2" velocity="1" effort="1"/></joint>
+  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0.3 0" rpy="0 0.5 0"/><axis xyz="0 1 1"/>
+    <limit lower="0" upper="0.5" velocity="1" effort="1"/></joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0 0 0.25" rpy="0 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-3" upper="3" velocity="2" effort="1"/></joint>
+  <joint name="jt" type="fixed"><parent link="l3"/><child link="tip"/><origin xyz="0.05 0 0.1"/></joint>
+</robot>
+"""
+
+
+def test_unaligned_and_prismatic_joints_from_a_written_urdf(tmp_path):
+    """Rodrigues and prismatic branches of the numpy walk (absent from UR5/Panda) against pinocchio."""
+    from motionkit.robots.urdf import UrdfArm
+
+    path = tmp_path / "toy.urdf"
+    path.write_text(TOY_URDF)
+    arm = UrdfArm("toy", str(path), ee_frame="tip", home=[0.0, 0.1, 0.0])
+    assert [type(g.shape).__name__ for g in arm.geometries] == ["Box", "Sphere", "Cylinder"]
+    assert arm.geometries[0].shape.size == pytest.approx((0.1, 0.2, 0.3))
+    assert arm.geometries[2].shape.length == pytest.approx(0.2)
+    assert arm.allowed("l1_0", "l2_0") and not arm.allowed("l1_0", "l3_0")  # adjacency without SRDF
+    assert not arm.revolute[1]
+    Q = arm.limits.sample(np.random.default_rng(6), 50)
+    F, L = arm.fk_batch(Q), arm.link_poses_batch(Q)
+    data = arm.pin_model.createData()
+    for k, q in enumerate(Q):
+        pin.framesForwardKinematics(arm.pin_model, data, q)
+        assert np.abs(F[k] - data.oMf[arm.ee_frame_id].homogeneous).max() < 1e-12
+        for j in range(arm.pin_model.njoints):
+            assert np.abs(L[k, j] - data.oMi[j].homogeneous).max() < 1e-12
+        assert np.abs(np.array(arm.casadi_fk(q)) - F[k]).max() < 1e-12
+    for q in Q[:5]:
+        assert np.abs(arm.jacobian(q) - numeric_jacobian(arm, q)).max() < 1e-6
+
+
+def test_bad_urdf_inputs_raise_typed_errors(tmp_path):
+    from motionkit.robots.urdf import RobotDataNotFoundError, UnsupportedUrdfError, UrdfArm
+
+    with pytest.raises(RobotDataNotFoundError, match="cannot load URDF"):
+        UrdfArm("missing", str(tmp_path / "nope.urdf"), ee_frame="tip", home=[])
+    path = tmp_path / "toy.urdf"
+    path.write_text(TOY_URDF)
+    with pytest.raises(UnsupportedUrdfError, match="end-effector frame 'hand'"):
+        UrdfArm("toy", str(path), ee_frame="hand", home=[0, 0, 0])
+    with pytest.raises(UnsupportedUrdfError, match="no joint 'j9'"):
+        UrdfArm("toy", str(path), ee_frame="tip", home=[0, 0], locked_joints={"j9": 0.0})
+    with pytest.raises(ValueError, match="outside the joint limits"):
+        UrdfArm("toy", str(path), ee_frame="tip", home=[0.0, 0.9, 0.0])

@@ -89,10 +89,30 @@ CORPUS = {
     "mesh_file_missing": (E.ProblemFileNotFoundError, "scene.obstacles[3].file"),
     "moveit_file_missing": (E.ProblemFileNotFoundError, "scene.moveit"),
     "moveit_bad_dimensions": (E.ArrayLengthError, "world.collision_objects[0].primitives[0].dimensions"),
-    "moveit_zero_quaternion": (E.QuaternionNormError, "world.collision_objects[1].primitive_poses[0].orientation"),
+    "moveit_zero_quaternion": (
+        E.QuaternionNormError,
+        "world.collision_objects[1].primitive_poses[0].orientation",
+    ),
     "moveit_syntax_error": (E.ProblemSyntaxError, "line 10"),
     "moveit_cone": (E.ProblemValidationError, "world.collision_objects[0].primitives[0].type"),
     "moveit_dimension_text": (E.FieldTypeError, "world.collision_objects[0].primitives[0].dimensions[0]"),
+    # real kinds (their modules own the section schema)
+    "cspace_start_wrong_length": (E.ArrayLengthError, "cspace.start"),
+    "arm_plan_request_missing": (E.ProblemFileNotFoundError, "arm_plan.moveit_request"),
+    "arm_plan_moveit_request_bad_goal": (
+        E.FieldTypeError,
+        "goal_constraints[0].joint_constraints[2].position",
+    ),
+}
+# files not derived from reach_valid.yaml
+_NOT_DERIVED = {
+    "not_a_mapping",
+    "empty_file",
+    "kind_section_missing",
+    "kind_section_not_mapping",
+    "cspace_start_wrong_length",
+    "arm_plan_request_missing",
+    "arm_plan_moveit_request_bad_goal",
 }
 # the MoveIt cases name the MoveIt file (where the defect is), not the problem file
 _MOVEIT_FILE = {
@@ -101,6 +121,7 @@ _MOVEIT_FILE = {
     "moveit_syntax_error": "scene_syntax_error.yaml",
     "moveit_cone": "scene_cone.yaml",
     "moveit_dimension_text": "scene_dimension_text.yaml",
+    "arm_plan_moveit_request_bad_goal": "request_bad_goal.yaml",
 }
 
 
@@ -124,13 +145,19 @@ def test_malformed_file_gives_its_typed_error(stem):
     text = str(err)
     assert "\n" not in text
     assert (_MOVEIT_FILE.get(stem) or path.name) in text
+    assert path.name in text  # a defect in a referenced file also names the problem file
     assert err.file is not None
 
 
-def test_each_malformed_file_differs_from_the_valid_file_only_by_its_defect():
-    # the valid base loads, so every error above comes from the one defect
-    loaded = load_problem(VALID)
-    assert loaded.name == "reach_valid"
+def test_each_malformed_file_is_the_valid_file_with_one_defect():
+    import difflib
+
+    base = [line for line in VALID.read_text().splitlines() if not line.startswith("#")]
+    assert load_problem(VALID).name == "reach_valid"
+    for stem in sorted(set(CORPUS) - _NOT_DERIVED):
+        lines = (MALFORMED / f"{stem}.yaml").read_text().splitlines()[1:]
+        changed = [d for d in difflib.ndiff(base, lines) if d[:1] in "+-"]
+        assert 1 <= len(changed) <= 4, (stem, changed)
 
 
 def test_missing_problem_file(tmp_path):
@@ -163,7 +190,9 @@ def test_valid_file_loads_with_poses_from_scipy():
     assert [o.name for o in lp.obstacles] == ["post", "ball", "pipe", "rod"]
     post, ball, pipe, rod = lp.obstacles
     assert post.shape.size == (0.2, 0.2, 0.5)
-    np.testing.assert_allclose(post.pose[:3, :3], Rotation.from_euler("xyz", [0, 0, 0.3]).as_matrix(), atol=1e-12)
+    np.testing.assert_allclose(
+        post.pose[:3, :3], Rotation.from_euler("xyz", [0, 0, 0.3]).as_matrix(), atol=1e-12
+    )
     np.testing.assert_allclose(post.pose[:3, 3], [0.0, 1.2, 0.0])
     assert ball.shape.radius == 0.15
     assert (pipe.shape.radius, pipe.shape.length) == (0.05, 1.0)
@@ -212,8 +241,12 @@ def test_unknown_and_unavailable_kinds(monkeypatch):
 
 def test_load_problem_text_resolves_mesh_relative_to_base_dir(tmp_path):
     # a unit tetrahedron as ASCII STL; scaled by 2 in the file
-    facets = [((0, 0, 0), (0, 1, 0), (1, 0, 0)), ((0, 0, 0), (1, 0, 0), (0, 0, 1)),
-              ((0, 0, 0), (0, 0, 1), (0, 1, 0)), ((1, 0, 0), (0, 1, 0), (0, 0, 1))]
+    facets = [
+        ((0, 0, 0), (0, 1, 0), (1, 0, 0)),
+        ((0, 0, 0), (1, 0, 0), (0, 0, 1)),
+        ((0, 0, 0), (0, 0, 1), (0, 1, 0)),
+        ((1, 0, 0), (0, 1, 0), (0, 0, 1)),
+    ]
     lines = ["solid t"]
     for tri in facets:
         lines += ["facet normal 0 0 0", "outer loop"] + [f"vertex {x} {y} {z}" for x, y, z in tri]

@@ -33,18 +33,22 @@ from .shortcut import path_length, shortcut_path
 class ArmPlannerOptions(PlannerOptions):
     """Options shared by every arm planner.
 
-    ``checker``: "spheres" (fast conservative sphere model, the default) or "fcl" (exact,
-    slow) for the search. ``edge_resolution_m``: edges are sampled so that no point of the robot
+    ``checker``: the collision test the search uses: "fcl" (exact, python-fcl ``Scene``; the
+    default, being the faster of the two on the Panda today, see bench/arm_planning.py) or
+    "spheres" (the conservative ``SphereChecker``). ``edge_resolution_m``: edges are sampled so that no point of the robot
     moves more than this between checked samples (m). ``simplify``: "shortcut" (our batched
-    shortcutter) or "none". ``shortcut_rounds``: rounds of random shortcuts (24 candidates each).
+    shortcutter) or "none". ``shortcut_rounds``: rounds of ``shortcut_candidates`` random shortcuts;
+    ``simplify_time_s``: time cap of the shortcutting (s).
     ``validation_eps_m``: resolution of the final FCL validation (m). ``max_attempts``: searches
     tried when a path fails final validation.
     """
 
-    checker: Literal["spheres", "fcl"] = "spheres"
-    edge_resolution_m: float = 0.01
+    checker: Literal["spheres", "fcl"] = "fcl"
+    edge_resolution_m: float = 0.02
     simplify: Literal["shortcut", "none"] = "shortcut"
     shortcut_rounds: int = 40
+    shortcut_candidates: int = 8
+    simplify_time_s: float = 0.1
     validation_eps_m: float = 0.005
     max_attempts: int = 4
 
@@ -153,7 +157,7 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
     collide = batch_collision_function(problem, options.checker)
     checker = make_motion_checker(problem, collide, options.edge_resolution_m)
     stats: dict = {"attempts": 0, "search_time_s": 0.0, "simplify_time_s": 0.0, "validation_time_s": 0.0}
-    if not checker.valid(problem.start) or not checker.valid_batch(goals).any():
+    if options.checker != "fcl" and (not checker.valid(problem.start) or not checker.valid_batch(goals).any()):
         # The sphere model is conservative: an FCL-free start or goal can still touch its spheres.
         # Plan with the exact checker then rather than fail.
         checker = make_motion_checker(problem, problem.scene.in_collision_batch, options.edge_resolution_m)
@@ -180,7 +184,8 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
         path = raw
         if options.simplify == "shortcut":
             path = shortcut_path(raw, checker, np.random.default_rng(streams[attempt]),
-                                 rounds=options.shortcut_rounds, deadline=deadline)
+                                 rounds=options.shortcut_rounds, candidates=options.shortcut_candidates,
+                                 deadline=min(deadline, time.perf_counter() + options.simplify_time_s))
         stats["simplify_time_s"] += time.perf_counter() - ts
         ts = time.perf_counter()
         validation = validate_path(problem.scene, path, eps_m=options.validation_eps_m, continuous=True)

@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-
 from motionkit.robots.geometry import Box, Capsule, Sphere
 from motionkit.robots.model import ArmModel
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-
 from motionkit.robots.model import ArmModel
 
 from ..registry import PlannerOptions, register_planner

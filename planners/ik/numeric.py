@@ -115,16 +115,18 @@ def _distinct(q: np.ndarray, found: list[np.ndarray], tol: float) -> bool:
 
 def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.05, num_solutions: int = 1,
                      max_restarts: int = 1000, max_iterations: int = 60, position_tol: float = 1e-6,
-                     orientation_tol: float = 1e-6, position_only: bool = False, damping: float = 1e-2,
-                     distinct_tol: float = 1e-3, stall_window: int = 8, stall_factor: float = 0.5, max_step: float = 0.5,
-                     locked: dict[int, float] | None = None) -> NumericSolutions:
+                     orientation_tol: float = 1e-6, position_only: bool = False, damping: float = 0.1,
+                     max_step: float = 1.0, distinct_tol: float = 1e-3, stall_window: int = 8,
+                     stall_factor: float = 0.5, locked: dict[int, float] | None = None) -> NumericSolutions:
     """Find up to ``num_solutions`` distinct configurations reaching pose ``T`` (4, 4).
 
     ``q0`` (dof,): the first start (default: mid-range of the limits); later starts are random.
     ``time_limit`` (s) bounds the whole search; ``position_tol`` (m) and ``orientation_tol``
-    (rad, angle of the residual rotation) define success. ``locked`` {joint index: value}
-    fixes joints (their Jacobian columns are dropped), e.g. to sweep the redundant joint of a
-    7-DoF arm. Solutions differing by less than ``distinct_tol`` (rad, max over joints) count once.
+    (rad, angle of the residual rotation) define success. ``damping`` λ₀ (λ = λ₀‖e‖²),
+    ``max_step`` (rad) caps the largest joint change per iteration. ``locked`` {joint index:
+    value} fixes joints (their Jacobian columns are dropped), e.g. to sweep the redundant joint
+    of a 7-DoF arm. Solutions differing by less than ``distinct_tol`` (rad, max over joints)
+    count once.
     """
     T = check_pose(T)
     n = robot.dof
@@ -133,69 +135,92 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
     span_lo = np.where(np.isfinite(lo), lo, -np.pi)
     span_hi = np.where(np.isfinite(hi), hi, np.pi)
     rng = np.random.default_rng(seed)
-    free = np.ones(n, dtype=bool)
     locked = dict(locked or {})
+    free = np.ones(n, dtype=bool)
     for j in locked:
+        if not 0 <= j < n:
+            raise ValueError(f"locked joint index {j} outside 0 … {n - 1}")
         free[j] = False
+    free_idx = np.flatnonzero(free)
+    all_free = bool(free.all())
+    lof, hif = lo[free_idx], hi[free_idx]
     q = robot.limits.middle.copy() if q0 is None else np.asarray(q0, dtype=float).reshape(n).copy()
     for j, v in locked.items():
         q[j] = v
     q = np.clip(q, lo, hi)
     kin = _kinematics(robot)
-    Rt, pt = T[:3, :3], T[:3, 3]
-    rows = slice(0, 3) if position_only else slice(0, 6)
-    revolute = np.asarray(getattr(robot, "revolute", np.ones(n, bool)), dtype=bool)
+    pose, jacobian = kin.pose, kin.jacobian
+    log3 = kin.pin.log3 if kin.pin is not None else _log3
+    Rt, pt = T[:3, :3].copy(), T[:3, 3].copy()
+    m = 3 if position_only else 6
+    diag = slice(None, None, m + 1)
+    e = np.empty(m)
     found: list[np.ndarray] = []
     iterations = restarts = 0
     best = (np.inf, np.inf)
-    deadline = time.perf_counter() + time_limit
+    clock = time.perf_counter
+    deadline = clock() + time_limit
     timed_out = False
-    free_idx = np.flatnonzero(free)
-    all_free = bool(free.all())
-    log3 = kin.pin.log3 if kin.pin is not None else _log3
     while True:
         history: list[float] = []
         converged = False
         for _ in range(max_iterations):
-            R, p = kin.pose(q)
-            ep = pt - p
-            ew = log3(Rt @ R.T)
-            np_ = math.sqrt(ep @ ep)
-            nw = 0.0 if position_only else math.sqrt(ew @ ew)
-            if np_ + nw < best[0] + best[1]:
-                best = (np_, nw)
-            if np_ <= position_tol and nw <= orientation_tol:
+            R, p = pose(q)
+            e[:3] = pt - p
+            ep2 = float(e[:3] @ e[:3])
+            if position_only:
+                ew2 = 0.0
+            else:
+                e[3:] = log3(Rt @ R.T)
+                ew2 = float(e[3:] @ e[3:])
+            if ep2 + ew2 < best[0] ** 2 + best[1] ** 2:
+                best = (math.sqrt(ep2), math.sqrt(ew2))
+            if ep2 <= position_tol**2 and ew2 <= orientation_tol**2:
                 converged = True
                 break
-            e = ep if position_only else np.concatenate((ep, ew))
-            J = kin.jacobian()[rows]
+            J = jacobian()[:m]
             if not all_free:
                 J = J[:, free_idx]
-            err2 = float(e @ e)
+            err2 = ep2 + ew2
+            lam = damping * err2 + 1e-12
             A = J @ J.T
-            A.flat[:: A.shape[0] + 1] += damping * err2 + 1e-12
+            A.flat[diag] += lam
             _, x, info = dposv(A, e)
             if info != 0:
                 break
             dq = J.T @ x
+            qf = q if all_free else q[free_idx]
+            # Joints resting on a limit and pushed further out are clamped: drop their columns and
+            # re-solve so the other joints take over (keeps a run from stalling at a stop).
+            pinned = ((qf <= lof) & (dq < 0)) | ((qf >= hif) & (dq > 0))
+            if pinned.any() and not pinned.all():
+                keep = ~pinned
+                Jk = J[:, keep]
+                A = Jk @ Jk.T
+                A.flat[diag] += lam
+                _, x, info = dposv(A, e)
+                if info != 0:
+                    break
+                dq = np.zeros_like(dq)
+                dq[keep] = Jk.T @ x
             big = np.abs(dq).max()
             if big > max_step:
                 dq *= max_step / big
             if all_free:
                 q = np.minimum(np.maximum(q + dq, lo), hi)
             else:
-                q[free_idx] = np.minimum(np.maximum(q[free_idx] + dq, lo[free_idx]), hi[free_idx])
+                q[free_idx] = np.minimum(np.maximum(qf + dq, lof), hif)
             iterations += 1
             history.append(err2)
-            if len(history) > stall_window and history[-1] > stall_factor * history[-1 - stall_window]:
+            if len(history) > stall_window and err2 > stall_factor * history[-1 - stall_window]:
                 break
-            if time.perf_counter() > deadline:
+            if clock() > deadline:
                 break
         if converged and _distinct(q, found, distinct_tol):
             found.append(q.copy())
         if len(found) >= num_solutions:
             break
-        if time.perf_counter() > deadline:
+        if clock() > deadline:
             timed_out = True
             break
         if restarts >= max_restarts:
@@ -206,6 +231,7 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
             q[j] = v
     Q = np.array(found).reshape(-1, n)
     # Free-turning joints may wander off by turns; report them in (-π, π].
+    revolute = np.asarray(getattr(robot, "revolute", np.ones(n, bool)), dtype=bool)
     unbounded = ~(np.isfinite(lo) & np.isfinite(hi)) & revolute
     Q = np.where(unbounded, wrap_to_pi(Q), Q)
     return NumericSolutions(configurations=Q, iterations=iterations, restarts=restarts, timed_out=timed_out,

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, MultiPolygon, Polygon
+from shapely.geometry import LineString, MultiPolygon, Polygon, box
 
 from .world import PolygonWorld
 
@@ -80,8 +80,13 @@ def polar_histogram(ranges: np.ndarray, angles: np.ndarray, prm: VFHParams, radi
     return h
 
 
-def choose_direction(h: np.ndarray, goal_angle: float, prm: VFHParams) -> list[float]:
-    """Candidate steering angles (rad), best first, from the valleys of the histogram."""
+def choose_direction(h: np.ndarray, goal_angle: float, prm: VFHParams, previous: float | None = None
+                     ) -> list[float]:
+    """Candidate steering angles (rad), best first, from the valleys of the histogram.
+
+    Ranked by VFH+'s cost ``5 |c − goal| + 2 |c − previous|`` (angular differences), which damps the
+    left-right oscillation plain VFH shows at obstacle corners.
+    """
     n = prm.n_sectors
     sec = 2 * np.pi / n
     free = h < prm.threshold
@@ -111,30 +116,40 @@ def choose_direction(h: np.ndarray, goal_angle: float, prm: VFHParams) -> list[f
             k = j
         else:
             k += 1
-    diff = [abs((c - goal_angle + np.pi) % (2 * np.pi) - np.pi) for c in cands]
-    return [cands[i] for i in np.argsort(diff)]
+    def ang(a: float, b: float) -> float:
+        return abs((a - b + np.pi) % (2 * np.pi) - np.pi)
+
+    cost = [5 * ang(c, goal_angle) + (2 * ang(c, previous) if previous is not None else 0.0) for c in cands]
+    return [cands[i] for i in np.argsort(cost)]
 
 
 def plan_vfh(world: PolygonWorld, free: Polygon | MultiPolygon, start: np.ndarray, goal: np.ndarray,
              radius: float, prm: VFHParams) -> tuple[np.ndarray | None, dict]:
+    # Round growth (not the mitred one of the roadmap planners) matches VFH's circular enlargement;
+    # with mitred corners the chosen valley border can point into a corner VFH believes is free.
+    free = box(*world.bounds).buffer(-radius, join_style="mitre").difference(world.obstacle_union.buffer(radius))
     segs = world_segments(world)
     angles = np.linspace(0, 2 * np.pi, prm.n_beams, endpoint=False)
     p, g = np.asarray(start, float)[:2].copy(), np.asarray(goal, float)[:2]
     path = [p.copy()]
     shapely.prepare(free)
+    previous = None
     for it in range(prm.max_steps):
         dg = np.linalg.norm(g - p)
         if dg <= prm.step and free.covers(LineString([p, g])):
             path.append(g.copy())
             return np.array(path), {"steps": it + 1}
         r = cast_rays(p, angles, segs, prm.sensor_range)
+        # Returns beyond the goal cannot block the way to it (else a goal near a wall is never entered).
+        r = np.where(r > dg + radius, prm.sensor_range, r)
         h = polar_histogram(r, angles, prm, radius)
         moved = False
-        for a in choose_direction(h, float(np.arctan2(g[1] - p[1], g[0] - p[0])), prm):
+        for a in choose_direction(h, float(np.arctan2(g[1] - p[1], g[0] - p[0])), prm, previous):
             q = p + min(prm.step, dg) * np.array([np.cos(a), np.sin(a)])
             if free.covers(LineString([p, q])):
                 p = q
                 path.append(p.copy())
+                previous = a
                 moved = True
                 break
         if not moved:

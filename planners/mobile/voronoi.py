@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
-from scipy.spatial import Voronoi, cKDTree
+from scipy.spatial import Voronoi
 from shapely.geometry import MultiPolygon, Polygon
 
 from .graphs import free_segments, shortest_path
@@ -48,14 +48,17 @@ def voronoi_roadmap(free: Polygon | MultiPolygon, spacing: float) -> tuple[np.nd
     return verts[used], inv.reshape(-1, 2)
 
 
-def _attach(free, nodes: np.ndarray, p: np.ndarray, k: int = 12) -> int | None:
+def _attach(free, nodes: np.ndarray, p: np.ndarray) -> int | None:
+    """The nearest roadmap vertex with a free straight segment to p (tried nearest first, in batches)."""
     if len(nodes) == 0:
         return None
-    tree = cKDTree(nodes)
-    _, idx = tree.query(p, k=min(k, len(nodes)))
-    idx = np.atleast_1d(idx)
-    ok = free_segments(free, np.repeat(p[None], len(idx), axis=0), nodes[idx])
-    return int(idx[np.argmax(ok)]) if ok.any() else None
+    order = np.argsort(np.linalg.norm(nodes - p, axis=1))
+    for lo in range(0, len(order), 64):
+        idx = order[lo:lo + 64]
+        ok = free_segments(free, np.repeat(p[None], len(idx), axis=0), nodes[idx])
+        if ok.any():
+            return int(idx[np.argmax(ok)])
+    return None
 
 
 def plan_voronoi(free: Polygon | MultiPolygon, start: np.ndarray, goal: np.ndarray, spacing: float

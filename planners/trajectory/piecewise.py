@@ -6,7 +6,7 @@ converted to this one type, so that one verifier can bound it exactly from its p
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from math import factorial
 
 import numpy as np
@@ -34,6 +34,45 @@ def _horner(c: np.ndarray, tau: np.ndarray) -> np.ndarray:
     for k in range(c.shape[1] - 1, -1, -1):
         out = out * tau[:, None] + c[:, k, :]
     return out
+
+
+def _cubic_roots(c: np.ndarray) -> np.ndarray:
+    """Real roots (M, 3) (NaN where complex) of c0 + c1 x + c2 x² + c3 x³, vectorized.
+
+    Closed form (Cardano / trigonometric) on the depressed cubic, then two Newton steps on
+    the original polynomial to remove the cancellation error of the closed form.
+    """
+    a = c[:, 2] / c[:, 3]
+    b = c[:, 1] / c[:, 3]
+    d = c[:, 0] / c[:, 3]
+    p = b - a * a / 3.0
+    q = 2.0 * a**3 / 27.0 - a * b / 3.0 + d
+    disc = (q / 2.0) ** 2 + (p / 3.0) ** 3
+    shift = -a / 3.0
+    roots = np.full((c.shape[0], 3), np.nan)
+    one = disc > 0
+    if one.any():
+        sq = np.sqrt(disc[one])
+        u = np.cbrt(-q[one] / 2.0 + sq)
+        v = np.cbrt(-q[one] / 2.0 - sq)
+        roots[one, 0] = u + v + shift[one]
+    three = ~one
+    if three.any():
+        pp = np.minimum(p[three], 0.0)
+        r = np.sqrt(-pp / 3.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            arg = np.where(r > 0, (3.0 * q[three] / (2.0 * pp)) * np.sqrt(-3.0 / np.where(pp < 0, pp, -1.0)), 0.0)
+        phi = np.arccos(np.clip(arg, -1.0, 1.0)) / 3.0
+        for k in range(3):
+            roots[three, k] = 2.0 * r * np.cos(phi - 2.0 * np.pi * k / 3.0) + shift[three]
+    for _ in range(2):
+        x = roots
+        f = ((c[:, 3:4] * x + c[:, 2:3]) * x + c[:, 1:2]) * x + c[:, 0:1]
+        df = (3.0 * c[:, 3:4] * x + 2.0 * c[:, 2:3]) * x + c[:, 1:2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(np.abs(df) > 0, f / df, 0.0)
+        roots = np.where(np.isfinite(step), x - step, x)
+    return roots
 
 
 def real_roots_in(poly: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -64,6 +103,8 @@ def real_roots_in(poly: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarra
         c = poly[rows, : d + 1]
         if d == 1:
             roots = (-c[:, 0] / c[:, 1])[:, None]
+        elif d == 3:
+            roots = _cubic_roots(c)
         elif d == 2:
             a, b, c0 = c[:, 2], c[:, 1], c[:, 0]
             disc = b * b - 4 * a * c0
@@ -101,6 +142,7 @@ class PiecewisePolynomial:
 
     breaks: np.ndarray
     coeffs: np.ndarray
+    _extrema: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         b = np.asarray(self.breaks, dtype=float).reshape(-1)
@@ -149,6 +191,21 @@ class PiecewisePolynomial:
         out = _horner(c, tt - self.breaks[idx])
         return out[0] if scalar else out
 
+    def evaluate_many(self, t, orders=(0, 1, 2, 3)) -> list[np.ndarray]:
+        """Several derivatives at times ``t`` (N,) with one piece lookup: list of (N, dof)."""
+        tt = np.clip(np.asarray(t, dtype=float).reshape(-1), self.breaks[0], self.breaks[-1])
+        idx = np.clip(np.searchsorted(self.breaks, tt, side="right") - 1, 0, self.n_pieces - 1)
+        c = self.coeffs[idx]
+        tau = (tt - self.breaks[idx])[:, None]
+        d1 = c.shape[1]
+        out = []
+        for order in orders:
+            val = np.zeros((c.shape[0], c.shape[2]))
+            for k in range(d1 - 1, order - 1, -1):
+                val = val * tau + c[:, k, :] * (factorial(k) / factorial(k - order))
+            out.append(val)
+        return out
+
     def position(self, t) -> np.ndarray:
         return self.evaluate(t, 0)
 
@@ -175,8 +232,13 @@ class PiecewisePolynomial:
         """Exact min and max of derivative ``order`` over the whole trajectory, per joint.
 
         Returns (min (dof,), max (dof,), t_min (dof,), t_max (dof,)). Candidates are the piece
-        ends and the real roots of the next derivative inside each piece.
+        ends and the real roots of the next derivative inside each piece. Cached per order.
         """
+        if order not in self._extrema:
+            self._extrema[order] = self._compute_extrema(order)
+        return self._extrema[order]
+
+    def _compute_extrema(self, order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         K, _, n = self.coeffs.shape
         h = np.diff(self.breaks)
         p = _derivative_coeffs(self.coeffs, order)                  # (K, m, n)
@@ -232,7 +294,12 @@ class PiecewisePolynomial:
             raise TrajectoryError(f"time scaling factor must be > 0, got {factor}")
         m = np.arange(self.degree + 1)
         b = self.t_start + (self.breaks - self.t_start) * factor
-        return PiecewisePolynomial(b, self.coeffs / factor ** m[None, :, None])
+        out = PiecewisePolynomial(b, self.coeffs / factor ** m[None, :, None])
+        for order, (lo, hi, tlo, thi) in self._extrema.items():
+            s = factor ** -order
+            out._extrema[order] = (lo * s, hi * s, self.t_start + (tlo - self.t_start) * factor,
+                                   self.t_start + (thi - self.t_start) * factor)
+        return out
 
     def with_degree(self, degree: int) -> PiecewisePolynomial:
         """The same trajectory with coefficients zero-padded to ``degree`` (never truncated)."""

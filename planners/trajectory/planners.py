@@ -60,14 +60,20 @@ class RuckigOptions(TrajectoryOptions):
 
 
 class BlendOptions(TrajectoryOptions):
-    max_sweeps: int = Field(30, ge=1)
-    time_budget_s: float = Field(0.05, gt=0, description="wall-clock budget of the via-state search (s)")
+    """``tolerance`` (rad): how far the motion may pass from each interior via (joint-space
+    distance); ``None`` takes the problem's ``via_tolerance`` (1e-6 rad by default: exact)."""
+
+    tolerance: float | None = Field(None, ge=0)
+    max_sweeps: int = Field(60, ge=1)
+    time_budget_s: float = Field(0.015, gt=0, description="wall-clock budget of the via-state search (s)")
+    seed_offset: int = Field(0, ge=0, description="added to the run seed for the random-perturbation phase")
 
 
 class ToppraOptions(TrajectoryOptions):
     gridpoints: int = Field(100, ge=2)
-    max_attempts: int = Field(4, ge=1, description="re-solves with scaled limits when the output overshoots")
-    safety: float = Field(0.002, ge=0, lt=0.5, description="extra relative margin of each repair")
+    repair: Literal["time_scaling", "resolve"] = "time_scaling"
+    max_attempts: int = Field(4, ge=1, description="solves allowed with repair='resolve'")
+    safety: float = Field(1e-4, ge=0, lt=0.5, description="extra relative margin of a repair")
 
 
 def _estimate_times(problem: TrajectoryProblem) -> np.ndarray:
@@ -242,8 +248,15 @@ def solve_stop_at_vias(problem: TrajectoryProblem, options: RuckigOptions, seed:
                   summary="time-optimal jerk-limited motion through every via without stopping (chained Ruckig)")
 def solve_ruckig_blend(problem: TrajectoryProblem, options: BlendOptions, seed: int, time_limit: float) -> Result:
     t0 = time.perf_counter()
-    traj, vt, st = blend_through_vias(_rate_limits(problem), problem.waypoints, max_sweeps=options.max_sweeps,
-                                      time_budget_s=min(options.time_budget_s, time_limit))
+    tol = problem.via_tolerance if options.tolerance is None else options.tolerance
+    if tol > problem.via_tolerance:
+        return _failed(problem, f"blend tolerance {tol} rad exceeds the problem's via_tolerance "
+                                f"{problem.via_tolerance} rad")
+    # Stay strictly inside the tolerance so rounding never puts a via just outside it.
+    traj, vt, st = blend_through_vias(_rate_limits(problem), problem.waypoints, tolerance=0.999 * tol,
+                                      max_sweeps=options.max_sweeps,
+                                      time_budget_s=min(options.time_budget_s, time_limit),
+                                      seed=seed + options.seed_offset)
     stats = {"stop_chain_duration_s": st.stop_duration, "ruckig_calls": st.ruckig_calls, "sweeps": st.sweeps,
              "search_time_s": st.compute_s,
              "shortening": 1.0 - traj.duration / st.stop_duration if st.stop_duration > 0 else 0.0}
@@ -261,7 +274,8 @@ def solve_toppra(problem: TrajectoryProblem, options: ToppraOptions, seed: int, 
         return _failed(problem, "TOPP-RA does not limit jerk, and this problem has jerk limits")
     try:
         res = toppra_parameterize(problem.waypoints, L.velocity, L.acceleration, gridpoints=options.gridpoints,
-                                  max_attempts=options.max_attempts, safety=options.safety)
+                                  repair=options.repair, max_attempts=options.max_attempts,
+                                  safety=options.safety)
     except ToppraFailure as err:
         return _failed(problem, str(err))
     stats = {"scaling": res.scaling, "margin": res.margin, "attempts": res.attempts, "gridpoints": res.gridpoints}

@@ -118,6 +118,10 @@ class RuckigSegments:
             return float("inf")
         return float(self._traj.duration)
 
+    def independent_durations(self) -> list[float]:
+        """Per-joint minimum durations of the last computed segment (before synchronization)."""
+        return self._traj.independent_min_durations
+
     def segment(self, p0, v0, a0, p1, v1, a1) -> PiecewisePolynomial:
         """The segment itself, as a piecewise cubic starting at t = 0."""
         T = self.duration(*(np.asarray(x, dtype=float).tolist() for x in (p0, v0, a0, p1, v1, a1)))
@@ -199,90 +203,173 @@ def _admissible(v: np.ndarray, a: np.ndarray, L: RateLimits) -> tuple[np.ndarray
     return np.clip(v, -room, room), a
 
 
-def optimize_via_states(seg: RuckigSegments, P: np.ndarray, *, max_sweeps: int = 30, min_step: float = 1e-3,
-                        time_budget_s: float = 0.05) -> tuple[np.ndarray, np.ndarray, BlendStats]:
-    """Via velocities V (M, dof) and accelerations A (M, dof) (zero at the ends) shortening the chain."""
+class _ViaSearch:
+    """Mutable state of the via search: via positions (offsets inside the tolerance), velocities, accelerations."""
+
+    def __init__(self, seg: RuckigSegments, P: np.ndarray, tolerance: float) -> None:
+        self.seg = seg
+        self.P = P
+        self.tol = tolerance
+        M, n = P.shape
+        self.O = np.zeros((M, n))
+        self.V = np.zeros((M, n))
+        self.A = np.zeros((M, n))
+        self.Pl = [p.tolist() for p in P]
+        self.Vl = [[0.0] * n for _ in range(M)]
+        self.Al = [[0.0] * n for _ in range(M)]
+        self.T = np.zeros(M - 1)
+        self.indep = np.zeros((M - 1, n))
+
+    def evaluate_all(self) -> float:
+        for k in range(len(self.T)):
+            self.T[k] = self.seg.duration(self.Pl[k], self.Vl[k], self.Al[k], self.Pl[k + 1], self.Vl[k + 1],
+                                          self.Al[k + 1])
+            self.indep[k] = self.seg.independent_durations()
+        return float(self.T.sum())
+
+    def set_all(self, V: np.ndarray, A: np.ndarray) -> None:
+        self.V, self.A = V.copy(), A.copy()
+        self.Vl = [v.tolist() for v in self.V]
+        self.Al = [a.tolist() for a in self.A]
+
+    def try_state(self, k: int, o: np.ndarray, v: np.ndarray, a: np.ndarray) -> bool:
+        """Replace via k's state if that shortens its two segments; True when accepted."""
+        L = self.seg.limits
+        v, a = _admissible(v, a, L)
+        if self.tol > 0:
+            norm = float(np.linalg.norm(o))
+            if norm > self.tol:
+                o = o * (self.tol / norm)
+        pl = (self.P[k] + o).tolist() if self.tol > 0 else self.Pl[k]
+        vl, al = v.tolist(), a.tolist()
+        cur = self.T[k - 1] + self.T[k]
+        t1 = self.seg.duration(self.Pl[k - 1], self.Vl[k - 1], self.Al[k - 1], pl, vl, al)
+        if t1 >= cur:
+            return False
+        i1 = self.seg.independent_durations()
+        t2 = self.seg.duration(pl, vl, al, self.Pl[k + 1], self.Vl[k + 1], self.Al[k + 1])
+        if t1 + t2 >= cur - 1e-12:
+            return False
+        self.O[k], self.V[k], self.A[k] = o, v, a
+        self.Pl[k], self.Vl[k], self.Al[k] = pl, vl, al
+        self.T[k - 1], self.T[k] = t1, t2
+        self.indep[k - 1], self.indep[k] = i1, self.seg.independent_durations()
+        return True
+
+
+def optimize_via_states(seg: RuckigSegments, P: np.ndarray, *, tolerance: float = 0.0, max_sweeps: int = 60,
+                        min_step: float = 1e-3, time_budget_s: float = 0.05, relevance: float = 0.9,
+                        seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, BlendStats]:
+    """Via offsets O, velocities V and accelerations A (each (M, dof), zero at the ends) shortening the chain.
+
+    ``tolerance`` (rad): the via positions may move by at most this (Euclidean, joint space);
+    0 passes exactly through them. Only joints that nearly limit one of the two segments
+    around a via (independent minimum duration >= ``relevance`` x the synchronized one) are
+    moved: a joint with slack on both sides cannot shorten either segment. When the pattern
+    search has converged, the rest of the time budget goes to random perturbations of one
+    via at a time (seeded), accepted only when they shorten the chain.
+    """
     t0 = time.perf_counter()
     L = seg.limits
     M, n = P.shape
-    Pl = [p.tolist() for p in P]
-    V = np.zeros((M, n))
-    A = np.zeros((M, n))
+    S = _ViaSearch(seg, P, tolerance)
     calls0 = seg.calls
-    seg_T = np.array([seg.duration(Pl[k], V[k].tolist(), A[k].tolist(), Pl[k + 1], V[k + 1].tolist(),
-                                   A[k + 1].tolist()) for k in range(M - 1)])
-    stop_T = float(seg_T.sum())
+    stop_T = S.evaluate_all()
     use_acc = bool(np.all(np.isfinite(L.jerk)))
-    # Directions for the whole-vector move: the mean of the neighbouring average velocities.
     with np.errstate(divide="ignore", invalid="ignore"):
-        slopes = np.diff(P, axis=0) / np.maximum(seg_T, 1e-12)[:, None]
-    step_v = 0.5 * L.velocity
-    step_a = 0.5 * L.acceleration
+        slopes = np.diff(P, axis=0) / np.maximum(S.T, 1e-12)[:, None]
+    # Starting guesses besides rest: Craig's rule on the stop-chain timing (mean slope, 0 on a
+    # sign change), the plain mean slope (overshooting allowed), and full speed where the
+    # direction is kept. The best whole chain starts the search.
+    mean = 0.5 * (slopes[:-1] + slopes[1:])
+    same = np.sign(slopes[:-1]) * np.sign(slopes[1:]) > 0
+    best_T, best_V = stop_T, S.V.copy()
+    zeros = np.zeros((M, n))
+    for g in (np.where(same, mean, 0.0), mean, np.where(same, np.sign(mean) * L.velocity, 0.0)):
+        Vg = np.zeros((M, n))
+        Vg[1:-1] = _admissible(g, np.zeros_like(g), L)[0]
+        S.set_all(Vg, zeros)
+        Tg = S.evaluate_all()
+        if Tg < best_T:
+            best_T, best_V = Tg, Vg
+    S.set_all(best_V, zeros)
+    S.evaluate_all()
+    vmax, amax, jerk = L.velocity, L.acceleration, L.jerk
+    step = 0.5
     sweeps = 0
 
-    def local(k: int, v: np.ndarray, a: np.ndarray) -> tuple[float, float]:
-        vl, al = v.tolist(), a.tolist()
-        t1 = seg.duration(Pl[k - 1], V[k - 1].tolist(), A[k - 1].tolist(), Pl[k], vl, al)
-        t2 = seg.duration(Pl[k], vl, al, Pl[k + 1], V[k + 1].tolist(), A[k + 1].tolist())
-        return t1, t2
+    def out_of_time() -> bool:
+        return time.perf_counter() - t0 > time_budget_s
 
-    for sweeps in range(1, max_sweeps + 1):
+    while sweeps < max_sweeps and step >= min_step and not out_of_time():
+        sweeps += 1
         improved = False
         for k in range(1, M - 1):
-            cur = seg_T[k - 1] + seg_T[k]
-            moves = []
             direction = 0.5 * (slopes[k - 1] + slopes[k])
             for s in (1.0, -1.0):
-                moves.append((V[k] + s * direction * (step_v / L.velocity), A[k]))
-            for j in range(n):
+                improved |= S.try_state(k, S.O[k], S.V[k] + s * step * direction, S.A[k])
+            relevant = (S.indep[k - 1] >= relevance * S.T[k - 1]) | (S.indep[k] >= relevance * S.T[k])
+            for j in np.flatnonzero(relevant):
                 for s in (1.0, -1.0):
-                    v = V[k].copy()
-                    v[j] += s * step_v[j]
-                    moves.append((v, A[k]))
+                    v = S.V[k].copy()
+                    v[j] += s * step * vmax[j]
+                    improved |= S.try_state(k, S.O[k], v, S.A[k])
                     if use_acc:
-                        a = A[k].copy()
-                        a[j] += s * step_a[j]
-                        moves.append((V[k], a))
-            for v, a in moves:
-                v, a = _admissible(v, a, L)
-                t1, t2 = local(k, v, a)
-                if t1 + t2 < cur - 1e-12:
-                    cur = t1 + t2
-                    V[k], A[k] = v, a
-                    seg_T[k - 1], seg_T[k] = t1, t2
-                    improved = True
-            if time.perf_counter() - t0 > time_budget_s:
+                        a = S.A[k].copy()
+                        a[j] += s * step * amax[j]
+                        # Keep the velocity admissible for the new acceleration.
+                        room = max(vmax[j] - a[j] ** 2 / (2.0 * jerk[j]), 0.0)
+                        v = S.V[k].copy()
+                        v[j] = float(np.clip(v[j], -room, room))
+                        improved |= S.try_state(k, S.O[k], v, a)
+                    if tolerance > 0:
+                        o = S.O[k].copy()
+                        o[j] += s * step * tolerance
+                        improved |= S.try_state(k, o, S.V[k], S.A[k])
+            if out_of_time():
                 break
-        if time.perf_counter() - t0 > time_budget_s:
-            break
         if not improved:
-            step_v = 0.5 * step_v
-            step_a = 0.5 * step_a
-            if np.all(step_v < min_step * L.velocity):
-                break
-    stats = BlendStats(stop_duration=stop_T, duration=float(seg_T.sum()), ruckig_calls=seg.calls - calls0,
+            step *= 0.5
+    # Random perturbations of one via at a time with the remaining budget.
+    rng = np.random.default_rng(seed)
+    sigma = 0.2
+    while not out_of_time() and M > 2:
+        k = int(rng.integers(1, M - 1))
+        mask = rng.random(n) < 0.4
+        v = S.V[k] + sigma * vmax * rng.normal(size=n) * mask
+        a = S.A[k] + (sigma * amax * rng.normal(size=n) * mask if use_acc else 0.0)
+        o = S.O[k] + (sigma * tolerance * rng.normal(size=n) * mask if tolerance > 0 else 0.0)
+        if S.try_state(k, o, v, a):
+            sigma = min(1.5 * sigma, 0.5)
+        else:
+            sigma = max(0.98 * sigma, 0.005)
+    stats = BlendStats(stop_duration=stop_T, duration=float(S.T.sum()), ruckig_calls=seg.calls - calls0,
                        sweeps=sweeps, compute_s=time.perf_counter() - t0)
-    return V, A, stats
+    return S.O, S.V, S.A, stats
 
 
-def blend_through_vias(limits: RateLimits, points, *, max_sweeps: int = 30, min_step: float = 1e-3,
-                       time_budget_s: float = 0.05) -> tuple[PiecewisePolynomial, np.ndarray, BlendStats]:
+def blend_through_vias(limits: RateLimits, points, *, tolerance: float = 0.0, max_sweeps: int = 60,
+                       min_step: float = 1e-3, time_budget_s: float = 0.015,
+                       seed: int = 0) -> tuple[PiecewisePolynomial, np.ndarray, BlendStats]:
     """Time-optimal jerk-limited motion through every point without stopping at the vias.
 
-    Returns (trajectory, via_times (M,), stats). The trajectory passes exactly through every
-    point at ``via_times``; it is never longer than ``stop_at_vias`` with the same limits
-    (the search starts from that chain and only accepts improvements).
+    Returns (trajectory, via_times (M,), stats). With ``tolerance`` 0 the trajectory passes
+    exactly through every point at ``via_times``; otherwise within ``tolerance`` rad
+    (Euclidean, joint space) of each interior point. It is never longer than
+    ``stop_at_vias`` with the same limits: the search starts from that chain and only
+    accepts improvements. The search stops after ``time_budget_s`` s (or on convergence).
     """
+    if tolerance < 0:
+        raise TrajectoryError(f"tolerance must be >= 0 rad, got {tolerance}")
     seg = RuckigSegments(limits)
     P = _check_points(points, seg.dof)
     keep = np.concatenate([[True], np.any(np.diff(P, axis=0) != 0, axis=1)])
     P = P[keep]
     if P.shape[0] < 2:
         raise TrajectoryError("all points are equal: nothing to move")
-    V, A, stats = optimize_via_states(seg, P, max_sweeps=max_sweeps, min_step=min_step,
-                                      time_budget_s=time_budget_s)
-    traj, via_times = _chain(seg, P, V, A)
-    stats.compute_s = stats.compute_s
+    O, V, A, stats = optimize_via_states(seg, P, tolerance=tolerance, max_sweeps=max_sweeps, min_step=min_step,
+                                         time_budget_s=time_budget_s, seed=seed)
+    traj, via_times = _chain(seg, P + O, V, A)
     full_times = np.zeros(len(keep))
     full_times[keep] = via_times
     for k in range(1, len(keep)):

@@ -5,9 +5,9 @@ The path is a cubic spline through the waypoints in a chord-length parameter s. 
 with constant path acceleration per grid interval (toppra's ConstAccel parametrizer) s(t)
 is quadratic on each interval, so q(t) = spline(s(t)) is exactly a degree-6 polynomial
 per interval. We build that piecewise polynomial ourselves, which lets the verifier bound
-q̈ exactly between gridpoints, where TOPP-RA's limits do not hold. When the acceleration
-overshoots, the limits given to TOPP-RA are scaled by (1 - margin)/ratio and it is solved
-again (a few times); the final safety scaling and achieved margin are reported.
+q̈ exactly between gridpoints, where TOPP-RA's limits do not hold. When q̇ or q̈ overshoots,
+the trajectory is slowed uniformly in time just enough (exact, no re-solve), or TOPP-RA is
+solved again with scaled limits; the safety scaling and achieved margin are reported.
 """
 
 from __future__ import annotations
@@ -28,8 +28,9 @@ class ToppraFailure(TrajectoryError):
 class ToppraResult:
     """Trajectory (piecewise degree 6), the s value of every waypoint, and how it was obtained.
 
-    ``scaling``: factor (<= 1) applied to the velocity/acceleration limits given to TOPP-RA;
-    ``margin``: 1 - max(q̈/amax, q̇/vmax) achieved (>= 0 when within limits); ``attempts``.
+    ``scaling``: effective factor (<= 1) on the limits (time-scaling repair: 1/λ, the
+    velocity factor; re-solve: the factor given to TOPP-RA); ``margin``: 1 - max(q̈/amax,
+    q̇/vmax) achieved (>= 0 when within limits); ``attempts``: TOPP-RA solves.
     """
 
     trajectory: PiecewisePolynomial
@@ -70,12 +71,16 @@ def _to_piecewise(spline, grid: np.ndarray, sd: np.ndarray) -> tuple[PiecewisePo
     return PiecewisePolynomial(times, coeffs), times
 
 
-def toppra_parameterize(waypoints, vmax, amax, *, gridpoints: int = 100, max_attempts: int = 4,
-                        safety: float = 0.002) -> ToppraResult:
+def toppra_parameterize(waypoints, vmax, amax, *, gridpoints: int = 100, repair: str = "time_scaling",
+                        max_attempts: int = 4, safety: float = 1e-4) -> ToppraResult:
     """Time-optimal rest-to-rest timing of the spline through ``waypoints`` (M, dof).
 
     ``vmax``, ``amax``: (dof,) symmetric limits (rad/s, rad/s²); ``gridpoints``: TOPP-RA
-    stages (the spline knots are added). Raises ``ToppraFailure`` when TOPP-RA finds none.
+    stages (the spline knots are added). When the exact q̇/q̈ maxima exceed the limits
+    (TOPP-RA only enforces them at gridpoints), ``repair`` is ``"time_scaling"`` (slow the
+    whole trajectory by λ = max(r_v, sqrt(r_a))·(1 + safety): exact, no re-solve) or
+    ``"resolve"`` (solve again with limits scaled by (1 - safety)/ratio, up to
+    ``max_attempts`` times). Raises ``ToppraFailure`` when TOPP-RA finds no parameterization.
     """
     import toppra as ta
     import toppra.algorithm as algo
@@ -84,16 +89,21 @@ def toppra_parameterize(waypoints, vmax, amax, *, gridpoints: int = 100, max_att
     W = np.asarray(waypoints, dtype=float)
     vmax = np.broadcast_to(np.asarray(vmax, dtype=float), (W.shape[1],))
     amax = np.broadcast_to(np.asarray(amax, dtype=float), (W.shape[1],))
-    if np.any(~(vmax > 0)) or np.any(~(amax > 0)) or not (np.all(np.isfinite(vmax)) and np.all(np.isfinite(amax))):
+    finite = np.all(np.isfinite(vmax)) and np.all(np.isfinite(amax))
+    if np.any(~(vmax > 0)) or np.any(~(amax > 0)) or not finite:
         raise TrajectoryError("TOPP-RA needs finite positive velocity and acceleration limits")
     if gridpoints < 2:
         raise TrajectoryError("gridpoints must be >= 2")
+    if repair not in ("time_scaling", "resolve"):
+        raise TrajectoryError(f"repair must be 'time_scaling' or 'resolve', got {repair!r}")
     spline, s_way = path_spline(W)
     path = ta.SplineInterpolator(s_way, W, bc_type="clamped")
     grid = np.unique(np.concatenate([np.linspace(0.0, s_way[-1], gridpoints), s_way]))
     logging.getLogger("toppra").setLevel(logging.ERROR)
     scale = 1.0
-    for attempt in range(1, max_attempts + 1):
+    attempts = 0
+    while True:
+        attempts += 1
         vel = constraint.JointVelocityConstraint(np.stack([-vmax * scale, vmax * scale], axis=1))
         acc = constraint.JointAccelerationConstraint(
             np.stack([-amax * scale, amax * scale], axis=1),
@@ -104,14 +114,23 @@ def toppra_parameterize(waypoints, vmax, amax, *, gridpoints: int = 100, max_att
             code = getattr(inst.problem_data, "return_code", None)
             raise ToppraFailure(f"TOPP-RA found no parameterization (return code {code})")
         sd = np.maximum(np.asarray(sd, dtype=float), 0.0)
-        traj, times = _to_piecewise(spline, np.asarray(inst.gridpoints, dtype=float), sd)
-        ratio = max(float(np.max(traj.max_abs(1)[0] / vmax)), float(np.max(traj.max_abs(2)[0] / amax)))
-        if ratio <= 1.0:
+        used_grid = np.asarray(inst.gridpoints, dtype=float)
+        traj, times = _to_piecewise(spline, used_grid, sd)
+        rv = float(np.max(traj.max_abs(1)[0] / vmax))
+        ra = float(np.max(traj.max_abs(2)[0] / amax))
+        if max(rv, ra) <= 1.0:
             break
-        scale *= (1.0 - safety) / ratio
-    else:
-        raise ToppraFailure(f"TOPP-RA output still exceeds the limits by {100 * (ratio - 1):.2f}% after "
-                            f"{max_attempts} repairs")
-    way_t = np.interp(s_way, np.asarray(inst.gridpoints, dtype=float), times)
-    return ToppraResult(trajectory=traj, waypoint_s=s_way, waypoint_times=way_t, scaling=scale, margin=1.0 - ratio,
-                        attempts=attempt, gridpoints=len(grid))
+        if repair == "time_scaling":
+            lam = max(rv, np.sqrt(ra)) * (1.0 + safety)
+            traj = traj.time_scaled(lam)
+            times = times * lam
+            scale /= lam
+            rv, ra = rv / lam, ra / lam**2
+            break
+        if attempts >= max_attempts:
+            raise ToppraFailure(f"TOPP-RA output still exceeds the limits by {100 * (max(rv, ra) - 1):.2f}% "
+                                f"after {max_attempts} solves")
+        scale *= (1.0 - safety) / max(rv, ra)
+    way_t = np.interp(s_way, used_grid, times)
+    return ToppraResult(trajectory=traj, waypoint_s=s_way, waypoint_times=way_t, scaling=scale,
+                        margin=1.0 - max(rv, ra), attempts=attempts, gridpoints=len(grid))

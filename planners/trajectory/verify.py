@@ -140,7 +140,8 @@ def verify_trajectory(
     violations: list[str] = []
     period = 1.0 / sample_hz
     t = np.concatenate([traj.t_start + period * np.arange(int(traj.duration * sample_hz) + 1), [traj.t_end]])
-    q = traj.evaluate(t, 0)
+    sampled_d = traj.evaluate_many(t, (0, 1, 2, 3))
+    q = sampled_d[0]
 
     qmin, qmax, tqmin, tqmax = traj.extrema(0)
     qmin = np.minimum(qmin, q.min(axis=0))
@@ -165,7 +166,7 @@ def verify_trajectory(
     jump_at = np.zeros(traj.dof)
     for order, name in enumerate(DERIVATIVES, start=1):
         exact, when = traj.max_abs(order)
-        s = np.max(np.abs(traj.evaluate(t, order)), axis=0)
+        s = np.max(np.abs(sampled_d[order]), axis=0)
         sampled[name] = s
         m = np.maximum(exact, s)
         m = np.where(unbounded_next, np.inf, m)

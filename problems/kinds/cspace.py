@@ -15,12 +15,11 @@ cspace:
 
 from __future__ import annotations
 
+from motionkit.planners.cspace import CSpaceProblem
 from pydantic import Field
 
-from motionkit.planners.cspace import CSpaceProblem
-
-from . import BuildContext, Section, check_in_limits, check_vector, register_kind, require_robot
 from ..errors import ProblemValidationError
+from . import BuildContext, Section, check_in_limits, check_vector, register_kind, require_robot
 
 
 class CSpaceSection(Section):

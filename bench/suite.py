@@ -1,0 +1,92 @@
+"""Wall time of the built-in suite: 1 vs 2 local workers and a 2-worker dask LocalCluster.
+
+    python bench/suite.py            # at most 40 runs of the built-in suite per configuration
+    python bench/suite.py --full     # every run of the suite, plus the end-to-end compare
+
+Prints, per configuration, the wall time of executing the runs (problems already loaded,
+no output files), the speed-up over one worker, and the scheduling overhead per run:
+``wall × workers − Σ solve-call time`` divided by the number of runs, i.e. everything that is
+not the planner itself (fork, result transfer, waiting in the scheduler loop, dask's task
+round trip). Targets (issue 8): speed-up ≥ 1.8 from 1 to 2 workers, overhead ≤ 20 ms per run.
+With ``--full`` it also times ``motionkit compare builtin --workers 2`` end to end (planning,
+runs, CSV, benchmark logs, HTML report; target < 10 min on 2 cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+
+def _execute(executor, tasks) -> tuple[float, list[dict]]:
+    t0 = time.perf_counter()
+    records = [rec for _, rec in executor.run(tasks)]
+    return time.perf_counter() - t0, records
+
+
+def _overhead_ms(wall: float, workers: int, records: list[dict]) -> float:
+    solve = sum(r["run"].get("solve_call_s") or r["run"].get("wall_time_s") or 0.0 for r in records)
+    return 1000.0 * (wall * workers - solve) / max(len(records), 1)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--full", action="store_true", help="every run of the suite + end-to-end compare")
+    parser.add_argument("--suite", default="builtin")
+    parser.add_argument("--max-runs", type=int, default=40)
+    args = parser.parse_args()
+
+    from motionkit.problems.compare import plan_runs, resolve_inputs
+    from motionkit.problems.executor import DaskExecutor, LocalExecutor, preload_planners
+
+    t0 = time.perf_counter()
+    suite = resolve_inputs([args.suite])
+    plan = plan_runs(suite)
+    preload_planners()
+    tasks = plan.tasks if args.full else plan.tasks[: args.max_runs]
+    print(f"suite {suite.name}: {len(plan.problems)} problems loaded in {time.perf_counter() - t0:.1f} s; "
+          f"{len(tasks)} of {len(plan.tasks)} runs per configuration")
+    if plan.load_failures:
+        print(f"  ({len(plan.load_failures)} problems failed to load: "
+              + ", ".join(Path(f.path).name for f in plan.load_failures) + ")")
+
+    rows = []
+    wall1, recs1 = _execute(LocalExecutor(workers=1), tasks)
+    rows.append(("local, 1 worker", 1, wall1, recs1, None))
+    wall2, recs2 = _execute(LocalExecutor(workers=2), tasks)
+    rows.append(("local, 2 workers", 2, wall2, recs2, None))
+    t_start = time.perf_counter()
+    with DaskExecutor("local", workers=2) as dask_ex:
+        start_s = time.perf_counter() - t_start
+        wall_d, recs_d = _execute(dask_ex, tasks)
+    rows.append(("dask LocalCluster, 2 workers", 2, wall_d, recs_d, start_s))
+
+    print()
+    print(f"{'configuration':<30} {'wall (s)':>9} {'speed-up':>9} {'overhead/run (ms)':>18} {'solved':>8}")
+    for name, workers, wall, recs, start in rows:
+        solved = sum(r["status"] == "solved" for r in recs)
+        extra = f"   (+{start:.1f} s cluster start)" if start is not None else ""
+        print(f"{name:<30} {wall:>9.2f} {wall1 / wall:>9.2f} {_overhead_ms(wall, workers, recs):>18.1f} "
+              f"{solved:>4}/{len(recs):<3}{extra}")
+    total_solve = sum(r["run"].get("solve_call_s") or 0.0 for r in recs1)
+    print(f"\nsum of solve-call times (1 worker): {total_solve:.2f} s; targets: speed-up >= 1.8 (2 workers), "
+          f"overhead <= 20 ms per run")
+
+    if args.full:
+        from motionkit.problems.compare import run_comparison
+
+        out = Path(tempfile.mkdtemp(prefix="motionkit-bench-"))
+        try:
+            t0 = time.perf_counter()
+            comp = run_comparison(suite, out, workers=2, progress=False)
+            print(f"end to end: motionkit compare {args.suite} --workers 2: {time.perf_counter() - t0:.1f} s "
+                  f"for {len(comp.records)} runs (target < 600 s)")
+        finally:
+            shutil.rmtree(out, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()

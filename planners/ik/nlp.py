@@ -1,0 +1,318 @@
+"""IK as a nonlinear program (casadi + Ipopt), built once per robot and reused.
+
+    minimise    cost(q)
+    subject to  pose(q) = target            (equality)   or  within tolerances (inequalities)
+                lower ≤ q ≤ upper
+                dist(sphere_k(q), obstacle_j) ≥ r_k + margin   for every link sphere and obstacle
+
+Costs: ``weighted`` F = Σ wᵢ|Δᵢ| (Δ = q − current) written exactly with slacks sᵢ ≥ |Δᵢ|, ``nominal``
+Σ wᵢ (q − q_nom)ᵢ², ``manipulability`` −log det(J Jᵀ + εI) plus a small weighted
+displacement. Orientation: vee(R*ᵀR − RᵀR*) / 2 = 0 (three equations, sin of the error
+angle times its axis) with tr(R*ᵀR) ≥ 1 to exclude the half-turn that also zeroes it.
+
+Obstacles: boxes (any pose) and spheres; cylinders, capsules and meshes are replaced by their
+bounding box in their own frame (conservative). The box constraint uses a smoothed squared
+outside-distance, Σ smax(√(uᵢ² + ε²) − hᵢ)², with u the sphere centre in the box frame and
+smax(x) = (x + √(x² + ε²)) / 2; the margin is raised by ε to stay conservative. Link spheres
+come from ``link_spheres.fit_link_spheres``.
+
+The casadi function is built once per (robot, number of boxes, number of spheres, cost,
+constraint form) and kept; targets, the current configuration, weights, the nominal posture
+and the obstacle poses are parameters, so a new query costs only the Ipopt iterations. With
+``warm_start`` the solver was built with ``warm_start_init_point`` and gets the previous
+solution's multipliers.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import weakref
+from dataclasses import dataclass, field
+
+import numpy as np
+from motionkit.robots.geometry import Box, Capsule, Cylinder, Mesh, Sphere
+
+from .link_spheres import LinkSpheres, fit_link_spheres, link_frames_expression
+from .problem import check_pose, default_weights
+
+_EPS_DIST = 1e-3  # m: smoothing of |u| and max(x, 0) in the box distance
+_BOX_PARAMS = 15  # centre (3), rotation (9, column-major), half extents (3)
+_SPHERE_PARAMS = 4  # centre (3), radius
+
+
+@dataclass
+class NLPOutcome:
+    """One NLP solve: ``q`` (dof,), Ipopt ``success`` and ``status``, ``iterations``, ``cost``,
+    ``time_s`` (wall, this solve), ``start`` (which initial guess)."""
+
+    q: np.ndarray
+    success: bool
+    status: str
+    iterations: int
+    cost: float
+    time_s: float
+    start: int = 0
+
+
+@dataclass
+class NLPSolutions:
+    """All runs of ``solve_ik_nlp``; ``configurations`` (k, dof) are the successful ones, best cost first."""
+
+    configurations: np.ndarray
+    costs: np.ndarray
+    runs: list[NLPOutcome] = field(default_factory=list)
+    build_time_s: float = 0.0
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def success(self) -> bool:
+        return self.configurations.shape[0] > 0
+
+
+def obstacle_primitives(scene) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """(box params (B, 15), sphere params (S, 4), notes) for a planners Scene's obstacles."""
+    boxes, spheres, notes = [], [], []
+    if scene is None:
+        return np.zeros((0, _BOX_PARAMS)), np.zeros((0, _SPHERE_PARAMS)), notes
+    for o in scene.obstacles:
+        T = np.asarray(o.pose, dtype=float)
+        s = o.shape
+        if isinstance(s, Sphere):
+            spheres.append(np.concatenate([T[:3, 3], [s.radius]]))
+            continue
+        if isinstance(s, Box):
+            half, centre = 0.5 * np.asarray(s.size, dtype=float), np.zeros(3)
+        elif isinstance(s, Cylinder):
+            half, centre = np.array([s.radius, s.radius, 0.5 * s.length]), np.zeros(3)
+            notes.append(f"obstacle {o.name}: cylinder modelled by its bounding box")
+        elif isinstance(s, Capsule):
+            half, centre = np.array([s.radius, s.radius, 0.5 * s.length + s.radius]), np.zeros(3)
+            notes.append(f"obstacle {o.name}: capsule modelled by its bounding box")
+        elif isinstance(s, Mesh):
+            V = np.asarray(s.vertices, dtype=float)
+            half, centre = 0.5 * (V.max(0) - V.min(0)), 0.5 * (V.max(0) + V.min(0))
+            notes.append(f"obstacle {o.name}: mesh modelled by its bounding box")
+        else:
+            raise TypeError(f"obstacle {o.name}: unsupported shape {type(s).__name__}")
+        c = T[:3, :3] @ centre + T[:3, 3]
+        boxes.append(np.concatenate([c, T[:3, :3].reshape(-1, order="F"), half]))
+    return (np.array(boxes).reshape(-1, _BOX_PARAMS), np.array(spheres).reshape(-1, _SPHERE_PARAMS), notes)
+
+
+class NLPIKSolver:
+    """The casadi/Ipopt IK program of one robot for a fixed obstacle count and formulation."""
+
+    def __init__(self, robot, n_boxes: int, n_spheres: int, *, cost: str = "weighted",
+                 pose_constraint: str = "equality", margin: float = 0.01, max_iter: int = 200,
+                 warm_start: bool = False, spheres: LinkSpheres | None = None) -> None:
+        import casadi as ca
+
+        t0 = time.perf_counter()
+        if cost not in ("weighted", "nominal", "manipulability"):
+            raise ValueError(f"unknown NLP cost {cost!r}; known: weighted, nominal, manipulability")
+        if pose_constraint not in ("equality", "tolerance"):
+            raise ValueError(f"unknown pose constraint {pose_constraint!r}; known: equality, tolerance")
+        self.robot = robot
+        self.n = n = robot.dof
+        self.n_boxes, self.n_spheres = n_boxes, n_spheres
+        self.cost_kind, self.pose_constraint = cost, pose_constraint
+        self.warm_start = warm_start
+        self.spheres = spheres if spheres is not None else fit_link_spheres(robot)
+        q = ca.SX.sym("q", n)
+        # Parameters: target p (3), R (9, column-major), current (n), weights (n), nominal (n),
+        # tolerances (2), obstacles.
+        npar = 12 + 3 * n + 2 + _BOX_PARAMS * n_boxes + _SPHERE_PARAMS * n_spheres
+        P = ca.SX.sym("p", npar)
+        pt = P[0:3]
+        Rt = ca.reshape(P[3:12], 3, 3)
+        cur = P[12:12 + n]
+        w = P[12 + n:12 + 2 * n]
+        nom = P[12 + 2 * n:12 + 3 * n]
+        tol_p, tol_o = P[12 + 3 * n], P[13 + 3 * n]
+        off = 14 + 3 * n
+        T = robot.fk_expression(q)
+        p = T[:3, 3]
+        R = T[:3, :3]
+        E = ca.mtimes(Rt.T, R)
+        e_rot = 0.5 * ca.vertcat(E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1])
+        trace = E[0, 0] + E[1, 1] + E[2, 2]
+        g, lbg, ubg = [], [], []
+        if pose_constraint == "equality":
+            g += [p - pt, e_rot]
+            lbg += [0.0] * 6
+            ubg += [0.0] * 6
+        else:
+            g += [ca.sumsqr(p - pt) - tol_p**2, ca.sumsqr(e_rot) - ca.sin(tol_o) ** 2]
+            lbg += [-ca.inf, -ca.inf]
+            ubg += [0.0, 0.0]
+        g.append(trace)
+        lbg.append(1.0)
+        ubg.append(ca.inf)
+        # F = Σ wᵢ|Δᵢ| with slacks: |Δᵢ| ≤ sᵢ as two linear rows, minimise Σ wᵢ sᵢ (smooth, exact).
+        slack = ca.SX.sym("s", n)
+        d = q - cur
+        g += [d - slack, d + slack]
+        lbg += [-ca.inf] * n + [0.0] * n
+        ubg += [0.0] * n + [ca.inf] * n
+        f = ca.dot(w, slack)
+        if cost == "nominal":
+            f = ca.sum1(w * (q - nom) ** 2) + 1e-9 * ca.sum1(slack)
+        elif cost == "manipulability":
+            Jv = ca.jacobian(p, q)
+            Rv = ca.jacobian(ca.reshape(R, 9, 1), q)
+            cols = []
+            for i in range(n):
+                S = ca.mtimes(ca.reshape(Rv[:, i], 3, 3), R.T)
+                cols.append(ca.vertcat(S[2, 1], S[0, 2], S[1, 0]))
+            J = ca.vertcat(Jv, ca.horzcat(*cols))
+            JJ = ca.mtimes(J, J.T) + 1e-6 * ca.SX.eye(6)
+            f = -ca.log(ca.det(JJ)) + 1e-2 * f
+        self.n_collision = 0
+        if n_boxes or n_spheres:
+            sph = self.spheres
+            frames = link_frames_expression(robot, q)
+            centres = []
+            for k in range(sph.count):
+                F = frames[int(sph.link[k])]
+                centres.append(ca.mtimes(F[:3, :3], ca.DM(sph.centre[k])) + F[:3, 3])
+            for b in range(n_boxes):
+                base = off + _BOX_PARAMS * b
+                c_o = P[base:base + 3]
+                R_o = ca.reshape(P[base + 3:base + 12], 3, 3)
+                h = P[base + 12:base + 15]
+                for k in range(sph.count):
+                    u = ca.mtimes(R_o.T, centres[k] - c_o)
+                    x = ca.sqrt(u**2 + _EPS_DIST**2) - h
+                    out = 0.5 * (x + ca.sqrt(x**2 + _EPS_DIST**2))
+                    g.append(ca.sumsqr(out) - (float(sph.radius[k]) + margin + _EPS_DIST) ** 2)
+                    lbg.append(0.0)
+                    ubg.append(ca.inf)
+            off_s = off + _BOX_PARAMS * n_boxes
+            for s in range(n_spheres):
+                base = off_s + _SPHERE_PARAMS * s
+                c_o, r_o = P[base:base + 3], P[base + 3]
+                for k in range(sph.count):
+                    g.append(ca.sumsqr(centres[k] - c_o) - (float(sph.radius[k]) + r_o + margin) ** 2)
+                    lbg.append(0.0)
+                    ubg.append(ca.inf)
+            self.n_collision = sph.count * (n_boxes + n_spheres)
+        opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
+                "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10, "ipopt.acceptable_tol": 1e-8,
+                "ipopt.acceptable_constr_viol_tol": 1e-9}
+        if warm_start:
+            opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
+                         "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9})
+        x = ca.vertcat(q, slack)
+        self.solver = ca.nlpsol("ik_nlp", "ipopt", {"x": x, "p": P, "f": f, "g": ca.vertcat(*g)}, opts)
+        self.lbg = np.array(lbg, dtype=float)
+        self.ubg = np.array(ubg, dtype=float)
+        self.npar = npar
+        self.lbx = np.concatenate([np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -1e19),
+                                   np.zeros(n)])
+        self.ubx = np.concatenate([np.where(np.isfinite(robot.limits.upper), robot.limits.upper, 1e19),
+                                   np.full(n, 1e19)])
+        self._last: dict | None = None
+        self.build_time_s = time.perf_counter() - t0
+        self.solves = 0
+
+    def parameters(self, T, current, weights, nominal, position_tol, orientation_tol, boxes, spheres) -> np.ndarray:
+        n = self.n
+        P = np.empty(self.npar)
+        P[0:3] = T[:3, 3]
+        P[3:12] = T[:3, :3].reshape(-1, order="F")
+        P[12:12 + n] = current
+        P[12 + n:12 + 2 * n] = weights
+        P[12 + 2 * n:12 + 3 * n] = nominal
+        P[12 + 3 * n] = position_tol
+        P[13 + 3 * n] = orientation_tol
+        off = 14 + 3 * n
+        P[off:off + boxes.size] = boxes.reshape(-1)
+        P[off + boxes.size:] = spheres.reshape(-1)
+        return P
+
+    def solve(self, x0, P) -> NLPOutcome:
+        t0 = time.perf_counter()
+        n = self.n
+        q0 = np.clip(np.asarray(x0, dtype=float), self.lbx[:n], self.ubx[:n])
+        s0 = np.abs(q0 - P[12:12 + n]) + 1e-6
+        args = {"x0": np.concatenate([q0, s0]), "p": P, "lbx": self.lbx, "ubx": self.ubx,
+                "lbg": self.lbg, "ubg": self.ubg}
+        if self.warm_start and self._last is not None:
+            args["lam_x0"] = self._last["lam_x"]
+            args["lam_g0"] = self._last["lam_g"]
+        sol = self.solver(**args)
+        stats = self.solver.stats()
+        self.solves += 1
+        q = np.asarray(sol["x"]).reshape(-1)[:n]
+        ok = bool(stats.get("success", False))
+        if ok:
+            self._last = {"lam_x": np.asarray(sol["lam_x"]).reshape(-1), "lam_g": np.asarray(sol["lam_g"]).reshape(-1)}
+        return NLPOutcome(q=q, success=ok, status=str(stats.get("return_status", "")),
+                          iterations=int(stats.get("iter_count", -1)), cost=float(sol["f"]),
+                          time_s=time.perf_counter() - t0)
+
+
+_solvers: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_lock = threading.Lock()
+
+
+def nlp_solver_for(robot, n_boxes: int, n_spheres: int, **kw) -> NLPIKSolver:
+    """The NLP solver of ``robot`` for that obstacle count and formulation (built once, cached)."""
+    key = (n_boxes, n_spheres, tuple(sorted(kw.items())))
+    with _lock:
+        per_robot = _solvers.setdefault(robot, {})
+        solver = per_robot.get(key)
+    if solver is None:
+        solver = NLPIKSolver(robot, n_boxes, n_spheres, **kw)
+        with _lock:
+            per_robot[key] = solver
+    return solver
+
+
+def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=None, cost: str = "weighted",
+                 pose_constraint: str = "equality", position_tol: float = 1e-6, orientation_tol: float = 1e-6,
+                 collision: bool = True, margin: float = 0.01, starts=None, restarts: int = 4, seed: int = 0,
+                 time_limit: float = 1.0, max_iter: int = 200, warm_start: bool = False) -> NLPSolutions:
+    """Solve the IK NLP for pose ``T`` (4, 4) from one or more initial guesses.
+
+    ``current`` (dof,): the displacement reference and first start (default home); ``starts``
+    (k, dof): extra initial guesses, tried next; then up to ``restarts`` random starts inside
+    the limits (``numpy.random.default_rng(seed)``), stopping at the first success or the
+    ``time_limit`` (s). ``scene``: obstacles for the collision constraints (``collision``);
+    ``margin`` (m) the clearance asked of every link sphere.
+    """
+    T = check_pose(T)
+    n = robot.dof
+    current = np.asarray(robot.home if current is None else current, dtype=float).reshape(n)
+    w = default_weights(n) if weights is None else np.asarray(weights, dtype=float)
+    nom = robot.limits.middle if nominal is None else np.asarray(nominal, dtype=float)
+    boxes, sph, notes = obstacle_primitives(scene if collision else None)
+    t0 = time.perf_counter()
+    solver = nlp_solver_for(robot, boxes.shape[0], sph.shape[0], cost=cost, pose_constraint=pose_constraint,
+                            margin=margin, max_iter=max_iter, warm_start=warm_start)
+    build = time.perf_counter() - t0 if solver.solves == 0 else 0.0
+    P = solver.parameters(T, current, w, nom, position_tol, orientation_tol, boxes, sph)
+    rng = np.random.default_rng(seed)
+    guesses = [current] + ([] if starts is None else list(np.atleast_2d(starts)))
+    runs: list[NLPOutcome] = []
+    deadline = time.perf_counter() + time_limit
+    k = 0
+    while True:
+        if k < len(guesses):
+            x0 = guesses[k]
+        elif k < len(guesses) + restarts:
+            x0 = robot.limits.sample(rng, 1)[0]
+        else:
+            break
+        out = solver.solve(x0, P)
+        out.start = k
+        runs.append(out)
+        k += 1
+        if out.success or time.perf_counter() > deadline:
+            break
+    good = [r for r in runs if r.success]
+    good.sort(key=lambda r: r.cost)
+    Q = np.array([r.q for r in good]).reshape(-1, n)
+    return NLPSolutions(configurations=Q, costs=np.array([r.cost for r in good]), runs=runs, build_time_s=build,
+                        notes=notes)

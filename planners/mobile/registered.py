@@ -1,0 +1,272 @@
+"""The ``mobile_plan`` planners in the registry, each with typed options.
+
+Point-robot planners work in the free region of the reference point (obstacles grown by the footprint's
+circumscribed radius + the problem's margin, so every heading is safe); their paths get headings along
+the segments. OMPL planners check the exact footprint. Every path is validated by FCL (``finish``).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from ..registry import PlannerOptions, get_planner, register_planner
+from ..result import Result, Status
+from .bug import plan_bug
+from .common import endpoint_problem, fail, finish, free_region
+from .gridcells import plan_grid_cells
+from .potential import FieldParams, plan_potential
+from .problem import MobilePlanProblem
+from .quadtree import plan_quadtree
+from .trapezoidal import plan_trapezoidal
+from .vfh import VFHParams, plan_vfh
+from .visibility import plan_visibility
+from .voronoi import plan_voronoi
+from .wavefront import descend, wavefront_distances
+from .world import grid_from_world
+
+KIND = ("mobile_plan",)
+
+
+def _point_planner(problem: MobilePlanProblem, plan) -> Result:
+    free = free_region(problem)
+    msg = endpoint_problem(problem, free)
+    if msg:
+        return fail(Status.INFEASIBLE, msg)
+    path, stats = plan(free)
+    if path is None:
+        unreachable = stats.pop("unreachable", False)
+        stats.pop("partial_path", None)
+        return fail(Status.INFEASIBLE if unreachable else Status.FAILED, stats.get("reason", "no path"), **stats)
+    return finish(problem, xy=path, **stats)
+
+
+class VisibilityOptions(PlannerOptions):
+    reduced: bool = True
+
+
+@register_planner("mobile.visibility", KIND, VisibilityOptions)
+def solve_visibility(problem: MobilePlanProblem, options: VisibilityOptions, seed: int, time_limit: float) -> Result:
+    """Shortest path on the (reduced) visibility graph of the grown obstacles."""
+    return _point_planner(problem, lambda f: plan_visibility(f, problem.start, problem.goal, options.reduced))
+
+
+class VoronoiOptions(PlannerOptions):
+    spacing: float = Field(0.1, gt=0, description="boundary sample spacing (m)")
+
+
+@register_planner("mobile.voronoi", KIND, VoronoiOptions)
+def solve_voronoi(problem: MobilePlanProblem, options: VoronoiOptions, seed: int, time_limit: float) -> Result:
+    """Maximum-clearance path on the generalized Voronoi roadmap."""
+    return _point_planner(problem, lambda f: plan_voronoi(f, problem.start, problem.goal, options.spacing))
+
+
+class TrapezoidalOptions(PlannerOptions):
+    pass
+
+
+@register_planner("mobile.trapezoidal", KIND, TrapezoidalOptions)
+def solve_trapezoidal(problem: MobilePlanProblem, options: TrapezoidalOptions, seed: int,
+                      time_limit: float) -> Result:
+    """Exact trapezoidal (vertical) cell decomposition and its connectivity graph."""
+    return _point_planner(problem, lambda f: plan_trapezoidal(f, problem.start, problem.goal))
+
+
+class GridCellsOptions(PlannerOptions):
+    cell: float = Field(0.1, gt=0, description="cell side (m)")
+
+
+@register_planner("mobile.grid_cells", KIND, GridCellsOptions)
+def solve_grid_cells(problem: MobilePlanProblem, options: GridCellsOptions, seed: int, time_limit: float) -> Result:
+    """Approximate cell decomposition on a uniform grid (8-connected Dijkstra)."""
+    return _point_planner(problem, lambda f: plan_grid_cells(f, problem.world.bounds, problem.start,
+                                                             problem.goal, options.cell))
+
+
+class QuadtreeOptions(PlannerOptions):
+    min_cell: float = Field(0.05, gt=0, description="smallest quadtree cell (m)")
+
+
+@register_planner("mobile.quadtree", KIND, QuadtreeOptions)
+def solve_quadtree(problem: MobilePlanProblem, options: QuadtreeOptions, seed: int, time_limit: float) -> Result:
+    """Adaptive quadtree cell decomposition."""
+    return _point_planner(problem, lambda f: plan_quadtree(f, problem.world.bounds, problem.start, problem.goal,
+                                                           options.min_cell))
+
+
+class BugOptions(PlannerOptions):
+    max_hits: int = Field(100, gt=0)
+
+
+@register_planner("mobile.bug1", KIND, BugOptions)
+def solve_bug1(problem: MobilePlanProblem, options: BugOptions, seed: int, time_limit: float) -> Result:
+    """Bug1: circumnavigate, leave at the closest point; reports unreachable goals."""
+    return _point_planner(problem, lambda f: plan_bug(f, problem.start, problem.goal, "bug1", options.max_hits))
+
+
+@register_planner("mobile.bug2", KIND, BugOptions)
+def solve_bug2(problem: MobilePlanProblem, options: BugOptions, seed: int, time_limit: float) -> Result:
+    """Bug2: follow the boundary until the m-line is met closer to the goal; reports unreachable goals."""
+    return _point_planner(problem, lambda f: plan_bug(f, problem.start, problem.goal, "bug2", options.max_hits))
+
+
+def _grid(problem: MobilePlanProblem, resolution: float | None):
+    res = resolution or (problem.grid.resolution if problem.grid is not None else 0.05)
+    return grid_from_world(problem.world, res, problem.inflation)
+
+
+def _grid_endpoints(grid, problem: MobilePlanProblem):
+    try:
+        s, g = grid.cell_of(problem.start[:2]), grid.cell_of(problem.goal[:2])
+    except ValueError as e:
+        return None, None, str(e)
+    for label, c in (("start", s), ("goal", g)):
+        if grid.occ[c[0], c[1]]:
+            return None, None, f"{label} cell is occupied at resolution {grid.resolution} m (grown obstacles)"
+    return s, g, None
+
+
+class WavefrontOptions(PlannerOptions):
+    resolution: float | None = Field(None, gt=0, description="grid cell (m); None: the problem's grid or 0.05")
+    connectivity: Literal[4, 8] = 8
+
+
+@register_planner("mobile.wavefront", KIND, WavefrontOptions)
+def solve_wavefront(problem: MobilePlanProblem, options: WavefrontOptions, seed: int, time_limit: float) -> Result:
+    """Wavefront (BFS distance transform from the goal) and steepest descent."""
+    grid = _grid(problem, options.resolution)
+    s, g, msg = _grid_endpoints(grid, problem)
+    if msg:
+        return fail(Status.INFEASIBLE, msg)
+    dist = wavefront_distances(grid.occ, tuple(g), options.connectivity)
+    cells = descend(dist, tuple(s), options.connectivity)
+    if cells is None:
+        return fail(Status.INFEASIBLE, "goal not reachable from the start on the grid")
+    xy = np.vstack([problem.start[:2], grid.center_of(cells), problem.goal[:2]])
+    return finish(problem, xy=xy, grid_moves=int(dist[s[0], s[1]]), resolution_m=grid.resolution)
+
+
+class PotentialOptions(PlannerOptions):
+    resolution: float | None = Field(None, gt=0, description="grid cell (m); None: the problem's grid or 0.05")
+    k_att: float = Field(1.0, gt=0)
+    k_rep: float = Field(1.0, ge=0)
+    rho0: float = Field(1.0, gt=0, description="repulsion range (m)")
+    rotational: bool = False
+    step: float | None = Field(None, gt=0, description="step (m); None: half a cell")
+    escape: Literal["wavefront", "random_walk"] = "wavefront"
+    max_steps: int = Field(5000, gt=0)
+    max_escapes: int = Field(5, ge=0)
+
+
+@register_planner("mobile.potential", KIND, PotentialOptions)
+def solve_potential(problem: MobilePlanProblem, options: PotentialOptions, seed: int, time_limit: float) -> Result:
+    """Potential field (attractive + repulsive or rotational) with local-minimum detection and escape."""
+    grid = _grid(problem, options.resolution)
+    _, _, msg = _grid_endpoints(grid, problem)
+    if msg:
+        return fail(Status.INFEASIBLE, msg)
+    prm = FieldParams(k_att=options.k_att, k_rep=options.k_rep, rho0=options.rho0, rotational=options.rotational,
+                      step=options.step or grid.resolution / 2, escape=options.escape, max_steps=options.max_steps,
+                      max_escapes=options.max_escapes)
+    path, stats = plan_potential(grid, problem.start, problem.goal, prm, seed)
+    if path is None:
+        return fail(Status.FAILED, f"stuck in local minima {stats['local_minima']}", **stats)
+    return finish(problem, xy=path, **stats)
+
+
+class VFHOptions(PlannerOptions):
+    n_beams: int = Field(180, gt=3)
+    sensor_range: float = Field(2.0, gt=0)
+    n_sectors: int = Field(72, gt=3)
+    threshold: float = Field(1.0, gt=0)
+    smoothing: int = Field(2, ge=0)
+    wide_valley: int = Field(8, gt=0)
+    step: float = Field(0.1, gt=0)
+    max_steps: int = Field(2000, gt=0)
+
+
+@register_planner("mobile.vfh", KIND, VFHOptions)
+def solve_vfh(problem: MobilePlanProblem, options: VFHOptions, seed: int, time_limit: float) -> Result:
+    """Vector Field Histogram driven by a simulated range sensor."""
+    prm = VFHParams(**options.model_dump())
+    return _point_planner(problem, lambda f: plan_vfh(problem.world, f, problem.start, problem.goal,
+                                                      problem.inflation, prm))
+
+
+class OmplGeometricOptions(PlannerOptions):
+    planner: Literal["RRTConnect", "RRT", "RRTstar", "PRM", "KPIECE1", "BKPIECE1", "LBKPIECE1"] = "RRTConnect"
+    resolution: float = Field(0.002, gt=0, lt=1, description="state check resolution (fraction of extent)")
+    simplify_s: float = Field(0.2, ge=0)
+    step_m: float = Field(0.02, gt=0, description="spacing of the returned states (m)")
+
+
+def _ompl_geometric(space: str):
+    def solve(problem: MobilePlanProblem, options: OmplGeometricOptions, seed: int, time_limit: float) -> Result:
+        from .ompl_se2 import plan_geometric
+
+        path, stats = plan_geometric(problem, space, options.planner, time_limit, seed, options.resolution,
+                                     options.simplify_s, options.step_m)
+        if path is None:
+            return fail(Status.TIMEOUT, stats["reason"], **stats)
+        return finish(problem, se2=path, **stats)
+
+    solve.__doc__ = f"OMPL SE2 geometric planning in the {space.replace('_', '-')} state space (car-like base)."
+    return solve
+
+
+register_planner("mobile.ompl.dubins", KIND, OmplGeometricOptions)(_ompl_geometric("dubins"))
+register_planner("mobile.ompl.reeds_shepp", KIND, OmplGeometricOptions)(_ompl_geometric("reeds_shepp"))
+register_planner("mobile.ompl.se2", KIND, OmplGeometricOptions)(_ompl_geometric("se2"))
+
+
+class OmplControlOptions(PlannerOptions):
+    v_max: float = Field(0.5, gt=0)
+    v_min: float = Field(-0.2, le=0)
+    w_max: float = Field(1.5, gt=0)
+    step_s: float = Field(0.1, gt=0)
+    goal_tolerance: float = Field(0.3, gt=0, description="goal region (OMPL SE2 distance)")
+
+
+@register_planner("mobile.ompl.control", KIND, OmplControlOptions)
+def solve_ompl_control(problem: MobilePlanProblem, options: OmplControlOptions, seed: int,
+                       time_limit: float) -> Result:
+    """OMPL control-based RRT with the unicycle (differential-drive) model."""
+    from .ompl_se2 import plan_control
+
+    path, stats = plan_control(problem, time_limit, seed, options.v_max, options.v_min, options.w_max,
+                               options.step_s, options.goal_tolerance)
+    if path is None:
+        return fail(Status.TIMEOUT, stats["reason"], **stats)
+    return finish(problem, se2=path, **stats)
+
+
+class SmoothOptions(PlannerOptions):
+    base_planner: str = "mobile.voronoi"
+    v_max: float = Field(0.5, gt=0)
+    kappa_max: float = Field(2.0, gt=0, description="max curvature (1/m)")
+    n_intervals: int = Field(60, gt=1)
+
+
+@register_planner("mobile.casadi_smooth", KIND, SmoothOptions)
+def solve_smooth(problem: MobilePlanProblem, options: SmoothOptions, seed: int, time_limit: float) -> Result:
+    """A geometric plan smoothed by casadi into a unicycle trajectory with speed/curvature limits."""
+    from .smoothing import smooth_path
+
+    if options.base_planner == "mobile.casadi_smooth":
+        raise ValueError("base_planner cannot be mobile.casadi_smooth itself")
+    ref = get_planner(options.base_planner).solve(problem, None, seed, time_limit)
+    if not ref.solved:
+        return fail(ref.status, f"base planner {options.base_planner} failed: {ref.message}")
+    xy = ref.solution["path"][:, :2]
+    try:
+        traj = smooth_path(problem.world, xy, problem.start, problem.goal, robot_radius=problem.robot_radius,
+                           margin=problem.clearance_margin, v_max=options.v_max, kappa_max=options.kappa_max,
+                           n_intervals=options.n_intervals)
+    except RuntimeError as e:
+        return fail(Status.FAILED, str(e))
+    out = finish(problem, se2=traj.dense, duration_s=float(traj.t[-1]), max_speed=traj.max_speed,
+                 max_curvature=traj.max_curvature, ipopt_status=traj.solver_status)
+    out.solution.update({"t": traj.t, "states": traj.states, "controls": traj.controls})
+    return out

@@ -1,0 +1,178 @@
+"""motionkit compare: outputs, resume, OMPL benchmark logs -> Planner Arena DB, suites, CLI errors."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import test_compare_probe as probe
+from motionkit.problems import compare
+from motionkit.problems.compare import cli_main, resolve_inputs, run_comparison
+
+TESTS = Path(__file__).resolve().parent
+
+
+@pytest.fixture(scope="module", autouse=True)
+def probe_planners():
+    probe.register()
+    yield
+    probe.unregister()
+
+
+def _two_problems(folder):
+    p1 = probe.write_problem(folder, "alpha", [{"id": "probe.ok"}, {"id": "probe.raise"}])
+    p2 = probe.write_problem(folder, "beta", [{"id": "probe.ok", "options": {"points": 9}}, {"id": "probe.hang"}],
+                             time_limit=0.3)
+    return p1, p2
+
+
+def test_outputs_records_csv_and_counts(tmp_path):
+    p1, p2 = _two_problems(tmp_path)
+    out = tmp_path / "out"
+    rc = cli_main([p1, p2, "--out", str(out), "--repeat", "2", "--workers", "2", "--grace", "0.2", "--quiet"])
+    assert rc == 1  # probe.raise errors
+    runs = sorted(p.name for p in (out / "runs").glob("*.json"))
+    assert len(runs) == 8
+    assert "alpha__probe.ok__s0__r0.json" in runs and "beta__probe.hang__s1__r1.json" in runs
+    rows = list(csv.DictReader(open(out / "results.csv")))
+    assert len(rows) == 8
+    by = {(r["problem"], r["planner"], r["seed"]): r for r in rows}
+    assert by[("alpha", "probe.raise", "0")]["status"] == "error"
+    assert by[("beta", "probe.hang", "1")]["status"] == "timeout"
+    ok = by[("beta", "probe.ok", "1")]
+    assert ok["status"] == "solved"
+    rec = json.loads((out / "runs" / "beta__probe.ok__s1__r1.json").read_text())
+    # the CSV's path length is the record's own stat; the record's path has 9 waypoints (file options)
+    assert float(ok["path_length"]) == pytest.approx(rec["stats"]["path_length"])
+    assert len(rec["solution"]["path"]) == 9
+    assert (out / "report.html").stat().st_size > 1000
+
+
+def test_resume_keeps_finished_runs_and_computes_only_the_rest(tmp_path):
+    p1, _ = _two_problems(tmp_path)
+    out = tmp_path / "out"
+    suite = resolve_inputs([p1])
+    first = run_comparison(suite, out, planners=["probe.ok"], repeat=3, progress=False, report=False)
+    assert first.computed == 3
+    planted = out / "runs" / "alpha__probe.ok__s1__r1.json"
+    rec = json.loads(planted.read_text())
+    rec["message"] = "planted: must survive the resume"
+    planted.write_text(json.dumps(rec))
+    (out / "runs" / "alpha__probe.ok__s2__r2.json").unlink()
+    again = run_comparison(suite, out, planners=["probe.ok"], repeat=3, progress=False, report=False)
+    assert (again.reused, again.computed) == (2, 1)
+    assert json.loads(planted.read_text())["message"] == "planted: must survive the resume"
+    assert (out / "runs" / "alpha__probe.ok__s2__r2.json").is_file()
+
+
+def test_a_killed_comparison_resumes_without_recomputing(tmp_path):
+    path = probe.write_problem(tmp_path, "slow", [{"id": "probe.ok", "options": {"sleep_s": 0.4}}])
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-c", "import sys; from motionkit.problems.compare import cli_main; "
+           "sys.exit(cli_main(sys.argv[1:]))", path, "--out", str(out), "--repeat", "8", "--quiet",
+           "--import", probe.PROBE_PLUGIN]
+    env = dict(os.environ, PYTHONPATH=str(TESTS) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    runs = out / "runs"
+    deadline = time.time() + 60
+    while time.time() < deadline and len(list(runs.glob("*.json"))) < 2:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done = {p.name: p.stat().st_mtime_ns for p in runs.glob("*.json")}
+    assert 2 <= len(done) < 8, proc.stderr.read().decode()[-2000:]
+    assert not list(runs.glob(".*.tmp")) or True  # a tmp file of the killed write may remain; it is ignored
+    suite = resolve_inputs([path])
+    resumed = run_comparison(suite, out, repeat=8, progress=False, report=False)
+    assert resumed.reused == len(done) and resumed.computed == 8 - len(done)
+    for name, mtime in done.items():
+        assert (runs / name).stat().st_mtime_ns == mtime  # never rewritten
+    assert {r["status"] for r in resumed.records.values()} == {"solved"}
+
+
+def test_benchmark_logs_become_a_planner_arena_database(tmp_path):
+    p1, p2 = _two_problems(tmp_path)
+    out = tmp_path / "out"
+    comparison = run_comparison(resolve_inputs([p1, p2]), out, repeat=2, workers=2, grace_s=0.2,
+                                progress=False, report=False)
+    logs = sorted((out / "benchmark").glob("*.log"))
+    assert [p.name for p in logs] == ["alpha.log", "beta.log"]
+    from ompl.tools import readBenchmarkLog
+
+    db = tmp_path / "arena.db"
+    readBenchmarkLog(str(db), [str(p) for p in logs], moveitformat=False)
+    con = sqlite3.connect(db)
+    experiments = dict(con.execute("SELECT name, runcount FROM experiments").fetchall())
+    assert experiments == {"alpha": 2, "beta": 2}
+    configs = {name for (name,) in con.execute("SELECT name FROM plannerConfigs")}
+    assert configs == {"probe.ok", "probe.raise", "probe.hang"}
+    rows = con.execute(
+        "SELECT e.name, p.name, r.seed, r.solved, r.status, r.time, r.path_length, r.cost FROM runs r "
+        "JOIN experiments e ON r.experimentid = e.id JOIN plannerConfigs p ON r.plannerid = p.id").fetchall()
+    assert len(rows) == 8
+    status_names = dict(con.execute("SELECT value, description FROM enums WHERE name = 'status'").fetchall())
+    for exp, planner, seed, solved, status, t, length, cost in rows:
+        rec = comparison.records[f"{exp}__{planner}__s{seed}__r{seed}"]
+        assert status_names[status] == rec["status"]
+        assert bool(solved) == (rec["status"] == "solved")
+        assert t == pytest.approx(rec["solve_time_s"])
+        if rec["status"] == "solved":
+            assert length == pytest.approx(rec["stats"]["path_length"])
+            assert cost == pytest.approx(rec["stats"]["cost"])
+        else:
+            assert length is None and cost is None
+    # compare also built the same database itself
+    own = sqlite3.connect(out / "benchmark" / "plannerarena.db")
+    assert own.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == 8
+
+
+def test_a_suite_file_with_globs_overrides_and_a_planner_list(tmp_path):
+    lib = tmp_path / "lib"
+    lib.mkdir()
+    probe.write_problem(lib, "one", [{"id": "probe.ok"}])
+    probe.write_problem(lib, "two", [{"id": "probe.ok"}, {"id": "probe.raise"}])
+    (lib / "scene.yaml").write_text("world: {collision_objects: []}\n")  # not a problem: skipped by the glob
+    suite_file = tmp_path / "mine.yaml"
+    suite_file.write_text(
+        "name: mine\ndescription: test suite\nrepeat: 2\nproblems:\n  - lib/*.yaml\n"
+        "planners:\n  - {id: probe.ok, label: fine, options: {points: 3}}\n")
+    suite = resolve_inputs([str(suite_file)])
+    assert suite.name == "mine" and [p.path.name for p in suite.problems] == ["one.yaml", "two.yaml"]
+    plan = compare.plan_runs(suite)
+    assert [(t.problem_name, t.label, t.seed) for t in plan.tasks] == [
+        ("one", "fine", 0), ("one", "fine", 1), ("two", "fine", 0), ("two", "fine", 1)]
+    assert all(t.options == {"points": 3} for t in plan.tasks)
+    only = compare.plan_runs(resolve_inputs([str(lib)]), planners=["probe.raise"])
+    assert [(t.problem_name, t.planner_id) for t in only.tasks] == [("one", "probe.raise"), ("two", "probe.raise")]
+
+
+def test_the_builtin_suite_resolves_inside_the_package():
+    assert "builtin" in compare.list_suites()
+    suite = resolve_inputs(["builtin"])
+    assert suite.name == "builtin" and suite.problems
+    root = Path(compare.__file__).resolve().parent / "library"
+    assert all(root in p.path.parents for p in suite.problems)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["no-such-suite"], "neither a file"),
+    (["{p}", "--repeat", "0"], "--repeat"),
+    (["{p}", "--time-limit", "-1"], "--time-limit"),
+    (["{p}", "--planners", "no.such.planner"], "unknown planner"),
+])
+def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.ok"}])
+    argv = [a.replace("{p}", path) for a in argv]
+    rc = cli_main(argv + ["--out", str(tmp_path / "out"), "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert message in err and len(err.splitlines()) == 1

@@ -1,0 +1,110 @@
+"""motionkit regress: baselines catch planted changes; --update blesses them; timing only warns."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import test_compare_probe as probe
+from motionkit.problems.regress import cli_main, solution_hash
+
+
+@pytest.fixture(scope="module", autouse=True)
+def probe_planners():
+    probe.register()
+    yield
+    probe.unregister()
+
+
+def _problem(folder, weight=1.0, seed=0, jitter=0.01):
+    return probe.write_problem(folder, "reach", [
+        {"id": "probe.ok", "options": {"weight": weight, "jitter": jitter}}, {"id": "probe.raise"}], seed=seed)
+
+
+def _regress(path, baseline, *extra):
+    return cli_main([path, "--baseline", str(baseline), "--quiet", *extra])
+
+
+def test_update_writes_a_readable_baseline_and_an_unchanged_run_passes(tmp_path, capsys):
+    path = _problem(tmp_path)
+    baseline = tmp_path / "baseline.json"
+    assert _regress(path, baseline, "--update") == 0
+    doc = json.loads(baseline.read_text())
+    entry = doc["runs"]["reach | probe.ok | seed 0"]
+    assert entry["status"] == "solved" and entry["deterministic"] is True
+    assert entry["figures"]["cost"]["rel_tol"] == 1e-6
+    # the stored figure is the planner's own: straight line (1, 2) plus seeded jitter
+    assert entry["figures"]["path_length"]["value"] == pytest.approx(5 ** 0.5, rel=1e-3)
+    assert doc["runs"]["reach | probe.raise | seed 0"]["status"] == "error"
+    capsys.readouterr()
+    assert _regress(path, baseline) == 0
+    assert "2 runs match" in capsys.readouterr().out
+
+
+def test_a_perturbed_cost_weight_is_caught_and_update_blesses_it(tmp_path, capsys):
+    path = _problem(tmp_path)
+    baseline = tmp_path / "baseline.json"
+    assert _regress(path, baseline, "--update") == 0
+    _problem(tmp_path, weight=1.001)  # planted change: 0.1 % on a cost weight
+    capsys.readouterr()
+    assert _regress(path, baseline) == 1
+    out = capsys.readouterr().out
+    line = next(line for line in out.splitlines() if line.startswith("CHANGED"))
+    assert "reach | probe.ok | seed 0" in line and " cost " in line
+    assert "path_length" not in out  # the path did not change, only its cost
+    assert _regress(path, baseline, "--update") == 0
+    assert "changes blessed" in capsys.readouterr().out
+    assert _regress(path, baseline) == 0
+
+
+def test_a_changed_seed_is_caught(tmp_path, capsys):
+    path = _problem(tmp_path)
+    baseline = tmp_path / "baseline.json"
+    assert _regress(path, baseline, "--update") == 0
+    capsys.readouterr()
+    # same problem, the planner now draws other random numbers: the baseline's key no longer matches
+    assert _regress(path, baseline, "--seed", "7") == 1
+    out = capsys.readouterr().out
+    assert "NEW      reach | probe.ok | seed 7" in out and "MISSING  reach | probe.ok | seed 0" in out
+
+
+def test_a_solution_change_within_figure_tolerance_is_caught_by_the_hash(tmp_path, capsys):
+    path = _problem(tmp_path, jitter=0.01)
+    baseline = tmp_path / "baseline.json"
+    assert _regress(path, baseline, "--update") == 0
+    doc = json.loads(baseline.read_text())
+    # loosen the figures so that only the hash can see the change
+    for fig in doc["runs"]["reach | probe.ok | seed 0"]["figures"].values():
+        fig["rel_tol"] = 0.5
+    baseline.write_text(json.dumps(doc))
+    _problem(tmp_path, jitter=0.02)
+    capsys.readouterr()
+    assert _regress(path, baseline) == 1
+    out = capsys.readouterr().out
+    assert "solution_hash" in out and " cost " not in out
+
+
+def test_timing_against_the_reference_operation_only_warns(tmp_path, capsys):
+    path = probe.write_problem(tmp_path, "slow", [{"id": "probe.ok", "options": {"sleep_s": 0.2}}])
+    baseline = tmp_path / "baseline.json"
+    assert _regress(path, baseline, "--update") == 0
+    doc = json.loads(baseline.read_text())
+    doc["runs"]["slow | probe.ok | seed 0"]["time_ratio"] /= 10.0  # pretend it used to be 10x faster
+    baseline.write_text(json.dumps(doc))
+    capsys.readouterr()
+    assert _regress(path, baseline) == 0
+    out = capsys.readouterr().out
+    assert "timing warnings" in out and "SLOWER" in out
+
+
+def test_missing_baseline_is_bad_input(tmp_path, capsys):
+    path = _problem(tmp_path)
+    assert _regress(path, tmp_path / "none.json") == 2
+    assert "--update" in capsys.readouterr().err
+
+
+def test_solution_hash_rounds_numbers():
+    a = {"path": [[0.0, 1.0], [0.5, 2.0000000001]]}
+    b = {"path": [[-0.0, 1.0], [0.5, 2.0]]}
+    c = {"path": [[0.0, 1.0], [0.5, 2.00001]]}
+    assert solution_hash(a) == solution_hash(b) != solution_hash(c)
