@@ -27,9 +27,13 @@ def _execute(executor, tasks) -> tuple[float, list[dict]]:
     return time.perf_counter() - t0, records
 
 
-def _overhead_ms(wall: float, workers: int, records: list[dict]) -> float:
-    solve = sum(r["run"].get("solve_call_s") or r["run"].get("wall_time_s") or 0.0 for r in records)
-    return 1000.0 * (wall * workers - solve) / max(len(records), 1)
+def _overheads_ms(wall: float, workers: int, records: list[dict]) -> tuple[float, float]:
+    """(isolation cost per run: fork to reap minus the solve call, ms; idle per run: worker time
+    spent on no run at all — dispatch, result round trip, load imbalance at the end — ms)."""
+    n = max(len(records), 1)
+    run_wall = sum(r["run"]["wall_time_s"] for r in records)
+    solve = sum(r["run"].get("solve_call_s") or r["run"]["wall_time_s"] for r in records)
+    return 1000.0 * (run_wall - solve) / n, 1000.0 * (wall * workers - run_wall) / n
 
 
 def main() -> None:
@@ -61,16 +65,19 @@ def main() -> None:
     t_start = time.perf_counter()
     with DaskExecutor("local", workers=2) as dask_ex:
         start_s = time.perf_counter() - t_start
+        wall_c, recs_c = _execute(dask_ex, tasks)
         wall_d, recs_d = _execute(dask_ex, tasks)
-    rows.append(("dask LocalCluster, 2 workers", 2, wall_d, recs_d, start_s))
+    rows.append(("dask 2 workers, cold", 2, wall_c, recs_c, f"+{start_s:.1f} s cluster start; workers load"))
+    rows.append(("dask 2 workers, warm", 2, wall_d, recs_d, "same cluster, second pass"))
 
     print()
-    print(f"{'configuration':<30} {'wall (s)':>9} {'speed-up':>9} {'overhead/run (ms)':>18} {'solved':>8}")
-    for name, workers, wall, recs, start in rows:
+    print(f"{'configuration':<24} {'wall (s)':>9} {'speed-up':>9} {'isolation/run (ms)':>19} "
+          f"{'idle/run (ms)':>14} {'solved':>8}")
+    for name, workers, wall, recs, note in rows:
         solved = sum(r["status"] == "solved" for r in recs)
-        extra = f"   (+{start:.1f} s cluster start)" if start is not None else ""
-        print(f"{name:<30} {wall:>9.2f} {wall1 / wall:>9.2f} {_overhead_ms(wall, workers, recs):>18.1f} "
-              f"{solved:>4}/{len(recs):<3}{extra}")
+        iso, idle = _overheads_ms(wall, workers, recs)
+        print(f"{name:<24} {wall:>9.2f} {wall1 / wall:>9.2f} {iso:>19.1f} {idle:>14.1f} "
+              f"{solved:>4}/{len(recs):<3} {note or ''}")
     total_solve = sum(r["run"].get("solve_call_s") or 0.0 for r in recs1)
     print(f"\nsum of solve-call times (1 worker): {total_solve:.2f} s; targets: speed-up >= 1.8 (2 workers), "
           f"overhead <= 20 ms per run")

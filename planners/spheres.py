@@ -57,8 +57,8 @@ def cover_box(size, cell: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Spheres through the corners of a grid of cells covering a box of full ``size`` (3,)."""
     size = np.asarray(size, dtype=float)
     if cell is None:
-        # Cells about as thick as the box's thinnest side, but no more than 10 per side.
-        cell = max(float(size.min()), 0.1 * float(size.max()), 1e-6)
+        # Cells about as thick as the box's thinnest side, at least 1 cm, at most 10 per side.
+        cell = max(float(size.min()), 0.1 * float(size.max()), 0.01)
     n = np.maximum(1, np.ceil(size / cell - 1e-9)).astype(int)
     step = size / n
     axes = [(np.arange(n[i]) + 0.5) * step[i] - 0.5 * size[i] for i in range(3)]
@@ -232,20 +232,26 @@ def _fit_robot(robot: ArmModel) -> SphereModel:
 # ---- sphere–primitive distance tests (exact) ---------------------------------------------------
 
 
-def _box_gap(p_local: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """Distance (...,) from local points (..., 3) to a solid box of half extents (..., 3)."""
-    return np.linalg.norm(np.maximum(np.abs(p_local) - half, 0.0), axis=-1)
+def _box_gap2(p_local: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Squared distance (...,) from local points (..., 3) to a solid box of half extents (..., 3)."""
+    e = np.maximum(np.abs(p_local) - half, 0.0)
+    return e[..., 0] ** 2 + e[..., 1] ** 2 + e[..., 2] ** 2
 
 
-def _cylinder_gap(p_local: np.ndarray, radius: np.ndarray, half: np.ndarray) -> np.ndarray:
-    rho = np.hypot(p_local[..., 0], p_local[..., 1])
-    return np.hypot(np.maximum(rho - radius, 0.0), np.maximum(np.abs(p_local[..., 2]) - half, 0.0))
+def _sphere_gap2(p_local: np.ndarray, radius: np.ndarray) -> np.ndarray:
+    d = np.sqrt(np.einsum("...k,...k->...", p_local, p_local))
+    return np.maximum(d - radius, 0.0) ** 2
 
 
-def _capsule_gap(p_local: np.ndarray, radius: np.ndarray, half: np.ndarray) -> np.ndarray:
+def _cylinder_gap2(p_local: np.ndarray, radius: np.ndarray, half: np.ndarray) -> np.ndarray:
+    rho = np.sqrt(p_local[..., 0] ** 2 + p_local[..., 1] ** 2)
+    return np.maximum(rho - radius, 0.0) ** 2 + np.maximum(np.abs(p_local[..., 2]) - half, 0.0) ** 2
+
+
+def _capsule_gap2(p_local: np.ndarray, radius: np.ndarray, half: np.ndarray) -> np.ndarray:
     z = np.clip(p_local[..., 2], -half, half)
     d = np.sqrt(p_local[..., 0] ** 2 + p_local[..., 1] ** 2 + (p_local[..., 2] - z) ** 2)
-    return np.maximum(d - radius, 0.0)
+    return np.maximum(d - radius, 0.0) ** 2
 
 
 class _Obstacles:
@@ -293,25 +299,27 @@ class _Obstacles:
         self._bcat = -np.einsum("oi,oij->oj", self.p, self.R).reshape(-1)
         self._groups = [(k, np.flatnonzero(self.kind == k)) for k in range(4) if (self.kind == k).any()]
 
-    def _kind_gap(self, k: int, local: np.ndarray, oi) -> np.ndarray:
+    def _kind_gap2(self, k: int, local: np.ndarray, oi) -> np.ndarray:
         if k == 0:
-            return _box_gap(local, self.a[oi])
+            return _box_gap2(local, self.a[oi])
         if k == 1:
-            return np.maximum(np.linalg.norm(local, axis=-1) - self.a[oi, 0], 0.0)
+            return _sphere_gap2(local, self.a[oi, 0])
         if k == 2:
-            return _cylinder_gap(local, self.a[oi, 0], self.b[oi])
-        return _capsule_gap(local, self.a[oi, 0], self.b[oi])
+            return _cylinder_gap2(local, self.a[oi, 0], self.b[oi])
+        return _capsule_gap2(local, self.a[oi, 0], self.b[oi])
 
-    def gap_all(self, X: np.ndarray) -> np.ndarray:
-        """Distance (M, O) from points ``X`` (M, 3) to every obstacle (0 inside)."""
-        local = (X @ self._Rcat + self._bcat).reshape(len(X), self.count, 3)
+    def gap2_all(self, X: np.ndarray) -> np.ndarray:
+        """Squared distance (M, O) from points ``X`` (M, 3) to every obstacle (0 inside)."""
+        # Written out: a BLAS call on a (M, 3) @ (3, 3·O) product is slower here (thread start-up).
+        R = self._Rcat
+        local = (X[:, 0:1] * R[0] + X[:, 1:2] * R[1] + X[:, 2:3] * R[2] + self._bcat).reshape(len(X), self.count, 3)
         out = np.empty((len(X), self.count))
         for k, idx in self._groups:
-            out[:, idx] = self._kind_gap(k, local[:, idx], idx)
+            out[:, idx] = self._kind_gap2(k, local[:, idx], idx)
         return out
 
-    def gap_one(self, X: np.ndarray, obstacle: np.ndarray) -> np.ndarray:
-        """Distance (C, K) from points ``X`` (C, K, 3) to obstacle ``obstacle[c]`` (C,) each."""
+    def gap2_one(self, X: np.ndarray, obstacle: np.ndarray) -> np.ndarray:
+        """Squared distance (C, K) from points ``X`` (C, K, 3) to obstacle ``obstacle[c]`` (C,) each."""
         out = np.empty(X.shape[:2])
         kind = self.kind[obstacle]
         for k, _ in self._groups:
@@ -319,8 +327,10 @@ class _Obstacles:
             if not len(m):
                 continue
             oi = obstacle[m]
-            local = (X[m] - self.p[oi][:, None]) @ self.R[oi]
-            out[m] = self._kind_gap(k, local, oi[:, None])
+            # local = (x - p) R, i.e. R^T (x - p), for each candidate's own obstacle.
+            Rt = np.swapaxes(self.R[oi], 1, 2)[:, None]
+            local = _rotate(Rt, X[m] - self.p[oi][:, None])
+            out[m] = self._kind_gap2(k, local, oi[:, None])
         return out
 
 
@@ -347,30 +357,53 @@ class SphereChecker:
         self.obstacles = _Obstacles(scene)
         m = self.model
         G = len(m.geometry_names)
-        # Padded per-geometry sphere tables for the fine level: (G, K) indices, -1 = padding.
-        counts = np.bincount(m.geometry, minlength=G)
-        K = int(counts.max()) if G else 0
-        self._fine = -np.ones((G, K), dtype=int)
-        for g in range(G):
-            idx = np.flatnonzero(m.geometry == g)
-            self._fine[g, : len(idx)] = idx
-        self._fine_valid = self._fine >= 0
-        safe = np.where(self._fine_valid, self._fine, 0)
-        self._fine_c = m.centre[safe]  # (G, K, 3) link frame
-        self._fine_r = np.where(self._fine_valid, m.radius[safe], -np.inf)  # padding never hits
-        self._geom_link = np.array([g.link for g in self.robot.geometries], dtype=int)
-        # Coarse level: one sphere per geometry enclosing its fine spheres.
-        self._coarse_c = np.zeros((G, 3))
-        self._coarse_r = np.zeros(G)
-        for g in range(G):
-            idx = np.flatnonzero(m.geometry == g)
-            c = 0.5 * (m.centre[idx].min(axis=0) + m.centre[idx].max(axis=0))
-            self._coarse_c[g] = c
-            self._coarse_r[g] = float((np.linalg.norm(m.centre[idx] - c, axis=1) + m.radius[idx]).max())
+        from .validate import motion_bound
+
+        # Geometries no joint moves (the base) are tested against the world once, here.
+        moving = motion_bound(self.robot).geometry_weights.sum(axis=1) > 0
+        self._world_sets = _SphereSets(m, [[g] for g in range(G)])  # one set per geometry
+        self._moving = np.flatnonzero(moving)
+        static = _SphereSets(m, [[g] for g in range(G) if not moving[g]])
+        self._static_hit = False
+        if static.count and self.obstacles.count:
+            L0 = np.asarray(self.robot.link_poses(self.robot.home))[static.link]
+            C = _rotate(L0[:, None, :3, :3], static.fine_c) + L0[:, None, :3, 3]
+            gap2 = self.obstacles.gap2_all(C.reshape(-1, 3)).reshape(static.count, -1, self.obstacles.count)
+            self._static_hit = bool((gap2 <= ((static.fine_r + self.inflate_m) ** 2)[:, :, None]).any())
+        # Self-collision bodies: non-allowed pairs grouped as (A on link la) x (B on link lb) products,
+        # so e.g. link 5 against the eight finger boxes is one coarse test, not eight.
         names = m.geometry_names
-        pairs = [(a, b) for a in range(G) for b in range(a + 1, G) if not self.robot.allowed(names[a], names[b])]
-        self._pa = np.array([p[0] for p in pairs], dtype=int)
-        self._pb = np.array([p[1] for p in pairs], dtype=int)
+        links = [g.link for g in self.robot.geometries]
+        partners: dict[tuple[int, int], list[int]] = {}
+        for i in range(G):
+            for j in range(i + 1, G):
+                if not self.robot.allowed(names[i], names[j]):
+                    partners.setdefault((i, links[j]), []).append(j)
+        bodies: dict[tuple[int, tuple[int, ...]], list[int]] = {}
+        for (i, _), js in partners.items():
+            bodies.setdefault((links[i], tuple(js)), []).append(i)
+        set_a = [A for A in bodies.values()]
+        set_b = [list(B) for (_, B) in bodies]
+        self._self_sets = _SphereSets(m, set_a + set_b)
+        self._pa = np.arange(len(set_a))
+        self._pb = np.arange(len(set_a), len(set_a) + len(set_b))
+        # The geometry pairs inside each body pair, the one with more spheres first (it is the
+        # one filtered against the other's bounding sphere before the full sphere-sphere test).
+        counts = np.bincount(m.geometry, minlength=G)
+        gp_a, gp_b, start, size = [], [], [], []
+        for A, Bs in zip(set_a, set_b, strict=True):
+            start.append(len(gp_a))
+            for i in A:
+                for j in Bs:
+                    first, second = (i, j) if counts[i] >= counts[j] else (j, i)
+                    gp_a.append(first)
+                    gp_b.append(second)
+            size.append(len(A) * len(Bs))
+        self._gp_a = np.array(gp_a, dtype=int)
+        self._gp_b = np.array(gp_b, dtype=int)
+        self._bp_start = np.array(start, dtype=int)
+        self._bp_size = np.array(size, dtype=int)
+        self.self_pairs = len(gp_a)
 
     # ---- queries ------------------------------------------------------------------------
     def in_collision(self, q) -> bool:
@@ -419,37 +452,88 @@ class SphereChecker:
     def _check(self, Q: np.ndarray, grow: float) -> np.ndarray:
         N = len(Q)
         L = self.robot.link_poses_batch(Q) if N > 4 else np.array([self.robot.link_poses(q) for q in Q])
-        T = L[:, self._geom_link]  # (N, G, 4, 4) link pose of each geometry
-        Rg, pg = T[..., :3, :3], T[..., :3, 3]
-        Cc = (Rg @ self._coarse_c[..., None])[..., 0] + pg  # (N, G, 3)
-        rc = self._coarse_r + grow
-        hit = np.zeros(N, dtype=bool)
+        hit = np.full(N, self._static_hit)
         O = self.obstacles
-        G = Cc.shape[1]
-        if O.count:
-            gap = O.gap_all(Cc.reshape(-1, 3)).reshape(N, G, O.count)
-            n_i, g_i, o_i = np.nonzero(gap <= rc[None, :, None])
+        W = self._world_sets  # one set per geometry
+        Lw = L[:, W.link]
+        Rg, pg = Lw[..., :3, :3], Lw[..., :3, 3]  # (N, G, 3, 3), (N, G, 3)
+        Cc = _rotate(Rg, W.coarse_c) + pg  # (N, G, 3) geometry bounding-sphere centres
+        rc = W.coarse_r + grow
+        mv = self._moving
+        if O.count and len(mv):
+            gap2 = O.gap2_all(Cc[:, mv].reshape(-1, 3)).reshape(N, len(mv), O.count)
+            n_i, g_i, o_i = np.nonzero(gap2 <= (rc[mv] ** 2)[None, :, None])
             if len(n_i):
+                g_i = mv[g_i]
                 # Fine level: every sphere of geometry g at configuration n against obstacle o.
-                Cf = self._fine_c[g_i] @ np.swapaxes(Rg[n_i, g_i], 1, 2) + pg[n_i, g_i][:, None]
-                gf = O.gap_one(Cf, o_i)
-                hit[n_i[(gf <= self._fine_r[g_i] + grow).any(axis=1)]] = True
+                Cf = _rotate(Rg[n_i, g_i][:, None], W.fine_c[g_i]) + pg[n_i, g_i][:, None]
+                gf2 = O.gap2_one(Cf, o_i)
+                hit[n_i[(gf2 <= (W.fine_r[g_i] + grow) ** 2).any(axis=1)]] = True
         if len(self._pa):
+            B = self._self_sets
             a, b = self._pa, self._pb
-            d = Cc[:, a] - Cc[:, b]
-            lim = (rc[a] + rc[b]) ** 2
-            n_i, p_i = np.nonzero((np.einsum("npk,npk->np", d, d) <= lim) & ~hit[:, None])
+            Lb = L[:, B.link]
+            Cb = _rotate(Lb[..., :3, :3], B.coarse_c) + Lb[..., :3, 3]  # (N, sets, 3)
+            rb = B.coarse_r + grow
+            d = Cb[:, a] - Cb[:, b]
+            close = np.einsum("npk,npk->np", d, d) <= (rb[a] + rb[b]) ** 2
+            n_i, p_i = np.nonzero(close & ~hit[:, None])
             if len(n_i):
-                ga, gb = a[p_i], b[p_i]
-                # Middle level: fine spheres of A against the coarse sphere of B.
-                Ca = self._fine_c[ga] @ np.swapaxes(Rg[n_i, ga], 1, 2) + pg[n_i, ga][:, None]
-                da = np.linalg.norm(Ca - Cc[n_i, gb][:, None], axis=-1)
-                c_i, k_i = np.nonzero(da <= self._fine_r[ga] + grow + rc[gb][:, None])
-                if len(c_i):
-                    # Fine level: each surviving sphere of A against every sphere of B.
-                    nb, gbb = n_i[c_i], gb[c_i]
-                    Cb = self._fine_c[gbb] @ np.swapaxes(Rg[nb, gbb], 1, 2) + pg[nb, gbb][:, None]
-                    dd = np.linalg.norm(Ca[c_i, k_i][:, None] - Cb, axis=-1)
-                    lim = self._fine_r[ga[c_i], k_i][:, None] + self._fine_r[gbb] + 2.0 * grow
-                    hit[nb[(dd <= lim).any(axis=1)]] = True
+                # Body pair -> its geometry pairs, tested on the geometries' bounding spheres.
+                reps = self._bp_size[p_i]
+                n_g = np.repeat(n_i, reps)
+                offs = np.arange(reps.sum()) - np.repeat(np.cumsum(reps) - reps, reps)
+                gp = np.repeat(self._bp_start[p_i], reps) + offs
+                ga, gb = self._gp_a[gp], self._gp_b[gp]
+                d = Cc[n_g, ga] - Cc[n_g, gb]
+                keep = np.einsum("ck,ck->c", d, d) <= (rc[ga] + rc[gb]) ** 2
+                n_g, ga, gb = n_g[keep], ga[keep], gb[keep]
+                if len(n_g):
+                    # Spheres of the first geometry against the bounding sphere of the second …
+                    Ca = _rotate(Rg[n_g, ga][:, None], W.fine_c[ga]) + pg[n_g, ga][:, None]
+                    da = Ca - Cc[n_g, gb][:, None]
+                    reach = W.fine_r[ga] + grow + rc[gb][:, None]
+                    c_i, k_i = np.nonzero(np.einsum("cki,cki->ck", da, da) <= reach**2)
+                    if len(c_i):
+                        # … and each survivor against every sphere of the second.
+                        nb, gbb = n_g[c_i], gb[c_i]
+                        Cs = _rotate(Rg[nb, gbb][:, None], W.fine_c[gbb]) + pg[nb, gbb][:, None]
+                        dd = Ca[c_i, k_i][:, None] - Cs
+                        lim = W.fine_r[ga[c_i], k_i][:, None] + W.fine_r[gbb] + 2.0 * grow
+                        hit[nb[(np.einsum("mki,mki->mk", dd, dd) <= lim**2).any(axis=1)]] = True
         return hit
+
+
+def _rotate(R: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """R @ x for stacks: R (..., 3, 3), x (..., 3) broadcast; written out to avoid BLAS on tiny matrices."""
+    return x[..., 0:1] * R[..., :, 0] + x[..., 1:2] * R[..., :, 1] + x[..., 2:3] * R[..., :, 2]
+
+
+class _SphereSets:
+    """Padded sphere tables of sets of geometries that share a link.
+
+    ``link`` (S,), ``fine_c`` (S, K, 3) link frame, ``fine_r`` (S, K) (padding: a far-away
+    centre with radius 0, so it never touches anything), ``coarse_c`` (S, 3) and ``coarse_r``
+    (S,) one sphere enclosing each set.
+    """
+
+    FAR = 1e6
+
+    def __init__(self, model: SphereModel, sets: list[list[int]]) -> None:
+        self.count = len(sets)
+        members = [np.flatnonzero(np.isin(model.geometry, s)) for s in sets]
+        K = max((len(m) for m in members), default=0)
+        self.link = np.array([model.link[m[0]] for m in members], dtype=int)
+        self.fine_c = np.full((self.count, K, 3), self.FAR)
+        self.fine_r = np.zeros((self.count, K))
+        self.coarse_c = np.zeros((self.count, 3))
+        self.coarse_r = np.zeros(self.count)
+        for i, m in enumerate(members):
+            if len(set(model.link[m].tolist())) != 1:
+                raise SceneError("a sphere set must lie on one link")
+            C, r = model.centre[m], model.radius[m]
+            self.fine_c[i, : len(m)] = C
+            self.fine_r[i, : len(m)] = r
+            c = 0.5 * (C.min(axis=0) + C.max(axis=0))
+            self.coarse_c[i] = c
+            self.coarse_r[i] = float((np.linalg.norm(C - c, axis=1) + r).max())

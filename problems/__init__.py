@@ -19,7 +19,14 @@ from .errors import (
     UnknownRobotError,
 )
 from .loader import LoadedProblem, load_problem, load_problem_text
-from .moveit import MoveItRequest, load_moveit_request, load_moveit_scene, mbm_problems
+from .moveit import (
+    MoveItRequest,
+    extract_mbm,
+    load_moveit_problem,
+    load_moveit_request,
+    load_moveit_scene,
+    mbm_problems,
+)
 from .run import solve_problem
 from .schema import ProblemFile
 from .types import PoseSpec
@@ -45,6 +52,8 @@ __all__ = [
     "UnknownOptionError",
     "UnknownPlannerIdError",
     "UnknownRobotError",
+    "extract_mbm",
+    "load_moveit_problem",
     "load_moveit_request",
     "load_moveit_scene",
     "load_problem",

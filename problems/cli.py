@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from importlib import import_module
 from pathlib import Path
@@ -35,7 +36,11 @@ def _one_line(text: str) -> str:
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="motionkit", description="Optimization-based motion planning toolkit.")
+    parser = _Parser(
+        prog="motionkit",
+        description="Optimization-based motion planning toolkit.",
+        epilog="exit status: 0 every run solved, 1 some run not solved, 2 bad input (one line on stderr)",
+    )
     parser.add_argument("--debug", action="store_true", help="show tracebacks instead of one-line errors")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -74,6 +79,9 @@ def main(argv: list[str] | None = None) -> int:
         args = _build_parser().parse_args(argv)
         handler = {"solve": _cmd_solve, "list": _cmd_list, "show": _cmd_show}[args.command]
         return handler(args)
+    except BrokenPipeError:  # output piped into `head`: not an error of the input
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - keep interpreter shutdown from flushing again
+        return EXIT_SOLVED
     except SystemExit as exc:  # --help
         return int(exc.code or 0) if isinstance(exc.code, int | None) else EXIT_BAD_INPUT
     except (BadInput, ProblemError) as exc:

@@ -310,14 +310,15 @@ FIGURE_KEYS: dict[str, tuple[str, ...]] = {
     "cost": ("cost", "objective", "total_cost"),
     "path_length": ("path_length", "path_length_rad", "path_length_m", "length"),
     "duration_s": ("duration_s", "duration", "trajectory_duration_s"),
-    "n_solutions": ("n_solutions", "num_solutions", "solutions_found"),
+    "n_solutions": ("n_solutions", "num_solutions", "solutions_found", "accepted"),
 }
-"""Key figures and the ``Result.stats`` keys they are read from (first present wins).
+"""Key figures and the ``Result.stats`` keys they are read from (first present wins; then the
+same keys as numbers directly in ``Result.solution``).
 
-When the stats carry none of them: ``path_length`` is the sum of joint/position step norms of
-``solution["path"]`` (units of the path: rad for joint paths, m for mobile x-y paths);
+When neither carries them: ``path_length`` is the sum of step norms of ``solution["path"]``
+(joint space, rad, for arms; x-y only, m, for ``mobile_plan`` paths of (x, y, θ) rows);
 ``duration_s`` is the time span of ``solution["t"]`` (or ``"time"``/``"times"``) in s;
-``n_solutions`` is ``len(solution["solutions"])``.
+``n_solutions`` is the length of ``solution["configurations"]`` (or ``"solutions"``).
 """
 
 
@@ -334,18 +335,24 @@ def _number(value: Any) -> float | None:
     return None
 
 
-def key_figures(record: dict[str, Any]) -> dict[str, float | None]:
-    """``cost``, ``path_length``, ``duration_s``, ``n_solutions`` of a run record (None if absent)."""
+def key_figures(record: dict[str, Any], kind: str = "") -> dict[str, float | None]:
+    """``cost``, ``path_length``, ``duration_s``, ``n_solutions`` of a run record (None if absent).
+
+    ``kind``: the problem's kind (``mobile_plan`` paths are measured in x-y only).
+    """
     import numpy as np
 
     stats = record.get("stats") or {}
     solution = record.get("solution") or {}
     out: dict[str, float | None] = {}
     for name, keys in FIGURE_KEYS.items():
-        out[name] = next((_number(stats[k]) for k in keys if _number(stats.get(k)) is not None), None)
+        found = [_number(src.get(k)) for src in (stats, solution) for k in keys]
+        out[name] = next((v for v in found if v is not None), None)
     if out["path_length"] is None and isinstance(solution.get("path"), list) and len(solution["path"]) > 1:
         try:
             path = np.asarray(solution["path"], dtype=float)
+            if kind == "mobile_plan" and path.ndim == 2 and path.shape[1] >= 2:
+                path = path[:, :2]
             if path.ndim == 2:
                 out["path_length"] = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
         except (TypeError, ValueError):
@@ -356,8 +363,9 @@ def key_figures(record: dict[str, Any]) -> dict[str, float | None]:
             if isinstance(t, list) and len(t) > 1 and all(_number(v) is not None for v in (t[0], t[-1])):
                 out["duration_s"] = float(_number(t[-1]) - _number(t[0]))
                 break
-    if out["n_solutions"] is None and isinstance(solution.get("solutions"), list):
-        out["n_solutions"] = float(len(solution["solutions"]))
+    for k in ("configurations", "solutions"):
+        if out["n_solutions"] is None and isinstance(solution.get(k), list):
+            out["n_solutions"] = float(len(solution[k]))
     return out
 
 
@@ -386,7 +394,7 @@ def record_row(record: dict[str, Any], kind: str = "") -> dict[str, Any]:
         "message": (record.get("message") or "").replace("\n", " ")[:300],
         "key": run.get("key", ""),
     }
-    row.update(key_figures(record))
+    row.update(key_figures(record, kind))
     return row
 
 
@@ -491,6 +499,24 @@ class _Progress:
             self._progress.stop()
 
 
+def longest_first(tasks: list[RunTask], suite_name: str) -> list[RunTask]:
+    """``tasks`` ordered by the solve times the suite's regression baseline recorded, longest
+    first (runs it does not know go first, in plan order), so two workers finish together
+    instead of one waiting out a long last run. Without a baseline the order is unchanged."""
+    from motionkit.problems.regress import baselines_root, entry_key
+
+    path = baselines_root() / f"{suite_name}.json"
+    try:
+        runs = json.loads(path.read_text()).get("runs", {})
+    except (OSError, ValueError, AttributeError):
+        return list(tasks)
+    def estimate(task: RunTask) -> float:
+        entry = runs.get(entry_key(task.problem_name, task.planner_label, task.seed))
+        ratio = entry.get("time_ratio") if isinstance(entry, dict) else None
+        return float(ratio) if isinstance(ratio, int | float) else math.inf
+    return sorted(tasks, key=estimate, reverse=True)  # stable: ties keep plan order
+
+
 def run_comparison(suite: Suite, out_dir: Path, *, planners: list[str] | None = None,
                    repeat: int | None = None, seed: int | None = None, time_limit: float | None = None,
                    workers: int = 1, dask: str | None = None, grace_s: float = 2.0,
@@ -521,7 +547,7 @@ def run_comparison(suite: Suite, out_dir: Path, *, planners: list[str] | None = 
         if todo:
             with make_executor(workers=workers, dask=dask) as executor:
                 comparison.workers = executor.workers
-                for task, record in executor.run(todo):
+                for task, record in executor.run(longest_first(todo, suite.name)):
                     write_json_atomic(runs_dir / f"{task.key}.json", record)
                     records[task.key] = record
                     comparison.computed += 1

@@ -33,6 +33,7 @@ import sys
 import tempfile
 import time
 import traceback
+import uuid
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from importlib import import_module
@@ -538,7 +539,7 @@ class DaskExecutor(Executor):
 
         futures = {}
         for task in tasks:
-            fut = self._client.submit(execute_task, task, key=f"motionkit-run-{task.key}-{id(task)}",
+            fut = self._client.submit(execute_task, task, key=f"motionkit-run-{task.key}-{uuid.uuid4().hex[:12]}",
                                       pure=False, retries=0)
             futures[fut] = task
         try:

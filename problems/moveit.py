@@ -7,7 +7,8 @@ cylinder [height, radius]) and ``meshes`` (``vertices`` + ``triangles``), each p
 object's ``pose`` (if any) times its ``primitive_poses`` / ``mesh_poses`` entry, in the frame
 of the object's ``header.frame_id``. Planes, cones and non-ADD operations are refused.
 The other top-level keys of a PlanningScene (robot_state, allowed_collision_matrix, …)
-describe the robot, not the world, and are not read. Poses accept lists
+describe the robot, not the world, and are not read; but an octomap or attached collision
+objects are refused (they would be obstacles motionkit silently missed). Poses accept lists
 (``position: [x, y, z]``, ``orientation: [x, y, z, w]``) or mappings (``{x: .., y: ..}``).
 
 The MotionBenchMaker files (``../shared/mbm``) use frame ``panda_link0`` implicitly (no
@@ -351,6 +352,15 @@ def load_moveit_scene(path: str | Path, field: str | None = None) -> list:
     frames = _frames(r, data)
     world = r.get(data, "world", "", {}, kind=dict)
     objects = r.get(world, "collision_objects", "world", [], kind=list)
+    # geometry motionkit cannot represent is refused rather than dropped
+    if r.get(world, "octomap", "world", None):
+        raise ProblemValidationError("octomaps are not supported", file=r.file, field="world.octomap",
+                                     expected="collision_objects only")
+    state = r.get(data, "robot_state", "", {}, kind=dict)
+    if r.get(state, "attached_collision_objects", "robot_state", []):
+        raise ProblemValidationError("attached collision objects are not supported", file=r.file,
+                                     field="robot_state.attached_collision_objects",
+                                     expected="objects in world.collision_objects")
     obstacles: list = []
     seen: set[str] = set()
     for i, obj in enumerate(objects):
@@ -568,6 +578,11 @@ def moveit_problem_data(
     scene_path, request_path = Path(scene_path).resolve(), Path(request_path).resolve()
     if time_limit is None:
         time_limit = load_moveit_request(request_path).planning_time
+    robot_spec: str | dict = robot
+    fingers = load_moveit_request(request_path).start.get("panda_finger_joint1")
+    if robot == "panda" and fingers is not None:
+        # The request's own finger state: the hand's shape depends on it.
+        robot_spec = {"name": "panda", "params": {"finger_opening": float(fingers)}}
     entries = []
     for p in planners:
         pid, options = (p, {}) if isinstance(p, str) else (p[0], dict(p[1]))
@@ -578,7 +593,7 @@ def moveit_problem_data(
         or f"{scene_path.parent.name.removesuffix('_panda')}/{scene_path.stem.removeprefix('scene')}",
         "kind": "arm_plan",
         "description": f"MoveIt scene {scene_path.name} with request {request_path.name}",
-        "robot": robot,
+        "robot": robot_spec,
         "scene": {"moveit": str(scene_path)},
         "planners": entries,
         "time_limit": float(time_limit),

@@ -38,6 +38,23 @@ def problem_configuration(loaded: Any) -> np.ndarray | None:
     return None if home is None else np.asarray(home, dtype=float)
 
 
+def problem_goal(loaded: Any) -> np.ndarray | None:
+    """The first goal configuration of an arm problem (``goal`` as (dof,) or a goal object with
+    ``configurations`` (G, dof)), or None."""
+    robot = loaded.robot
+    goal = getattr(loaded.problem, "goal", None)
+    goal = getattr(goal, "configurations", goal)
+    if goal is None or robot is None or not hasattr(robot, "dof"):
+        return None
+    try:
+        G = np.asarray(goal, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    if G.ndim == 2 and G.shape[1] == robot.dof and len(G):
+        return G[0]
+    return G if G.shape == (robot.dof,) else None
+
+
 def _box_edges(size, T) -> list[np.ndarray]:
     h = 0.5 * np.asarray(size, dtype=float)
     corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
@@ -89,6 +106,35 @@ def _shift(x: float, y: float, z: float) -> np.ndarray:
     return T
 
 
+def _draw_planar_world(ax, problem: Any, start: np.ndarray) -> list[np.ndarray]:
+    """A mobile problem in the plane: map bounds and polygon obstacles (``problem.world``, if any),
+    start and goal poses (x, y[, yaw]). Returns the points drawn, for the axis limits."""
+    points = []
+    world = getattr(problem, "world", None)
+    bounds = getattr(world, "bounds", None)
+    if bounds is not None and len(bounds) == 4:
+        x0, y0, x1, y1 = bounds
+        ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], color="k", lw=0.8)
+        points.append(np.array([[x0, y0, 0.0], [x1, y1, 0.0]]))
+    for k, poly in enumerate(getattr(world, "obstacles", ()) or ()):
+        exterior = getattr(poly, "exterior", None)
+        if exterior is not None:
+            xy = np.asarray(exterior.coords)
+            ax.fill(
+                xy[:, 0], xy[:, 1], color="tab:gray", alpha=0.5, label="map obstacles" if k == 0 else None
+            )
+    goal = getattr(problem, "goal", None)
+    poses = [("start", start, "tab:blue")]
+    if goal is not None and np.ndim(goal) == 1 and len(goal) in (2, 3):
+        poses.append(("goal", np.asarray(goal, dtype=float), "tab:green"))
+    for label, pose, color in poses:
+        ax.plot(pose[0], pose[1], "o", color=color, label=label)
+        if pose.shape[0] == 3:
+            ax.arrow(pose[0], pose[1], 0.3 * np.cos(pose[2]), 0.3 * np.sin(pose[2]), color=color, width=0.01)
+        points.append(np.array([[pose[0], pose[1], 0.0]]))
+    return points
+
+
 def _is_planar(robot: Any) -> bool:
     return bool(getattr(robot, "planar", False))
 
@@ -122,16 +168,26 @@ def plot_problem(loaded: Any, out: str | Path) -> Path:
         chain = np.vstack([joints, ee[None]])
         xyz = chain if three_d else chain[:, :2]
         ax.plot(*xyz.T, "-o", color="tab:blue", lw=2.5, ms=4, label=f"{robot.name} at start")
+        q_goal = problem_goal(loaded)
+        if q_goal is not None:
+            g = np.vstack([robot.link_poses(q_goal)[:, :3, 3], robot.fk(q_goal)[None, :3, 3]])
+            ax.plot(
+                *(g if three_d else g[:, :2]).T,
+                "--o",
+                color="tab:green",
+                lw=1.5,
+                ms=3,
+                alpha=0.8,
+                label="goal",
+            )
+            points.append(g)
         for axis, color in zip(range(3), ("r", "g", "b"), strict=True):
             tip = ee + 0.1 * max(1e-3, np.ptp(chain, axis=0).max()) * robot.fk(q)[:3, axis]
             seg = np.array([ee, tip])
             ax.plot(*(seg if three_d else seg[:, :2]).T, color=color, lw=1.5)
         points.append(chain)
     elif q is not None and q.shape[0] in (2, 3):
-        ax.plot(q[0], q[1], "o", color="tab:blue", label="start")
-        if q.shape[0] == 3:
-            ax.arrow(q[0], q[1], 0.3 * np.cos(q[2]), 0.3 * np.sin(q[2]), color="tab:blue", width=0.01)
-        points.append(np.array([[q[0], q[1], 0.0]]))
+        points += _draw_planar_world(ax, loaded.problem, q)
     allp = np.vstack(points)
     lo, hi = allp.min(axis=0) - 0.2, allp.max(axis=0) + 0.2
     centre, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo))

@@ -3,22 +3,24 @@
 A baseline (``problems/baselines/SUITE.json``, readable JSON, one entry per problem ×
 planner × seed, key ``"PROBLEM | PLANNER | seed N"``) holds:
 
-- ``status`` — must match exactly;
+- ``status`` — must match, or be one of ``also_seen`` (other statuses the ``--update``
+  passes saw for the same seed: a flaky run is recorded as such rather than failing at random);
 - ``figures`` — the key figures of ``compare.key_figures`` (``cost``, ``path_length``,
   ``duration_s``, ``n_solutions``) that the run has, each ``{value, abs_tol, rel_tol}``; a
   change is ``|now - value| > abs_tol + rel_tol * |value|``. Tolerances: for a deterministic
-  run ``DETERMINISTIC_TOL``; for a run whose solution changed between the two ``--update``
-  passes, ``rel_tol = max(0.25, 3 × the relative spread seen)``; a figure the problem file
-  states in ``expected.figures`` keeps the file's tolerance;
+  run ``DETERMINISTIC_TOL``; for a run whose solution differed between the ``--update``
+  passes, ``rel_tol = max(0.25, 3 × the largest relative spread seen)``; a figure the problem
+  file states in ``expected.figures`` keeps the file's tolerance;
 - ``solution_hash`` — SHA-256 (16 hex digits) of the solution with every number rounded to
-  ``HASH_DECIMALS`` decimals, only where the run is deterministic (both ``--update`` passes
-  gave the same hash), else null;
+  ``HASH_DECIMALS`` decimals, only where the run is deterministic (every ``--update`` pass
+  gave the same hash and status), else null;
 - ``time_ratio`` — solve time divided by the reference operation (``reference_operation_s``)
   timed in the same regress run. Timing is only warned about (``TIME_WARN_FACTOR``), never
   fails, because machines are noisy.
 
-The problem file's own ``expected`` (status and figures) is checked too, and a miss is a
-change like any other.
+The problem file's own ``expected`` (status and figures: a ``stats`` entry, a key figure or
+``solve_time_s``) is checked too, and a miss is a change like any other (``EXPECTED``);
+``--update`` cannot bless it away — fix the solver or the file.
 """
 
 from __future__ import annotations
@@ -128,6 +130,7 @@ class Observation:
     solution_hash: str
     solve_time_s: float
     expected: Any = None
+    stats: dict[str, float] = field(default_factory=dict)
 
 
 def observe(comparison: Comparison) -> dict[str, Observation]:
@@ -145,9 +148,12 @@ def observe(comparison: Comparison) -> dict[str, Observation]:
         key = entry_key(task.problem_name, task.planner_label, task.seed)
         out[key] = Observation(
             key=key, problem=task.problem_name, planner=task.planner_label, planner_id=task.planner_id,
-            seed=task.seed, status=rec.get("status", "error"), figures=key_figures(rec),
+            seed=task.seed, status=rec.get("status", "error"),
+            figures=key_figures(rec, getattr(loaded, "kind", "")),
             solution_hash=solution_hash(rec.get("solution") or {}),
-            solve_time_s=float(rec.get("solve_time_s") or 0.0), expected=expected)
+            solve_time_s=float(rec.get("solve_time_s") or 0.0), expected=expected,
+            stats={k: float(v) for k, v in (rec.get("stats") or {}).items()
+                   if isinstance(v, int | float) and not isinstance(v, bool)})
     return out
 
 
@@ -155,14 +161,16 @@ def observe(comparison: Comparison) -> dict[str, Observation]:
 # Baseline files
 
 
-def make_baseline(suite: Suite, first: dict[str, Observation], second: dict[str, Observation] | None,
+def make_baseline(suite: Suite, first: dict[str, Observation], others: list[dict[str, Observation]],
                   reference_s: float) -> dict[str, Any]:
-    """The baseline document from one or two passes over the suite (two detect determinism)."""
+    """The baseline document from passes over the suite: ``first`` gives the values, ``others``
+    (further passes with the same seeds) decide what is deterministic and how far figures and
+    statuses wander. A status seen in any pass is accepted later (``also_seen``)."""
     runs: dict[str, Any] = {}
     for key, obs in sorted(first.items()):
-        again = (second or {}).get(key)
-        deterministic = again is not None and again.solution_hash == obs.solution_hash \
-            and again.status == obs.status
+        again = [o[key] for o in others if key in o]
+        deterministic = len(again) == len(others) and bool(others) and all(
+            a.solution_hash == obs.solution_hash and a.status == obs.status for a in again)
         figures = {}
         for name, value in obs.figures.items():
             if value is None:
@@ -170,8 +178,8 @@ def make_baseline(suite: Suite, first: dict[str, Observation], second: dict[str,
             if deterministic:
                 tol = dict(DETERMINISTIC_TOL)
             else:
-                other = again.figures.get(name) if again is not None else None
-                spread = abs(other - value) / max(abs(value), 1e-12) if other is not None else 0.0
+                seen = [a.figures.get(name) for a in again if a.figures.get(name) is not None]
+                spread = max((abs(v - value) / max(abs(value), 1e-12) for v in seen), default=0.0)
                 tol = {"abs_tol": DETERMINISTIC_TOL["abs_tol"],
                        "rel_tol": round(max(NONDETERMINISTIC_MIN_REL_TOL, 3.0 * spread), 6)}
             stated = obs.expected.figures.get(name) if obs.expected is not None else None
@@ -180,7 +188,8 @@ def make_baseline(suite: Suite, first: dict[str, Observation], second: dict[str,
             figures[name] = {"value": value, **tol}
         runs[key] = {
             "problem": obs.problem, "planner": obs.planner, "planner_id": obs.planner_id, "seed": obs.seed,
-            "status": obs.status, "deterministic": deterministic,
+            "status": obs.status,
+            "also_seen": sorted({a.status for a in again} - {obs.status}), "deterministic": deterministic,
             "solution_hash": obs.solution_hash if deterministic else None,
             "figures": figures, "time_ratio": round(obs.solve_time_s / reference_s, 3),
         }
@@ -250,7 +259,8 @@ def check_expected(obs: Observation) -> list[Change]:
     if exp.status is not None and exp.status != obs.status:
         out.append(Change("EXPECTED", obs.key, "status", exp.status, obs.status, "problem file"))
     for name, spec in exp.figures.items():
-        now = obs.solve_time_s if name == "solve_time_s" else obs.figures.get(name)
+        # a stated figure is a stats entry, a key figure, or solve_time_s
+        now = obs.solve_time_s if name == "solve_time_s" else obs.stats.get(name, obs.figures.get(name))
         if now is None:
             out.append(Change("EXPECTED", obs.key, name, "stated", "absent", "problem file"))
             continue
@@ -277,8 +287,10 @@ def compare_to_baseline(baseline: dict[str, Any], now: dict[str, Observation], r
         if base is None:
             report.changes.append(Change("NEW", key, "status", "-", obs.status, "no baseline for this run"))
             continue
-        if base["status"] != obs.status:
-            report.changes.append(Change("CHANGED", key, "status", base["status"], obs.status))
+        if obs.status != base["status"]:
+            if obs.status not in base.get("also_seen", ()):
+                report.changes.append(Change("CHANGED", key, "status", base["status"], obs.status))
+            continue  # figures and hash belong to the baseline's status
         for name, spec in (base.get("figures") or {}).items():
             value = obs.figures.get(name)
             if value is None:
@@ -330,12 +342,14 @@ class RegressOutcome:
 
 
 def run_regress(suite: Suite, baseline_path: Path, *, update: bool = False, out_dir: Path | None = None,
-                **run_options: Any) -> RegressOutcome:
+                update_passes: int = 3, **run_options: Any) -> RegressOutcome:
     """Run ``suite`` and compare with (or, with ``update``, rewrite) the baseline file.
 
     ``run_options`` go to ``compare.run_comparison`` (planners, repeat, seed, time_limit,
     workers, dask, imports, progress, ...). Runs go to ``out_dir`` (default: a temporary folder,
-    removed afterwards), always computed afresh.
+    removed afterwards), always computed afresh. ``update`` runs the suite ``update_passes``
+    times, alternating 1 and 2 local workers after the first pass so that results which depend
+    on timing (time-budgeted searches) show up as not deterministic.
     """
     baseline_path = Path(baseline_path)
     if not update and not baseline_path.is_file():
@@ -352,12 +366,17 @@ def run_regress(suite: Suite, baseline_path: Path, *, update: bool = False, out_
         if not update:
             report = compare_to_baseline(read_baseline(baseline_path), first, reference_s)
             return RegressOutcome(report=report, baseline_path=baseline_path)
-        second = observe(run_comparison(suite, tmp / "run2", **run_options))
+        others = []
+        for k in range(1, max(1, update_passes)):
+            options = dict(run_options)
+            if not options.get("dask"):
+                options["workers"] = 1 if k % 2 else 2
+            others.append(observe(run_comparison(suite, tmp / f"run{k + 1}", **options)))
         previous = None
         if baseline_path.is_file():
             previous = compare_to_baseline(read_baseline(baseline_path), first, reference_s)
             previous.changes = [c for c in previous.changes if c.kind != "EXPECTED"]
-        document = make_baseline(suite, first, second, reference_s)
+        document = make_baseline(suite, first, others, reference_s)
         write_json_atomic(baseline_path, document)
         # The written baseline must accept the run it came from.
         report = compare_to_baseline(document, first, reference_s)
@@ -381,15 +400,20 @@ def cli_main(argv: list[str] | None = None) -> int:
     p.add_argument("--baseline", type=Path, default=None,
                    help="baseline file (default: problems/baselines/SUITE.json in the package)")
     p.add_argument("--out", type=Path, default=None, help="keep the runs in this (fresh) folder")
+    p.add_argument("--update-passes", type=int, default=3,
+                   help="with --update: passes over the suite that decide what is deterministic (>= 2)")
     add_run_arguments(p)
     args = p.parse_args(argv)
     try:
         check_run_arguments(args)
+        if args.update_passes < 2:
+            raise CompareInputError(f"--update-passes must be >= 2, got {args.update_passes}")
         suite = resolve_inputs(args.inputs)
         path = args.baseline or default_baseline_path(suite)
         workers = args.workers or (2 if args.dask == "local" else 1)
         outcome = run_regress(
-            suite, path, update=args.update, out_dir=args.out, planners=args.planners, repeat=args.repeat,
+            suite, path, update=args.update, out_dir=args.out, update_passes=args.update_passes,
+            planners=args.planners, repeat=args.repeat,
             seed=args.seed, time_limit=args.time_limit, workers=workers, dask=args.dask, grace_s=args.grace,
             memory_limit_mb=args.memory_limit, imports=tuple(args.imports), progress=not args.quiet)
     except CompareInputError as exc:

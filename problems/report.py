@@ -254,9 +254,9 @@ def plot_solutions(loaded: Any, results: list[Result], fig: Any) -> bool:
         ax.set_xlabel("t (s)")
         ax.set_ylabel("joint position")
         ax.set_title("trajectories", fontsize=9)
-    elif any(_array(r.solution.get("solutions")) is not None for r in solved):
+    elif any(_array(r.solution.get("solutions", r.solution.get("configurations"))) is not None for r in solved):
         for i, r in enumerate(solved[:6]):
-            sols = _array(r.solution.get("solutions"))
+            sols = _array(r.solution.get("solutions", r.solution.get("configurations")))
             if sols is None or sols.ndim != 2:
                 continue
             for k, q in enumerate(sols):
@@ -317,6 +317,29 @@ def plot_problem_solutions(loaded: Any, records: list[dict[str, Any]]) -> tuple[
     return None, note + "no solution to draw"
 
 
+def plot_problem_scene(loaded: Any) -> str | None:
+    """The robot and scene of a problem (``motionkit.problems.plot.plot_problem``), base64 PNG;
+    None when the problem has neither a robot nor obstacles or the drawing fails."""
+    if loaded is None or (getattr(loaded, "robot", None) is None and not getattr(loaded, "obstacles", None)):
+        return None
+    import tempfile
+
+    try:
+        from motionkit.problems.plot import plot_problem
+    except ImportError:
+        return None
+    with tempfile.TemporaryDirectory(prefix="motionkit-report-") as tmp:
+        out = Path(tmp) / "scene.png"
+        try:
+            plot_problem(loaded, out)
+        except Exception:  # noqa: BLE001 - a problem the scene plot cannot draw keeps its other figures
+            import matplotlib.pyplot as plt
+
+            plt.close("all")
+            return None
+        return base64.b64encode(out.read_bytes()).decode("ascii")
+
+
 # ---------------------------------------------------------------------------------------------
 # HTML
 
@@ -335,7 +358,7 @@ th{background:#f3f3f3} td.num{text-align:right;font-variant-numeric:tabular-nums
 .totals span{margin-right:14px;font-size:14px} img{max-width:100%;border:1px solid #eee;margin:4px 0}
 details{margin:6px 0} summary{cursor:pointer;font-weight:600} .note{color:#777;font-size:11px}
 .problem{border:1px solid #e4e4e4;border-radius:6px;padding:6px 12px;margin:10px 0}
-.msg{max-width:480px;overflow-wrap:anywhere}
+.msg{max-width:480px;overflow-wrap:anywhere} img.scene{max-width:360px} td.nw{white-space:nowrap}
 """
 
 
@@ -364,8 +387,17 @@ def _verdict(g: dict[str, Any]) -> str:
             f' <span class="note">{how}</span>')
 
 
+def _expected(g: dict[str, Any]) -> str:
+    want = g.get("expected_status")
+    if not want:
+        return '<span class="note">–</span>'
+    ok = set(g["statuses"]) == {want}
+    color = "#2e7d32" if ok else "#c62828"
+    return f'<span style="color:{color}">{"✔" if ok else "✘"} {html.escape(want)}</span>'
+
+
 def _summary_table(groups: list[dict[str, Any]]) -> str:
-    head = ("<tr><th>problem</th><th>kind</th><th>planner</th><th>success</th><th>statuses</th>"
+    head = ("<tr><th>problem</th><th>kind</th><th>planner</th><th>success</th><th>statuses</th><th>expected</th>"
             "<th>median time (s)</th><th>median path length</th><th>median cost</th><th>validation</th></tr>")
     body = []
     for g in groups:
@@ -375,8 +407,8 @@ def _summary_table(groups: list[dict[str, Any]]) -> str:
         statuses = "".join(_badge(s, c) for s, c in sorted(g["statuses"].items()))
         body.append(
             f"<tr><td><a href='#p-{_anchor(g['problem'])}'>{html.escape(g['problem'])}</a></td>"
-            f"<td>{html.escape(g['kind'])}</td><td>{html.escape(g['planner'])}</td><td>{bar}</td>"
-            f"<td>{statuses}</td><td class='num'>{_fmt(g['median_time'])}</td>"
+            f"<td>{html.escape(g['kind'])}</td><td>{html.escape(g['planner'])}</td><td class='nw'>{bar}</td>"
+            f"<td>{statuses}</td><td>{_expected(g)}</td><td class='num'>{_fmt(g['median_time'])}</td>"
             f"<td class='num'>{_fmt(g['median_path_length'])}</td>"
             f"<td class='num'>{_fmt(g['median_cost'])}</td>"
             f"<td>{_verdict(g)}</td></tr>")
@@ -405,10 +437,11 @@ def _anchor(name: str) -> str:
     return "".join(c if c.isalnum() else "-" for c in name)
 
 
-def _img(b64: str | None, alt: str) -> str:
+def _img(b64: str | None, alt: str, cls: str = "") -> str:
     if not b64:
         return f'<p class="note">{html.escape(alt)}: no figure</p>'
-    return f'<img alt="{html.escape(alt)}" src="data:image/png;base64,{b64}">'
+    klass = f' class="{cls}"' if cls else ""
+    return f'<img{klass} alt="{html.escape(alt)}" src="data:image/png;base64,{b64}">'
 
 
 def render_report(comparison: Any, figures: bool = True) -> str:
@@ -438,13 +471,19 @@ def render_report(comparison: Any, figures: bool = True) -> str:
         items = "".join(f"<li>{html.escape(s)}</li>" for s in comparison.plan.skipped)
         parts.append(f"<details><summary>Skipped problems ({len(comparison.plan.skipped)})</summary>"
                      f"<ul>{items}</ul></details>")
+    loaded_by_name = {p.name: p for p in comparison.plan.problems.values()}
+    ids = {(r["problem"], r["planner"]): r["planner_id"] for r in rows}
+    for g in groups:
+        loaded = loaded_by_name.get(g["problem"])
+        expected = getattr(loaded, "expected", None) if loaded is not None else None
+        if expected is not None and hasattr(expected, "for_planner"):
+            g["expected_status"] = expected.for_planner(ids[(g["problem"], g["planner"])]).status
     parts.append("<h2>Success rate per problem and planner</h2>")
     parts.append(_summary_table(groups))
     if figures:
         parts.append("<h2>Solve time over the suite (CDF)</h2>")
         parts.append(_img(plot_time_cdf(rows), "CDF of solve time"))
     parts.append("<h2>Problems</h2>")
-    loaded_by_name = {p.name: p for p in comparison.plan.problems.values()}
     for problem in dict.fromkeys(r["problem"] for r in rows):
         prow = [r for r in rows if r["problem"] == problem]
         loaded = loaded_by_name.get(problem)
@@ -455,6 +494,9 @@ def render_report(comparison: Any, figures: bool = True) -> str:
                      f"<span class='note'>{html.escape(prow[0].get('kind', ''))} · {path}</span></h3>"
                      f"<p class='meta'>{desc}</p>")
         if figures:
+            scene = plot_problem_scene(loaded)
+            if scene:
+                parts.append(_img(scene, f"{problem}: robot and scene", "scene"))
             parts.append(_img(plot_problem_stats(prow), f"{problem}: solve time and path length"))
             b64, note = plot_problem_solutions(loaded, records)
             parts.append(_img(b64, f"{problem}: solutions") + f"<p class='note'>{html.escape(note)}</p>")

@@ -48,7 +48,7 @@ class RobotSpec(StrictModel):
     """A catalog robot: ``name`` as in ``motionkit list robots``, ``params`` passed to ``load_robot``."""
 
     name: Name
-    params: dict[str, Number | str | bool] = Field(default_factory=dict)
+    params: dict[str, Any] = Field(default_factory=dict)
 
 
 RobotField = Annotated[RobotSpec, BeforeValidator(_robot_from_name)]

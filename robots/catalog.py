@@ -204,11 +204,12 @@ def _ur5() -> ArmModel:
 
 
 def _panda(finger_opening: float = PANDA_FINGER_OPENING) -> ArmModel:
-    from .urdf import build_panda
+    from .urdf import PANDA_MAX_FINGER_OPENING, build_panda
 
     opening = _number(finger_opening, "panda: finger_opening")
-    if not 0.0 <= opening <= 0.04:
-        raise RobotParameterError(f"panda: finger_opening must lie in [0, 0.04] m, got {opening}")
+    if not 0.0 <= opening <= PANDA_MAX_FINGER_OPENING:
+        raise RobotParameterError(
+            f"panda: finger_opening must lie in [0, {PANDA_MAX_FINGER_OPENING}] m, got {opening}")
     return build_panda(finger_opening=opening)
 
 

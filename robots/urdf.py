@@ -434,11 +434,16 @@ def build_ur5() -> UrdfArm:
     )
 
 
+PANDA_MAX_FINGER_OPENING = 0.08
+
+
 def build_panda(finger_opening: float = 0.04) -> UrdfArm:
     """Franka Emika Panda (``panda_description/urdf/panda.urdf``) reduced to its 7 arm joints.
 
-    The two finger joints are locked at ``finger_opening`` m each (0 … 0.04, the URDF
-    range; 0.04 = fully open). End-effector ``panda_hand_tcp``. Home
+    The two finger joints are locked at ``finger_opening`` m each. The URDF's range is
+    0 … 0.04 (0.04 = fully open); up to 0.08 is accepted because problem data can state a
+    wider opening (the MotionBenchMaker start states say 0.065, and with 0.04 the closed-in
+    fingers touch the grasp target in 27 of the 40 cage goals, while 0.065 clears all of them). End-effector ``panda_hand_tcp``. Home
     [0, −0.785, 0, −2.356, 0, 1.571, 0.785] (the SRDF "default" pose; ``pin.neutral`` is
     outside the joint-4 limits). Allowed collisions: the SRDF's ``disable_collisions`` pairs
     and shapes on one rigid link (hand and fingers are rigid on link 7 once locked).
@@ -447,8 +452,8 @@ def build_panda(finger_opening: float = 0.04) -> UrdfArm:
         opening = float(finger_opening)
     except (TypeError, ValueError):
         raise ValueError(f"panda: finger_opening must be a number (m), got {finger_opening!r}") from None
-    if not 0.0 <= opening <= 0.04:
-        raise ValueError(f"panda: finger_opening must lie in [0, 0.04] m, got {opening}")
+    if not 0.0 <= opening <= PANDA_MAX_FINGER_OPENING:
+        raise ValueError(f"panda: finger_opening must lie in [0, {PANDA_MAX_FINGER_OPENING}] m, got {opening}")
     share = example_robot_data_share()
     return UrdfArm(
         "panda", example_robot_data_path("panda_description/urdf/panda.urdf"),

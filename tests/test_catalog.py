@@ -39,7 +39,7 @@ def test_unknown_robot_lists_the_known_names():
         ("planar2r", {"l1": -1.0}, "positive"),
         ("planar3r", {"lower": [0, 0]}, "3 numbers"),
         ("planar2r", {"lower": [1, 1], "upper": [0, 2]}, "below"),
-        ("panda", {"finger_opening": 0.2}, r"\[0, 0.04\]"),
+        ("panda", {"finger_opening": 0.2}, r"\[0, 0.08\]"),
         ("planar2r", {"velocity": 0.0}, "positive"),
     ],
 )

@@ -85,7 +85,7 @@ def test_solve_crashing_planner_exits_1_with_error_status(capsys, tmp_path):
     ("args", "needle"),
     [
         (["--planner", "no.such.planner"], "no.such.planner"),
-        (["--planner", "mk_test.cspace_only"], "does not accept"),
+        (["--planner", "mk_test.other_kind_only"], "does not accept"),
         (["--time-limit", "-1"], "--time-limit"),
         (["--seed", "x"], "--seed"),
         (["--out", "/nonexistent_dir_motionkit/r.json"], "cannot write"),
@@ -194,3 +194,17 @@ def test_console_script_bad_input_has_no_traceback():
 def test_console_script_list_robots():
     proc = subprocess.run([_console_script(), "list", "robots"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and "puma560" in proc.stdout
+
+
+def test_show_plots_a_mobile_problem_in_the_plane(capsys, tmp_path):
+    pytest.importorskip("motionkit.problems.kinds.mobile_plan")
+    from motionkit.problems import load_problem
+    from motionkit.problems.plot import problem_configuration
+
+    path = DATA / "problems" / "mobile_demo.yaml"
+    loaded = load_problem(path)
+    assert loaded.robot is None
+    assert problem_configuration(loaded).tolist() == [0.5, 0.5, 0.0]
+    png = tmp_path / "mobile.png"
+    code, out, _ = _run(capsys, "show", str(path), "--plot", str(png))
+    assert code == 0 and "mobile_demo" in out and png.read_bytes()[:4] == b"\x89PNG"

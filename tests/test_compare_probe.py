@@ -125,12 +125,14 @@ PROBE_PLUGIN = "test_compare_probe:register"
 
 
 def write_problem(folder, name: str, planners: list[dict], target=(1.0, 2.0), seed: int = 0,
-                  time_limit: float = 5.0) -> str:
+                  time_limit: float = 5.0, expected: dict | None = None) -> str:
     """Write a probe problem file; returns its path."""
     import yaml
 
     data = {"format_version": 1, "name": name, "kind": "probe", "planners": planners,
             "time_limit": time_limit, "seed": seed, "probe": {"target": list(target)}}
+    if expected is not None:
+        data["expected"] = expected
     path = os.path.join(str(folder), f"{name}.yaml")
     with open(path, "w") as f:
         yaml.safe_dump(data, f)

@@ -176,3 +176,18 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
     err = capsys.readouterr().err.strip()
     assert rc == 2
     assert message in err and len(err.splitlines()) == 1
+
+
+def test_key_figures_from_stats_or_from_the_solution():
+    from motionkit.problems.compare import key_figures
+
+    arm = {"solution": {"path": [[0.0, 0.0], [3.0, 4.0], [3.0, 5.0]]}, "stats": {}}
+    assert key_figures(arm)["path_length"] == pytest.approx(6.0)  # 5 + 1
+    car = {"solution": {"path": [[0.0, 0.0, 0.0], [3.0, 4.0, 2.0]]}}
+    assert key_figures(car, "mobile_plan")["path_length"] == pytest.approx(5.0)  # heading not counted
+    traj = {"solution": {"times": [0.5, 1.0, 3.0]}, "stats": {"cost": 7}}
+    assert key_figures(traj) == {"cost": 7.0, "path_length": None, "duration_s": 2.5, "n_solutions": None}
+    ik = {"solution": {"configurations": [[0.0], [1.0], [2.0]], "cost": 1.5}}
+    assert key_figures(ik)["n_solutions"] == 3.0 and key_figures(ik)["cost"] == 1.5
+    assert key_figures({"stats": {"path_length_rad": 2.0, "accepted": 8}, "solution": {"path": [[0], [9]]}}) == {
+        "cost": None, "path_length": 2.0, "duration_s": None, "n_solutions": 8.0}

@@ -123,6 +123,17 @@ def test_scene_defects(tmp_path, edit, cls, field):
     assert str(path) in str(info.value)
 
 
+def test_unrepresentable_world_parts_are_refused(tmp_path):
+    path = tmp_path / "scene.yaml"
+    attached = {"robot_state": {"attached_collision_objects": [{"link_name": "panda_hand"}]}, "world": {}}
+    path.write_text(yaml.safe_dump(attached))
+    with pytest.raises(E.ProblemValidationError, match="attached"):
+        load_moveit_scene(path)
+    path.write_text(yaml.safe_dump({"world": {"octomap": {"octomap": {"id": "OcTree"}}}}))
+    with pytest.raises(E.ProblemValidationError, match="octomap"):
+        load_moveit_scene(path)
+
+
 def test_small_request():
     req = load_moveit_request(DATA / "small_request.yaml")
     assert len(req.start) == 9 and req.start["panda_finger_joint1"] == 0.035
@@ -262,7 +273,15 @@ def test_all_mbm_scenes_and_requests_load(mbm):
 
 
 def test_all_mbm_problems_load_as_arm_plan_problems(mbm):
+    """All 280 load as arm_plan problems; starts and goals checked for collision in their scenes.
+
+    With example-robot-data's Panda collision meshes (fingers fully open, 0.04 m each), the
+    only configurations in contact are cage goals: grasp poses whose finger pads touch the
+    target ``Cube1`` (by up to ~1.2 cm). VAMP's sphere model calls them free. Every other
+    start and goal is collision-free.
+    """
     pytest.importorskip("motionkit.problems.kinds.arm_plan")
+    in_contact = []
     for family, index, scene_path, request_path in mbm:
         lp = load_moveit_problem(scene_path, request_path, time_limit=1.0)
         assert lp.kind == "arm_plan" and lp.name == f"{family}/{index:04d}"
@@ -271,3 +290,11 @@ def test_all_mbm_problems_load_as_arm_plan_problems(mbm):
         if index == 1:
             req = load_moveit_request(request_path)
             np.testing.assert_allclose(lp.problem.start, req.start_vector(PANDA_JOINTS))
+        for label, q in (("start", lp.problem.start), ("goal", lp.problem.goal.configurations[0])):
+            if lp.scene.in_collision(q):
+                in_contact.append((family, index, label, lp.scene.contacts(q)))
+    for family, index, label, contacts in in_contact:
+        assert (family, label) == ("cage", "goal"), (family, index, label, contacts)
+        for a, b in contacts:
+            assert "finger" in a and b == "Cube1", (index, a, b)
+    assert len(in_contact) <= 40

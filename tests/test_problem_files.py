@@ -308,4 +308,17 @@ def test_solve_with_a_planner_override():
     with pytest.raises(E.UnknownPlannerIdError):
         solve_problem(lp, planner_id="no.such.planner")
     with pytest.raises(E.UnknownPlannerIdError, match="does not accept"):
-        solve_problem(lp, planner_id="mk_test.cspace_only")
+        solve_problem(lp, planner_id="mk_test.other_kind_only")
+
+
+def test_robot_params_reach_the_catalog():
+    # planar2r takes joint limits as parameters: a start inside ±π but outside ±1 rad is refused
+    text = VALID.read_text().replace("l1: 1.0, l2: 0.8", "l1: 1.0, l2: 0.8, lower: [-1, -1], upper: [1, 1]")
+    lp = load_problem_text(text, base_dir=VALID.parent)
+    np.testing.assert_allclose(lp.robot.limits.upper, [1.0, 1.0])
+    with pytest.raises(E.JointLimitError) as info:
+        load_problem_text(text.replace("start: [0.0, 0.5]", "start: [0.0, 1.5]"), base_dir=VALID.parent)
+    assert info.value.field == "mk_test_reach.start[1]" and "[-1, 1]" in str(info.value)
+    with pytest.raises(E.ProblemValidationError, match="l1") as info:
+        load_problem_text(VALID.read_text().replace("l1: 1.0", "l1: abc"), base_dir=VALID.parent)
+    assert info.value.field == "robot.params"

@@ -108,3 +108,27 @@ def test_solution_hash_rounds_numbers():
     b = {"path": [[-0.0, 1.0], [0.5, 2.0]]}
     c = {"path": [[0.0, 1.0], [0.5, 2.00001]]}
     assert solution_hash(a) == solution_hash(b) != solution_hash(c)
+
+
+def test_statuses_seen_while_blessing_are_accepted_and_others_are_not():
+    from motionkit.problems.compare import Suite
+    from motionkit.problems.regress import Observation, compare_to_baseline, make_baseline
+
+    def obs(status, length, h):
+        return {"k": Observation(key="k", problem="p", planner="rrt", planner_id="rrt", seed=0, status=status,
+                                 figures={"path_length": length, "cost": None, "duration_s": None,
+                                          "n_solutions": None}, solution_hash=h, solve_time_s=0.01)}
+
+    # three blessing passes: a flaky planner solved twice (different paths) and timed out once
+    passes = [obs("solved", 11.0, "b"), obs("timeout", None, "c")]
+    doc = make_baseline(Suite(name="s"), obs("solved", 10.0, "a"), passes, reference_s=0.005)
+    entry = doc["runs"]["k"]
+    assert entry["deterministic"] is False and entry["solution_hash"] is None
+    assert entry["also_seen"] == ["timeout"]
+    assert entry["figures"]["path_length"]["rel_tol"] == pytest.approx(0.3)  # 3 x the 10 % spread seen
+    assert compare_to_baseline(doc, obs("timeout", None, "d"), 0.005).ok
+    assert compare_to_baseline(doc, obs("solved", 12.5, "e"), 0.005).ok
+    worse = compare_to_baseline(doc, obs("solved", 13.5, "e"), 0.005)
+    assert [(c.kind, c.figure) for c in worse.changes] == [("CHANGED", "path_length")]
+    failed = compare_to_baseline(doc, obs("failed", None, "f"), 0.005)
+    assert ("CHANGED", "status") in [(c.kind, c.figure) for c in failed.changes]

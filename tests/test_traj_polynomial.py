@@ -179,3 +179,33 @@ def test_analytic_extrema_bound_dense_sampling():
         # Never below a sample, and above the best sample by at most dt * max|next derivative|.
         assert np.all(exact >= dense - 1e-12)
         assert np.all(exact - dense <= dt * slope + 1e-12)
+
+
+def test_real_roots_match_numpy_roots():
+    from motionkit.planners.trajectory.piecewise import real_roots_in
+
+    rng = np.random.default_rng(4)
+    for deg in (1, 2, 3, 4, 5, 6):
+        C = rng.normal(size=(300, deg + 1))
+        lo, hi = np.full(300, -1.5), np.full(300, 2.0)
+        mine = real_roots_in(C, lo, hi)
+        for i in range(300):
+            ref = np.roots(C[i, ::-1])
+            ref = np.sort(ref[(np.abs(ref.imag) < 1e-7) & (ref.real > -1.5) & (ref.real < 2.0)].real)
+            got = np.sort(mine[i][~np.isnan(mine[i])])
+            assert got.shape == ref.shape, (deg, i, got, ref)
+            np.testing.assert_allclose(got, ref, atol=1e-7)
+
+
+def test_analytic_extrema_of_degree_seven_pieces():
+    rng = np.random.default_rng(5)
+    breaks = np.cumsum(np.concatenate([[0.0], rng.uniform(0.5, 1.0, 5)]))
+    tr = PiecewisePolynomial(breaks, rng.normal(size=(5, 8, 3)))
+    t = np.linspace(breaks[0], breaks[-1], 400001)
+    dt = t[1] - t[0]
+    for order in range(4):
+        exact, _ = tr.max_abs(order)
+        dense = np.max(np.abs(tr.evaluate(t, order)), axis=0)
+        slope = np.max(np.abs(tr.evaluate(t, order + 1)), axis=0)
+        assert np.all(exact >= dense - 1e-12)
+        assert np.all(exact - dense <= dt * slope + 1e-12)

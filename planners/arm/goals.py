@@ -38,17 +38,22 @@ def _pose_error(T: np.ndarray, target: np.ndarray) -> np.ndarray:
 
 
 def solve_pose_ik(robot, goal: PoseGoal, rng: np.random.Generator, deadline: float,
-                  seeds: np.ndarray | None = None, iterations: int = 200, damping: float = 1e-2) -> np.ndarray:
+                  seeds: np.ndarray | None = None, iterations: int = 200, damping: float = 1e-2,
+                  max_restarts: int | None = None) -> np.ndarray:
     """Distinct IK solutions (K, dof), K <= ``goal.max_solutions``, within the goal's tolerances.
 
     Restarts from ``seeds`` (rows, tried first) then uniform samples in the limits, until
-    ``deadline`` (``time.perf_counter()``) or enough solutions. Solutions are clipped to the
-    limits; two solutions closer than 1e-3 rad (L2) count as one.
+    ``deadline`` (``time.perf_counter()``), enough solutions, or ``max_restarts`` restarts
+    (default 6 per wanted solution: an arm may have fewer distinct solutions than asked).
+    Iterates stay in the limits; two solutions closer than 1e-3 rad (L2) count as one.
     """
     lim = robot.limits
     found: list[np.ndarray] = []
     queue = [np.asarray(s, dtype=float) for s in (seeds if seeds is not None else [])]
-    while len(found) < goal.max_solutions and time.perf_counter() < deadline:
+    restarts = 0
+    cap = max_restarts if max_restarts is not None else 6 * goal.max_solutions
+    while len(found) < goal.max_solutions and time.perf_counter() < deadline and restarts < cap:
+        restarts += 1
         q = queue.pop(0) if queue else lim.sample(rng, 1)[0]
         for _ in range(iterations):
             e = _pose_error(robot.fk(q), goal.pose)

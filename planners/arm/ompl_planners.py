@@ -7,10 +7,11 @@ single states (samplers, goal checks) use the same checker. OMPL's random genera
 per run with ``ou.RNG.setSeed`` before any planner object is built, which makes a run
 deterministic (checked by the tests).
 
-Optimizing planners (RRT*, Informed RRT*, BIT*, PRM*) would use the whole time limit; they get
-a path-length objective with a cost threshold (``cost_threshold_factor`` times the straight
-start–goal distance, or an absolute ``cost_threshold``) and an own cap ``max_time_s``, and
-stop at whichever comes first, returning the best path so far.
+Optimizing planners (RRT*, Informed RRT*, BIT*, PRM*, AORRTC) would use the whole time limit;
+they run in two phases: until the first exact solution, then at most ``improve_time_s`` more,
+stopping early once the path-length objective meets its cost threshold
+(``cost_threshold_factor`` times the straight start–goal distance, or an absolute
+``cost_threshold``); the best path so far is returned.
 """
 
 from __future__ import annotations
@@ -80,8 +81,6 @@ def _configure(planner, name: str, opts: Any) -> None:
     if name == "BITstar":
         planner.setSamplesPerBatch(int(opts.samples_per_batch))
         planner.setStopOnSolnImprovement(bool(opts.stop_on_first_solution))
-    if name == "PRMstar" and opts.max_nearest_neighbors:
-        planner.setMaxNearestNeighbors(int(opts.max_nearest_neighbors))
     if name == "KPIECE1":
         planner.setBorderFraction(float(opts.border_fraction))
     if name == "FMT":
@@ -130,22 +129,31 @@ def plan_ompl(name: str, start: np.ndarray, goals: np.ndarray, checker: MotionCh
         goal.setThreshold(1e-9)
         ss.setGoal(goal)
     objective = ob.PathLengthOptimizationObjective(si)
+    threshold = np.inf
     if name in OPTIMIZING:
         straight = float(np.min(np.linalg.norm(goals - start, axis=1)))
         threshold = opts.cost_threshold if opts.cost_threshold is not None else opts.cost_threshold_factor * straight
-        objective.setCostThreshold(ob.Cost(float(threshold)))
+        # Phase 1 accepts any exact solution: OMPL's anytime planners stop once the best cost
+        # meets the objective's threshold (they do not post intermediate solutions to the
+        # problem definition, so an exact-solution termination condition would never fire).
+        objective.setCostThreshold(ob.Cost(float("inf")))
     ss.setOptimizationObjective(objective)
     planner = getattr(og, name)(si)
     _configure(planner, name, opts)
     ss.setPlanner(planner)
     ss.setup()
     remaining = deadline - time.perf_counter()
-    cap = getattr(opts, "max_time_s", None)
-    budget = min(remaining, cap) if cap else remaining
     stats: dict = {"ompl_status": "not run", "edges_checked": 0}
-    if budget <= 0:
+    if remaining <= 0:
         return None, stats
-    status = ss.solve(float(budget))
+    status = ss.solve(float(remaining))
+    if name in OPTIMIZING and ss.haveExactSolutionPath():
+        # Phase 2: improve for at most improve_time_s, stopping early at the real threshold.
+        stats["first_cost"] = float(ss.getSolutionPath().length())
+        objective.setCostThreshold(ob.Cost(float(threshold)))
+        improve = min(float(opts.improve_time_s), deadline - time.perf_counter())
+        if improve > 0 and not objective.isSatisfied(ob.Cost(stats["first_cost"])):
+            status = ss.solve(improve)
     stats["ompl_status"] = status.asString()
     stats["edges_checked"] = mv.edges
     if not ss.haveExactSolutionPath():

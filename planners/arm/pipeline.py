@@ -6,8 +6,8 @@
 3. The planner's search runs on a ``MotionChecker`` over the fast sphere checker (or exact FCL).
 4. The raw path is shortcut (batched), then checked by the FCL validator (discrete at the
    robot-derived resolution plus continuous). A path that fails is never reported: the search is
-   re-run with a fresh random stream while time and attempts remain, and the last failure's
-   segment and contact pair are reported otherwise.
+   re-run with a fresh random stream and half the edge step while time and attempts remain, and
+   the last failure's segment and contact pair are reported otherwise.
 5. Time parameterization is not applied yet (the trajectory layer's API is not available to
    this module); the solution is a geometric path.
 """
@@ -38,7 +38,8 @@ class ArmPlannerOptions(PlannerOptions):
     "spheres" (the conservative ``SphereChecker``). ``edge_resolution_m``: edges are sampled so that no point of the robot
     moves more than this between checked samples (m). ``simplify``: "shortcut" (our batched
     shortcutter) or "none". ``shortcut_rounds``: rounds of ``shortcut_candidates`` random shortcuts;
-    ``simplify_time_s``: time cap of the shortcutting (s).
+    ``simplify_time_s``: optional time cap of the shortcutting (s; None = only the run's time
+    limit; a cap makes the result depend on the machine's speed, so it is off by default).
     ``validation_eps_m``: resolution of the final FCL validation (m). ``max_attempts``: searches
     tried when a path fails final validation.
     """
@@ -46,9 +47,9 @@ class ArmPlannerOptions(PlannerOptions):
     checker: Literal["spheres", "fcl"] = "fcl"
     edge_resolution_m: float = 0.02
     simplify: Literal["shortcut", "none"] = "shortcut"
-    shortcut_rounds: int = 40
+    shortcut_rounds: int = 20
     shortcut_candidates: int = 8
-    simplify_time_s: float = 0.1
+    simplify_time_s: float | None = None
     validation_eps_m: float = 0.005
     max_attempts: int = 4
 
@@ -185,11 +186,17 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
         if options.simplify == "shortcut":
             path = shortcut_path(raw, checker, np.random.default_rng(streams[attempt]),
                                  rounds=options.shortcut_rounds, candidates=options.shortcut_candidates,
-                                 deadline=min(deadline, time.perf_counter() + options.simplify_time_s))
+                                 deadline=deadline if options.simplify_time_s is None
+                                 else min(deadline, time.perf_counter() + options.simplify_time_s))
         stats["simplify_time_s"] += time.perf_counter() - ts
         ts = time.perf_counter()
         validation = validate_path(problem.scene, path, eps_m=options.validation_eps_m, continuous=True)
         stats["validation_time_s"] += time.perf_counter() - ts
+        if not validation.valid:
+            # The search's edge resolution let a motion through that the validator's finer one
+            # rejects: search again with half the step.
+            checker.step = max(checker.step * 0.5, options.validation_eps_m)
+            stats["edge_resolution_m"] = checker.step
         if validation.valid:
             stats.update(
                 planning_time_s=time.perf_counter() - t0,

@@ -59,13 +59,14 @@ class OMPLOptions(ArmPlannerOptions):
 
 
 class OMPLOptimizingOptions(OMPLOptions):
-    """Optimizing planners stop at the first of: a path no longer than ``cost_threshold`` (rad)
-    or, when that is None, ``cost_threshold_factor`` times the straight start–goal distance;
-    ``max_time_s``; the run's time limit."""
+    """Optimizing planners search until their first exact solution, then improve it for at most
+    ``improve_time_s`` (s), stopping early at a path no longer than ``cost_threshold`` (rad) or,
+    when that is None, ``cost_threshold_factor`` times the straight start–goal distance; the
+    run's time limit bounds everything."""
 
     cost_threshold: float | None = None
     cost_threshold_factor: float = 1.5
-    max_time_s: float = 1.0
+    improve_time_s: float = 0.5
 
 
 class OMPLRRTStarOptions(OMPLOptimizingOptions):
@@ -85,9 +86,10 @@ class OMPLKPIECEOptions(OMPLOptions):
 
 
 class OMPLFMTOptions(OMPLOptions):
-    """``num_samples``: FMT*'s batch of samples; ``radius_multiplier``: connection radius factor."""
+    """``num_samples``: FMT*'s batch of samples (FMT* checks its time limit only between phases,
+    so large batches overrun it); ``radius_multiplier``: connection radius factor."""
 
-    num_samples: int = 1000
+    num_samples: int = 300
     radius_multiplier: float = 1.1
 
 
@@ -99,6 +101,8 @@ def _ompl_solver(ompl_name: str, planner_id: str):
             ctx.stats["ompl_status"] = st["ompl_status"]
             if "best_cost" in st:
                 ctx.stats["ompl_cost"] = st["best_cost"]
+            if "first_cost" in st:
+                ctx.stats["ompl_first_cost"] = st["first_cost"]
             return path
 
         return solve_with(search, problem, options, seed, time_limit, planner_id)

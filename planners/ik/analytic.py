@@ -288,8 +288,10 @@ def solve_ik_analytic(robot, T, *, within_limits: bool = True, nominal=None) -> 
                 notes.append(note)
         copies = copies_within_limits(q, lim.lower, lim.upper, revolute) if within_limits else q[None]
         if copies.shape[0] == 0:
-            bad = [f"joint {j + 1} = {v:.4f} outside [{lo:.4f}, {hi:.4f}] (no 2π copy inside)"
-                   for j, v, lo, hi in lim.violations(q)]
+            bad = [f"joint {j + 1} = {q[j]:.4f}: no 2π copy inside [{lim.lower[j]:.4f}, {lim.upper[j]:.4f}]"
+                   for j in range(robot.dof)
+                   if copies_within_limits(q[j:j + 1], lim.lower[j:j + 1], lim.upper[j:j + 1],
+                                           revolute[j:j + 1]).shape[0] == 0]
             rejected.append({"branch": out.branches[i], "configuration": q, "reason": "; ".join(bad)})
             continue
         for c in copies:

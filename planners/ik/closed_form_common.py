@@ -30,8 +30,10 @@ REASON_TEXT = {
     OUT_OF_PLANE: "out of reach: target is not in the arm's plane",
 }
 
-# How close to a double root counts as singular (dimensionless cosine / sine margin).
+# How close to a double root counts as singular: a sine below SINGULAR_TOL, or a cosine
+# within COS_EDGE_TOL of ±1 (an angle within ~1.4e-6 rad of the double root).
 SINGULAR_TOL = 1e-9
+COS_EDGE_TOL = 1e-12
 # How far past the reach boundary (in cosine units) still counts as on it (rounding of FK).
 REACH_TOL = 1e-10
 
@@ -107,9 +109,14 @@ def wrap(a):
 
 
 def clamp_cos(c):
-    """(clipped cosine, out-of-reach mask, on-the-boundary mask) for a computed cosine array."""
+    """(clipped cosine, out-of-reach mask, on-the-boundary mask) for a computed cosine array.
+
+    On the boundary the cosine is snapped to ±1 so that the two branches coincide exactly (the
+    pose error this adds is second order in the ≤ 1.4e-6 rad angle change, below 1e-11 m).
+    """
     c = np.asarray(c, dtype=float)
     out = np.abs(c) > 1.0 + REACH_TOL
     cc = np.clip(c, -1.0, 1.0)
-    edge = ~out & (1.0 - np.abs(cc) < SINGULAR_TOL)
+    edge = ~out & (1.0 - np.abs(cc) < COS_EDGE_TOL)
+    cc = np.where(edge, np.sign(cc), cc)
     return cc, out, edge

@@ -60,11 +60,22 @@ def shape_points(shape) -> np.ndarray:
     raise TypeError(f"unsupported shape {type(shape).__name__}")
 
 
-def fit_link_spheres(robot, max_per_link: int = 3, target_radius: float = 0.08) -> LinkSpheres:
-    """The coarse sphere model of ``robot``'s moving links (link 0, the base, is left out)."""
+def end_effector_link(robot) -> int:
+    """Index (into ``link_poses``) of the link that carries the end-effector frame."""
+    if hasattr(robot, "pin_model") and hasattr(robot, "ee_frame_id"):
+        return int(robot.pin_model.frames[int(robot.ee_frame_id)].parentJoint)
+    return robot.dof
+
+
+def fit_link_spheres(robot, max_per_link: int = 4, target_radius: float = 0.06,
+                     skip_links: tuple[int, ...] = ()) -> LinkSpheres:
+    """The coarse sphere model of ``robot``'s moving links.
+
+    Link 0 (the base, which never moves) and the links in ``skip_links`` are left out.
+    """
     by_link: dict[int, list[np.ndarray]] = {}
     for g in robot.geometries:
-        if g.link == 0:
+        if g.link == 0 or g.link in skip_links:
             continue
         P = shape_points(g.shape)
         off = np.asarray(g.offset, dtype=float)

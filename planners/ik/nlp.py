@@ -14,7 +14,8 @@ Obstacles: boxes (any pose) and spheres; cylinders, capsules and meshes are repl
 bounding box in their own frame (conservative). The box constraint uses a smoothed squared
 outside-distance, Σ smax(√(uᵢ² + ε²) − hᵢ)², with u the sphere centre in the box frame and
 smax(x) = (x + √(x² + ε²)) / 2; the margin is raised by ε to stay conservative. Link spheres
-come from ``link_spheres.fit_link_spheres``.
+come from ``link_spheres.fit_link_spheres``; with the pose as an equality the end-effector link
+is fixed by the target, so its spheres are left out (FCL validation still checks it).
 
 The casadi function is built once per (robot, number of boxes, number of spheres, cost,
 constraint form) and kept; targets, the current configuration, weights, the nominal posture
@@ -33,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from motionkit.robots.geometry import Box, Capsule, Cylinder, Mesh, Sphere
 
-from .link_spheres import LinkSpheres, fit_link_spheres, link_frames_expression
+from .link_spheres import LinkSpheres, end_effector_link, fit_link_spheres, link_frames_expression
 from .problem import check_pose, default_weights
 
 _EPS_DIST = 1e-3  # m: smoothing of |u| and max(x, 0) in the box distance
@@ -118,7 +119,10 @@ class NLPIKSolver:
         self.n_boxes, self.n_spheres = n_boxes, n_spheres
         self.cost_kind, self.pose_constraint = cost, pose_constraint
         self.warm_start = warm_start
-        self.spheres = spheres if spheres is not None else fit_link_spheres(robot)
+        # With the full pose fixed, the end-effector link cannot move, so its spheres would only
+        # add constraints the optimizer cannot change (FCL validation still checks that link).
+        skip = (end_effector_link(robot),) if pose_constraint == "equality" else ()
+        self.spheres = spheres if spheres is not None else fit_link_spheres(robot, skip_links=skip)
         q = ca.SX.sym("q", n)
         # Parameters: target p (3), R (9, column-major), current (n), weights (n), nominal (n),
         # tolerances (2), obstacles.
@@ -143,7 +147,8 @@ class NLPIKSolver:
             lbg += [0.0] * 6
             ubg += [0.0] * 6
         else:
-            g += [ca.sumsqr(p - pt) - tol_p**2, ca.sumsqr(e_rot) - ca.sin(tol_o) ** 2]
+            # 0.99 × the tolerance, so that Ipopt's feasibility slack stays inside the real one.
+            g += [ca.sumsqr(p - pt) - (0.99 * tol_p) ** 2, ca.sumsqr(e_rot) - ca.sin(0.99 * tol_o) ** 2]
             lbg += [-ca.inf, -ca.inf]
             ubg += [0.0, 0.0]
         g.append(trace)
@@ -204,7 +209,10 @@ class NLPIKSolver:
             opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
                          "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9})
         x = ca.vertcat(q, slack)
-        self.solver = ca.nlpsol("ik_nlp", "ipopt", {"x": x, "p": P, "f": f, "g": ca.vertcat(*g)}, opts)
+        gg = ca.vertcat(*g)
+        self.solver = ca.nlpsol("ik_nlp", "ipopt", {"x": x, "p": P, "f": f, "g": gg}, opts)
+        self.collision_rows = slice(gg.shape[0] - self.n_collision, gg.shape[0])
+        self.collision_g = ca.Function("collision_g", [q, P], [gg[self.collision_rows]])
         self.lbg = np.array(lbg, dtype=float)
         self.ubg = np.array(ubg, dtype=float)
         self.npar = npar
@@ -231,13 +239,25 @@ class NLPIKSolver:
         P[off + boxes.size:] = spheres.reshape(-1)
         return P
 
-    def solve(self, x0, P) -> NLPOutcome:
+    def solve(self, x0, P, *, start_is_free: bool = False) -> NLPOutcome:
+        """One Ipopt run from ``x0`` (dof,) with parameters ``P``.
+
+        ``start_is_free``: ``x0`` is collision-free on the exact geometry (FCL). The coarse
+        spheres may still overlap an obstacle there; such a sphere–obstacle row then only asks
+        not to get worse than at the start (its bound is lowered to its start value), instead
+        of declaring a free configuration infeasible.
+        """
         t0 = time.perf_counter()
         n = self.n
         q0 = np.clip(np.asarray(x0, dtype=float), self.lbx[:n], self.ubx[:n])
         s0 = np.abs(q0 - P[12:12 + n]) + 1e-6
+        lbg = self.lbg
+        if start_is_free and self.n_collision:
+            g0 = np.asarray(self.collision_g(q0, P)).reshape(-1)
+            lbg = self.lbg.copy()
+            lbg[self.collision_rows] = np.minimum(0.0, g0 - 1e-9)
         args = {"x0": np.concatenate([q0, s0]), "p": P, "lbx": self.lbx, "ubx": self.ubx,
-                "lbg": self.lbg, "ubg": self.ubg}
+                "lbg": lbg, "ubg": self.ubg}
         if self.warm_start and self._last is not None:
             args["lam_x0"] = self._last["lam_x"]
             args["lam_g0"] = self._last["lam_g"]
@@ -268,6 +288,11 @@ def nlp_solver_for(robot, n_boxes: int, n_spheres: int, **kw) -> NLPIKSolver:
         with _lock:
             per_robot[key] = solver
     return solver
+
+
+def _in_collision(scene, robot, q) -> bool:
+    sc = scene if getattr(scene, "robot", None) is not None else scene.with_robot(robot)
+    return bool(sc.in_collision(q))
 
 
 def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=None, cost: str = "weighted",
@@ -305,7 +330,8 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
             x0 = robot.limits.sample(rng, 1)[0]
         else:
             break
-        out = solver.solve(x0, P)
+        free = scene is not None and collision and robot.limits.within(x0) and not _in_collision(scene, robot, x0)
+        out = solver.solve(x0, P, start_is_free=free)
         out.start = k
         runs.append(out)
         k += 1

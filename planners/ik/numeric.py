@@ -117,7 +117,8 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
                      max_restarts: int = 1000, max_iterations: int = 60, position_tol: float = 1e-6,
                      orientation_tol: float = 1e-6, position_only: bool = False, damping: float = 0.1,
                      max_step: float = 1.0, distinct_tol: float = 1e-3, stall_window: int = 8,
-                     stall_factor: float = 0.5, locked: dict[int, float] | None = None) -> NumericSolutions:
+                     stall_factor: float = 0.5, patience: int = 20,
+                     locked: dict[int, float] | None = None) -> NumericSolutions:
     """Find up to ``num_solutions`` distinct configurations reaching pose ``T`` (4, 4).
 
     ``q0`` (dof,): the first start (default: mid-range of the limits); later starts are random.
@@ -126,7 +127,8 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
     ``max_step`` (rad) caps the largest joint change per iteration. ``locked`` {joint index:
     value} fixes joints (their Jacobian columns are dropped), e.g. to sweep the redundant joint
     of a 7-DoF arm. Solutions differing by less than ``distinct_tol`` (rad, max over joints)
-    count once.
+    count once; the search for more stops after ``patience`` converged runs in a row found
+    nothing new (the arm may have fewer solutions than asked).
     """
     T = check_pose(T)
     n = robot.dof
@@ -161,6 +163,7 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
     clock = time.perf_counter
     deadline = clock() + time_limit
     timed_out = False
+    repeats = 0
     while True:
         history: list[float] = []
         converged = False
@@ -216,8 +219,14 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
                 break
             if clock() > deadline:
                 break
-        if converged and _distinct(q, found, distinct_tol):
-            found.append(q.copy())
+        if converged:
+            if _distinct(q, found, distinct_tol):
+                found.append(q.copy())
+                repeats = 0
+            else:
+                repeats += 1
+                if repeats >= patience:
+                    break
         if len(found) >= num_solutions:
             break
         if clock() > deadline:

@@ -108,16 +108,19 @@ def select_solution(current, candidates, weights=None, *, robot, rule: str | Cal
     rejected: list[dict] = []
     accepted: list[int] = []
     clearance: dict[int, float] = {}
+    inside = robot.limits.within(Q) if Q.shape[0] else np.zeros(0, bool)
+    # One vectorized broad-phase pass; contacts are computed only for the colliding ones.
+    hits = scene.in_collision_batch(Q) if scene is not None and Q.shape[0] else np.zeros(Q.shape[0], bool)
     for i, q in enumerate(Q):
-        if require_within_limits and not robot.limits.within(q):
+        if require_within_limits and not inside[i]:
             bad = "; ".join(f"joint {j + 1} = {v:.4f} outside [{lo:.4f}, {hi:.4f}]"
                             for j, v, lo, hi in robot.limits.violations(q))
             rejected.append({"index": i, "reason": f"outside joint limits: {bad}", "contacts": []})
             continue
         if scene is not None:
-            pairs = scene.contacts(q)
-            if pairs:
-                names = ", ".join(f"{a}–{b}" for a, b in pairs)
+            if hits[i]:
+                pairs = scene.contacts(q)
+                names = ", ".join(f"{a}–{b}" for a, b in pairs) or "(contact pair not resolved)"
                 rejected.append({"index": i, "reason": f"in collision: {names}",
                                  "contacts": [list(p) for p in pairs]})
                 continue

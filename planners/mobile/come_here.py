@@ -15,11 +15,10 @@ from pathlib import Path
 import numpy as np
 
 from ...robots.mobile import differential_drive
-from ..registry import get_planner
 from ..result import Result
-from .common import free_region
 from .control import Simulation, track_path
 from .problem import MobilePlanProblem
+from .registered import mobile_planner
 from .validate import validate_se2_path
 from .world import PolygonWorld, box_obstacle, disc_obstacle
 
@@ -33,9 +32,9 @@ def indoor_walls() -> list[tuple[tuple[float, float], tuple[float, float]]]:
     """Interior walls as (centre, size) boxes (m): doors are the gaps between them."""
     t = 0.1
     return [
-        ((6.0, 1.5), (t, 3.0)),      # living | right rooms, door 3.0–4.0
-        ((6.0, 6.5), (t, 3.0)),      # door 4.0–5.0 would be too easy: closed above 5.0
-        ((7.0, 4.5), (2.0, t)),      # corridor | bedroom, door x 8.0–9.0
+        ((6.0, 1.5), (t, 3.0)),      # living room | the rest, door at y 3.0–5.0
+        ((6.0, 6.5), (t, 3.0)),
+        ((7.0, 4.5), (2.0, t)),      # hall | bedroom, door at x 8.0–9.0
         ((10.5, 4.5), (3.0, t)),
     ]
 
@@ -47,7 +46,7 @@ def indoor_map() -> PolygonWorld:
                   box_obstacle((3.0, 3.5), (1.2, 1.2), 0.4),       # table
                   box_obstacle((10.8, 7.3), (2.0, 1.2)),           # bed
                   box_obstacle((9.5, 1.2), (1.0, 1.0))]            # cupboard
-    obstacles.append(disc_obstacle(tuple(PERSON), PERSON_RADIUS, 24))
+    obstacles.append(disc_obstacle(tuple(PERSON), PERSON_RADIUS, 32))
     return PolygonWorld((0.0, 0.0, 12.0, 8.0), tuple(obstacles))
 
 
@@ -77,7 +76,7 @@ def run_come_here(planners: tuple[str, ...] = DEFAULT_PLANNERS, seed: int = 0, k
     ``kr``, ``kl``: wheel-slip variance per metre of travel (m), Siegwart's error model.
     """
     problem = come_here_problem()
-    results = {pid: get_planner(pid).solve(problem, None, seed, time_limit) for pid in planners}
+    results = {pid: mobile_planner(pid).solve(problem, None, seed, time_limit) for pid in planners}
     solved = {k: r for k, r in results.items() if r.solved}
     if not solved:
         raise RuntimeError("no planner solved the Come Here problem: "
@@ -104,10 +103,7 @@ def come_here_figure(outcome: ComeHereOutcome, path: str | Path) -> Path:
 
     problem = come_here_problem()
     fig, ax = plt.subplots(figsize=(12, 8.5))
-    free = free_region(problem)
-    grown = problem.world.inflated(problem.inflation)
-    draw_world(ax, problem.world, grown)
-    del free
+    draw_world(ax, problem.world, problem.world.inflated(problem.inflation))
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, (pid, r) in enumerate(outcome.results.items()):
         if r.solved:
@@ -127,7 +123,7 @@ def come_here_figure(outcome: ComeHereOutcome, path: str | Path) -> Path:
     ax.set_title(f"Come Here: arrival error {outcome.arrival_error_m * 100:.1f} cm, 2σ ellipse "
                  f"{2 * outcome.arrival_sigma_m[0] * 100:.1f} × {2 * outcome.arrival_sigma_m[1] * 100:.1f} cm, "
                  f"executed motion FCL-valid: {outcome.executed_valid}")
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     out = Path(path)

@@ -7,12 +7,13 @@ the segments. OMPL planners check the exact footprint. Every path is validated b
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
 from pydantic import Field
 
-from ..registry import PlannerOptions, get_planner, register_planner
+from ..registry import PlannerOptions, PlannerSpec, UnknownPlannerError, get_planner, register_planner
 from ..result import Result, Status
 from .bug import plan_bug
 from .common import endpoint_problem, fail, finish, free_region
@@ -28,6 +29,28 @@ from .wavefront import descend, wavefront_distances
 from .world import grid_from_world
 
 KIND = ("mobile_plan",)
+MOBILE_PLANNERS: dict[str, PlannerSpec] = {}
+
+
+def _register(planner_id: str, options: type[PlannerOptions]):
+    """``register_planner`` for kind mobile_plan, also kept in ``MOBILE_PLANNERS`` for direct lookup."""
+
+    def deco(fn):
+        register_planner(planner_id, KIND, options)(fn)
+        summary = (fn.__doc__ or "").strip().splitlines()[0] if fn.__doc__ else ""
+        MOBILE_PLANNERS[planner_id] = PlannerSpec(planner_id, KIND, options, fn, summary)
+        return fn
+
+    return deco
+
+
+def mobile_planner(planner_id: str) -> PlannerSpec:
+    """A mobile planner by id, without importing the other planner families (``get_planner`` does)."""
+    try:
+        return MOBILE_PLANNERS[planner_id]
+    except KeyError:
+        raise UnknownPlannerError(f"unknown mobile planner {planner_id!r}; known: "
+                                  f"{', '.join(sorted(MOBILE_PLANNERS))}") from None
 
 
 def _point_planner(problem: MobilePlanProblem, plan) -> Result:
@@ -47,7 +70,7 @@ class VisibilityOptions(PlannerOptions):
     reduced: bool = True
 
 
-@register_planner("mobile.visibility", KIND, VisibilityOptions)
+@_register("mobile.visibility", VisibilityOptions)
 def solve_visibility(problem: MobilePlanProblem, options: VisibilityOptions, seed: int, time_limit: float) -> Result:
     """Shortest path on the (reduced) visibility graph of the grown obstacles."""
     return _point_planner(problem, lambda f: plan_visibility(f, problem.start, problem.goal, options.reduced))
@@ -57,7 +80,7 @@ class VoronoiOptions(PlannerOptions):
     spacing: float = Field(0.1, gt=0, description="boundary sample spacing (m)")
 
 
-@register_planner("mobile.voronoi", KIND, VoronoiOptions)
+@_register("mobile.voronoi", VoronoiOptions)
 def solve_voronoi(problem: MobilePlanProblem, options: VoronoiOptions, seed: int, time_limit: float) -> Result:
     """Maximum-clearance path on the generalized Voronoi roadmap."""
     return _point_planner(problem, lambda f: plan_voronoi(f, problem.start, problem.goal, options.spacing))
@@ -67,7 +90,7 @@ class TrapezoidalOptions(PlannerOptions):
     pass
 
 
-@register_planner("mobile.trapezoidal", KIND, TrapezoidalOptions)
+@_register("mobile.trapezoidal", TrapezoidalOptions)
 def solve_trapezoidal(problem: MobilePlanProblem, options: TrapezoidalOptions, seed: int,
                       time_limit: float) -> Result:
     """Exact trapezoidal (vertical) cell decomposition and its connectivity graph."""
@@ -78,7 +101,7 @@ class GridCellsOptions(PlannerOptions):
     cell: float = Field(0.1, gt=0, description="cell side (m)")
 
 
-@register_planner("mobile.grid_cells", KIND, GridCellsOptions)
+@_register("mobile.grid_cells", GridCellsOptions)
 def solve_grid_cells(problem: MobilePlanProblem, options: GridCellsOptions, seed: int, time_limit: float) -> Result:
     """Approximate cell decomposition on a uniform grid (8-connected Dijkstra)."""
     return _point_planner(problem, lambda f: plan_grid_cells(f, problem.world.bounds, problem.start,
@@ -89,7 +112,7 @@ class QuadtreeOptions(PlannerOptions):
     min_cell: float = Field(0.05, gt=0, description="smallest quadtree cell (m)")
 
 
-@register_planner("mobile.quadtree", KIND, QuadtreeOptions)
+@_register("mobile.quadtree", QuadtreeOptions)
 def solve_quadtree(problem: MobilePlanProblem, options: QuadtreeOptions, seed: int, time_limit: float) -> Result:
     """Adaptive quadtree cell decomposition."""
     return _point_planner(problem, lambda f: plan_quadtree(f, problem.world.bounds, problem.start, problem.goal,
@@ -100,20 +123,33 @@ class BugOptions(PlannerOptions):
     max_hits: int = Field(100, gt=0)
 
 
-@register_planner("mobile.bug1", KIND, BugOptions)
+@_register("mobile.bug1", BugOptions)
 def solve_bug1(problem: MobilePlanProblem, options: BugOptions, seed: int, time_limit: float) -> Result:
     """Bug1: circumnavigate, leave at the closest point; reports unreachable goals."""
     return _point_planner(problem, lambda f: plan_bug(f, problem.start, problem.goal, "bug1", options.max_hits))
 
 
-@register_planner("mobile.bug2", KIND, BugOptions)
+@_register("mobile.bug2", BugOptions)
 def solve_bug2(problem: MobilePlanProblem, options: BugOptions, seed: int, time_limit: float) -> Result:
     """Bug2: follow the boundary until the m-line is met closer to the goal; reports unreachable goals."""
     return _point_planner(problem, lambda f: plan_bug(f, problem.start, problem.goal, "bug2", options.max_hits))
 
 
 def _grid(problem: MobilePlanProblem, resolution: float | None):
-    res = resolution or (problem.grid.resolution if problem.grid is not None else 0.05)
+    """The occupancy grid of the grown obstacles that the grid planners search.
+
+    Without an explicit resolution: 0.05 m for polygon maps; for grid maps the given cells, subdivided
+    until a cell is at most half the growth radius (conservative rasterization would otherwise close
+    every cell next to an obstacle).
+    """
+    if resolution is None:
+        if problem.grid is not None:
+            res = problem.grid.resolution
+            res /= max(1, math.ceil(res / (0.5 * problem.inflation)))
+        else:
+            res = 0.05
+    else:
+        res = resolution
     return grid_from_world(problem.world, res, problem.inflation)
 
 
@@ -133,7 +169,7 @@ class WavefrontOptions(PlannerOptions):
     connectivity: Literal[4, 8] = 8
 
 
-@register_planner("mobile.wavefront", KIND, WavefrontOptions)
+@_register("mobile.wavefront", WavefrontOptions)
 def solve_wavefront(problem: MobilePlanProblem, options: WavefrontOptions, seed: int, time_limit: float) -> Result:
     """Wavefront (BFS distance transform from the goal) and steepest descent."""
     grid = _grid(problem, options.resolution)
@@ -160,7 +196,7 @@ class PotentialOptions(PlannerOptions):
     max_escapes: int = Field(5, ge=0)
 
 
-@register_planner("mobile.potential", KIND, PotentialOptions)
+@_register("mobile.potential", PotentialOptions)
 def solve_potential(problem: MobilePlanProblem, options: PotentialOptions, seed: int, time_limit: float) -> Result:
     """Potential field (attractive + repulsive or rotational) with local-minimum detection and escape."""
     grid = _grid(problem, options.resolution)
@@ -187,7 +223,7 @@ class VFHOptions(PlannerOptions):
     max_steps: int = Field(2000, gt=0)
 
 
-@register_planner("mobile.vfh", KIND, VFHOptions)
+@_register("mobile.vfh", VFHOptions)
 def solve_vfh(problem: MobilePlanProblem, options: VFHOptions, seed: int, time_limit: float) -> Result:
     """Vector Field Histogram driven by a simulated range sensor."""
     prm = VFHParams(**options.model_dump())
@@ -216,9 +252,9 @@ def _ompl_geometric(space: str):
     return solve
 
 
-register_planner("mobile.ompl.dubins", KIND, OmplGeometricOptions)(_ompl_geometric("dubins"))
-register_planner("mobile.ompl.reeds_shepp", KIND, OmplGeometricOptions)(_ompl_geometric("reeds_shepp"))
-register_planner("mobile.ompl.se2", KIND, OmplGeometricOptions)(_ompl_geometric("se2"))
+_register("mobile.ompl.dubins", OmplGeometricOptions)(_ompl_geometric("dubins"))
+_register("mobile.ompl.reeds_shepp", OmplGeometricOptions)(_ompl_geometric("reeds_shepp"))
+_register("mobile.ompl.se2", OmplGeometricOptions)(_ompl_geometric("se2"))
 
 
 class OmplControlOptions(PlannerOptions):
@@ -229,7 +265,7 @@ class OmplControlOptions(PlannerOptions):
     goal_tolerance: float = Field(0.3, gt=0, description="goal region (OMPL SE2 distance)")
 
 
-@register_planner("mobile.ompl.control", KIND, OmplControlOptions)
+@_register("mobile.ompl.control", OmplControlOptions)
 def solve_ompl_control(problem: MobilePlanProblem, options: OmplControlOptions, seed: int,
                        time_limit: float) -> Result:
     """OMPL control-based RRT with the unicycle (differential-drive) model."""
@@ -249,14 +285,15 @@ class SmoothOptions(PlannerOptions):
     n_intervals: int = Field(60, gt=1)
 
 
-@register_planner("mobile.casadi_smooth", KIND, SmoothOptions)
+@_register("mobile.casadi_smooth", SmoothOptions)
 def solve_smooth(problem: MobilePlanProblem, options: SmoothOptions, seed: int, time_limit: float) -> Result:
     """A geometric plan smoothed by casadi into a unicycle trajectory with speed/curvature limits."""
     from .smoothing import smooth_path
 
     if options.base_planner == "mobile.casadi_smooth":
         raise ValueError("base_planner cannot be mobile.casadi_smooth itself")
-    ref = get_planner(options.base_planner).solve(problem, None, seed, time_limit)
+    spec = MOBILE_PLANNERS.get(options.base_planner) or get_planner(options.base_planner)
+    ref = spec.solve(problem, None, seed, time_limit)
     if not ref.solved:
         return fail(ref.status, f"base planner {options.base_planner} failed: {ref.message}")
     xy = ref.solution["path"][:, :2]

@@ -115,28 +115,54 @@ class FootprintChecker:
             best = min(best, data.result.min_distance)
         return float(best)
 
-    def segment_collision(self, p0: np.ndarray, p1: np.ndarray) -> str | None:
-        """Continuous check of the linear SE2 motion p0 → p1; the name of an obstacle hit, or None."""
+    def segment_collision(self, p0: np.ndarray, p1: np.ndarray, confirm_m: float = 1e-3,
+                          fine_m: float = 5e-4) -> tuple[str | None, int]:
+        """Continuous check of the linear SE2 motion p0 → p1: (name of an obstacle hit or None, false alarms).
+
+        FCL's conservative advancement on convex prisms occasionally reports a contact on a motion that
+        stays clear (its result depended on earlier queries in our runs). A reported hit is therefore
+        confirmed: the footprint at the time of contact must be within ``confirm_m`` of that obstacle, or a
+        discrete re-check of the segment every ``fine_m`` must find the contact; otherwise it is counted
+        as a false alarm and ignored.
+        """
         r = self.radius
         lo = np.minimum(p0[:2], p1[:2]) - r
         hi = np.maximum(p0[:2], p1[:2]) + r
         b = self._boxes_arr
         near = np.nonzero((b[:, 0] <= hi[0]) & (b[:, 2] >= lo[0]) & (b[:, 1] <= hi[1]) & (b[:, 3] >= lo[1]))[0]
         if len(near) == 0:
-            return None
+            return None, 0
         p1u = np.array([p1[0], p1[1], p0[2] + wrap_angle(p1[2] - p0[2])])
         t0, t1 = _tf(p0), _tf(p1u)
         req = fcl.ContinuousCollisionRequest()
         req.ccd_motion_type = fcl.CCDMotionType.CCDM_LINEAR
         req.ccd_solver_type = fcl.CCDSolverType.CCDC_CONSERVATIVE_ADVANCEMENT
+        alarms = 0
         for o in self._robot:
-            o.setTransform(t0)
             for k in near:
+                o.setTransform(t0)
                 res = fcl.ContinuousCollisionResult()
                 fcl.continuousCollide(o, t1, self._obstacles[k], self._obstacles[k].getTransform(), req, res)
-                if res.is_collide:
-                    return self._names[k]
-        return None
+                if not res.is_collide:
+                    continue
+                if self._confirm(o, k, p0, p1u, float(res.time_of_contact), confirm_m, fine_m):
+                    return self._names[k], alarms
+                alarms += 1
+        return None, alarms
+
+    def _confirm(self, o, k: int, p0: np.ndarray, p1: np.ndarray, toc: float, confirm_m: float,
+                 fine_m: float) -> bool:
+        ob = self._obstacles[k]
+        if 0.0 <= toc <= 1.0:
+            o.setTransform(_tf(p0 + toc * (p1 - p0)))
+            if fcl.distance(o, ob, fcl.DistanceRequest(), fcl.DistanceResult()) <= confirm_m:
+                return True
+        dense, _ = interpolate_se2(np.vstack([p0, p1]), fine_m, self.radius)
+        for q in dense:
+            o.setTransform(_tf(q))
+            if fcl.collide(o, ob, fcl.CollisionRequest(), fcl.CollisionResult()):
+                return True
+        return False
 
 
 def validate_se2_path(world: PolygonWorld, footprint: np.ndarray, path: np.ndarray, *, eps_m: float = 0.01,
@@ -160,11 +186,14 @@ def validate_se2_path(world: PolygonWorld, footprint: np.ndarray, path: np.ndarr
                               checked_at=how, details={"segment": int(s), "pose": pose.tolist(), "contact": hit,
                                                        "samples": len(dense)})
         min_clear = min(min_clear, chk.clearance(pose))
+    alarms = 0
     if continuous:
         for s in range(len(path) - 1):
-            hit = chk.segment_collision(path[s], path[s + 1])
+            hit, n = chk.segment_collision(path[s], path[s + 1])
+            alarms += n
             if hit is not None:
                 return Validation(valid=False, collision_free=False, min_clearance_m=min_clear, within_limits=True,
                                   checked_at=how, details={"segment": s, "contact": hit, "mode": "continuous"})
     return Validation(valid=True, collision_free=True, min_clearance_m=float(min_clear), within_limits=True,
-                      checked_at=how, details={"samples": len(dense), "segments": max(len(path) - 1, 0)})
+                      checked_at=how, details={"samples": len(dense), "segments": max(len(path) - 1, 0),
+                                               "ccd_false_alarms": alarms})

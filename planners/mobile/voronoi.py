@@ -1,9 +1,11 @@
 """Generalized Voronoi roadmap (maximum clearance) from a point-sampled boundary.
 
 The boundary of the free region is sampled every ``spacing`` m and each sample is labelled with its
-ring (one ring per obstacle component, one for the map edge). Ridges of the point Voronoi diagram
-(scipy.spatial.Voronoi) between samples of *different* rings approximate the generalized Voronoi
-diagram; ridges inside the free region form the roadmap. Start and goal join it at the nearest
+ring and its index along the ring. Ridges of the point Voronoi diagram (scipy.spatial.Voronoi) whose
+two samples lie on different rings, or far apart on the same ring (so the branches into room corners
+and U-shapes of one wall survive), and whose ends lie in the free region approximate the generalized
+Voronoi diagram (the medial axis of the free region) and form the roadmap; ridges of neighbouring
+samples on one edge are dropped. Start and goal join it at the nearest
 roadmap vertex they can see.
 """
 
@@ -17,9 +19,10 @@ from shapely.geometry import MultiPolygon, Polygon
 from .graphs import free_segments, shortest_path
 
 
-def _ring_samples(free: Polygon | MultiPolygon, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+def _ring_samples(free: Polygon | MultiPolygon, spacing: float
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     polys = free.geoms if isinstance(free, MultiPolygon) else [free]
-    pts, lab = [], []
+    pts, lab, pos, count = [], [], [], []
     k = 0
     for p in polys:
         for ring in [p.exterior, *p.interiors]:
@@ -28,17 +31,21 @@ def _ring_samples(free: Polygon | MultiPolygon, spacing: float) -> tuple[np.ndar
             xy = shapely.get_coordinates(shapely.line_interpolate_point(ring, d))
             pts.append(xy)
             lab.append(np.full(len(xy), k))
+            pos.append(np.arange(len(xy)))
+            count.append(np.full(len(xy), len(xy)))
             k += 1
-    return np.vstack(pts), np.concatenate(lab)
+    return np.vstack(pts), np.concatenate(lab), np.concatenate(pos), np.concatenate(count)
 
 
 def voronoi_roadmap(free: Polygon | MultiPolygon, spacing: float) -> tuple[np.ndarray, np.ndarray]:
     """Roadmap vertices (V, 2) and edges (E, 2) of the approximate generalized Voronoi diagram."""
-    pts, lab = _ring_samples(free, spacing)
+    pts, lab, pos, count = _ring_samples(free, spacing)
     vor = Voronoi(pts)
     rp = vor.ridge_points
     rv = np.array([r if len(r) == 2 else [-1, -1] for r in vor.ridge_vertices])
-    keep = (lab[rp[:, 0]] != lab[rp[:, 1]]) & np.all(rv >= 0, axis=1)
+    gap = np.abs(pos[rp[:, 0]] - pos[rp[:, 1]])
+    gap = np.minimum(gap, count[rp[:, 0]] - gap)
+    keep = ((lab[rp[:, 0]] != lab[rp[:, 1]]) | (gap > 2)) & np.all(rv >= 0, axis=1)
     rv = rv[keep]
     verts = vor.vertices
     inside = shapely.intersects_xy(free, verts[:, 0], verts[:, 1])

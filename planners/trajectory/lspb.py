@@ -279,3 +279,49 @@ def lspb_through_vias(points, durations, accelerations, pseudo_vias: bool = Fals
     dev = np.linalg.norm(traj.evaluate(times) - P, axis=1)
     passed = dev <= 1e-9 * (1.0 + np.max(np.abs(P)))
     return traj, times, passed
+
+
+def fit_lspb_through_vias(points, vmax, amax, durations=None, *, pseudo_vias: bool = False,
+                          pseudo_fraction: float = 0.25, max_stretch_steps: int = 30,
+                          stretch: bool = True) -> tuple[PiecewisePolynomial, np.ndarray, np.ndarray, int]:
+    """Multi-segment LSPB through ``points`` (n, dof) that respects |q̇| <= vmax with blends at ``amax``.
+
+    ``durations`` (n-1,) s default to each segment's rest-to-rest trapezoid time of its
+    slowest joint. While Craig's construction is infeasible (blends overlap) or the linear
+    segments are faster than ``vmax``, the durations are stretched (by 10 %, or by the
+    velocity excess); ``stretch=False`` refuses instead. Returns (trajectory, via_times,
+    passed, stretch_steps); raises ``LSPBInfeasibleError`` naming the failed condition.
+    """
+    P = np.asarray(points, dtype=float)
+    if P.ndim == 1:
+        P = P[:, None]
+    vmax = np.broadcast_to(np.asarray(vmax, dtype=float), (P.shape[1],))
+    amax = np.broadcast_to(np.asarray(amax, dtype=float), (P.shape[1],))
+    if durations is None:
+        d = np.abs(np.diff(P, axis=0))
+        td = np.maximum(np.max(trapezoid_min_time(d, vmax[None, :], amax[None, :]), axis=1), 1e-3)
+    else:
+        td = np.asarray(durations, dtype=float).copy()
+    last: LSPBInfeasibleError | None = None
+    for step in range(max_stretch_steps):
+        try:
+            traj, times, passed = lspb_through_vias(P, td, amax, pseudo_vias=pseudo_vias,
+                                                    pseudo_fraction=pseudo_fraction)
+        except LSPBInfeasibleError as err:
+            last = err
+            if not stretch:
+                raise
+            td = td * 1.1
+            continue
+        ratio = float(np.max(traj.max_abs(1)[0] / vmax))
+        if ratio > 1.0 + 1e-12:
+            if not stretch:
+                raise LSPBInfeasibleError(f"linear segments reach {ratio:.4f} x the velocity limit",
+                                          "|linear velocity| <= vmax")
+            td = td * ratio * (1.0 + 1e-9)
+            continue
+        return traj, times, passed, step
+    if last is not None:
+        raise LSPBInfeasibleError(f"{last} (after {max_stretch_steps} stretches)", last.condition, last.joint)
+    raise LSPBInfeasibleError(f"velocity limit not met after {max_stretch_steps} stretches",
+                              "|linear velocity| <= vmax")

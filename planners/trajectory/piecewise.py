@@ -75,12 +75,73 @@ def _cubic_roots(c: np.ndarray) -> np.ndarray:
     return roots
 
 
+def _polyval(c: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Ascending coefficients ``c`` (M, d+1) at ``x`` (M, k) -> (M, k)."""
+    out = np.zeros_like(x)
+    for k in range(c.shape[1] - 1, -1, -1):
+        out = out * x + c[:, k : k + 1]
+    return out
+
+
+def _bracketed_roots(c: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Real roots (M, d) in (lo, hi) of polynomials of degree d >= 4, NaN-padded.
+
+    Between consecutive real roots of the derivative (found recursively) a polynomial is
+    monotonic, so each such bracket holds at most one root; a sign change locates it and a
+    bracket-safeguarded Newton iteration (bisection whenever Newton leaves the bracket)
+    refines it to machine precision. The bracket ends are returned too when the polynomial
+    vanishes there: extra candidates never change an extremum, a missed one would.
+    """
+    M, d1 = c.shape
+    d = d1 - 1
+    dc = c[:, 1:] * np.arange(1, d1)[None, :]
+    crit = real_roots_in(dc, lo, hi)                                   # (M, d-1)
+    pts = np.concatenate([lo[:, None], np.where(np.isnan(crit), hi[:, None], crit), hi[:, None]], axis=1)
+    pts.sort(axis=1)
+    fpts = _polyval(c, pts)
+    fa_all, fb_all = fpts[:, :-1], fpts[:, 1:]
+    roots = np.full((M, d), np.nan)
+    exact = (fa_all == 0) & (pts[:, :-1] > lo[:, None])
+    roots[exact] = pts[:, :-1][exact]
+    has = (fa_all * fb_all < 0) & (pts[:, 1:] > pts[:, :-1])
+    r, k = np.nonzero(has)
+    if r.size == 0:
+        return roots
+    cc = c[r]
+    dd = dc[r]
+    a = pts[r, k]
+    b = pts[r, k + 1]
+    fa = fa_all[r, k]
+    x = 0.5 * (a + b)
+    for _ in range(60):
+        fx = np.zeros_like(x)
+        for j in range(d, -1, -1):
+            fx = fx * x + cc[:, j]
+        left = fa * fx <= 0
+        b = np.where(left, x, b)
+        a = np.where(left, a, x)
+        fa = np.where(left, fa, fx)
+        dfx = np.zeros_like(x)
+        for j in range(d - 1, -1, -1):
+            dfx = dfx * x + dd[:, j]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = x - fx / dfx
+        ok = np.isfinite(newton) & (newton > a) & (newton < b)
+        x_new = np.where(ok, newton, 0.5 * (a + b))
+        done = np.abs(x_new - x) <= 4e-16 * np.maximum(np.abs(x), 1e-300) + 1e-300
+        x = x_new
+        if np.all(done | (fx == 0)):
+            break
+    roots[r, k] = x
+    return roots
+
+
 def real_roots_in(poly: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Real roots of many polynomials inside their intervals.
 
     ``poly`` (M, m+1) ascending coefficients; ``lo``, ``hi`` (M,). Returns (M, m) with the
-    roots strictly inside (lo, hi) and NaN elsewhere. Degenerate (lower-degree) polynomials
-    are grouped by their effective degree and solved with batched companion matrices.
+    roots strictly inside (lo, hi) and NaN elsewhere. Polynomials are grouped by effective
+    degree: closed forms up to degree 3, bracketing by the derivative's roots above.
     """
     M, m1 = poly.shape
     m = m1 - 1
@@ -116,13 +177,7 @@ def real_roots_in(poly: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarra
                 r2 = np.where(qv != 0, c0 / qv, r1)
             roots = np.stack([r1, r2], axis=1)
         else:
-            monic = c[:, :d] / c[:, d : d + 1]
-            comp = np.zeros((rows.size, d, d))
-            comp[:, 1:, :-1] = np.eye(d - 1)
-            comp[:, :, -1] = -monic
-            ev = np.linalg.eigvals(comp)
-            real = np.abs(ev.imag) <= 1e-7 * (1.0 + np.abs(ev.real))
-            roots = np.where(real, ev.real, np.nan)
+            roots = _bracketed_roots(c, lo[rows], hi[rows])
         inside = (roots > lo[rows, None]) & (roots < hi[rows, None])
         roots = np.where(inside, roots, np.nan)
         out[rows, : roots.shape[1]] = roots
@@ -195,15 +250,27 @@ class PiecewisePolynomial:
         """Several derivatives at times ``t`` (N,) with one piece lookup: list of (N, dof)."""
         tt = np.clip(np.asarray(t, dtype=float).reshape(-1), self.breaks[0], self.breaks[-1])
         idx = np.clip(np.searchsorted(self.breaks, tt, side="right") - 1, 0, self.n_pieces - 1)
-        c = self.coeffs[idx]
-        tau = (tt - self.breaks[idx])[:, None]
-        d1 = c.shape[1]
+        tau = (tt - self.breaks[idx])[None, :]
+        d1 = self.coeffs.shape[1]
+        # Work in (dof, N) layout: contiguous rows make the Horner steps and the callers'
+        # reductions over time fast; the results are returned as (N, dof) views.
+        ct = np.ascontiguousarray(np.transpose(self.coeffs, (1, 2, 0)))   # (D+1, dof, K)
+        if idx.size > 1 and np.all(idx[1:] >= idx[:-1]):
+            # Sorted times (the usual case): repeating each piece is much cheaper than a gather.
+            counts = np.bincount(idx, minlength=self.n_pieces)
+            slabs = [np.repeat(ct[k], counts, axis=1) for k in range(d1)]
+        else:
+            slabs = [ct[k][:, idx] for k in range(d1)]
         out = []
         for order in orders:
-            val = np.zeros((c.shape[0], c.shape[2]))
-            for k in range(d1 - 1, order - 1, -1):
-                val = val * tau + c[:, k, :] * (factorial(k) / factorial(k - order))
-            out.append(val)
+            if order >= d1:
+                out.append(np.zeros((tt.shape[0], self.dof)))
+                continue
+            val = slabs[d1 - 1] * (factorial(d1 - 1) / factorial(d1 - 1 - order))
+            for k in range(d1 - 2, order - 1, -1):
+                val *= tau
+                val += slabs[k] * (factorial(k) / factorial(k - order))
+            out.append(val.T)
         return out
 
     def position(self, t) -> np.ndarray:

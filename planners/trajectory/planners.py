@@ -16,7 +16,7 @@ from pydantic import Field
 
 from ..registry import PlannerOptions, register_planner
 from ..result import Result, Status
-from .lspb import LSPBInfeasibleError, lspb_through_vias, trapezoid_min_time
+from .lspb import LSPBInfeasibleError, fit_lspb_through_vias, trapezoid_min_time
 from .piecewise import PiecewisePolynomial, TrajectoryError
 from .polynomial import cubic_spline, cubic_through_vias, quintic_through_vias
 from .problem import TrajectoryProblem
@@ -65,8 +65,19 @@ class BlendOptions(TrajectoryOptions):
 
     tolerance: float | None = Field(None, ge=0)
     max_sweeps: int = Field(60, ge=1)
-    time_budget_s: float = Field(0.015, gt=0, description="wall-clock budget of the via-state search (s)")
+    time_budget_s: float = Field(0.012, gt=0, description="wall-clock budget of the via-state search (s)")
     seed_offset: int = Field(0, ge=0, description="added to the run seed for the random-perturbation phase")
+
+
+class MinJerkOptions(TrajectoryOptions):
+    """``cost``: integral of squared jerk or snap; ``duration`` (s) fixes the total time,
+    ``None`` searches the shortest feasible one; ``grid``: limit checks per segment."""
+
+    cost: Literal["jerk", "snap"] = "jerk"
+    degree: int = Field(7, ge=5, le=11)
+    grid: int = Field(20, ge=3, le=200)
+    duration: float | None = Field(None, gt=0)
+    bisection_steps: int = Field(8, ge=0, le=40)
 
 
 class ToppraOptions(TrajectoryOptions):
@@ -184,40 +195,19 @@ def solve_lspb(problem: TrajectoryProblem, options: LSPBOptions, seed: int, time
         return _failed(problem, "LSPB needs finite acceleration limits (the blend acceleration)")
     if np.all(np.isfinite(L.jerk)):
         return _failed(problem, "LSPB has unbounded jerk at every blend; the problem limits jerk")
-    td = np.diff(_times(problem))
-    acc = options.acceleration_fraction * L.acceleration
-    last_err: LSPBInfeasibleError | None = None
-    for step in range(options.max_stretch_steps):
-        try:
-            traj, via_times, passed = lspb_through_vias(problem.waypoints, td, acc, pseudo_vias=options.pseudo_vias)
-        except LSPBInfeasibleError as err:
-            last_err = err
-            if options.time_scaling == "none":
-                break
-            td = td * 1.1
-            continue
-        vel_ratio = float(np.max(traj.max_abs(1)[0] / L.velocity))
-        if options.time_scaling != "none" and vel_ratio > 1.0:
-            td = td * max(vel_ratio, 1.0 + 1e-9)
-            continue
-        stats = {"stretch_steps": step, "vias_passed_exactly": passed.tolist()}
-        # Blended vias are only passed near by design: measure deviation at the closest point.
-        vt = via_times if passed.all() else None
-        if not passed.all():
-            problem = TrajectoryProblem(problem.waypoints, problem.limits, problem.times,
-                                        max(problem.via_tolerance, _lspb_tolerance(traj, problem)),
-                                        problem.kind, problem.name, problem.scene, problem.robot)
-            stats["blend_deviation_allowed"] = problem.via_tolerance
-        return _finish(problem, traj, vt, options, stats, t_start=t0)
-    msg = f"LSPB infeasible: {last_err} (condition: {last_err.condition})" if last_err else "LSPB did not fit the limits"
-    return _failed(problem, msg, Status.INFEASIBLE)
-
-
-def _lspb_tolerance(traj: PiecewisePolynomial, problem: TrajectoryProblem) -> float:
-    """LSPB without pseudo-vias rounds the vias by design: accept the measured closest distance."""
-    t = np.linspace(traj.t_start, traj.t_end, 2001)
-    q = traj.evaluate(t)
-    return float(max(np.min(np.linalg.norm(q - w, axis=1)) for w in problem.waypoints[1:-1])) + 1e-9
+    td = None if problem.times is None else np.diff(problem.times)
+    try:
+        traj, via_times, passed, steps = fit_lspb_through_vias(
+            problem.waypoints, L.velocity, options.acceleration_fraction * L.acceleration, td,
+            pseudo_vias=options.pseudo_vias, max_stretch_steps=options.max_stretch_steps,
+            stretch=options.time_scaling != "none")
+    except LSPBInfeasibleError as err:
+        return _failed(problem, f"LSPB infeasible: {err} (condition: {err.condition})", Status.INFEASIBLE)
+    stats = {"stretch_steps": steps, "vias_passed_exactly": passed.tolist()}
+    # Blended vias are passed near, not through (by design): the verifier measures the closest
+    # distance, which must be within the problem's via_tolerance (or use pseudo_vias).
+    vt = via_times if passed.all() else None
+    return _finish(problem, traj, vt, options, stats, t_start=t0)
 
 
 def _rate_limits(problem: TrajectoryProblem, jerk: bool = True) -> RateLimits:
@@ -280,3 +270,54 @@ def solve_toppra(problem: TrajectoryProblem, options: ToppraOptions, seed: int, 
         return _failed(problem, str(err))
     stats = {"scaling": res.scaling, "margin": res.margin, "attempts": res.attempts, "gridpoints": res.gridpoints}
     return _finish(problem, res.trajectory, res.waypoint_times, options, stats, t_start=t0)
+
+
+@register_planner("traj.min_jerk", kinds=KINDS, options=MinJerkOptions,
+                  summary="minimum-jerk/snap through the vias: OSQP on Bernstein coefficients, limits on a grid")
+def solve_min_jerk(problem: TrajectoryProblem, options: MinJerkOptions, seed: int, time_limit: float) -> Result:
+    from .min_jerk import min_jerk_through_vias
+
+    t0 = time.perf_counter()
+    try:
+        res = min_jerk_through_vias(problem.waypoints, problem.limits, duration=options.duration,
+                                    degree=options.degree, cost_order=3 if options.cost == "jerk" else 4,
+                                    grid=options.grid, bisection_steps=options.bisection_steps,
+                                    durations=None if problem.times is None else np.diff(problem.times))
+    except TrajectoryError as err:
+        return _failed(problem, str(err), Status.INFEASIBLE)
+    stats = {"time_scale": res.time_scale, "repair_scale": res.repair_scale, "qp_solves": res.qp_solves,
+             "cost": res.cost}
+    return _finish(problem, res.trajectory, res.via_times, options, stats, t_start=t0)
+
+
+class MinTimeOptions(TrajectoryOptions):
+    """``intervals``: constant-jerk intervals per segment; ``warm_budget_s``: time of the Ruckig blend warm start."""
+
+    intervals: int = Field(16, ge=2, le=200)
+    max_iter: int = Field(200, ge=1)
+    warm_budget_s: float = Field(0.015, gt=0)
+
+
+@register_planner("traj.min_time", kinds=KINDS, options=MinTimeOptions,
+                  summary="minimum time with jerk limits through the vias: casadi/Ipopt multiple shooting")
+def solve_min_time(problem: TrajectoryProblem, options: MinTimeOptions, seed: int, time_limit: float) -> Result:
+    from .min_time import min_time_through_vias
+
+    t0 = time.perf_counter()
+    L = problem.limits
+    if not np.all(np.isfinite(L.jerk)):
+        return _failed(problem, "traj.min_time needs finite jerk limits (use traj.ruckig_blend for v/a only)")
+    warm, warm_times, _ = blend_through_vias(_rate_limits(problem), problem.waypoints,
+                                             time_budget_s=options.warm_budget_s, seed=seed)
+    if np.any(np.diff(warm_times) <= 0):
+        return _failed(problem, "repeated waypoints: remove duplicates for traj.min_time")
+    res = min_time_through_vias(problem.waypoints, L, warm, warm_times, intervals=options.intervals,
+                                max_iter=options.max_iter)
+    stats = {"warm_start_duration_s": res.warm_start_duration, "ipopt_status": res.status,
+             "iterations": res.iterations, "repair_scale": res.repair_scale}
+    traj, vt, msg = res.trajectory, res.via_times, ""
+    if not res.status.startswith("Solve_Succeeded") or traj.duration > warm.duration:
+        traj, vt = warm, warm_times
+        msg = f"NLP ({res.status}) did not improve on its warm start; returning the Ruckig blend"
+        stats["used_warm_start"] = True
+    return _finish(problem, traj, vt, options, stats, msg, t_start=t0)

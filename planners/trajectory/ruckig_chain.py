@@ -349,7 +349,7 @@ def optimize_via_states(seg: RuckigSegments, P: np.ndarray, *, tolerance: float 
 
 
 def blend_through_vias(limits: RateLimits, points, *, tolerance: float = 0.0, max_sweeps: int = 60,
-                       min_step: float = 1e-3, time_budget_s: float = 0.015,
+                       min_step: float = 1e-3, time_budget_s: float = 0.012,
                        seed: int = 0) -> tuple[PiecewisePolynomial, np.ndarray, BlendStats]:
     """Time-optimal jerk-limited motion through every point without stopping at the vias.
 

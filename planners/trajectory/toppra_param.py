@@ -71,6 +71,99 @@ def _to_piecewise(spline, grid: np.ndarray, sd: np.ndarray) -> tuple[PiecewisePo
     return PiecewisePolynomial(times, coeffs), times
 
 
+def _time_at(sv: np.ndarray, grid: np.ndarray, sd: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Invert s(t) (quadratic on each grid interval) at path parameters ``sv``."""
+    i = np.clip(np.searchsorted(grid, sv, side="right") - 1, 0, len(grid) - 2)
+    ds = sv - grid[i]
+    u = (sd[i + 1] ** 2 - sd[i] ** 2) / (2.0 * (grid[i + 1] - grid[i]))
+    root = np.sqrt(np.maximum(sd[i] ** 2 + 2.0 * u * ds, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tau = np.where(sd[i] + root > 0, 2.0 * ds / (sd[i] + root), 0.0)
+    return times[i] + tau
+
+
+def _reduce(values: np.ndarray, svals: np.ndarray, valid: np.ndarray):
+    """Per joint min/max over (candidates, intervals): values, svals, valid (C, N, dof)."""
+    n = values.shape[2]
+    v = values.reshape(-1, n)
+    sv = svals.reshape(-1, n)
+    ok = valid.reshape(-1, n)
+    lo = np.where(ok, v, np.inf)
+    hi = np.where(ok, v, -np.inf)
+    il, ih = np.argmin(lo, axis=0), np.argmax(hi, axis=0)
+    cols = np.arange(n)
+    return lo[il, cols], hi[ih, cols], sv[il, cols], sv[ih, cols]
+
+
+def _path_extrema(spline, grid: np.ndarray, sd: np.ndarray, times: np.ndarray) -> dict:
+    """Exact extrema of q, q̇, q̈ over the timed path, computed in the path parameter s.
+
+    On a grid interval x = ṡ² is linear in s and u = s̈ constant, so with the spline's
+    cubic q(σ) (σ = s - knot): q̇ = q'(σ) √x and q̈ = q''(σ) x + q'(σ) u is a quadratic in σ.
+    Extrema of q are the spline's (s(t) is monotonic); of q̇ at the roots of q̈ (quadratic);
+    of q̈ at the vertex of its parabola. Returns {order: (lo, hi, t_lo, t_hi)} for 0, 1, 2.
+    """
+    knots = spline.x
+    c = np.transpose(spline.c, (1, 0, 2))        # (K, 4, dof) descending in σ
+    ds = np.diff(grid)
+    x = sd * sd
+    u = (x[1:] - x[:-1]) / (2.0 * ds)            # (N,)
+    piece = np.clip(np.searchsorted(knots, 0.5 * (grid[:-1] + grid[1:]), side="right") - 1, 0, len(knots) - 2)
+    c0, c1, c2, c3 = (c[piece, k, :] for k in range(4))     # (N, dof)
+    s0 = (grid[:-1] - knots[piece])[:, None]
+    s1 = (grid[1:] - knots[piece])[:, None]
+    uu = u[:, None]
+    alpha = x[:-1, None] - 2.0 * uu * s0
+    beta = 2.0 * uu
+    # q̈(σ) = A2 σ² + A1 σ + A0
+    A2 = 6 * c0 * beta + 3 * uu * c0
+    A1 = 6 * c0 * alpha + 2 * c1 * beta + 2 * uu * c1
+    A0 = 2 * c1 * alpha + uu * c2
+    disc = A1 * A1 - 4 * A2 * A0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
+        qv = -0.5 * (A1 + np.where(A1 >= 0, 1.0, -1.0) * sq)
+        r1 = np.where(A2 != 0, qv / A2, -A0 / A1)
+        r2 = np.where(qv != 0, A0 / qv, np.nan)
+        vertex = np.where(A2 != 0, -A1 / (2 * A2), np.nan)
+    ends = [np.broadcast_to(s0, A2.shape), np.broadcast_to(s1, A2.shape)]
+
+    def inside(z):
+        return np.isfinite(z) & (z >= s0) & (z <= s1)
+
+    def qd(z):
+        dq = (3 * c0 * z + 2 * c1) * z + c2
+        return dq * np.sqrt(np.maximum(alpha + beta * z, 0.0))
+
+    def qdd(z):
+        return (A2 * z + A1) * z + A0
+
+    out = {}
+    for order, fn, extra in ((1, qd, [r1, r2]), (2, qdd, [vertex])):
+        zs = np.stack(ends + extra)
+        valid = inside(zs)
+        zz = np.where(valid, zs, s0[None])
+        lo, hi, slo, shi = _reduce(fn(zz), zz + knots[piece][None, :, None], valid)
+        out[order] = (lo, hi, _time_at(slo, grid, sd, times), _time_at(shi, grid, sd, times))
+    # Position: the spline's own extrema on its pieces.
+    hk = np.diff(knots)[:, None]
+    C0, C1, C2, C3 = (c[:, k, :] for k in range(4))
+    a, b, cc = 3 * C0, 2 * C1, C2
+    disc = b * b - 4 * a * cc
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
+        qv = -0.5 * (b + np.where(b >= 0, 1.0, -1.0) * sq)
+        p1 = np.where(a != 0, qv / a, -cc / b)
+        p2 = np.where(qv != 0, cc / qv, np.nan)
+    zs = np.stack([np.zeros_like(C0), np.broadcast_to(hk, C0.shape), p1, p2])
+    valid = np.isfinite(zs) & (zs >= 0) & (zs <= hk[None])
+    zz = np.where(valid, zs, 0.0)
+    val = ((C0 * zz + C1) * zz + C2) * zz + C3
+    lo, hi, slo, shi = _reduce(val, zz + knots[:-1][None, :, None], valid)
+    out[0] = (lo, hi, _time_at(slo, grid, sd, times), _time_at(shi, grid, sd, times))
+    return out
+
+
 def toppra_parameterize(waypoints, vmax, amax, *, gridpoints: int = 100, repair: str = "time_scaling",
                         max_attempts: int = 4, safety: float = 1e-4) -> ToppraResult:
     """Time-optimal rest-to-rest timing of the spline through ``waypoints`` (M, dof).
@@ -116,6 +209,8 @@ def toppra_parameterize(waypoints, vmax, amax, *, gridpoints: int = 100, repair:
         sd = np.maximum(np.asarray(sd, dtype=float), 0.0)
         used_grid = np.asarray(inst.gridpoints, dtype=float)
         traj, times = _to_piecewise(spline, used_grid, sd)
+        # Exact and cheap in the path parameter (in time they need degree-5 and -4 roots).
+        traj._extrema.update(_path_extrema(spline, used_grid, sd, times))
         rv = float(np.max(traj.max_abs(1)[0] / vmax))
         ra = float(np.max(traj.max_abs(2)[0] / amax))
         if max(rv, ra) <= 1.0:

@@ -1,4 +1,4 @@
-# defect: the second planner accepts only cspace problems
+# defect: the second planner accepts only problems of another kind (mk_test_other)
 format_version: 1
 name: reach_valid
 kind: mk_test_reach
@@ -21,7 +21,7 @@ scene:
 planners:
   - id: mk_test.check_start
     options: {gain: 2.0}
-  - id: mk_test.cspace_only
+  - id: mk_test.other_kind_only
 time_limit: 1.0
 seed: 7
 expected: {status: solved}

@@ -4,8 +4,9 @@ Kind ``mk_test_reach``: a section ``{start: [joint values], target: PoseSpec (op
 built into ``ReachProblem`` (start checked against the robot's length and limits).
 Planner ``mk_test.check_start``: solved when the start is within limits and collision-free in
 the scene (a real check through ``Scene``), failed otherwise; ``mode: crash`` raises, to test
-that a crashing planner becomes an ``error`` Result. ``mk_test.cspace_only`` accepts only
-``cspace`` problems (for the "planner does not accept the kind" error).
+that a crashing planner becomes an ``error`` Result. ``mk_test.other_kind_only`` accepts only
+problems of a kind no file uses (for the "planner does not accept the kind" error), so it
+never joins a run of real problems.
 """
 
 from __future__ import annotations
@@ -67,8 +68,8 @@ class NoOptions(PlannerOptions):
     pass
 
 
-def cspace_only(problem, options, seed, time_limit) -> Result:
-    return Result(status=Status.FAILED, planner="", message="never run on mk_test_reach")
+def other_kind_only(problem, options, seed, time_limit) -> Result:
+    return Result(status=Status.FAILED, planner="", message="accepts only mk_test_other problems")
 
 
 def register() -> None:
@@ -77,5 +78,5 @@ def register() -> None:
         register_kind(KIND, ReachSection, build, "test-only: check a start configuration")
     if "mk_test.check_start" not in _REGISTRY:
         register_planner("mk_test.check_start", kinds=(KIND,), options=CheckStartOptions)(check_start)
-    if "mk_test.cspace_only" not in _REGISTRY:
-        register_planner("mk_test.cspace_only", kinds=("cspace",), options=NoOptions)(cspace_only)
+    if "mk_test.other_kind_only" not in _REGISTRY:
+        register_planner("mk_test.other_kind_only", kinds=("mk_test_other",), options=NoOptions)(other_kind_only)

@@ -1,0 +1,161 @@
+"""Numeric (DLS/LM) and NLP IK: every reported success re-checked by FK, within limits and (NLP
+with obstacles) collision-free by FCL; distinct solutions; seeds; the redundant-arm sample."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from motionkit.planners.ik import IKProblem, solve_all, solve_ik_nlp, solve_ik_numeric
+from motionkit.planners.ik.nlp import nlp_solver_for
+from motionkit.planners.ik.pose import pose_errors
+from motionkit.planners.registry import get_planner
+from motionkit.planners.scene import Obstacle, Scene
+from motionkit.robots.catalog import load_robot
+from motionkit.robots.geometry import Box
+
+TOL = 1e-6
+
+
+def _box(name, p, size) -> Obstacle:
+    T = np.eye(4)
+    T[:3, 3] = p
+    return Obstacle(name, Box(size=size), T)
+
+
+@pytest.fixture(scope="module")
+def panda_scene():
+    robot = load_robot("panda")
+    scene = Scene([_box("table", [0.5, 0.0, -0.06], (1.0, 1.0, 0.1)), _box("wall", [0.0, -0.6, 0.5], (2.0, 0.05, 1.0)),
+                   _box("shelf", [0.6, 0.4, 0.75], (0.3, 0.3, 0.05)), _box("post", [-0.4, 0.3, 0.4], (0.1, 0.1, 0.8))],
+                  robot)
+    return robot, scene
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5", "puma560"])
+def test_numeric_successes_reach_tolerance_within_limits(name):
+    robot = load_robot(name)
+    rng = np.random.default_rng(1)
+    Q = robot.limits.sample(rng, 15)
+    T = robot.fk_batch(Q)
+    solved = 0
+    for k in range(len(Q)):
+        s = solve_ik_numeric(robot, T[k], seed=k, time_limit=0.2)
+        for q in s.configurations:
+            dp, dr = pose_errors(robot.fk(q), T[k])
+            assert dp <= TOL and dr <= TOL
+            assert robot.limits.within(q)
+        solved += s.success
+    assert solved >= 14
+
+
+def test_numeric_is_deterministic_per_seed_and_finds_distinct_solutions():
+    robot = load_robot("ur5")
+    T = robot.fk(np.array([0.3, -1.2, 1.4, -1.8, -1.57, 0.2]))
+    a = solve_ik_numeric(robot, T, seed=3, num_solutions=4, time_limit=1.0, q0=np.zeros(6))
+    b = solve_ik_numeric(robot, T, seed=3, num_solutions=4, time_limit=1.0, q0=np.zeros(6))
+    assert np.array_equal(a.configurations, b.configurations)
+    assert a.configurations.shape[0] == 4
+    d = np.abs(a.configurations[:, None] - a.configurations[None]).max(axis=2)
+    assert (d[~np.eye(4, dtype=bool)] > 1e-3).all()
+
+
+def test_numeric_unreachable_reports_failure_with_best_error():
+    robot = load_robot("panda")
+    T = np.eye(4)
+    T[:3, 3] = [2.0, 0.0, 0.5]
+    s = solve_ik_numeric(robot, T, time_limit=0.05)
+    assert not s.success and s.timed_out
+    assert s.best_error[0] > 0.8
+
+
+def test_numeric_locked_joint_stays_fixed():
+    robot = load_robot("panda")
+    q = np.array([0.2, -0.3, 0.1, -2.0, 0.1, 1.8, 0.6])
+    s = solve_ik_numeric(robot, robot.fk(q), locked={6: 0.6}, time_limit=0.5)
+    assert s.success and np.all(s.configurations[:, 6] == 0.6)
+
+
+def test_nlp_collision_free_by_fcl_and_reaches_pose(panda_scene):
+    robot, scene = panda_scene
+    rng = np.random.default_rng(2)
+    Q = robot.limits.sample(rng, 60)
+    Q = Q[~scene.in_collision_batch(Q)][:6]
+    successes = 0
+    for k, q in enumerate(Q):
+        T = robot.fk(q)
+        s = solve_ik_nlp(robot, T, current=robot.home, scene=scene, seed=k, time_limit=2.0)
+        for qs in s.configurations:
+            dp, dr = pose_errors(robot.fk(qs), T)
+            assert dp <= TOL and dr <= TOL
+            assert robot.limits.within(qs)
+            assert not scene.in_collision(qs)
+        successes += s.success
+    assert successes >= 4
+
+
+def test_nlp_weighted_cost_not_worse_than_its_start(panda_scene):
+    robot, scene = panda_scene
+    T = robot.fk(np.array([0.2, -0.3, 0.1, -2.0, 0.1, 1.8, 0.6]))
+    start = solve_ik_numeric(robot, T, seed=0, q0=robot.home).configurations[0]
+    w = np.array([7, 6, 5, 4, 3, 2, 1], dtype=float) / 7
+    s = solve_ik_nlp(robot, T, current=robot.home, scene=scene, weights=w, starts=start[None], restarts=0)
+    assert s.success
+    f_start = np.abs(start - robot.home) @ w
+    f_nlp = np.abs(s.configurations[0] - robot.home) @ w
+    assert f_nlp <= f_start + 1e-6
+
+
+def test_nlp_solver_built_once_and_reused(panda_scene):
+    robot, scene = panda_scene
+    a = nlp_solver_for(robot, 4, 0, cost="weighted", pose_constraint="equality", margin=0.01, max_iter=200,
+                       warm_start=False)
+    T = robot.fk(np.array([0.1, -0.5, 0.0, -2.2, 0.0, 1.7, 0.7]))
+    before = a.solves
+    solve_ik_nlp(robot, T, scene=scene)
+    b = nlp_solver_for(robot, 4, 0, cost="weighted", pose_constraint="equality", margin=0.01, max_iter=200,
+                       warm_start=False)
+    assert a is b and b.solves > before
+
+
+def test_nlp_tolerance_form_and_nominal_cost():
+    robot = load_robot("ur5")
+    T = robot.fk(np.array([0.3, -1.2, 1.4, -1.8, -1.57, 0.2]))
+    s = solve_ik_nlp(robot, T, pose_constraint="tolerance", position_tol=1e-3, orientation_tol=1e-3,
+                     cost="nominal", nominal=robot.home)
+    assert s.success
+    dp, dr = pose_errors(robot.fk(s.configurations[0]), T)
+    assert dp <= 1e-3 + 1e-9 and dr <= 1e-3 + 1e-9
+
+
+def test_nlp_planner_validates_with_fcl(panda_scene):
+    robot, scene = panda_scene
+    T = robot.fk(np.array([0.2, -0.3, 0.1, -2.0, 0.1, 1.8, 0.6]))
+    problem = IKProblem(robot=robot, targets=T, scene=scene)
+    res = get_planner("ik.nlp").solve(problem, seed=0, time_limit=3.0)
+    assert res.solved
+    assert res.validation.collision_free and res.validation.within_limits
+    assert not scene.in_collision(res.solution["configurations"][res.solution["selected"]])
+
+
+def test_numeric_planner_result_is_validated():
+    robot = load_robot("panda")
+    T = robot.fk(np.array([0.2, -0.3, 0.1, -2.0, 0.1, 1.8, 0.6]))
+    res = get_planner("ik.numeric").solve(IKProblem(robot=robot, targets=T), seed=1, time_limit=1.0)
+    assert res.solved and res.validation.valid
+    assert res.validation.details["max_position_error_m"] <= TOL
+
+
+def test_solve_all_panda_is_a_spread_sample():
+    robot = load_robot("panda")
+    T = robot.fk(np.array([0.2, -0.3, 0.1, -2.0, 0.1, 1.8, 0.6]))
+    s = solve_all(robot, T, n_values=8, per_value=2, time_limit=2.0, seed=0)
+    assert len(s) >= 8
+    assert "sample" in s.statement and "not this list" in s.statement
+    dp, dr = pose_errors(robot.fk_batch(s.configurations), T)
+    assert dp.max() <= TOL and dr.max() <= TOL
+    assert robot.limits.within(s.configurations).all()
+    assert np.allclose(s.configurations[:, 6], s.values)
+    assert len(np.unique(np.round(s.values, 9))) >= 5  # spread over the swept joint
+    assert s.values.max() - s.values.min() > 0.3
+    with pytest.raises(ValueError, match="redundant"):
+        solve_all(load_robot("ur5"), T)
