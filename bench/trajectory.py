@@ -5,16 +5,21 @@
 
 Case: waypoints ``numpy.random.default_rng(2).uniform(-1.5, 1.5, (5, 6))``, v = 1 rad/s,
 a = 2 rad/s², j = 10 rad/s³ for the jerk-limited rows. Every row of ours is checked by the
-one verifier (exact extrema of the polynomial pieces + 1 kHz samples); "compute ms" is the
-median wall time of the whole planner call including that verification ("verify ms" is
-its share). The raw toppra row samples toppra's own output densely (10 kHz). Rows for
-roboticstoolbox-python / pyroboplan are printed only when they are importable.
+one verifier (exact extrema of the polynomial pieces + 1 kHz samples). "compute ms" is the
+median wall time of the method itself (for traj.toppra: TOPP-RA, exact composition and the
+overshoot repair; for the polynomial/LSPB rows: construction, time fitting and sampling at
+100 Hz), "verify ms" the median time of the full verifier, "total ms" their sum. The raw
+toppra row samples toppra's own output densely (10 kHz) and is not verified. The blend rows
+use the default deterministic budget (800 Ruckig calls with jerk limits, 2000 without).
+Rows for roboticstoolbox-python / pyroboplan are printed only when they are importable.
+Timings depend on the machine's load; the load average is printed.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib.util
+import os
 import time
 
 import numpy as np
@@ -22,6 +27,9 @@ from motionkit.planners.trajectory import (
     RateLimits,
     blend_through_vias,
     cubic_spline,
+    cubic_through_vias,
+    lspb_through_vias,
+    quintic_through_vias,
     stop_at_vias,
     verify_trajectory,
 )
@@ -53,8 +61,9 @@ def timed(fn, runs: int) -> tuple[float, object]:
 
 
 def verified(traj, via_times, jerk: float, tol: float, runs: int):
-    return timed(lambda: verify_trajectory(traj, limits(jerk), vias=W, via_times=via_times, via_tolerance=tol),
-                 runs)[::-1]
+    return timed(
+        lambda: verify_trajectory(traj, limits(jerk), vias=W, via_times=via_times, via_tolerance=tol), runs
+    )[::-1]
 
 
 def raw_toppra(gridpoints: int = 100):
@@ -70,9 +79,14 @@ def raw_toppra(gridpoints: int = 100):
     path = ta.SplineInterpolator(ss, W, bc_type="clamped")
     pc_vel = constraint.JointVelocityConstraint(np.full(N, V))
     pc_acc = constraint.JointAccelerationConstraint(
-        np.full(N, A), discretization_scheme=constraint.DiscretizationType.Interpolation)
-    inst = algo.TOPPRA([pc_vel, pc_acc], path, gridpoints=np.linspace(0, ss[-1], gridpoints),
-                       parametrizer="ParametrizeConstAccel")
+        np.full(N, A), discretization_scheme=constraint.DiscretizationType.Interpolation
+    )
+    inst = algo.TOPPRA(
+        [pc_vel, pc_acc],
+        path,
+        gridpoints=np.linspace(0, ss[-1], gridpoints),
+        parametrizer="ParametrizeConstAccel",
+    )
     return inst.compute_trajectory(0, 0)
 
 
@@ -86,28 +100,50 @@ def main() -> None:
     def add(name, jerk, fn, tol=1e-6, target=""):
         ms, (traj, vt) = timed(fn, R)
         rep, vms = verified(traj, vt, jerk, tol, R)
-        # The planner call is only usable after its verification: count it in compute.
-        rows.append((name, traj.duration, ms + vms, vms, rep, jerk, target))
+        rows.append((name, traj.duration, ms, vms, rep, jerk, target))
 
     # Raw toppra (reference, unverified): dense sampling of its own output.
     ms, tr = timed(raw_toppra, R)
     ts = np.linspace(0.0, tr.duration, int(tr.duration * 10000) + 1)
     qd, qdd = tr(ts, 1), tr(ts, 2)
     via_dev = max(np.min(np.linalg.norm(tr(ts) - w, axis=1)) for w in W)
-    rows.append(("toppra 0.6.10 raw (spline, 100 gp, no check)", tr.duration, ms, None,
-                 (np.max(np.abs(qd)) / V, np.max(np.abs(qdd)) / A, via_dev), np.inf, "ref 10.0 s"))
+    rows.append(
+        (
+            "toppra 0.6.10 raw (spline, 100 gp, no check)",
+            tr.duration,
+            ms,
+            None,
+            (np.max(np.abs(qd)) / V, np.max(np.abs(qdd)) / A, via_dev),
+            np.inf,
+            "ref 10.0 s",
+        )
+    )
 
-    add("traj.toppra (100 gp, verified + repaired)", np.inf,
+    add(
+        "traj.toppra (100 gp, verified + repaired)",
+        np.inf,
         lambda: (lambda r: (r.trajectory, r.waypoint_times))(toppra_parameterize(W, V, A, gridpoints=100)),
-        target="<= 5 ms")
-    add("traj.stop_at_vias (Ruckig, v/a)", np.inf, lambda: stop_at_vias(RateLimits.make(N, V, A, np.inf), W),
-        target="9.38 s")
-    add("traj.ruckig_blend exact (v/a)", np.inf,
-        lambda: blend_through_vias(RateLimits.make(N, V, A, np.inf), W, time_budget_s=0.012)[:2],
-        target="<= 8.8 s")
-    add("traj.ruckig_blend tol 0.01 rad (v/a)", np.inf,
-        lambda: blend_through_vias(RateLimits.make(N, V, A, np.inf), W, tolerance=0.00999,
-                                   time_budget_s=0.012)[:2], tol=0.01, target="<= 8.8 s")
+        target="<= 5 ms",
+    )
+    add(
+        "traj.stop_at_vias (Ruckig, v/a)",
+        np.inf,
+        lambda: stop_at_vias(RateLimits.make(N, V, A, np.inf), W),
+        target="9.38 s",
+    )
+    add(
+        "traj.ruckig_blend exact (v/a)",
+        np.inf,
+        lambda: blend_through_vias(RateLimits.make(N, V, A, np.inf), W)[:2],
+        target="<= 8.8 s",
+    )
+    add(
+        "traj.ruckig_blend tol 0.01 rad (v/a)",
+        np.inf,
+        lambda: blend_through_vias(RateLimits.make(N, V, A, np.inf), W, tolerance=0.00999)[:2],
+        tol=0.01,
+        target="<= 8.8 s",
+    )
     prob_va = TrajectoryProblem(W, limits(np.inf))
 
     def spline_fit():
@@ -127,28 +163,51 @@ def main() -> None:
 
     add("LSPB + pseudo-vias, stretched to fit (build+100 Hz)", np.inf, lspb_fit, target="<= 1 ms")
     stop_j = stop_at_vias(RateLimits.make(N, V, A, J), W)[0].duration
-    add("traj.stop_at_vias (Ruckig, v/a/j)", J, lambda: stop_at_vias(RateLimits.make(N, V, A, J), W),
-        target="10.18 s")
-    add("traj.ruckig_blend exact (v/a/j)", J,
-        lambda: blend_through_vias(RateLimits.make(N, V, A, J), W, time_budget_s=0.012)[:2],
-        target=f"<= {0.9 * stop_j:.2f} s, <= 20 ms")
-    add("traj.ruckig_blend tol 0.01 rad (v/a/j)", J,
-        lambda: blend_through_vias(RateLimits.make(N, V, A, J), W, tolerance=0.00999, time_budget_s=0.012)[:2],
-        tol=0.01)
-    add("traj.min_jerk (OSQP, bisection on time)", J,
-        lambda: (lambda r: (r.trajectory, r.via_times))(min_jerk_through_vias(W, limits(J))))
-    warm, warm_t, _ = blend_through_vias(RateLimits.make(N, V, A, J), W, time_budget_s=0.012)
-    add("traj.min_time (casadi/Ipopt, 16/segment, warm)", J,
-        lambda: (lambda r: (r.trajectory, r.via_times))(min_time_through_vias(W, limits(J), warm, warm_t,
-                                                                              intervals=16)))
+    add(
+        "traj.stop_at_vias (Ruckig, v/a/j)",
+        J,
+        lambda: stop_at_vias(RateLimits.make(N, V, A, J), W),
+        target="10.18 s",
+    )
+    add(
+        "traj.ruckig_blend exact (v/a/j)",
+        J,
+        lambda: blend_through_vias(RateLimits.make(N, V, A, J), W)[:2],
+        target=f"<= {0.9 * stop_j:.2f} s, <= 20 ms",
+    )
+    add(
+        "traj.ruckig_blend tol 0.01 rad (v/a/j)",
+        J,
+        lambda: blend_through_vias(RateLimits.make(N, V, A, J), W, tolerance=0.00999)[:2],
+        tol=0.01,
+    )
+    add(
+        "traj.min_jerk (OSQP, bisection on time)",
+        J,
+        lambda: (lambda r: (r.trajectory, r.via_times))(min_jerk_through_vias(W, limits(J))),
+    )
+    warm, warm_t, _ = blend_through_vias(RateLimits.make(N, V, A, J), W)
+    add(
+        "traj.min_time (casadi/Ipopt, 16/segment, warm)",
+        J,
+        lambda: (lambda r: (r.trajectory, r.via_times))(
+            min_time_through_vias(W, limits(J), warm, warm_t, intervals=16)
+        ),
+    )
 
     for mod, label in (("roboticstoolbox", "roboticstoolbox-python mstraj"), ("pyroboplan", "pyroboplan")):
         if importlib.util.find_spec(mod) is None:
             rows.append((f"{label}: not installed (bench extra)", None, None, None, None, None, ""))
 
-    header = (f"{'method':50s} {'duration s':>10s} {'compute ms':>10s} {'verify ms':>9s} {'max|qd|/v':>9s} "
-              f"{'max|qdd|/a':>10s} {'max|qddd|/j':>11s} {'via dev rad':>11s} {'viol':>4s}  target")
-    print(f"case: 6 joints, 5 waypoints default_rng(2).uniform(-1.5, 1.5), v={V}, a={A}, j={J}; median of {R}")
+    header = (
+        f"{'method':50s} {'duration s':>10s} {'compute ms':>10s} {'verify ms':>9s} {'total ms':>8s} "
+        f"{'max|qd|/v':>9s} {'max|qdd|/a':>10s} {'max|qddd|/j':>11s} {'via dev rad':>11s} {'viol':>4s} "
+        "target"
+    )
+    print(
+        f"case: 6 joints, 5 waypoints default_rng(2).uniform(-1.5, 1.5), v={V}, a={A}, j={J}; median of {R}; "
+        f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
+    )
     print(header)
     print("-" * len(header))
     for name, dur, ms, vms, rep, jerk, target in rows:
@@ -157,14 +216,35 @@ def main() -> None:
             continue
         if isinstance(rep, tuple):
             rv, ra, dev = rep
-            print(f"{name:50s} {dur:10.3f} {ms:10.2f} {'-':>9s} {rv:9.3f} {ra:10.3f} {'-':>11s} {dev:11.2e} "
-                  f"{'?':>4s}  {target}")
+            print(
+                f"{name:50s} {dur:10.3f} {ms:10.2f} {'-':>9s} {ms:8.2f} {rv:9.3f} {ra:10.3f} {'-':>11s} "
+                f"{dev:11.2e} {'?':>4s} {target}"
+            )
             continue
         rj = rep.worst_ratio("jerk")
         jtxt = f"{rj:11.3f}" if np.isfinite(jerk) else f"{'-':>11s}"
-        print(f"{name:50s} {dur:10.3f} {ms:10.2f} {vms:9.2f} {rep.worst_ratio('velocity'):9.3f} "
-              f"{rep.worst_ratio('acceleration'):10.3f} {jtxt} {rep.max_via_deviation:11.2e} "
-              f"{len(rep.violations):4d}  {target}")
+        print(
+            f"{name:50s} {dur:10.3f} {ms:10.2f} {vms:9.2f} {ms + vms:8.2f} "
+            f"{rep.worst_ratio('velocity'):9.3f} {rep.worst_ratio('acceleration'):10.3f} {jtxt} "
+            f"{rep.max_via_deviation:11.2e} {len(rep.violations):4d} {target}"
+        )
+
+    # The construction target alone: given times, build and sample at 100 Hz (no fitting, no verification).
+    T = np.arange(5.0) * 2.5
+    builds = (
+        ("cubic, Craig heuristic vias", lambda: cubic_through_vias(W, T).sample(0.01)),
+        ("cubic spline (C2)", lambda: cubic_spline(W, T).sample(0.01)),
+        ("quintic through vias", lambda: quintic_through_vias(W, T).sample(0.01)),
+        ("LSPB through vias (Craig 7.3)", lambda: lspb_through_vias(W, np.full(4, 2.5), A)[0].sample(0.01)),
+        (
+            "LSPB + pseudo-vias",
+            lambda: lspb_through_vias(W, np.full(4, 2.5), A, pseudo_vias=True)[0].sample(0.01),
+        ),
+    )
+    print()
+    print("construction + sampling at 100 Hz only (times given, 2.5 s per segment; target <= 1 ms):")
+    for label, fn in builds:
+        print(f"  {label:40s} {timed(fn, R)[0]:8.3f} ms")
 
 
 if __name__ == "__main__":

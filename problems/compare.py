@@ -4,7 +4,9 @@ Output directory layout (``--out DIR``):
 
 - ``runs/KEY.json``: one record per run (``Result.to_dict()`` plus a ``"run"`` block, see
   ``executor.run_metadata``), written atomically (tmp file + ``os.replace``). A record that is
-  already there is kept and never recomputed: re-running the same command resumes.
+  already there is kept and never recomputed: re-running the same command resumes. (A record
+  of the same key made from a different problem file, options, seed or time limit — its
+  ``fingerprint`` differs — is recomputed.)
 - ``results.csv``: one row per run with the key figures (``CSV_COLUMNS``).
 - ``benchmark/PROBLEM.log``: an OMPL benchmark log per problem, and ``benchmark/plannerarena.db``
   built from them by ``ompl.tools.readBenchmarkLog`` (open it in Planner Arena).
@@ -36,6 +38,7 @@ from motionkit.problems.executor import (
     load_cached,
     make_executor,
     problem_ref_for,
+    run_fingerprint,
 )
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
@@ -282,6 +285,10 @@ def plan_runs(suite: Suite, *, planners: list[str] | None = None, repeat: int | 
             skipped.append(f"{loaded.name}: no selected planner accepts kind {loaded.kind!r}")
             continue
         labels = _unique_labels(choices)
+        try:
+            problem_bytes = entry.path.read_bytes()
+        except OSError:
+            problem_bytes = b""
         base_seed = seed if seed is not None else suite.seed if suite.seed is not None else (loaded.seed or 0)
         limit = time_limit or suite.time_limit or loaded.time_limit or 10.0
         for choice, label in zip(choices, labels, strict=True):
@@ -289,7 +296,9 @@ def plan_runs(suite: Suite, *, planners: list[str] | None = None, repeat: int | 
                 tasks.append(RunTask(problem=ref, planner_id=choice.id, seed=int(base_seed) + r, repeat=r,
                                      time_limit=float(limit), options=choice.options, label=label,
                                      grace_s=grace_s, memory_limit_mb=memory_limit_mb, imports=imports,
-                                     problem_name=loaded.name))
+                                     problem_name=loaded.name,
+                                     fingerprint=run_fingerprint(problem_bytes, choice.id, choice.options,
+                                                                 int(base_seed) + r, float(limit))))
     return RunPlan(tasks=tasks, problems=problems, load_failures=failures, skipped=skipped)
 
 
@@ -432,6 +441,7 @@ class Comparison:
     out_dir: Path
     reused: int = 0
     computed: int = 0
+    stale: int = 0  # records found but made by another problem file/options/seed/time limit: recomputed
     wall_time_s: float = 0.0
     workers: int = 1
     executor: str = "local"
@@ -531,17 +541,19 @@ def run_comparison(suite: Suite, out_dir: Path, *, planners: list[str] | None = 
                      grace_s=grace_s, memory_limit_mb=memory_limit_mb, imports=imports)
     records: dict[str, dict[str, Any]] = {}
     todo: list[RunTask] = []
+    stale = 0
     for task in plan.tasks:
         rec = read_record(runs_dir / f"{task.key}.json")
-        if rec is not None:
+        if rec is not None and (rec.get("run") or {}).get("fingerprint", "") == task.fingerprint:
             records[task.key] = rec
         else:
+            stale += rec is not None
             todo.append(task)
     done_counts: dict[str, int] = {}
     for rec in records.values():
         done_counts[rec["status"]] = done_counts.get(rec["status"], 0) + 1
     comparison = Comparison(suite=suite, plan=plan, records=records, out_dir=out_dir, reused=len(records),
-                            workers=workers, executor=f"dask:{dask}" if dask else "local")
+                            workers=workers, executor=f"dask:{dask}" if dask else "local", stale=stale)
     bar = _Progress(len(plan.tasks), done_counts, enabled=progress and bool(todo))
     try:
         if todo:
@@ -605,7 +617,8 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--repeat", type=int, default=None, help="runs per problem and planner (seeds S..S+N-1)")
     p.add_argument("--seed", type=int, default=None, help="base seed (default: the suite's or problem's)")
     p.add_argument("--time-limit", type=float, default=None, help="time limit per run, s")
-    p.add_argument("--workers", type=int, default=None, help="parallel runs (default 1; 2 with --dask local)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="parallel runs (default: the number of CPUs, at most 8; 2 with --dask local)")
     p.add_argument("--dask", default=None, metavar="ADDRESS",
                    help="run on a dask.distributed scheduler at ADDRESS, or 'local' for a LocalCluster")
     p.add_argument("--grace", type=float, default=2.0, help="seconds past the time limit before a hard kill")
@@ -614,6 +627,13 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--import", dest="imports", action="append", default=[], metavar="MODULE",
                    help="import MODULE in every worker first (plugins registering kinds/planners)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def default_workers(dask: str | None) -> int:
+    """Parallel runs when ``--workers`` is not given: 2 on a LocalCluster, else the CPU count (<= 8)."""
+    if dask == "local":
+        return 2
+    return max(1, min(8, os.cpu_count() or 1))
 
 
 def check_run_arguments(args: argparse.Namespace) -> None:
@@ -638,7 +658,7 @@ def cli_main(argv: list[str] | None = None) -> int:
     try:
         check_run_arguments(args)
         suite = resolve_inputs(args.inputs)
-        workers = args.workers or (2 if args.dask == "local" else 1)
+        workers = args.workers or default_workers(args.dask)
         comparison = run_comparison(
             suite, args.out, planners=args.planners, repeat=args.repeat, seed=args.seed,
             time_limit=args.time_limit, workers=workers, dask=args.dask, grace_s=args.grace,

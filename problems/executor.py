@@ -22,6 +22,7 @@ back to the client, which writes them.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import errno
 import os
@@ -77,7 +78,8 @@ class RunTask:
     seconds before the hard kill; ``memory_limit_mb``: address space the run may add on top of
     what its worker process already has (None: no limit); ``imports``: modules to import in the
     worker before loading (plugins registering extra kinds or planners); ``problem_name``: used
-    for the run key.
+    for the run key; ``fingerprint``: what the run depends on (``run_fingerprint``), echoed in
+    its record so that a resumed comparison reuses a record only for the very same run.
     """
 
     problem: str
@@ -91,6 +93,7 @@ class RunTask:
     memory_limit_mb: float | None = None
     imports: tuple[str, ...] = ()
     problem_name: str = ""
+    fingerprint: str = ""
 
     @property
     def planner_label(self) -> str:
@@ -101,6 +104,17 @@ class RunTask:
         """A file-name-safe unique name of the run: ``PROBLEM__PLANNER__sSEED__rREPEAT``."""
         name = self.problem_name or Path(resolve_problem_ref(self.problem)).stem
         return f"{_safe(name)}__{_safe(self.planner_label)}__s{self.seed}__r{self.repeat}"
+
+
+def run_fingerprint(problem_bytes: bytes, planner_id: str, options: dict[str, Any] | None, seed: int,
+                    time_limit: float) -> str:
+    """16 hex digits of SHA-256 over the problem file's bytes, planner id, options, seed and time limit."""
+    import hashlib
+    import json
+
+    h = hashlib.sha256(problem_bytes)
+    h.update(json.dumps([planner_id, options, int(seed), float(time_limit)], sort_keys=True, default=str).encode())
+    return h.hexdigest()[:16]
 
 
 def _safe(text: str) -> str:
@@ -193,10 +207,23 @@ def _current_address_space() -> int:
     return pages * os.sysconf("SC_PAGE_SIZE")
 
 
-def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str) -> None:
+def _die_with_parent(parent_pid: int) -> None:
+    """Ask Linux to SIGKILL this process when its parent dies (no orphaned hung planners)."""
+    with contextlib.suppress(Exception):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        pr_set_pdeathsig = 1
+        libc.prctl(pr_set_pdeathsig, signal.SIGKILL)
+    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+        os._exit(71)
+
+
+def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str, parent_pid: int) -> None:
     """Body of the forked child; never returns (``os._exit``)."""
     code = 0
     try:
+        _die_with_parent(parent_pid)
         os.setpgid(0, 0)  # own process group, so a kill also ends anything the planner spawned
         signal.signal(signal.SIGINT, signal.SIG_DFL)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
@@ -254,10 +281,11 @@ class _ChildRun:
         read_fd, write_fd = os.pipe()
         self.started = time.perf_counter()
         self.started_wall = time.time()
+        parent_pid = os.getpid()
         pid = os.fork()
         if pid == 0:
             os.close(read_fd)
-            _child_main(task, loaded, write_fd, self.log_path)
+            _child_main(task, loaded, write_fd, self.log_path, parent_pid)
         os.close(write_fd)
         os.set_blocking(read_fd, False)
         self.pid = pid
@@ -289,21 +317,39 @@ class _ChildRun:
         with contextlib.suppress(ProcessLookupError):
             os.kill(self.pid, signal.SIGKILL)
 
+    def _payload(self) -> dict[str, Any] | None:
+        data = b"".join(self.chunks)
+        if not data:
+            return None
+        try:
+            return pickle.loads(data)
+        except Exception:  # noqa: BLE001 - a truncated payload means the child died mid-write
+            return None
+
     def finish(self, timed_out: bool) -> dict[str, Any]:
-        """Reap the child and build the run record (after EOF, or after a kill on timeout)."""
+        """Build the run record (after EOF, or after a kill on timeout) and reap the child.
+
+        A child that delivered its result is reaped later (``reap_finished``): its exit (the
+        teardown of a large address space takes milliseconds) then overlaps the next run.
+        """
+        payload = None
         if timed_out:
             self.kill()
-        _, wait_status = os.waitpid(self.pid, 0)
-        if timed_out:
+            _, wait_status = os.waitpid(self.pid, 0)
             # The group may hold grandchildren that still have the pipe open.
             with contextlib.suppress(ProcessLookupError, PermissionError):
                 os.killpg(self.pid, signal.SIGKILL)
+        else:
+            payload = self._payload()
+            if payload is None:
+                _, wait_status = os.waitpid(self.pid, 0)
+            else:
+                _UNREAPED.append(self.pid)
+                reap_finished()
         if not self.eof:
             with contextlib.suppress(OSError):
-                self.read_available()
-            if not self.eof:
                 os.close(self.fd)
-                self.eof = True
+            self.eof = True
         elapsed = time.perf_counter() - self.started
         log_tail = _read_tail(self.log_path)
         with contextlib.suppress(OSError):
@@ -315,21 +361,32 @@ class _ChildRun:
                                    f"killed after {elapsed:.2f} s (time limit {task.time_limit:g} s "
                                    f"+ grace {task.grace_s:g} s)", elapsed)
             record = result.to_dict()
+        elif payload is not None:
+            record = payload["result"]
+            solve_call_s = payload["solve_call_s"]
         else:
-            payload = None
-            data = b"".join(self.chunks)
-            if data:
-                with contextlib.suppress(Exception):
-                    payload = pickle.loads(data)
-            if payload is not None:
-                record = payload["result"]
-                solve_call_s = payload["solve_call_s"]
-            else:
-                result = _error_result(task, Status.ERROR, _describe_exit(wait_status, log_tail), elapsed)
-                record = result.to_dict()
+            result = _error_result(task, Status.ERROR, _describe_exit(wait_status, log_tail), elapsed)
+            record = result.to_dict()
         record["run"] = run_metadata(task, elapsed, self.started_wall, solve_call_s,
                                      log_tail if record.get("status") != Status.SOLVED.value else "")
         return record
+
+
+_UNREAPED: list[int] = []
+
+
+def reap_finished(block: bool = False) -> None:
+    """Collect children that delivered their result and have exited since (all of them if ``block``)."""
+    for pid in list(_UNREAPED):
+        try:
+            done, _ = os.waitpid(pid, 0 if block else os.WNOHANG)
+        except ChildProcessError:
+            done = pid
+        if done:
+            _UNREAPED.remove(pid)
+
+
+atexit.register(reap_finished, True)
 
 
 def _describe_exit(wait_status: int, log_tail: str) -> str:
@@ -366,7 +423,7 @@ def run_metadata(task: RunTask, wall_time_s: float, started_at: float, solve_cal
                  log_tail: str = "") -> dict[str, Any]:
     """The ``"run"`` block of a record: how and where the run was executed.
 
-    Keys: ``key``, ``problem_ref``, ``problem_name``, ``planner_id``, ``planner_label``,
+    Keys: ``key``, ``fingerprint``, ``problem_ref``, ``problem_name``, ``planner_id``, ``planner_label``,
     ``options``, ``seed``, ``repeat``, ``time_limit_s``, ``grace_s``, ``wall_time_s`` (fork to
     reap, s), ``solve_call_s`` (time inside the child's solve call, s; None when it never
     returned), ``started_at`` (Unix time), ``host``, ``worker_pid``, ``log_tail`` (captured
@@ -374,6 +431,7 @@ def run_metadata(task: RunTask, wall_time_s: float, started_at: float, solve_cal
     """
     return {
         "key": task.key,
+        "fingerprint": task.fingerprint,
         "problem_ref": task.problem,
         "problem_name": task.problem_name,
         "planner_id": task.planner_id,
@@ -511,6 +569,7 @@ class LocalExecutor(Executor):
             with contextlib.suppress(OSError):
                 os.unlink(child.log_path)
         self._running.clear()
+        reap_finished(block=True)
 
 
 class DaskExecutor(Executor):

@@ -18,6 +18,9 @@ planner × seed, key ``"PROBLEM | PLANNER | seed N"``) holds:
   timed in the same regress run. Timing is only warned about (``TIME_WARN_FACTOR``), never
   fails, because machines are noisy.
 
+A run the baseline does not know (``NEW``: added since the last ``--update``) is a warning;
+one the baseline has but the suite no longer runs (``MISSING``) is a change.
+
 The problem file's own ``expected`` (status and figures: a ``stats`` entry, a key figure or
 ``solve_time_s``) is checked too, and a miss is a change like any other (``EXPECTED``);
 ``--update`` cannot bless it away — fix the solver or the file.
@@ -44,6 +47,7 @@ from motionkit.problems.compare import (
     Suite,
     add_run_arguments,
     check_run_arguments,
+    default_workers,
     key_figures,
     resolve_inputs,
     run_comparison,
@@ -221,7 +225,7 @@ def read_baseline(path: Path) -> dict[str, Any]:
 
 @dataclass
 class Change:
-    """A difference beyond tolerance: ``kind`` is CHANGED, NEW, MISSING or EXPECTED."""
+    """A difference: ``kind`` is CHANGED, MISSING or EXPECTED (failures), NEW or SLOWER (warnings)."""
 
     kind: str
     key: str
@@ -285,7 +289,8 @@ def compare_to_baseline(baseline: dict[str, Any], now: dict[str, Observation], r
         report.changes.extend(check_expected(obs))
         base = runs.get(key)
         if base is None:
-            report.changes.append(Change("NEW", key, "status", "-", obs.status, "no baseline for this run"))
+            # nothing to regress against yet (a problem or planner added since the last --update)
+            report.warnings.append(Change("NEW", key, "status", "-", obs.status, "no baseline yet (--update)"))
             continue
         if obs.status != base["status"]:
             if obs.status not in base.get("also_seen", ()):
@@ -410,7 +415,7 @@ def cli_main(argv: list[str] | None = None) -> int:
             raise CompareInputError(f"--update-passes must be >= 2, got {args.update_passes}")
         suite = resolve_inputs(args.inputs)
         path = args.baseline or default_baseline_path(suite)
-        workers = args.workers or (2 if args.dask == "local" else 1)
+        workers = args.workers or default_workers(args.dask)
         outcome = run_regress(
             suite, path, update=args.update, out_dir=args.out, update_passes=args.update_passes,
             planners=args.planners, repeat=args.repeat,
@@ -433,7 +438,7 @@ def cli_main(argv: list[str] | None = None) -> int:
         else:
             print(f"updated {outcome.baseline_path}: no change beyond tolerance ({report.checked} runs)")
     if report.warnings:
-        print("timing warnings (not failures):")
+        print("warnings (not failures):")
         print(format_changes(report.warnings))
     if report.changes:
         print(f"{len(report.changes)} change(s) beyond tolerance in {report.checked} runs:")

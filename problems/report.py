@@ -18,6 +18,7 @@ import base64
 import datetime as _dt
 import html
 import io
+import os
 import socket
 import statistics
 from importlib import import_module
@@ -70,8 +71,13 @@ def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def _png(fig: Any) -> str:
+    import warnings
+
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=80, bbox_inches="tight")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # tight_layout's "not compatible" notes on 3-D axes
+        fig.tight_layout()
+    fig.savefig(buf, format="png", dpi=80)
     import matplotlib.pyplot as plt
 
     plt.close(fig)
@@ -359,6 +365,7 @@ th{background:#f3f3f3} td.num{text-align:right;font-variant-numeric:tabular-nums
 details{margin:6px 0} summary{cursor:pointer;font-weight:600} .note{color:#777;font-size:11px}
 .problem{border:1px solid #e4e4e4;border-radius:6px;padding:6px 12px;margin:10px 0}
 .msg{max-width:480px;overflow-wrap:anywhere} img.scene{max-width:360px} td.nw{white-space:nowrap}
+.figs{display:flex;flex-wrap:wrap;gap:8px;align-items:flex-start} .figs p{margin:0}
 """
 
 
@@ -444,6 +451,39 @@ def _img(b64: str | None, alt: str, cls: str = "") -> str:
     return f'<img{klass} alt="{html.escape(alt)}" src="data:image/png;base64,{b64}">'
 
 
+_FIGURE_JOB: tuple[Any, list[dict[str, Any]]] | None = None
+
+
+def _figures_for(problem: str) -> tuple[str | None, str | None, str | None, str]:
+    """(scene, stats, solutions PNG as base64, note) of one problem of ``_FIGURE_JOB``."""
+    comparison, rows = _FIGURE_JOB
+    loaded = next((p for p in comparison.plan.problems.values() if p.name == problem), None)
+    prow = [r for r in rows if r["problem"] == problem]
+    records = [comparison.records[r["key"]] for r in prow if r["key"] in comparison.records]
+    solutions, note = plot_problem_solutions(loaded, records)
+    return plot_problem_scene(loaded), plot_problem_stats(prow), solutions, note
+
+
+def render_figures(comparison: Any, rows: list[dict[str, Any]], problems: list[str],
+                   workers: int = 2) -> dict[str, tuple[str | None, str | None, str | None, str]]:
+    """Every problem's figures, drawn by ``workers`` forked processes (matplotlib is the slow
+    part of the report); serially when there are few problems or forking fails."""
+    global _FIGURE_JOB
+    _FIGURE_JOB = (comparison, rows)
+    try:
+        if workers > 1 and len(problems) > 3 and hasattr(os, "fork"):
+            import multiprocessing
+
+            try:
+                with multiprocessing.get_context("fork").Pool(processes=workers) as pool:
+                    return dict(zip(problems, pool.map(_figures_for, problems, chunksize=1), strict=True))
+            except (OSError, multiprocessing.ProcessError):
+                pass
+        return {p: _figures_for(p) for p in problems}
+    finally:
+        _FIGURE_JOB = None
+
+
 def render_report(comparison: Any, figures: bool = True) -> str:
     """The report's HTML text."""
     rows = comparison.rows()
@@ -484,22 +524,24 @@ def render_report(comparison: Any, figures: bool = True) -> str:
         parts.append("<h2>Solve time over the suite (CDF)</h2>")
         parts.append(_img(plot_time_cdf(rows), "CDF of solve time"))
     parts.append("<h2>Problems</h2>")
-    for problem in dict.fromkeys(r["problem"] for r in rows):
+    problems = list(dict.fromkeys(r["problem"] for r in rows))
+    drawn = render_figures(comparison, rows, problems, workers=min(2, os.cpu_count() or 1)) if figures else {}
+    for problem in problems:
         prow = [r for r in rows if r["problem"] == problem]
         loaded = loaded_by_name.get(problem)
-        records = [comparison.records[r["key"]] for r in prow if r["key"] in comparison.records]
         desc = html.escape(getattr(loaded, "description", "") or "") if loaded is not None else ""
         path = html.escape(str(getattr(loaded, "path", ""))) if loaded is not None else ""
         parts.append(f"<div class='problem' id='p-{_anchor(problem)}'><h3>{html.escape(problem)} "
                      f"<span class='note'>{html.escape(prow[0].get('kind', ''))} · {path}</span></h3>"
                      f"<p class='meta'>{desc}</p>")
         if figures:
-            scene = plot_problem_scene(loaded)
+            scene, stats, solutions, note = drawn[problem]
+            parts.append("<div class='figs'>")
             if scene:
                 parts.append(_img(scene, f"{problem}: robot and scene", "scene"))
-            parts.append(_img(plot_problem_stats(prow), f"{problem}: solve time and path length"))
-            b64, note = plot_problem_solutions(loaded, records)
-            parts.append(_img(b64, f"{problem}: solutions") + f"<p class='note'>{html.escape(note)}</p>")
+            parts.append(_img(stats, f"{problem}: solve time and path length"))
+            parts.append(_img(solutions, f"{problem}: solutions") + "</div>")
+            parts.append(f"<p class='note'>solution figure: {html.escape(note)}</p>")
         parts.append(f"<details><summary>runs ({len(prow)})</summary>{_runs_table(prow)}</details></div>")
     parts.append("<p class='note'>Generated by motionkit compare. Per-run JSON in runs/, all rows in "
                  "results.csv, OMPL benchmark logs and a Planner Arena database in benchmark/.</p>")

@@ -75,3 +75,46 @@ def test_a_problem_that_does_not_load_is_that_runs_error(tmp_path):
     assert rec["status"] == "error"
     assert rec["message"].startswith("could not load problem")
     assert "nope" in rec["message"]
+
+
+def _children_of(pid: int) -> list[int]:
+    from pathlib import Path
+
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def test_a_hung_run_dies_with_its_supervisor(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.hang"}], time_limit=60.0)
+    code = ("import sys, test_compare_probe as probe; probe.register(); "
+            "from motionkit.problems.executor import RunTask, execute_task, problem_ref_for; "
+            f"execute_task(RunTask(problem=problem_ref_for({path!r}), planner_id='probe.hang', time_limit=60.0))")
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).parent) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.Popen([sys.executable, "-c", code], env=env)
+    deadline = time.time() + 30
+    children: list[int] = []
+    while time.time() < deadline and not children:
+        time.sleep(0.05)
+        children = _children_of(proc.pid)
+    assert children, "the supervisor never forked its run"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    deadline = time.time() + 5
+    while time.time() < deadline and any(Path(f"/proc/{c}").exists() for c in children):
+        time.sleep(0.05)
+    alive = [c for c in children if Path(f"/proc/{c}").exists()
+             and Path(f"/proc/{c}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]
+    assert not alive

@@ -191,3 +191,33 @@ def test_key_figures_from_stats_or_from_the_solution():
     assert key_figures(ik)["n_solutions"] == 3.0 and key_figures(ik)["cost"] == 1.5
     assert key_figures({"stats": {"path_length_rad": 2.0, "accepted": 8}, "solution": {"path": [[0], [9]]}}) == {
         "cost": None, "path_length": 2.0, "duration_s": None, "n_solutions": 8.0}
+
+
+@pytest.mark.parametrize("name", compare.list_suites())
+def test_every_builtin_suite_names_existing_problem_files(name):
+    suite = resolve_inputs([name])
+    assert suite.name == name and suite.problems
+    assert all(p.path.is_file() and p.path.suffix == ".yaml" for p in suite.problems)
+
+
+def test_a_record_of_a_changed_run_is_recomputed_not_reused(tmp_path):
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.ok", "options": {"points": 4}}])
+    out = tmp_path / "out"
+    first = run_comparison(resolve_inputs([path]), out, progress=False, report=False)
+    assert first.computed == 1
+    same = run_comparison(resolve_inputs([path]), out, progress=False, report=False)
+    assert (same.reused, same.computed, same.stale) == (1, 0, 0)
+    probe.write_problem(tmp_path, "p", [{"id": "probe.ok", "options": {"points": 6}}])  # same run key
+    changed = run_comparison(resolve_inputs([path]), out, progress=False, report=False)
+    assert (changed.reused, changed.computed, changed.stale) == (0, 1, 1)
+    rec = json.loads((out / "runs" / "p__probe.ok__s0__r0.json").read_text())
+    assert len(rec["solution"]["path"]) == 6
+
+
+def test_the_motionkit_cli_dispatches_compare_and_regress(tmp_path, capsys):
+    from motionkit.problems.cli import main
+
+    assert main(["compare", "no-such-suite", "--out", str(tmp_path)]) == 2
+    assert main(["regress", "no-such-suite"]) == 2
+    err = capsys.readouterr().err
+    assert "motionkit compare: 'no-such-suite'" in err and "motionkit regress: 'no-such-suite'" in err

@@ -195,7 +195,7 @@ def test_ur5_wrist_aligned_fixes_q6_at_nominal():
     assert aligned
     assert np.allclose(sols.configurations[aligned, 5], -0.3)
     dp, dr = pose_errors(robot.fk_batch(sols.configurations), T)
-    assert max(dp.max(), dr.max()) < 1e-8
+    assert max(dp.max(), dr.max()) < TOL
 
 
 # ---- unreachable poses (fixed list) -------------------------------------------------------------
@@ -244,6 +244,24 @@ def test_batch_matches_single_pose_solutions():
         B = batch.q[k, batch.valid[k]]
         d = np.abs(wrap_to_pi(single[:, None] - B[None])).max(axis=2)
         assert (d.min(axis=1) < 1e-12).all()
+
+
+@pytest.mark.parametrize("name", ["puma560", "ur5"])
+def test_scalar_one_pose_path_equals_vectorized_path(name):
+    """One pose goes through the scalar solver, a stack through numpy: same branches and flags."""
+    robot = load_robot(name)
+    rng = np.random.default_rng(12)
+    Q = robot.limits.sample(rng, 200)
+    Q[:20, 4] = 0.0  # wrist aligned
+    T = np.concatenate([robot.fk_batch(Q), [t for n, t, _ in UNREACHABLE if n == name]])
+    batch = solve_ik_analytic_batch(robot, T)
+    for k in range(T.shape[0]):
+        one = solve_ik_analytic_batch(robot, T[k])
+        assert np.array_equal(one.valid[0], batch.valid[k])
+        assert np.array_equal(one.reason[0], batch.reason[k])
+        v = batch.valid[k]
+        assert np.array_equal(one.singular[0, v], batch.singular[k, v])
+        assert np.abs(wrap_to_pi(one.q[0, v] - batch.q[k, v])).max(initial=0.0) < 1e-12
 
 
 def test_puma_with_base_and_tool_transforms():

@@ -108,12 +108,12 @@ def test_nlp_weighted_cost_not_worse_than_its_start(panda_scene):
 def test_nlp_solver_built_once_and_reused(panda_scene):
     robot, scene = panda_scene
     a = nlp_solver_for(robot, 4, 0, cost="weighted", pose_constraint="equality", margin=0.01, max_iter=200,
-                       warm_start=False)
+                       warm_start=False, solver="ipopt")
     T = robot.fk(np.array([0.1, -0.5, 0.0, -2.2, 0.0, 1.7, 0.7]))
     before = a.solves
     solve_ik_nlp(robot, T, scene=scene)
     b = nlp_solver_for(robot, 4, 0, cost="weighted", pose_constraint="equality", margin=0.01, max_iter=200,
-                       warm_start=False)
+                       warm_start=False, solver="ipopt")
     assert a is b and b.solves > before
 
 
@@ -127,11 +127,26 @@ def test_nlp_tolerance_form_and_nominal_cost():
     assert dp <= 1e-3 + 1e-9 and dr <= 1e-3 + 1e-9
 
 
-def test_nlp_planner_validates_with_fcl(panda_scene):
+def test_nlp_manipulability_cost_improves_on_its_start():
+    from motionkit.planners.ik.select import manipulability
+
+    robot = load_robot("panda")
+    T = robot.fk(np.array([0.2, -0.3, 0.1, -2.0, 0.1, 1.8, 0.6]))
+    start = solve_ik_numeric(robot, T, seed=0, q0=robot.home).configurations[0]
+    s = solve_ik_nlp(robot, T, current=start, cost="manipulability", starts=None, restarts=0)
+    assert s.success
+    q = s.configurations[0]
+    dp, dr = pose_errors(robot.fk(q), T)
+    assert dp <= TOL and dr <= TOL
+    assert manipulability(robot, q) > manipulability(robot, start)
+
+
+@pytest.mark.parametrize("solver", ["ipopt", "sqpmethod"])
+def test_nlp_planner_validates_with_fcl(panda_scene, solver):
     robot, scene = panda_scene
     T = robot.fk(np.array([0.2, -0.3, 0.1, -2.0, 0.1, 1.8, 0.6]))
     problem = IKProblem(robot=robot, targets=T, scene=scene)
-    res = get_planner("ik.nlp").solve(problem, seed=0, time_limit=3.0)
+    res = get_planner("ik.nlp").solve(problem, {"solver": solver}, seed=0, time_limit=3.0)
     assert res.solved
     assert res.validation.collision_free and res.validation.within_limits
     assert not scene.in_collision(res.solution["configurations"][res.solution["selected"]])

@@ -146,3 +146,17 @@ def test_planner_result_fields_and_rejection_with_contact():
     assert sol["rejected"][0]["branch"] == "elbow up"
     assert any("disc" in pair for pair in sol["rejected"][0]["contacts"])
     assert res.to_json()  # every field serialises
+
+
+def test_clearance_rule_picks_the_largest_fcl_distance():
+    robot = load_robot("planar2r", l1=1.0, l2=0.8)
+    sols = solve_ik_analytic(robot, _point(1.2, 0.6)).configurations
+    T = np.eye(4)
+    T[:3, 3] = [0.6, 1.2, 0.0]
+    scene = Scene([Obstacle("disc", Sphere(0.1), T)], robot)
+    sel = select_solution([0, 0], sols, robot=robot, scene=scene, rule="clearance")
+    d = [scene.min_distance(q)[0] for q in sols]
+    assert sel.selected == int(np.argmax(d))
+    assert -sel.ranking[0]["cost"] == pytest.approx(max(d))
+    with pytest.raises(IKInputError, match="needs a scene"):
+        select_solution([0, 0], sols, robot=robot, rule="clearance")

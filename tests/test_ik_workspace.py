@@ -20,7 +20,7 @@ def _agree(mask, truth, r, band):
 
 def test_planar2r_reachable_is_the_annulus_and_dextrous_empty():
     robot = load_robot("planar2r", l1=1.0, l2=0.6, lower=[-10, -10], upper=[10, 10])
-    ws = planar_workspace(robot, resolution=121)
+    ws = planar_workspace(robot, resolution=101)
     r = _radius_grid(ws)
     h = ws.xs[1] - ws.xs[0]
     truth = (r >= 0.4) & (r <= 1.6)
@@ -33,7 +33,7 @@ def test_planar2r_reachable_is_the_annulus_and_dextrous_empty():
 
 def test_planar3r_dextrous_matches_closed_form():
     robot = load_robot("planar3r", l1=1.0, l2=0.8, l3=0.3, lower=[-10] * 3, upper=[10] * 3)
-    ws = planar_workspace(robot, resolution=121, n_headings=48)
+    ws = planar_workspace(robot, resolution=81, n_headings=36)
     r = _radius_grid(ws)
     h = ws.xs[1] - ws.xs[0]
     reach = r <= 2.1

@@ -111,6 +111,33 @@ def test_theta_slices_change_with_heading_and_contain_the_robot_sweep():
     assert max(areas) > min(areas)
 
 
+def test_stacked_theta_slices_agree_with_fcl_at_cell_centres():
+    L = Polygon([(0, 0), (0.8, 0), (0.8, 0.2), (0.2, 0.2), (0.2, 0.6), (0, 0.6)])  # non-convex robot
+    L_pieces = [box(0, 0, 0.8, 0.2), box(0, 0.2, 0.2, 0.6)]
+    obstacle = Polygon([(2, 2), (3, 2), (3, 3)])
+    thetas, slices = mk.theta_slices([obstacle], L, 6)
+    cs = mk.stack_slices(slices, (0, 0, 5, 5), 0.1)
+    assert cs.shape == (6, 50, 50)
+    obs = fcl.CollisionObject(_prism(obstacle, -1, 1), fcl.Transform())
+    rng = np.random.default_rng(2)
+    checked = 0
+    occupied, free = np.argwhere(cs), np.argwhere(~cs)
+    picks = np.vstack([occupied[rng.choice(len(occupied), 150)], free[rng.choice(len(free), 150)]])
+    for k, i, j in picks:
+        c = np.array([0.05 + 0.1 * j, 0.05 + 0.1 * i])
+        if slices[k].boundary.distance(Point(c)) < 1e-3:
+            continue
+        ca, sa = math.cos(thetas[k]), math.sin(thetas[k])
+        R = np.array([[ca, -sa, 0], [sa, ca, 0], [0, 0, 1]])
+        hit = False
+        for piece in L_pieces:
+            rob = fcl.CollisionObject(_prism(piece, -0.5, 0.5), fcl.Transform(R, np.array([c[0], c[1], 0.0])))
+            hit |= bool(fcl.collide(rob, obs, fcl.CollisionRequest(), fcl.CollisionResult()))
+        assert hit == cs[k, i, j]
+        checked += 1
+    assert checked > 250 and 0 < cs.sum() < cs.size
+
+
 def test_disc_robot_equals_offset_by_radius():
     obstacle = Polygon([(0, 0), (2, 0), (2, 1), (1, 2)])
     r = 0.3

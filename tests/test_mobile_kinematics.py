@@ -87,8 +87,20 @@ def test_inverse_then_forward_kinematics_round_trip(factory):
             xi_r = null.T @ rng.normal(size=len(null))
         twist = M.rotation_world_to_robot(th).T @ xi_r
         speeds = base.inverse_kinematics(twist, theta=th)
-        if base.n_steered == 0:
-            np.testing.assert_allclose(base.forward_kinematics(speeds, theta=th), twist, atol=1e-10)
+        np.testing.assert_allclose(base.forward_kinematics(speeds, theta=th), twist, atol=1e-10)
+
+
+def test_tricycle_turns_about_the_icr_its_steering_sets():
+    # steer the front wheel by δ: the ICR lies on the rear axle at R = L / tan δ, so θ̇ = v / R
+    L, delta = 0.4, 0.3
+    base = M.tricycle(wheelbase=L)
+    beta = np.array([math.pi / 2 + delta])
+    v = 0.5
+    twist = np.array([v, 0.0, v * math.tan(delta) / L])
+    speeds = base.inverse_kinematics(twist, steering=beta)
+    np.testing.assert_allclose(base.forward_kinematics(speeds, steering=beta), twist, atol=1e-12)
+    with pytest.raises(M.KinematicConstraintError):
+        base.inverse_kinematics([v, 0.0, 0.0], steering=beta)  # straight ahead is not possible when steered
 
 
 def test_mecanum_wheel_speeds_match_the_textbook_formula():

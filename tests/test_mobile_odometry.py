@@ -102,6 +102,20 @@ def test_path_tracker_follows_an_l_path_with_odometry_noise():
     np.testing.assert_array_equal(sim.true, sim2.true)
 
 
+def test_covariance_ellipse_axes_and_figure(tmp_path):
+    from motionkit.planners.mobile.plotting import covariance_ellipse, odometry_figure
+
+    c, s = math.cos(0.3), math.sin(0.3)
+    R = np.array([[c, -s], [s, c]])
+    w, h, a = covariance_ellipse(R @ np.diag([0.04, 0.01]) @ R.T, n_sigma=2.0)
+    assert (w, h) == pytest.approx((0.8, 0.4)) and a % 180 == pytest.approx(math.degrees(0.3))
+    base = M.differential_drive()
+    sim = track_path(base, np.array([[0.0, 0.0], [3.0, 0.0]]), np.zeros(3), np.array([3.0, 0.0, 0.0]), kr=1e-4,
+                     kl=1e-4)
+    png = odometry_figure(sim, tmp_path / "odo.png")
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
 def test_odometry_needs_a_differential_drive():
     with pytest.raises(ValueError, match="differential-drive"):
         simulate_pose_control(M.mecanum(), np.zeros(3), np.ones(3), PoseController())

@@ -19,6 +19,20 @@ from motionkit.robots.mobile import car, differential_drive
 pytest.importorskip("ompl")
 
 
+def _footprint_free(world, footprint: np.ndarray, path: np.ndarray) -> bool:
+    """Independent of FCL: shapely overlap of the placed footprint every ≤ 5 mm of the motion."""
+    import shapely
+    from motionkit.planners.mobile.paths import interpolate_se2
+
+    dense, _ = interpolate_se2(path, 0.005, float(np.max(np.linalg.norm(footprint, axis=1))))
+    c, s = np.cos(dense[:, 2]), np.sin(dense[:, 2])
+    pts = np.stack([c[:, None] * footprint[:, 0] - s[:, None] * footprint[:, 1] + dense[:, :1],
+                    s[:, None] * footprint[:, 0] + c[:, None] * footprint[:, 1] + dense[:, 1:2]], axis=-1)
+    polys = shapely.polygons(pts)
+    inside = shapely.covered_by(polys, shapely.box(*world.bounds))
+    return bool(np.all(inside) and not (world.obstacles and np.any(shapely.intersects(polys, world.obstacle_union))))
+
+
 def _set(s, q):
     s.setX(float(q[0]))
     s.setY(float(q[1]))
@@ -87,6 +101,7 @@ def test_car_plans_around_a_wall_respect_the_turning_radius(space):
     heading = np.column_stack([np.cos(p[:-1, 2]), np.sin(p[:-1, 2])])
     vel = np.diff(p[:, :2], axis=0)[moving] / ds[moving, None]
     assert np.all(np.abs(np.einsum("ij,ij->i", heading[moving], vel)) > 0.99)
+    assert _footprint_free(world, prob.footprint, p)
     again = mobile_planner(f"mobile.ompl.{space}").solve(prob, None, seed=2, time_limit=3.0)
     np.testing.assert_array_equal(again.solution["path"], p)
 
@@ -98,6 +113,7 @@ def test_control_based_unicycle_planner_reaches_the_goal_region():
     assert r.solved, r.message
     assert r.validation.valid
     assert r.stats["goal_error_m"] <= 0.3 + 1e-9
+    assert _footprint_free(world, prob.footprint, r.solution["path"])
 
 
 def test_casadi_smoothing_obeys_the_unicycle_and_its_limits():
@@ -119,3 +135,4 @@ def test_casadi_smoothing_obeys_the_unicycle_and_its_limits():
     v = (d[2:, :2] - d[:-2, :2]) / (2 * h)
     lateral = v[:, 0] * np.sin(d[1:-1, 2]) - v[:, 1] * np.cos(d[1:-1, 2])
     assert np.max(np.abs(lateral)) < 1e-2 * 0.6
+    assert _footprint_free(world, base.footprint, d)

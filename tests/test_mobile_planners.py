@@ -224,7 +224,7 @@ def test_every_planner_returns_a_motion_free_for_the_footprint(pid):
     path = r.solution["path"]
     np.testing.assert_allclose(path[0], prob.start, atol=1e-9)
     np.testing.assert_allclose(path[-1, :2], prob.goal[:2], atol=1e-9)
-    assert r.validation.valid and "continuous" in r.validation.checked_at
+    assert r.validation.valid and "swept" in r.validation.checked_at
     assert r.validation.min_clearance_m > 0
     assert _shapely_collision_free(prob.world, FOOT, path)
 

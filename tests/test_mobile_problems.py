@@ -92,3 +92,30 @@ def test_two_shapes_in_one_obstacle_is_refused():
     text = BASE.replace("OBST", "{box: {center: [2, 2], size: [1, 1]}, disc: {center: [1, 1], radius: 1}}")
     with pytest.raises(E.ProblemError, match="exactly one"):
         load_problem_text(text.replace("START", "[1, 1, 0]"))
+
+
+def test_scene_boxes_and_cylinders_become_planar_obstacles():
+    text = """
+format_version: 1
+name: t
+kind: mobile_plan
+scene:
+  obstacles:
+    - {name: crate, type: box, size: [1.0, 0.5, 0.8], pose: {position: [2, 2, 0.4], rpy: [0, 0, 0.5]}}
+    - {name: pillar, type: cylinder, radius: 0.3, length: 2.0, pose: {position: [4, 1, 1.0], rpy: [0, 0, 0]}}
+planners: [{id: mobile.visibility}]
+mobile_plan:
+  world: {bounds: [0, 0, 5, 5]}
+  start: [0.5, 0.5, 0]
+  goal: [4.5, 4.5, 0]
+"""
+    lp = load_problem_text(text)
+    obs = lp.problem.world.obstacles
+    assert len(obs) == 2
+    assert obs[0].area == pytest.approx(0.5) and obs[0].centroid.x == pytest.approx(2.0)
+    assert obs[1].area == pytest.approx(np.pi * 0.09, rel=0.01)
+    r = mobile_planner("mobile.visibility").solve(lp.problem)
+    assert r.solved
+    tilted = text.replace("rpy: [0, 0, 0.5]", "rpy: [0.3, 0, 0.5]")
+    with pytest.raises(E.ProblemError, match="upright"):
+        load_problem_text(tilted)

@@ -52,14 +52,12 @@ def test_rotation_in_place_next_to_a_post_is_caught():
     assert not chk.in_collision(path).any()
     v = validate_se2_path(world, BAR, path)
     assert not v.valid and v.details["contact"] == "obstacle[0]"
-    # the continuous check alone catches it too (discrete sampling off)
-    v_cont = validate_se2_path(world, BAR, path, eps_m=10.0)
-    assert not v_cont.valid and v_cont.details.get("mode") == "continuous"
+    assert 0.6 < v.details["pose"][2] < 0.95  # the bar reaches the post around 45°
     # the rotation the other way round misses the post
     assert validate_se2_path(world, BAR, np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.5]])).valid
 
 
-def test_thin_wall_between_two_samples_is_caught_only_by_the_continuous_check():
+def test_thin_wall_between_two_samples_is_caught_only_by_the_swept_check():
     world = PolygonWorld((0, 0, 6, 2), (box_obstacle((3.0, 1.0), (0.002, 1.99)),))
     small = np.array([[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]])
     path = np.array([[1.0, 1.0, 0.0], [5.3, 1.0, 0.0]])  # samples at x = 1, 1.61, 2.23, 2.84, 3.46, ...

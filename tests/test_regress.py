@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 import test_compare_probe as probe
@@ -65,7 +66,8 @@ def test_a_changed_seed_is_caught(tmp_path, capsys):
     # same problem, the planner now draws other random numbers: the baseline's key no longer matches
     assert _regress(path, baseline, "--seed", "7") == 1
     out = capsys.readouterr().out
-    assert "NEW      reach | probe.ok | seed 7" in out and "MISSING  reach | probe.ok | seed 0" in out
+    assert "MISSING  reach | probe.ok | seed 0" in out  # a change: fails
+    assert re.search(r"NEW +reach \| probe.ok \| seed 7", out.split("change(s) beyond tolerance")[0])  # a warning
 
 
 def test_a_solution_change_within_figure_tolerance_is_caught_by_the_hash(tmp_path, capsys):
@@ -94,7 +96,7 @@ def test_timing_against_the_reference_operation_only_warns(tmp_path, capsys):
     capsys.readouterr()
     assert _regress(path, baseline) == 0
     out = capsys.readouterr().out
-    assert "timing warnings" in out and "SLOWER" in out
+    assert "warnings (not failures)" in out and "SLOWER" in out
 
 
 def test_missing_baseline_is_bad_input(tmp_path, capsys):

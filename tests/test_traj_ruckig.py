@@ -111,7 +111,9 @@ def test_blend_never_longer_than_stop_chain_and_passes_every_via(seed, jerk):
     assert blend.duration <= stop.duration + 1e-12
     assert stats.stop_duration == pytest.approx(stop.duration, abs=1e-9)
     for tr, vt in ((stop, stop_times), (blend, via_times)):
-        rep = verify_trajectory(tr, _joint_limits(6, 1.0, 2.0, jerk), vias=W, via_times=vt, via_tolerance=1e-9)
+        rep = verify_trajectory(
+            tr, _joint_limits(6, 1.0, 2.0, jerk), vias=W, via_times=vt, via_tolerance=1e-9
+        )
         assert rep.within_limits, rep.violations
     # Not stopping at the vias: some joint moves at a via.
     assert np.max(np.abs(blend.evaluate(via_times[1:-1], 1))) > 0.1
@@ -124,3 +126,43 @@ def test_blend_with_repeated_point_and_two_points():
     np.testing.assert_allclose(tr.evaluate(vt), W, atol=1e-12)
     tr2, _, _ = blend_through_vias(L, W[[0, 3]])
     assert tr2.duration == pytest.approx(state_to_state(L, W[0], W[3]).duration, abs=1e-12)
+
+
+def test_blend_is_deterministic_and_tolerance_only_helps():
+    W = np.random.default_rng(2).uniform(-1.5, 1.5, (5, 6))
+    L = RateLimits.make(6, 1.0, 2.0, 10.0)
+    a, ta, _ = blend_through_vias(L, W, max_calls=400, time_budget_s=10.0, seed=3)
+    b, tb, _ = blend_through_vias(L, W, max_calls=400, time_budget_s=10.0, seed=3)
+    np.testing.assert_array_equal(a.coeffs, b.coeffs)
+    np.testing.assert_array_equal(ta, tb)
+    c, tc, _ = blend_through_vias(L, W, tolerance=0.01, max_calls=400, time_budget_s=10.0, seed=3)
+    dev = np.linalg.norm(c.evaluate(tc) - W, axis=1)
+    assert np.all(dev <= 0.01 + 1e-12) and dev[0] < 1e-12 and dev[-1] < 1e-12
+    assert c.duration <= stop_at_vias(L, W)[0].duration
+
+
+def test_blend_planner_respects_problem_tolerance():
+    from motionkit.planners import get_planner
+    from motionkit.planners.trajectory import TrajectoryProblem
+
+    W = np.random.default_rng(1).uniform(-1.0, 1.0, (4, 3))
+    prob = TrajectoryProblem(W, _joint_limits(3, 1.0, 2.0, 10.0), via_tolerance=0.02)
+    r = get_planner("traj.ruckig_blend").solve(prob)
+    assert r.solved and r.stats["max_via_deviation"] <= 0.02
+    r = get_planner("traj.ruckig_blend").solve(prob, {"tolerance": 0.05})
+    assert r.status.value == "failed" and "exceeds" in r.message
+
+
+def test_blend_backs_off_when_it_would_overshoot_a_position_limit():
+    # Joint 0 passes the via at speed and overshoots the last point, which sits on its upper limit.
+    W = np.array([[0.0, 0.0], [0.9, 0.2], [1.0, 0.4]])
+    L = RateLimits.make(2, 1.0, 2.0, 10.0)
+    free, _, _ = blend_through_vias(L, W)
+    assert free.extrema(0)[1][0] > 1.0 + 1e-4  # Ruckig itself ignores position limits
+    lo, hi = np.array([-1.0, -1.0]), np.array([1.0, 1.0])
+    tr, vt, st = blend_through_vias(L, W, position_limits=(lo, hi))
+    limits = JointLimits.make(lo, hi, [1.0, 1.0], [2.0, 2.0], [10.0, 10.0])
+    rep = verify_trajectory(tr, limits, vias=W, via_times=vt)
+    assert rep.within_limits, rep.violations
+    assert st.via_state_scale < 1.0
+    assert free.duration <= tr.duration <= stop_at_vias(L, W)[0].duration + 1e-12

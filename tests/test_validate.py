@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from motionkit.planners.scene import Obstacle, Scene
 from motionkit.planners.validate import (
     ValidationInputError,

@@ -4,7 +4,7 @@ Importing this package registers the ``arm_plan`` planners (``arm.rrt_connect``,
 ``arm.ompl.*``, ``arm.trajopt``); OMPL and casadi are imported only when a planner runs.
 """
 
-from . import sampling
+from . import sampling, trajopt
 from .motion_check import MotionChecker
 from .problem import ArmPlanProblem, ArmProblemError, JointGoal, PoseGoal
 from .shortcut import path_length, shortcut_path
@@ -18,4 +18,5 @@ __all__ = [
     "path_length",
     "sampling",
     "shortcut_path",
+    "trajopt",
 ]

@@ -6,9 +6,12 @@ Decision variables: N waypoints ``q_0 … q_{N-1}`` (dof each) at uniform times 
     J(Q) = (N-1) Σ_k |q_{k+1} - q_k|²  +  w_acc (N-1)³ Σ_k |q_{k+1} - 2 q_k + q_{k-1}|²
 
 (for evenly spaced points on a straight line the first term is the squared path length).
-Constraints: joint limits (bounds), velocity limits ``|q_{k+1} - q_k| ≤ v_max T/(N-1)`` (linear),
-and for every robot sphere s (from the sphere model) and obstacle o, at every interior waypoint
-and every edge midpoint: ``sdf_o(c_s(q)) ≥ r_s + margin``. ``sdf_o`` is a smooth signed distance
+The duration T is a variable too (cost ``time_weight · T``). Constraints: joint limits
+(bounds), velocity limits ``|q_{k+1} - q_k| ≤ v_max T/(N-1)`` (linear in Q and T),
+and for every obstacle o, at every interior waypoint and at enough points inside every segment
+(``checks_per_segment``, from the joint-step bound ``max_step_rad``) that the whole motion clears:
+``softmin_s (sdf_o(c_s(q)) - r_s) ≥ margin`` over the robot's spheres s (sphere model), the
+log-sum-exp soft minimum being a lower bound of the true minimum (conservative). ``sdf_o`` is a smooth signed distance
 (smoothing length ``eps``, overestimating by at most about 2 eps, which the margin covers) of a
 box, sphere or cylinder; capsules are enclosed by cylinders and meshes by their bounding box.
 Obstacles are parameters of the NLP, so one solver is built per (robot, N, number of boxes,
@@ -38,20 +41,31 @@ from .problem import ArmPlanProblem, JointGoal
 class TrajOptOptions(ArmPlannerOptions):
     """``waypoints``: N. ``margin_m``: required clearance of every robot sphere (m). ``eps_m``:
     smoothing length of the signed distances (m). ``initial``: "straight" or "sampling" (warm
-    start from ``sampling_planner``'s validated path). ``duration_s``: T, or None for
-    ``duration_factor`` times the fastest traversal of the initial guess under the velocity
-    limits. ``acceleration_weight``: w_acc. ``max_iterations``: Ipopt's limit. ``retries``: re-solves
-    with a doubled margin and more waypoints when the result fails FCL validation."""
+    start from ``sampling_planner``'s validated path). The duration T (s) is a decision variable
+    in [1 ms, ``max_duration_s``] with cost ``time_weight``·T, started at ``duration_factor`` times
+    the fastest traversal of the initial guess. ``acceleration_weight``: w_acc.
+    ``max_iterations``: Ipopt's limit; ``hessian``: Ipopt's Hessian ("exact" converges in far
+    fewer iterations here); ``expand``: expand the NLP to SX (faster iterations, much slower to
+    build). ``max_step_rad``: bound on every joint's change between consecutive waypoints (rad);
+    the clearance-checked points inside each segment follow from it (``checks_per_segment``) so
+    that no obstacle slips between checked points. N is raised when
+    ``(N-1) · max_step_rad`` is less than 1.5 times the initial guess's largest joint travel.
+    ``retries``: re-solves (same solver) with a doubled margin when the result fails FCL
+    validation."""
 
     waypoints: int = 24
-    margin_m: float = 0.02
+    margin_m: float = 0.03
     eps_m: float = 0.004
     initial: Literal["straight", "sampling"] = "sampling"
     sampling_planner: str = "arm.rrt_connect"
-    duration_s: float | None = None
-    duration_factor: float = 3.0
+    duration_factor: float = 1.5
+    max_duration_s: float = 60.0
+    time_weight: float = 0.01
     acceleration_weight: float = 0.05
     max_iterations: int = 300
+    hessian: Literal["exact", "limited-memory"] = "exact"
+    expand: bool = False
+    max_step_rad: float = 0.1
     retries: int = 1
 
 
@@ -149,7 +163,7 @@ def _sphere_model(robot):
 class _Solver:
     """One casadi/Ipopt NLP for a robot, N waypoints and obstacle counts (nb, ns, nc)."""
 
-    def __init__(self, robot, n: int, nb: int, ns: int, nc: int, opts: TrajOptOptions) -> None:
+    def __init__(self, robot, n: int, nb: int, ns: int, nc: int, checks: int, opts: TrajOptOptions) -> None:
         import casadi as ca
 
         t0 = time.perf_counter()
@@ -167,27 +181,50 @@ class _Solver:
         ps = ca.SX.sym("ps", 4, max(ns, 1))
         pc = ca.SX.sym("pc", 14, max(nc, 1))
         margin = ca.SX.sym("margin")
+        # One constraint per (point, obstacle): a soft minimum over the robot's spheres of
+        # sdf - radius. The log-sum-exp soft minimum never exceeds the true minimum, so it is
+        # conservative, and it keeps the NLP at O constraints per point instead of S * O.
+        kappa = 1.0 / opts.eps_m
+
+        def softmin(xs):
+            m = xs[0]
+            for x in xs[1:]:
+                m = ca.fmin(m, x)
+            acc = 0
+            for x in xs:
+                acc = acc + ca.exp(-kappa * (x - m))
+            return m - ca.log(acc) / kappa
+
         g = []
-        for s in range(len(radii)):
-            c, r = C[s], float(radii[s])
-            for o in range(nb):
-                R = ca.reshape(pb[0:9, o], 3, 3).T
-                p = ca.mtimes(R.T, c - pb[9:12, o])
+        for o in range(nb):
+            R = ca.reshape(pb[0:9, o], 3, 3).T
+            xs = []
+            for s in range(len(radii)):
+                p = ca.mtimes(R.T, C[s] - pb[9:12, o])
                 d = ca.vertcat(*[sabs(p[i]) - pb[12 + i, o] for i in range(3)])
-                g.append(box_like(d) - r - margin)
-            for o in range(ns):
-                diff = c - ps[0:3, o]
-                g.append(ca.sqrt(ca.dot(diff, diff) + opts.eps_m**2) - ps[3, o] - r - margin)
-            for o in range(nc):
-                R = ca.reshape(pc[0:9, o], 3, 3).T
-                p = ca.mtimes(R.T, c - pc[9:12, o])
+                xs.append(box_like(d) - float(radii[s]))
+            g.append(softmin(xs) - margin)
+        for o in range(ns):
+            xs = []
+            for s in range(len(radii)):
+                diff = C[s] - ps[0:3, o]
+                xs.append(ca.sqrt(ca.dot(diff, diff) + opts.eps_m**2) - ps[3, o] - float(radii[s]))
+            g.append(softmin(xs) - margin)
+        for o in range(nc):
+            R = ca.reshape(pc[0:9, o], 3, 3).T
+            xs = []
+            for s in range(len(radii)):
+                p = ca.mtimes(R.T, C[s] - pc[9:12, o])
                 rho = ca.sqrt(p[0] ** 2 + p[1] ** 2 + opts.eps_m**2)
                 d = ca.vertcat(rho - pc[12, o], sabs(p[2]) - pc[13, o])
-                g.append(box_like(d) - r - margin)
+                xs.append(box_like(d) - float(radii[s]))
+            g.append(softmin(xs) - margin)
         self.per_point = len(g)
         point = ca.Function("clearance", [q, pb, ps, pc, margin], [ca.vertcat(*g) if g else ca.SX(0, 1)])
         # Decision variables: interior waypoints only; start and goal are parameters.
         X = ca.MX.sym("X", dof, n - 2)
+        T = ca.MX.sym("T")
+        vmax = ca.MX.sym("vmax", dof)
         q0 = ca.MX.sym("q0", dof)
         q1 = ca.MX.sym("q1", dof)
         Pb = ca.MX.sym("Pb", 15, max(nb, 1))
@@ -198,69 +235,100 @@ class _Solver:
         V = Qall[:, 1:] - Qall[:, :-1]
         A = Qall[:, 2:] - 2 * Qall[:, 1:-1] + Qall[:, :-2]
         n1 = n - 1
-        J = n1 * ca.sumsqr(V) + opts.acceleration_weight * n1**3 * ca.sumsqr(A)
-        mids = 0.5 * (Qall[:, 1:] + Qall[:, :-1])
-        pts = ca.horzcat(X, mids)
+        J = n1 * ca.sumsqr(V) + opts.acceleration_weight * n1**3 * ca.sumsqr(A) + opts.time_weight * T
+        # Interior check points of every segment at fractions 1/(c+1) ... c/(c+1).
+        c_n = int(checks)
+        inner = [Qall[:, :-1] + (j / (c_n + 1)) * (Qall[:, 1:] - Qall[:, :-1]) for j in range(1, c_n + 1)]
+        pts = ca.horzcat(X, *inner)
         k = pts.shape[1]
-        constraints = [ca.vec(V)]
+        # Velocity limits, linear in (Q, T): |Δq_k| <= v_max T / (N-1), as two one-sided rows.
+        vt = ca.repmat(vmax * T / n1, 1, n1)
+        constraints = [ca.vec(V - vt), ca.vec(V + vt), ca.vec(V)]
         if self.per_point:
             G = point.map(k, "serial")(pts, ca.repmat(Pb, 1, k), ca.repmat(Ps, 1, k), ca.repmat(Pc, 1, k),
                                         ca.repmat(M, 1, k))
             constraints.append(ca.vec(G))
-        self.n_vel = dof * n1
+        self.n_vel = 2 * dof * n1
         self.n_clear = self.per_point * k
-        p = ca.vertcat(q0, q1, ca.vec(Pb), ca.vec(Ps), ca.vec(Pc), M)
-        nlp = {"x": ca.vec(X), "p": p, "f": J, "g": ca.vertcat(*constraints)}
+        p = ca.vertcat(q0, q1, vmax, ca.vec(Pb), ca.vec(Ps), ca.vec(Pc), M)
+        nlp = {"x": ca.vertcat(ca.vec(X), T), "p": p, "f": J, "g": ca.vertcat(*constraints)}
         self.solver = ca.nlpsol("trajopt", "ipopt", nlp, {
             "print_time": False,
+            "expand": bool(opts.expand),
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "ipopt.max_iter": int(opts.max_iterations),
             "ipopt.tol": 1e-6,
             "ipopt.constr_viol_tol": 1e-6,
+            "ipopt.hessian_approximation": opts.hessian,
         })
         self.dof, self.n, self.shapes = dof, n, (max(nb, 1), max(ns, 1), max(nc, 1))
         self.build_time_s = time.perf_counter() - t0
 
-    def solve(self, start, goal, Q0, lower, upper, vstep, boxes, spheres, cylinders, margin, max_iter):
+    def solve(self, start, goal, Q0, T0, lower, upper, vmax, t_max, max_step, boxes, spheres, cylinders, margin):
+        """Optimize from waypoints Q0 (N, dof) and duration T0 (s); returns (Q (N, dof), T, stats)."""
         dof, n = self.dof, self.n
         nb, ns, nc = self.shapes
 
         def pad(a, rows, cols):
             out = np.zeros((rows, cols))
-            if a.size:
-                out[:, : a.shape[0]] = a.T
-            # Unused slots (counts of zero) hold a far-away dummy that never constrains anything.
+            out[:, : a.shape[0]] = a.T
             return out
 
-        p = np.concatenate([start, goal, pad(boxes, 15, nb).ravel(order="F"),
+        p = np.concatenate([start, goal, vmax, pad(boxes, 15, nb).ravel(order="F"),
                             pad(spheres, 4, ns).ravel(order="F"), pad(cylinders, 14, nc).ravel(order="F"),
                             [margin]])
-        x0 = Q0[1:-1].T.ravel(order="F")
-        lbx = np.tile(lower, n - 2)
-        ubx = np.tile(upper, n - 2)
-        lbg = np.concatenate([-np.tile(vstep, n - 1), np.zeros(self.n_clear)])
-        ubg = np.concatenate([np.tile(vstep, n - 1), np.full(self.n_clear, np.inf)])
+        x0 = np.concatenate([Q0[1:-1].T.ravel(order="F"), [T0]])
+        lbx = np.concatenate([np.tile(lower, n - 2), [1e-3]])
+        ubx = np.concatenate([np.tile(upper, n - 2), [t_max]])
+        half = self.n_vel // 2
+        lbg = np.concatenate([np.full(half, -np.inf), np.zeros(half), np.full(half, -max_step),
+                              np.zeros(self.n_clear)])
+        ubg = np.concatenate([np.zeros(half), np.full(half, np.inf), np.full(half, max_step),
+                              np.full(self.n_clear, np.inf)])
         sol = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         stats = self.solver.stats()
-        X = np.array(sol["x"]).reshape(n - 2, dof)
+        x = np.array(sol["x"]).ravel()
+        X = x[:-1].reshape(n - 2, dof)
         g = np.array(sol["g"]).ravel()
         viol = float(max(0.0, np.max(np.concatenate([lbg - g, g - ubg, [0.0]]))))
         Q = np.vstack([start, X, goal])
-        return Q, {"ipopt_status": stats.get("return_status", ""), "iterations": int(stats.get("iter_count", 0)),
-                   "constraint_violation": viol, "success": bool(stats.get("success", False))}
+        return Q, float(x[-1]), {"ipopt_status": stats.get("return_status", ""),
+                                 "iterations": int(stats.get("iter_count", 0)),
+                                 "constraint_violation": viol, "success": bool(stats.get("success", False))}
 
 
 _SOLVERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def trajopt_solver(robot, n: int, nb: int, ns: int, nc: int, opts: TrajOptOptions) -> tuple[_Solver, bool]:
+def checks_per_segment(robot, opts: TrajOptOptions, margin: float) -> int:
+    """Interior check points per segment so that the motion between checked points stays clear.
+
+    A joint step of at most ``max_step_rad`` moves no point of the robot more than
+    ``D = max_step_rad · Σ_j w_j`` (the validator's motion bound ``w``, m/rad). With c evenly spaced
+    interior checks every point of the motion is within ``D / (2 (c + 1))`` of a checked position,
+    and checked positions are at least ``margin - 2 eps`` clear (the smoothing overestimates by at
+    most 2 eps), so ``c + 1 >= D / (2 (margin - 2 eps))`` keeps the whole motion clear of the
+    obstacles (self-collision is left to the final validation).
+    """
+    from ..validate import motion_bound
+
+    slack = margin - 2.0 * opts.eps_m
+    if slack <= 0:
+        raise ValueError(f"margin_m ({margin}) must exceed twice eps_m ({opts.eps_m})")
+    D = opts.max_step_rad * float(motion_bound(robot).weights.sum())
+    return max(1, int(np.ceil(D / (2.0 * slack))) - 1)
+
+
+def trajopt_solver(robot, n: int, nb: int, ns: int, nc: int, checks: int,
+                   opts: TrajOptOptions) -> tuple[_Solver, bool]:
     """The cached solver for this robot and problem size, and whether it was built just now."""
     per_robot = _SOLVERS.setdefault(robot, {})
-    key = (n, max(nb, 1), max(ns, 1), max(nc, 1), opts.eps_m, opts.acceleration_weight, opts.max_iterations)
+    key = (n, checks, max(nb, 1), max(ns, 1), max(nc, 1), opts.eps_m, opts.acceleration_weight, opts.time_weight,
+           opts.max_iterations, opts.hessian, opts.expand)
     if key in per_robot:
         return per_robot[key], False
-    solver = _Solver(robot, n, max(nb, 1), max(ns, 1), max(nc, 1), opts)
+    solver = _Solver(robot, n, max(nb, 1), max(ns, 1), max(nc, 1), checks, opts)
     per_robot[key] = solver
     return solver, True
 
@@ -283,22 +351,19 @@ def optimize_path(problem: ArmPlanProblem, goal: np.ndarray, Q0: np.ndarray, opt
     robot = problem.robot
     n = len(Q0)
     boxes, spheres, cylinders = _far_dummies(*_obstacle_parameters(problem.scene))
-    solver, built = trajopt_solver(robot, n, len(boxes), len(spheres), len(cylinders), opts)
+    margin = opts.margin_m if margin is None else margin
+    checks = checks_per_segment(robot, opts, margin)
+    solver, built = trajopt_solver(robot, n, len(boxes), len(spheres), len(cylinders), checks, opts)
     lim = robot.limits
-    travel = np.abs(np.diff(Q0, axis=0)).sum(axis=0)
-    vmax = np.where(np.isfinite(lim.velocity), lim.velocity, np.inf)
-    if opts.duration_s is not None:
-        T = float(opts.duration_s)
-    else:
-        finite = np.isfinite(vmax)
-        T = max(0.1, opts.duration_factor * float(np.max(travel[finite] / vmax[finite])) if finite.any() else 1.0)
-    vstep = np.where(np.isfinite(vmax), vmax * T / (n - 1), 1e3)
+    vmax = np.where(np.isfinite(lim.velocity), lim.velocity, 1e3)
+    # Initial duration: the initial guess at full speed, times duration_factor.
+    T0 = max(0.1, opts.duration_factor * float(np.max(np.abs(np.diff(Q0, axis=0)).max(axis=0) * (n - 1) / vmax)))
     t0 = time.perf_counter()
-    Q, st = solver.solve(problem.start, goal, Q0, lim.lower, lim.upper, vstep, boxes, spheres, cylinders,
-                         opts.margin_m if margin is None else margin, opts.max_iterations)
+    Q, T, st = solver.solve(problem.start, goal, Q0, T0, lim.lower, lim.upper, vmax, opts.max_duration_s,
+                            opts.max_step_rad, boxes, spheres, cylinders, margin)
     st.update(solve_time_s=time.perf_counter() - t0, build_time_s=solver.build_time_s if built else 0.0,
               solver_reused=not built, duration_s=T, waypoints=n, spheres=solver.sphere_count,
-              clearance_constraints=solver.n_clear)
+              clearance_constraints=solver.n_clear, checks_per_segment=checks)
     return Q, st
 
 
@@ -332,7 +397,8 @@ def solve_trajopt(problem: ArmPlanProblem, options: TrajOptOptions, seed: int, t
     else:
         goal = goals[int(np.argmin(np.linalg.norm(goals - problem.start, axis=1)))]
         guide = np.vstack([problem.start, goal])
-    n = options.waypoints
+    travel = float(np.abs(np.diff(guide, axis=0)).sum(axis=0).max())
+    n = max(options.waypoints, int(np.ceil(1.5 * travel / options.max_step_rad)) + 1)
     margin = options.margin_m
     validation = None
     for attempt in range(options.retries + 1):
@@ -348,8 +414,9 @@ def solve_trajopt(problem: ArmPlanProblem, options: TrajOptOptions, seed: int, t
         stats["attempts"] = attempt + 1
         if validation.valid or time.perf_counter() >= deadline:
             break
+        # Same N, so the built solver is reused; a larger margin keeps the motion between the
+        # checked points further from the obstacles.
         margin *= 2.0
-        n = int(n * 1.5)
     stats["planning_time_s"] = time.perf_counter() - t0
     if validation is not None and validation.valid:
         from .shortcut import path_length

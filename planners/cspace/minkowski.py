@@ -139,6 +139,23 @@ def theta_slices(obstacles: list, robot: Polygon | np.ndarray, n_theta: int = 36
     return thetas, slices
 
 
+def stack_slices(slices: list, bounds: tuple[float, float, float, float], resolution: float) -> np.ndarray:
+    """3-D C-space array (n_theta, H, W) bool from ``theta_slices``: True where the cell centre lies in the
+    slice's C-obstacle (closed). Cell (i, j) has its centre at (xmin + (j + ½) res, ymin + (i + ½) res)."""
+    if resolution <= 0:
+        raise ValueError(f"resolution must be > 0 m, got {resolution}")
+    x0, y0, x1, y1 = bounds
+    xs = np.arange(x0, x1 - 1e-12, resolution) + resolution / 2
+    ys = np.arange(y0, y1 - 1e-12, resolution) + resolution / 2
+    X, Y = np.meshgrid(xs, ys)
+    out = np.zeros((len(slices), len(ys), len(xs)), bool)
+    for k, sl in enumerate(slices):
+        if not sl.is_empty:
+            shapely.prepare(sl)
+            out[k] = shapely.intersects_xy(sl, X, Y)
+    return out
+
+
 def inflate(obstacle: Polygon | MultiPolygon | np.ndarray, radius: float,
             quad_segs: int = 16) -> Polygon | MultiPolygon:
     """C-obstacle of a disc robot of ``radius`` m: the obstacle offset outward by the radius."""
@@ -159,5 +176,6 @@ __all__ = [
     "minkowski_sum_convex",
     "reflect",
     "rotate",
+    "stack_slices",
     "theta_slices",
 ]

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .angles import copies_within_limits, wrap_to_pi
+from .angles import TWO_PI, _copy_range, copies_within_limits, wrap_to_pi
 from .closed_form_common import (
     ELBOW,
     OK,
@@ -31,14 +31,19 @@ from .closed_form_common import (
     translation_z,
 )
 from .closed_form_planar import solve_2r_batch, solve_3r_batch
-from .closed_form_puma import solve_puma_batch
-from .closed_form_ur import solve_ur_batch
+from .closed_form_puma import solve_puma_batch, solve_puma_one
+from .closed_form_ur import solve_ur_batch, solve_ur_one
 from .problem import IKSolutions, check_pose, check_poses
 
 # UR5 standard DH (Universal Robots' published parameters), m.
 UR5_DH = {"d1": 0.089159, "a2": -0.425, "a3": -0.39225, "d4": 0.10915, "d5": 0.09465, "d6": 0.0823}
 
 _HALF_PI = np.pi / 2
+_COPY_TOL = 1e-9  # rad: a copy this close outside a limit is clamped onto it
+
+
+def _revolute(robot) -> np.ndarray:
+    return np.asarray(getattr(robot, "revolute", np.ones(robot.dof, bool)), dtype=bool)
 
 
 @dataclass
@@ -57,7 +62,11 @@ class ClosedFormSolver:
     offset: np.ndarray
     notes: list[str] = field(default_factory=list)
 
+    def __post_init__(self) -> None:
+        self.has_offset = bool(np.any(self.offset))
+
     def solve_batch(self, T: np.ndarray, nominal: np.ndarray) -> BatchSolutions:
+        """Every branch for robot end-effector poses T (N, 4, 4); one pose takes a scalar path."""
         Tc = self.pre @ T @ self.post
         nom = np.asarray(nominal, dtype=float) + self.offset
         if self.kind == "planar2r":
@@ -66,11 +75,17 @@ class ClosedFormSolver:
             out = solve_3r_batch(Tc, (self.params["a1"], self.params["a2"], self.params["a3"]), nom)
         elif self.kind == "puma":
             p = self.params
-            out = solve_puma_batch(Tc, p["a2"], p["a3"], p["d23"], p["d4"], nom)
+            if Tc.shape[0] == 1:
+                out = solve_puma_one(Tc[0].tolist(), p["a2"], p["a3"], p["d23"], p["d4"], float(nom[3]))
+            else:
+                out = solve_puma_batch(Tc, p["a2"], p["a3"], p["d23"], p["d4"], nom)
         else:
             p = self.params
-            out = solve_ur_batch(Tc, p["a2"], p["a3"], p["d4"], p["d5"], p["d6"], nom)
-        if np.any(self.offset):
+            if Tc.shape[0] == 1:
+                out = solve_ur_one(Tc[0].tolist(), p["a2"], p["a3"], p["d4"], p["d5"], p["d6"], float(nom[5]))
+            else:
+                out = solve_ur_batch(Tc, p["a2"], p["a3"], p["d4"], p["d5"], p["d6"], nom)
+        if self.has_offset:
             out.q = wrap_to_pi(out.q - self.offset)
         return out
 
@@ -247,11 +262,11 @@ def _singular_notes(kind: str, bits: int, q: np.ndarray, nominal: np.ndarray) ->
 
 
 def _dedupe(Q: np.ndarray, tol: float = 1e-8) -> list[int]:
-    keep: list[int] = []
-    for i in range(Q.shape[0]):
-        if all(np.abs(wrap_to_pi(Q[i] - Q[j])).max() > tol for j in keep):
-            keep.append(i)
-    return keep
+    """Indices of the first of every group of coincident rows of Q (k, dof) (wrapped distance ≤ tol)."""
+    close = np.abs(wrap_to_pi(Q[:, None, :] - Q[None, :, :])).max(axis=2) <= tol
+    # Row i is a duplicate when it is close to an earlier row.
+    dup = np.triu(close, k=1).any(axis=0)
+    return [int(i) for i in np.flatnonzero(~dup)]
 
 
 def solve_ik_analytic(robot, T, *, within_limits: bool = True, nominal=None) -> IKSolutions:
@@ -278,22 +293,29 @@ def solve_ik_analytic(robot, T, *, within_limits: bool = True, nominal=None) -> 
     idx = [idx[k] for k in _dedupe(out.q[0, idx])]
     configs, branches, singular, rejected = [], [], [], []
     lim = robot.limits
-    revolute = np.asarray(getattr(robot, "revolute", np.ones(robot.dof, bool)), dtype=bool)
-    for i in idx:
-        q = out.q[0, i]
+    revolute = _revolute(robot)
+    Qc = out.q[0, idx]
+    # The 2π-copy ranges of every branch in one vectorized pass: (k, dof) turn counts.
+    kmin, kmax = _copy_range(Qc, lim.lower, lim.upper, revolute, _COPY_TOL)
+    for row, i in enumerate(idx):
+        q = Qc[row]
         bits = int(out.singular[0, i])
         names = [SINGULAR_NAMES[b] for b in (SHOULDER, ELBOW, WRIST) if bits & b]
-        for note in _singular_notes(solver.kind, bits, q, nom):
-            if note not in notes:
-                notes.append(note)
-        copies = copies_within_limits(q, lim.lower, lim.upper, revolute) if within_limits else q[None]
-        if copies.shape[0] == 0:
+        if bits:
+            for note in _singular_notes(solver.kind, bits, q, nom):
+                if note not in notes:
+                    notes.append(note)
+        if not within_limits:
+            copies = q[None]
+        elif np.any(kmax[row] < kmin[row]):
             bad = [f"joint {j + 1} = {q[j]:.4f}: no 2π copy inside [{lim.lower[j]:.4f}, {lim.upper[j]:.4f}]"
-                   for j in range(robot.dof)
-                   if copies_within_limits(q[j:j + 1], lim.lower[j:j + 1], lim.upper[j:j + 1],
-                                           revolute[j:j + 1]).shape[0] == 0]
+                   for j in np.flatnonzero(kmax[row] < kmin[row])]
             rejected.append({"branch": out.branches[i], "configuration": q, "reason": "; ".join(bad)})
             continue
+        elif np.array_equal(kmin[row], kmax[row]):
+            copies = np.clip(q + TWO_PI * kmin[row], lim.lower, lim.upper)[None]
+        else:
+            copies = copies_within_limits(q, lim.lower, lim.upper, revolute, _COPY_TOL)
         for c in copies:
             configs.append(c)
             branches.append(out.branches[i])

@@ -8,8 +8,6 @@ inside the limits is a distinct configuration.
 
 from __future__ import annotations
 
-from itertools import product
-
 import numpy as np
 
 TWO_PI = 2.0 * np.pi
@@ -38,26 +36,49 @@ def joint_difference(robot, q_to, q_from) -> np.ndarray:
     return np.where(free, wrap_to_pi(d), d)
 
 
+def _copy_range(q: np.ndarray, lower, upper, revolute, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """(kmin, kmax), each shaped like ``q`` (…, dof), of the turns k with q + 2πk inside
+    [lower − tol, upper + tol]; kmax < kmin where a joint has no copy inside.
+
+    Prismatic joints and free-turning ones get k ∈ {0} when inside (always, for free ones).
+    """
+    q = np.asarray(q, dtype=float)
+    lo = np.asarray(lower, dtype=float)
+    hi = np.asarray(upper, dtype=float)
+    rev = np.asarray(revolute, dtype=bool)
+    finite = np.isfinite(lo) & np.isfinite(hi)
+    with np.errstate(invalid="ignore"):
+        kmin = np.where(rev & finite, np.ceil((lo - tol - q) / TWO_PI), 0.0)
+        kmax = np.where(rev & finite, np.floor((hi + tol - q) / TWO_PI), 0.0)
+    inside = (q >= lo - tol) & (q <= hi + tol)
+    # Prismatic: only the value itself; free revolute: the wrapped value, always allowed.
+    kmax = np.where(~rev & ~inside, -1.0, kmax)
+    return kmin.astype(int), kmax.astype(int)
+
+
+def joints_without_copy(q, lower, upper, revolute, tol: float = 1e-9) -> np.ndarray:
+    """Indices of the joints of ``q`` (dof,) with no 2π copy inside their limits."""
+    kmin, kmax = _copy_range(q, lower, upper, revolute, tol)
+    return np.flatnonzero(kmax < kmin)
+
+
 def copies_within_limits(q, lower, upper, revolute, tol: float = 1e-9) -> np.ndarray:
     """Every 2π copy of configuration ``q`` (dof,) inside [lower, upper] (inclusive, ``tol``).
 
     Returns (m, dof), m ≥ 0 (0 when some joint has no copy inside its limits). Prismatic joints
-    and joints with infinite limits keep their value (wrapped to (-π, π] when revolute).
+    keep their value; free-turning revolute joints (infinite limits) are wrapped to (-π, π].
+    A copy within ``tol`` outside a limit is clamped onto it.
     """
     q = np.asarray(q, dtype=float)
-    options = []
-    for i, v in enumerate(q):
-        lo, hi = lower[i], upper[i]
-        if not revolute[i]:
-            options.append([v] if lo - tol <= v <= hi + tol else [])
-            continue
-        if not (np.isfinite(lo) and np.isfinite(hi)):
-            options.append([float(wrap_to_pi(v))])
-            continue
-        kmin = int(np.ceil((lo - tol - v) / TWO_PI))
-        kmax = int(np.floor((hi + tol - v) / TWO_PI))
-        vals = [min(max(v + k * TWO_PI, lo), hi) for k in range(kmin, kmax + 1)]
-        options.append(vals)
-    if any(len(o) == 0 for o in options):
+    kmin, kmax = _copy_range(q, lower, upper, revolute, tol)
+    if np.any(kmax < kmin):
         return np.zeros((0, q.shape[0]))
-    return np.array(list(product(*options)), dtype=float).reshape(-1, q.shape[0])
+    lo = np.asarray(lower, dtype=float)
+    hi = np.asarray(upper, dtype=float)
+    free = np.asarray(revolute, dtype=bool) & ~(np.isfinite(lo) & np.isfinite(hi))
+    base = np.where(free, wrap_to_pi(q), q)
+    if np.all(kmin == kmax):
+        return np.clip(base + TWO_PI * kmin, lo, hi)[None]
+    options = [np.clip(base[i] + TWO_PI * np.arange(kmin[i], kmax[i] + 1), lo[i], hi[i]) for i in range(q.shape[0])]
+    grids = np.meshgrid(*options, indexing="ij")
+    return np.stack([g.reshape(-1) for g in grids], axis=1)

@@ -7,6 +7,7 @@ singularity bitmask and a reason code per branch.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -106,6 +107,15 @@ def wrap(a):
     """Angles wrapped into (-π, π]."""
     w = np.mod(a + np.pi, 2 * np.pi) - np.pi
     return np.where(w == -np.pi, np.pi, w)
+
+
+def wrap1(a: float) -> float:
+    """One angle (float) wrapped into (-π, π]."""
+    w = math.fmod(a + math.pi, 2.0 * math.pi)
+    if w < 0:
+        w += 2.0 * math.pi
+    w -= math.pi
+    return math.pi if w == -math.pi else w
 
 
 def clamp_cos(c):

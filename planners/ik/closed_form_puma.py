@@ -17,12 +17,16 @@ p = Rz(q1)·(x1, −(d2 + d3), y1). Hence
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .closed_form_common import (
+    COS_EDGE_TOL,
     ELBOW,
     OK,
     OUT_OF_REACH,
+    REACH_TOL,
     SHOULDER,
     SINGULAR_TOL,
     WRIST,
@@ -30,6 +34,9 @@ from .closed_form_common import (
     clamp_cos,
     wrap,
 )
+from .closed_form_common import wrap1 as _wrap1
+
+_SIGNS = np.array([1.0, -1.0])
 
 PUMA_BRANCHES = tuple(
     f"shoulder {s}, elbow {e}, wrist {w}"
@@ -43,7 +50,8 @@ def solve_puma_batch(T06: np.ndarray, a2: float, a3: float, d23: float, d4: floa
 
     Branch order: shoulder (right: wrist centre in front of the shoulder in the arm plane,
     x1 > 0; left: x1 < 0) × elbow (up/down by the sign of the elbow angle q3 + β) × wrist
-    (no flip: q5 ≥ 0; flip: q5 < 0).
+    (no flip: q5 ≥ 0; flip: q5 < 0). The branches are array axes (N, 2, 2, 2), so one pose
+    costs about as many numpy calls as one branch.
     """
     N = T06.shape[0]
     p = T06[:, :3, 3]
@@ -55,57 +63,123 @@ def solve_puma_batch(T06: np.ndarray, a2: float, a3: float, d23: float, d4: floa
         u = np.where(r > 0, d23 / r, np.inf)
     su, sh_out, sh_edge = clamp_cos(u)
     alpha = np.arcsin(su)
-    q = np.full((N, 8, 6), np.nan)
-    reason = np.full((N, 8), OK, dtype=int)
-    singular = np.zeros((N, 8), dtype=int)
+    q1 = np.stack([psi + alpha, psi + np.pi - alpha], axis=1)  # (N, 2)
+    c1, s1 = np.cos(q1), np.sin(q1)
+    x1 = c1 * px[:, None] + s1 * py[:, None]
+    y1 = np.broadcast_to(pz[:, None], x1.shape)
     L = np.hypot(a3, d4)
     beta = np.arctan2(d4, a3)
-    for s, q1 in enumerate((psi + alpha, psi + np.pi - alpha)):
-        c1, s1 = np.cos(q1), np.sin(q1)
-        x1 = c1 * px + s1 * py
-        y1 = pz
-        k = (x1**2 + y1**2 - a2**2 - a3**2 - d4**2) / (2.0 * a2 * L)
-        ck, el_out, el_edge = clamp_cos(k)
-        gam = np.arccos(ck)
-        for e, sign in enumerate((1.0, -1.0)):
-            q3 = sign * gam - beta
-            c3, s3 = np.cos(q3), np.sin(q3)
-            q2 = np.arctan2(y1, x1) - np.arctan2(a3 * s3 + d4 * c3, a2 + a3 * c3 - d4 * s3)
-            # R03 = Rz(q1) Rx(π/2) Rz(q23) Rx(−π/2) = Rz(q1) Ry(−q23), written out.
-            q23 = q2 + q3
-            c23, s23 = np.cos(q23), np.sin(q23)
-            R03 = np.empty((N, 3, 3))
-            R03[:, 0, 0] = c1 * c23
-            R03[:, 0, 1] = -s1
-            R03[:, 0, 2] = -c1 * s23
-            R03[:, 1, 0] = s1 * c23
-            R03[:, 1, 1] = c1
-            R03[:, 1, 2] = -s1 * s23
-            R03[:, 2, 0] = s23
-            R03[:, 2, 1] = 0.0
-            R03[:, 2, 2] = c23
-            R36 = np.swapaxes(R03, 1, 2) @ R06
-            s5 = np.hypot(R36[:, 0, 2], R36[:, 1, 2])
-            c5 = R36[:, 2, 2]
-            wrist_sing = s5 < SINGULAR_TOL
-            for w, wsign in enumerate((1.0, -1.0)):
-                b = 4 * s + 2 * e + w
-                q5 = np.arctan2(wsign * s5, c5)
-                q4 = np.arctan2(-wsign * R36[:, 1, 2], -wsign * R36[:, 0, 2])
-                q6 = np.arctan2(-wsign * R36[:, 2, 1], wsign * R36[:, 2, 0])
-                # Singular wrist: R36 = Rz(q4 ∓ q6) (∓ by c5's sign) up to the flip, so fix q4.
-                q4s = np.full(N, float(nominal[3]))
-                ang = np.arctan2(R36[:, 1, 0], R36[:, 1, 1])
-                q6s = np.where(c5 > 0, ang - q4s, ang + q4s)
-                q5s = np.where(c5 > 0, 0.0, np.pi * wsign)
-                q4 = np.where(wrist_sing, q4s, q4)
-                q5 = np.where(wrist_sing, q5s, q5)
-                q6 = np.where(wrist_sing, q6s, q6)
-                qb = np.stack([q1, q2, q3, q4, q5, q6], axis=1)
-                q[:, b] = wrap(qb)
-                reason[:, b] = np.where(sh_out | el_out, OUT_OF_REACH, OK)
-                singular[:, b] = (np.where(sh_edge, SHOULDER, 0) | np.where(el_edge, ELBOW, 0)
-                                  | np.where(wrist_sing, WRIST, 0))
+    ck, el_out, el_edge = clamp_cos((x1**2 + y1**2 - a2**2 - a3**2 - d4**2) / (2.0 * a2 * L))
+    gam = np.arccos(ck)
+    q3 = gam[..., None] * _SIGNS - beta  # (N, 2, 2)
+    c3, s3 = np.cos(q3), np.sin(q3)
+    q2 = np.arctan2(y1, x1)[..., None] - np.arctan2(a3 * s3 + d4 * c3, a2 + a3 * c3 - d4 * s3)
+    q23 = q2 + q3
+    c23, s23 = np.cos(q23), np.sin(q23)
+    C1, S1 = c1[..., None], s1[..., None]
+    # R03 = Rz(q1) Rx(π/2) Rz(q23) Rx(−π/2) = Rz(q1) Ry(−q23), written out; (N, 2, 2, 3, 3).
+    R03 = np.empty(q23.shape + (3, 3))
+    R03[..., 0, 0] = C1 * c23
+    R03[..., 0, 1] = -S1
+    R03[..., 0, 2] = -C1 * s23
+    R03[..., 1, 0] = S1 * c23
+    R03[..., 1, 1] = C1
+    R03[..., 1, 2] = -S1 * s23
+    R03[..., 2, 0] = s23
+    R03[..., 2, 1] = 0.0
+    R03[..., 2, 2] = c23
+    R36 = np.swapaxes(R03, -1, -2) @ R06[:, None, None]
+    s5 = np.hypot(R36[..., 0, 2], R36[..., 1, 2])[..., None]  # (N, 2, 2, 1)
+    c5 = R36[..., 2, 2][..., None]
+    wrist_sing = s5 < SINGULAR_TOL
+    w = _SIGNS  # (2,): no flip, flip
+    q5 = np.arctan2(w * s5, c5)
+    q4 = np.arctan2(-w * R36[..., 1, 2][..., None], -w * R36[..., 0, 2][..., None])
+    q6 = np.arctan2(-w * R36[..., 2, 1][..., None], w * R36[..., 2, 0][..., None])
+    # Singular wrist: R36 = Rz(q4 ± q6) (sign by c5) up to the flip, so q4 is fixed at nominal.
+    q4s = float(nominal[3])
+    ang = np.arctan2(R36[..., 1, 0], R36[..., 1, 1])[..., None]
+    q4 = np.where(wrist_sing, q4s, q4)
+    q6 = np.where(wrist_sing, np.where(c5 > 0, ang - q4s, ang + q4s), q6)
+    q5 = np.where(wrist_sing, np.where(c5 > 0, 0.0, np.pi * w), q5)
+    shape = (N, 2, 2, 2)
+    q = np.stack([np.broadcast_to(q1[:, :, None, None], shape), np.broadcast_to(q2[..., None], shape),
+                  np.broadcast_to(q3[..., None], shape), q4, q5, q6], axis=-1)
+    q = wrap(q.reshape(N, 8, 6))
+    out = (sh_out[:, None] | el_out).reshape(N, 2, 1, 1)
+    bits = (np.where(sh_edge, SHOULDER, 0)[:, None, None, None] | np.where(el_edge, ELBOW, 0)[:, :, None, None]
+            | np.where(wrist_sing, WRIST, 0))
+    reason = np.broadcast_to(np.where(out, OUT_OF_REACH, OK), shape).reshape(N, 8).copy()
+    singular = np.broadcast_to(bits, shape).reshape(N, 8).copy()
     valid = reason == OK
     q = np.where(valid[..., None], q, np.nan)
     return BatchSolutions(q=q, valid=valid, singular=singular, reason=reason, branches=PUMA_BRANCHES)
+
+
+def solve_puma_one(T06, a2: float, a3: float, d23: float, d4: float, nominal_q4: float) -> BatchSolutions:
+    """``solve_puma_batch`` for one chain-frame pose, in scalar ``math`` (no numpy per-call overhead).
+
+    ``T06``: (4, 4) array or nested list. Same branches, order, flags and formulas.
+    """
+    (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = (list(row) for row in T06[:3])
+    r = math.hypot(px, py)
+    u = d23 / r if r > 0 else math.inf
+    sh_out = abs(u) > 1.0 + REACH_TOL
+    sh_edge = not sh_out and 1.0 - min(abs(u), 1.0) < COS_EDGE_TOL
+    u = math.copysign(1.0, u) if sh_edge or abs(u) > 1.0 else u
+    psi = math.atan2(py, px)
+    alpha = math.asin(u) if not sh_out else 0.0
+    L = math.hypot(a3, d4)
+    beta = math.atan2(d4, a3)
+    q = [[math.nan] * 6 for _ in range(8)]
+    reason = [OK] * 8
+    singular = [0] * 8
+    for s, q1 in enumerate((psi + alpha, psi + math.pi - alpha)):
+        c1, s1 = math.cos(q1), math.sin(q1)
+        x1 = c1 * px + s1 * py
+        k = (x1 * x1 + pz * pz - a2 * a2 - a3 * a3 - d4 * d4) / (2.0 * a2 * L)
+        el_out = abs(k) > 1.0 + REACH_TOL
+        el_edge = not el_out and 1.0 - min(abs(k), 1.0) < COS_EDGE_TOL
+        if sh_out or el_out:
+            for b in range(4 * s, 4 * s + 4):
+                reason[b] = OUT_OF_REACH
+            continue
+        k = math.copysign(1.0, k) if el_edge or abs(k) > 1.0 else k
+        gam = math.acos(k)
+        base_bits = (SHOULDER if sh_edge else 0) | (ELBOW if el_edge else 0)
+        for e, sign in enumerate((1.0, -1.0)):
+            q3 = sign * gam - beta
+            c3, s3 = math.cos(q3), math.sin(q3)
+            q2 = math.atan2(pz, x1) - math.atan2(a3 * s3 + d4 * c3, a2 + a3 * c3 - d4 * s3)
+            q23 = q2 + q3
+            c23, s23 = math.cos(q23), math.sin(q23)
+            # R03 = Rz(q1) Ry(−q23): columns (c1c23, s1c23, s23), (−s1, c1, 0), (−c1s23, −s1s23, c23).
+            a0, a1, a2_ = c1 * c23, s1 * c23, s23
+            b0, b1 = -s1, c1
+            g0, g1, g2 = -c1 * s23, -s1 * s23, c23
+            # R36 = R03ᵀ R06, only the entries the wrist needs.
+            m02 = a0 * r02 + a1 * r12 + a2_ * r22
+            m12 = b0 * r02 + b1 * r12
+            m22 = g0 * r02 + g1 * r12 + g2 * r22
+            m20 = g0 * r00 + g1 * r10 + g2 * r20
+            m21 = g0 * r01 + g1 * r11 + g2 * r21
+            m10 = b0 * r00 + b1 * r10
+            m11 = b0 * r01 + b1 * r11
+            s5 = math.hypot(m02, m12)
+            for w, ws in enumerate((1.0, -1.0)):
+                b = 4 * s + 2 * e + w
+                if s5 < SINGULAR_TOL:
+                    ang = math.atan2(m10, m11)
+                    q4, q5 = nominal_q4, (0.0 if m22 > 0 else math.pi * ws)
+                    q6 = ang - nominal_q4 if m22 > 0 else ang + nominal_q4
+                    singular[b] = base_bits | WRIST
+                else:
+                    q4 = math.atan2(-ws * m12, -ws * m02)
+                    q5 = math.atan2(ws * s5, m22)
+                    q6 = math.atan2(-ws * m21, ws * m20)
+                    singular[b] = base_bits
+                q[b] = [_wrap1(q1), _wrap1(q2), _wrap1(q3), _wrap1(q4), _wrap1(q5), _wrap1(q6)]
+    valid = np.array([reason]) == OK
+    return BatchSolutions(q=np.array([q]), valid=valid, singular=np.array([singular]), reason=np.array([reason]),
+                          branches=PUMA_BRANCHES)
+

@@ -15,21 +15,26 @@ Hawkins, "Analytic inverse kinematics for the Universal Robots UR-5/UR-10 arms",
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .closed_form_common import (
+    COS_EDGE_TOL,
     ELBOW,
     OK,
     OUT_OF_REACH,
+    REACH_TOL,
     SHOULDER,
     SINGULAR_TOL,
     WRIST,
     BatchSolutions,
     clamp_cos,
-    dh_matrix,
-    inv_transform,
     wrap,
 )
+from .closed_form_common import wrap1 as _wrap1
+
+_SIGNS = np.array([1.0, -1.0])
 
 UR_BRANCHES = tuple(
     f"shoulder {s}, wrist {w}, elbow {e}"
@@ -42,7 +47,7 @@ def solve_ur_batch(T06: np.ndarray, a2: float, a3: float, d4: float, d5: float, 
     """All 8 branches for chain-frame poses T06 (N, 4, 4) (d1 already removed).
 
     Branch order: shoulder (q1 = ψ + asin: left; ψ + π − asin: right) × wrist (q5 ≥ 0: up;
-    q5 < 0: down) × elbow (q3 ≥ 0: up; q3 < 0: down).
+    q5 < 0: down) × elbow (q3 ≥ 0: up; q3 < 0: down). The branches are array axes (N, 2, 2, 2).
     """
     N = T06.shape[0]
     R = T06[:, :3, :3]
@@ -55,37 +60,112 @@ def solve_ur_batch(T06: np.ndarray, a2: float, a3: float, d4: float, d5: float, 
         u = np.where(r > 0, d4 / r, np.inf)
     su, sh_out, sh_edge = clamp_cos(u)
     alpha = np.arcsin(su)
-    q = np.full((N, 8, 6), np.nan)
-    reason = np.full((N, 8), OK, dtype=int)
-    singular = np.zeros((N, 8), dtype=int)
-    for s, q1 in enumerate((psi + alpha, psi + np.pi - alpha)):
-        c1, s1 = np.cos(q1), np.sin(q1)
-        n1 = np.stack([s1, -c1, np.zeros(N)], axis=1)
-        c5 = np.clip(np.einsum("ni,ni->n", z6, n1), -1.0, 1.0)
-        v = np.einsum("nji,nj->ni", R, n1)  # R06ᵀ n1
-        A1inv = inv_transform(dh_matrix(q1, 0.0, 0.0, np.pi / 2))
-        for w, wsign in enumerate((1.0, -1.0)):
-            s5 = wsign * np.sqrt(1.0 - c5**2)
-            q5 = np.arctan2(s5, c5)
-            wrist_sing = np.abs(s5) < SINGULAR_TOL
-            with np.errstate(divide="ignore", invalid="ignore"):
-                q6 = np.arctan2(-v[:, 1] / s5, v[:, 0] / s5)
-            q6 = np.where(wrist_sing, float(nominal[5]), q6)
-            A5inv = inv_transform(dh_matrix(q5, d5, 0.0, -np.pi / 2))
-            A6inv = inv_transform(dh_matrix(q6, d6, 0.0, 0.0))
-            T14 = A1inv @ T06 @ A6inv @ A5inv
-            # Frame 4's origin is d4 along z1 from the 2R tip, so the tip is T14's (x, y).
-            px, py = T14[:, 0, 3], T14[:, 1, 3]
-            c3, el_out, el_edge = clamp_cos((px**2 + py**2 - a2**2 - a3**2) / (2.0 * a2 * a3))
-            for e, esign in enumerate((1.0, -1.0)):
-                b = 4 * s + 2 * w + e
-                q3 = esign * np.arccos(c3)
-                q2 = np.arctan2(py, px) - np.arctan2(a3 * np.sin(q3), a2 + a3 * np.cos(q3))
-                q4 = np.arctan2(T14[:, 1, 0], T14[:, 0, 0]) - q2 - q3
-                q[:, b] = wrap(np.stack([q1, q2, q3, q4, q5, q6], axis=1))
-                reason[:, b] = np.where(sh_out | el_out, OUT_OF_REACH, OK)
-                singular[:, b] = (np.where(sh_edge, SHOULDER, 0) | np.where(el_edge, ELBOW, 0)
-                                  | np.where(wrist_sing, WRIST, 0))
+    q1 = np.stack([psi + alpha, psi + np.pi - alpha], axis=1)  # (N, 2)
+    c1, s1 = np.cos(q1), np.sin(q1)
+    # n1 = (s1, −c1, 0): z6 · n1 = cos q5; v = R06ᵀ n1.
+    c5 = z6[:, None, 0] * s1 - z6[:, None, 1] * c1  # (N, 2)
+    vx = R[:, None, 0, 0] * s1 - R[:, None, 1, 0] * c1
+    vy = R[:, None, 0, 1] * s1 - R[:, None, 1, 1] * c1
+    # |sin q5| = |n1 × z6|, accurate near the singularity (√(1 − c5²) is not).
+    s5abs = np.hypot(z6[:, None, 2], s1 * z6[:, None, 1] + c1 * z6[:, None, 0])
+    wrist_sing = np.broadcast_to((s5abs < SINGULAR_TOL)[..., None], c5.shape + (2,))
+    s5 = np.where(wrist_sing, 0.0, s5abs[..., None] * _SIGNS)  # (N, 2, 2)
+    q5 = np.arctan2(s5, c5[..., None])
+    q5 = np.where(wrist_sing & (_SIGNS < 0) & (c5[..., None] < 0), -np.pi, q5)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q6 = np.arctan2(-vy[..., None] / s5, vx[..., None] / s5)
+    q6 = np.where(wrist_sing, float(nominal[5]), q6)
+    # Frame 4 in the base (T04 = T06 A6⁻¹ A5⁻¹): origin p4 = p6 + R06 (d5 s6, d5 c6, −d6),
+    # x axis x4 = R06 (c5 c6, −c5 s6, −s5); seen from frame 1 (A1⁻¹ = Rx(−π/2) Rz(−q1)) a vector v is
+    # (c1 vx + s1 vy, vz, ·). Frame 4's origin is d4 along z1 from the 2R tip, so the tip is (px, py).
+    c6, s6 = np.cos(q6), np.sin(q6)
+    C5 = np.broadcast_to(c5[..., None], s5.shape)
+    lo = np.stack([d5 * s6, d5 * c6, np.full(s6.shape, -d6)], axis=-1)  # (N, 2, 2, 3)
+    ax = np.stack([C5 * c6, -C5 * s6, -s5], axis=-1)
+    p4 = p6[:, None, None] + np.einsum("nij,nabj->nabi", R, lo)
+    x4 = np.einsum("nij,nabj->nabi", R, ax)
+    C1, S1 = c1[..., None], s1[..., None]
+    px = C1 * p4[..., 0] + S1 * p4[..., 1]
+    py = p4[..., 2]
+    c3, el_out, el_edge = clamp_cos((px**2 + py**2 - a2**2 - a3**2) / (2.0 * a2 * a3))
+    q3 = np.arccos(c3)[..., None] * _SIGNS  # (N, 2, 2, 2)
+    q2 = np.arctan2(py, px)[..., None] - np.arctan2(a3 * np.sin(q3), a2 + a3 * np.cos(q3))
+    q4 = np.arctan2(x4[..., 2], C1 * x4[..., 0] + S1 * x4[..., 1])[..., None] - q2 - q3
+    shape = (N, 2, 2, 2)
+    q = np.stack([np.broadcast_to(q1[:, :, None, None], shape), q2, q3, q4,
+                  np.broadcast_to(q5[..., None], shape), np.broadcast_to(q6[..., None], shape)], axis=-1)
+    q = wrap(q.reshape(N, 8, 6))
+    out = sh_out[:, None, None, None] | el_out[..., None]
+    bits = (np.where(sh_edge, SHOULDER, 0)[:, None, None, None] | np.where(el_edge, ELBOW, 0)[..., None]
+            | np.where(wrist_sing, WRIST, 0)[..., None])
+    reason = np.broadcast_to(np.where(out, OUT_OF_REACH, OK), shape).reshape(N, 8).copy()
+    singular = np.broadcast_to(bits, shape).reshape(N, 8).copy()
     valid = reason == OK
     q = np.where(valid[..., None], q, np.nan)
     return BatchSolutions(q=q, valid=valid, singular=singular, reason=reason, branches=UR_BRANCHES)
+
+
+def solve_ur_one(T06, a2: float, a3: float, d4: float, d5: float, d6: float, nominal_q6: float) -> BatchSolutions:
+    """``solve_ur_batch`` for one chain-frame pose, in scalar ``math``; same branches and formulas."""
+    (r00, r01, r02, x6), (r10, r11, r12, y6), (r20, r21, r22, z6_) = (list(row) for row in T06[:3])
+    p5x, p5y = x6 - d6 * r02, y6 - d6 * r12
+    r = math.hypot(p5x, p5y)
+    u = d4 / r if r > 0 else math.inf
+    sh_out = abs(u) > 1.0 + REACH_TOL
+    sh_edge = not sh_out and 1.0 - min(abs(u), 1.0) < COS_EDGE_TOL
+    u = math.copysign(1.0, u) if sh_edge or abs(u) > 1.0 else u
+    psi = math.atan2(p5y, p5x)
+    alpha = math.asin(u) if not sh_out else 0.0
+    q = [[math.nan] * 6 for _ in range(8)]
+    reason = [OK] * 8
+    singular = [0] * 8
+    if sh_out:
+        reason = [OUT_OF_REACH] * 8
+    for s, q1 in enumerate((psi + alpha, psi + math.pi - alpha)):
+        if sh_out:
+            break
+        c1, s1 = math.cos(q1), math.sin(q1)
+        c5 = r02 * s1 - r12 * c1
+        vx = r00 * s1 - r10 * c1
+        vy = r01 * s1 - r11 * c1
+        sq = math.hypot(r22, s1 * r12 + c1 * r02)
+        wrist = sq < SINGULAR_TOL
+        for w, ws in enumerate((1.0, -1.0)):
+            s5 = 0.0 if wrist else ws * sq
+            q5 = math.atan2(s5, c5)
+            if wrist and ws < 0 and c5 < 0:
+                q5 = -math.pi
+            q6 = nominal_q6 if wrist else math.atan2(-vy / s5, vx / s5)
+            c6, s6 = math.cos(q6), math.sin(q6)
+            lx, ly, lz = d5 * s6, d5 * c6, -d6
+            p4x = x6 + r00 * lx + r01 * ly + r02 * lz
+            p4y = y6 + r10 * lx + r11 * ly + r12 * lz
+            p4z = z6_ + r20 * lx + r21 * ly + r22 * lz
+            ax, ay, az = c5 * c6, -c5 * s6, -s5
+            x4x = r00 * ax + r01 * ay + r02 * az
+            x4y = r10 * ax + r11 * ay + r12 * az
+            x4z = r20 * ax + r21 * ay + r22 * az
+            px, py = c1 * p4x + s1 * p4y, p4z
+            c3 = (px * px + py * py - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
+            el_out = abs(c3) > 1.0 + REACH_TOL
+            el_edge = not el_out and 1.0 - min(abs(c3), 1.0) < COS_EDGE_TOL
+            bits = (SHOULDER if sh_edge else 0) | (ELBOW if el_edge else 0) | (WRIST if wrist else 0)
+            if el_out:
+                for e in range(2):
+                    reason[4 * s + 2 * w + e] = OUT_OF_REACH
+                    singular[4 * s + 2 * w + e] = bits
+                continue
+            c3 = math.copysign(1.0, c3) if el_edge or abs(c3) > 1.0 else c3
+            g3 = math.acos(c3)
+            a234 = math.atan2(x4z, c1 * x4x + s1 * x4y)
+            tip = math.atan2(py, px)
+            for e, es in enumerate((1.0, -1.0)):
+                b = 4 * s + 2 * w + e
+                q3 = es * g3
+                q2 = tip - math.atan2(a3 * math.sin(q3), a2 + a3 * math.cos(q3))
+                q4 = a234 - q2 - q3
+                q[b] = [_wrap1(q1), _wrap1(q2), _wrap1(q3), _wrap1(q4), _wrap1(q5), _wrap1(q6)]
+                singular[b] = bits
+    valid = np.array([reason]) == OK
+    return BatchSolutions(q=np.array([q]), valid=valid, singular=np.array([singular]), reason=np.array([reason]),
+                          branches=UR_BRANCHES)

@@ -106,7 +106,7 @@ class NLPIKSolver:
 
     def __init__(self, robot, n_boxes: int, n_spheres: int, *, cost: str = "weighted",
                  pose_constraint: str = "equality", margin: float = 0.01, max_iter: int = 200,
-                 warm_start: bool = False, spheres: LinkSpheres | None = None) -> None:
+                 warm_start: bool = False, spheres: LinkSpheres | None = None, solver: str = "ipopt") -> None:
         import casadi as ca
 
         t0 = time.perf_counter()
@@ -202,15 +202,26 @@ class NLPIKSolver:
                     lbg.append(0.0)
                     ubg.append(ca.inf)
             self.n_collision = sph.count * (n_boxes + n_spheres)
-        opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
-                "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10, "ipopt.acceptable_tol": 1e-8,
-                "ipopt.acceptable_constr_viol_tol": 1e-9}
-        if warm_start:
-            opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
-                         "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9})
+        if solver == "ipopt":
+            opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
+                    "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10, "ipopt.acceptable_tol": 1e-8,
+                    "ipopt.acceptable_constr_viol_tol": 1e-9}
+            if warm_start:
+                opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
+                             "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9})
+        elif solver == "sqpmethod":
+            # SQP with the qrqp active-set QP and a limited-memory Hessian (the exact-Hessian variant
+            # stalled with Search_Direction_Becomes_Too_Small on some targets; see the notes).
+            opts = {"qpsol": "qrqp", "hessian_approximation": "limited-memory", "max_iter": max_iter,
+                    "tol_pr": 1e-10, "tol_du": 1e-8, "print_time": False, "print_header": False,
+                    "print_iteration": False, "print_status": False,
+                    "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False}}
+        else:
+            raise ValueError(f"unknown NLP solver {solver!r}; known: ipopt, sqpmethod")
+        self.solver_name = solver
         x = ca.vertcat(q, slack)
         gg = ca.vertcat(*g)
-        self.solver = ca.nlpsol("ik_nlp", "ipopt", {"x": x, "p": P, "f": f, "g": gg}, opts)
+        self.solver = ca.nlpsol("ik_nlp", solver, {"x": x, "p": P, "f": f, "g": gg}, opts)
         self.collision_rows = slice(gg.shape[0] - self.n_collision, gg.shape[0])
         self.collision_g = ca.Function("collision_g", [q, P], [gg[self.collision_rows]])
         self.lbg = np.array(lbg, dtype=float)
@@ -258,7 +269,7 @@ class NLPIKSolver:
             lbg[self.collision_rows] = np.minimum(0.0, g0 - 1e-9)
         args = {"x0": np.concatenate([q0, s0]), "p": P, "lbx": self.lbx, "ubx": self.ubx,
                 "lbg": lbg, "ubg": self.ubg}
-        if self.warm_start and self._last is not None:
+        if self.warm_start and self._last is not None and self.solver_name == "ipopt":
             args["lam_x0"] = self._last["lam_x"]
             args["lam_g0"] = self._last["lam_g"]
         sol = self.solver(**args)
@@ -298,14 +309,17 @@ def _in_collision(scene, robot, q) -> bool:
 def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=None, cost: str = "weighted",
                  pose_constraint: str = "equality", position_tol: float = 1e-6, orientation_tol: float = 1e-6,
                  collision: bool = True, margin: float = 0.01, starts=None, restarts: int = 4, seed: int = 0,
-                 time_limit: float = 1.0, max_iter: int = 200, warm_start: bool = False) -> NLPSolutions:
+                 time_limit: float = 1.0, max_iter: int = 200, warm_start: bool = False,
+                 solver: str = "ipopt") -> NLPSolutions:
     """Solve the IK NLP for pose ``T`` (4, 4) from one or more initial guesses.
 
-    ``current`` (dof,): the displacement reference and first start (default home); ``starts``
-    (k, dof): extra initial guesses, tried next; then up to ``restarts`` random starts inside
+    ``current`` (dof,): the displacement reference (default home); ``starts`` (k, dof): initial
+    guesses tried first, then ``current`` itself, then up to ``restarts`` random starts inside
     the limits (``numpy.random.default_rng(seed)``), stopping at the first success or the
     ``time_limit`` (s). ``scene``: obstacles for the collision constraints (``collision``);
-    ``margin`` (m) the clearance asked of every link sphere.
+    ``margin`` (m) the clearance asked of every link sphere. ``solver``: "ipopt" (interior point)
+    or "sqpmethod" (casadi SQP, qrqp, limited-memory Hessian). A run counts as a success only when
+    the solver says so; callers re-check the pose by FK and collisions by FCL.
     """
     T = check_pose(T)
     n = robot.dof
@@ -315,11 +329,12 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
     boxes, sph, notes = obstacle_primitives(scene if collision else None)
     t0 = time.perf_counter()
     solver = nlp_solver_for(robot, boxes.shape[0], sph.shape[0], cost=cost, pose_constraint=pose_constraint,
-                            margin=margin, max_iter=max_iter, warm_start=warm_start)
+                            margin=margin, max_iter=max_iter, warm_start=warm_start, solver=solver)
     build = time.perf_counter() - t0 if solver.solves == 0 else 0.0
     P = solver.parameters(T, current, w, nom, position_tol, orientation_tol, boxes, sph)
     rng = np.random.default_rng(seed)
-    guesses = [current] + ([] if starts is None else list(np.atleast_2d(starts)))
+    # Given starts (e.g. numeric IK solutions, already on the pose) go first; then the current one.
+    guesses = ([] if starts is None else list(np.atleast_2d(starts))) + [current]
     runs: list[NLPOutcome] = []
     deadline = time.perf_counter() + time_limit
     k = 0

@@ -65,7 +65,7 @@ def _log3(R: np.ndarray) -> np.ndarray:
 
 
 class _Kinematics:
-    """pose(q) -> (R (3,3), p (3,)) and jacobian() -> (6, dof) at the last pose, per robot."""
+    """End-effector pose and Jacobian of one robot (pinocchio directly for URDF arms)."""
 
     def __init__(self, robot) -> None:
         self.robot = robot
@@ -78,21 +78,16 @@ class _Kinematics:
             self.data = self.model.createData()
             self.fid = int(robot.ee_frame_id)
             self.frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        self.q = None
 
-    def pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        self.q = q
+    def pose_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(R (3, 3), p (3,), J (6, dof)) of the end-effector at ``q``; J = [v; ω] in base axes."""
         if self.pin is not None:
-            self.pin.computeJointJacobians(self.model, self.data, q)
-            M = self.pin.updateFramePlacement(self.model, self.data, self.fid)
-            return M.rotation, M.translation
+            pin = self.pin
+            pin.computeJointJacobians(self.model, self.data, q)  # runs the FK too
+            M = pin.updateFramePlacement(self.model, self.data, self.fid)
+            return M.rotation, M.translation, pin.getFrameJacobian(self.model, self.data, self.fid, self.frame)
         T = self.robot.fk(q)
-        return T[:3, :3], T[:3, 3]
-
-    def jacobian(self) -> np.ndarray:
-        if self.pin is not None:
-            return self.pin.getFrameJacobian(self.model, self.data, self.fid, self.frame)
-        return self.robot.jacobian(self.q)
+        return T[:3, :3], T[:3, 3], self.robot.jacobian(q)
 
 
 _kin_cache: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -151,7 +146,7 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
         q[j] = v
     q = np.clip(q, lo, hi)
     kin = _kinematics(robot)
-    pose, jacobian = kin.pose, kin.jacobian
+    pose_and_jacobian = kin.pose_and_jacobian
     log3 = kin.pin.log3 if kin.pin is not None else _log3
     Rt, pt = T[:3, :3].copy(), T[:3, 3].copy()
     m = 3 if position_only else 6
@@ -168,7 +163,7 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
         history: list[float] = []
         converged = False
         for _ in range(max_iterations):
-            R, p = pose(q)
+            R, p, Jfull = pose_and_jacobian(q)
             e[:3] = pt - p
             ep2 = float(e[:3] @ e[:3])
             if position_only:
@@ -181,7 +176,7 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
             if ep2 <= position_tol**2 and ew2 <= orientation_tol**2:
                 converged = True
                 break
-            J = jacobian()[:m]
+            J = Jfull[:m]
             if not all_free:
                 J = J[:, free_idx]
             err2 = ep2 + ew2

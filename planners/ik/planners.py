@@ -65,6 +65,7 @@ class NLPIKOptions(PlannerOptions):
     numeric_starts: int = Field(2, ge=0)
     max_iter: int = Field(200, ge=1)
     warm_start: bool = False
+    solver: Literal["ipopt", "sqpmethod"] = "ipopt"
 
 
 class PathIKOptions(PlannerOptions):
@@ -302,7 +303,8 @@ def solve_nlp(problem: IKProblem, options: NLPIKOptions, seed: int, time_limit: 
                      nominal=problem.nominal, cost=options.cost, pose_constraint=options.pose_constraint,
                      position_tol=problem.position_tol, orientation_tol=problem.orientation_tol,
                      collision=options.collision, margin=options.margin, starts=starts, restarts=options.restarts,
-                     seed=seed, time_limit=time_limit, max_iter=options.max_iter, warm_start=options.warm_start)
+                     seed=seed, time_limit=time_limit, max_iter=options.max_iter, warm_start=options.warm_start,
+                     solver=options.solver)
     stats = {"runs": len(s.runs), "ipopt_status": [r.status for r in s.runs],
              "iterations": [r.iterations for r in s.runs], "build_time_s": s.build_time_s,
              "solve_times_s": [r.time_s for r in s.runs]}

@@ -9,7 +9,6 @@ random starts, collecting distinct solutions. The result is a sample, never the 
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 
 import numpy as np

@@ -14,6 +14,9 @@ import numpy as np
 from ..result import Validation
 from .pose import pose_errors
 
+# Up to this many configurations the validation also reports the minimum clearance.
+CLEARANCE_MAX = 16
+
 
 def fk_errors(robot, Q, targets, position_only: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(position errors (k,) m, orientation errors (k,) rad) of Q (k, dof) against targets (k, 4, 4)."""
@@ -33,7 +36,8 @@ def _limits_and_collision(robot, scene, Q) -> tuple[Validation | None, str]:
     target = scene if scene is not None else robot
     if scene is not None and getattr(scene, "robot", None) is None:
         target = scene.with_robot(robot)
-    return validate_configurations(target, Q), "planners.validate"
+    # Clearance means one exact distance query per configuration: only for short lists.
+    return validate_configurations(target, Q, clearance=Q.shape[0] <= CLEARANCE_MAX), "planners.validate"
 
 
 def validate_ik(robot, scene, Q, targets, position_tol: float, orientation_tol: float,

@@ -32,7 +32,7 @@ class Portal:
 
 def locate(cells: list[Polygon], p: np.ndarray) -> int | None:
     """Index of a cell containing point p (closed), or None."""
-    hit = shapely.intersects_xy(np.array(cells, dtype=object), p[0], p[1])
+    hit = shapely.intersects_xy(np.asarray(cells, dtype=object), p[0], p[1])
     idx = np.flatnonzero(hit)
     return int(idx[0]) if idx.size else None
 
@@ -53,9 +53,12 @@ def path_through_cells(cells: list[Polygon], portals: list[Portal], start: np.nd
     members.setdefault(cs, []).append(0)
     members.setdefault(cg, []).append(1)
     edges = []
+    pairs: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     for ids in members.values():
-        ids = np.array(sorted(set(ids)))
-        i, j = np.triu_indices(len(ids), 1)
+        ids = np.unique(ids)
+        if len(ids) not in pairs:
+            pairs[len(ids)] = np.triu_indices(len(ids), 1)
+        i, j = pairs[len(ids)]
         edges.append(np.column_stack([ids[i], ids[j]]))
     e = np.vstack(edges) if edges else np.zeros((0, 2), int)
     idx, length = shortest_path(np.array(nodes), e, 0, 1)

@@ -130,3 +130,26 @@ def come_here_figure(outcome: ComeHereOutcome, path: str | Path) -> Path:
     fig.savefig(out, dpi=100, bbox_inches="tight")
     plt.close(fig)
     return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``python -m motionkit.planners.mobile.come_here OUT.png [--seed N]``: run the scenario, write the figure."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("out", help="PNG file to write")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    outcome = run_come_here(seed=args.seed)
+    come_here_figure(outcome, args.out)
+    for pid, r in outcome.results.items():
+        clear = r.validation.min_clearance_m if r.validation else float("nan")
+        print(f"{pid:<22} {r.status.value:<8} length {r.stats.get('path_length_m', float('nan')):6.2f} m  "
+              f"clearance {clear:.3f} m  {r.solve_time_s * 1e3:7.1f} ms")
+    print(f"executed {outcome.executed_by}: FCL-valid {outcome.executed_valid}, arrival error "
+          f"{outcome.arrival_error_m * 100:.1f} cm, 1-sigma axes {outcome.arrival_sigma_m[0] * 100:.1f} x "
+          f"{outcome.arrival_sigma_m[1] * 100:.1f} cm -> {args.out}")
+
+
+if __name__ == "__main__":
+    main()

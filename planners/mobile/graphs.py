@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 
 
 def free_segments(free, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -23,6 +21,9 @@ def shortest_path(nodes: np.ndarray, edges: np.ndarray, source: int, target: int
 
     ``nodes`` (N, 2), ``edges`` (E, 2) int. Returns (None, inf) when the target is unreachable.
     """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
     n = len(nodes)
     if len(edges) == 0:
         return (None, np.inf) if source != target else ([source], 0.0)

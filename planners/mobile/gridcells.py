@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 from shapely.geometry import MultiPolygon, Polygon
 
 
@@ -27,6 +25,9 @@ def free_cells(free: Polygon | MultiPolygon, bounds, cell: float) -> tuple[np.nd
 
 def plan_grid_cells(free: Polygon | MultiPolygon, bounds, start: np.ndarray, goal: np.ndarray, cell: float
                     ) -> tuple[np.ndarray | None, dict]:
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
     mask, xs, ys = free_cells(free, bounds, cell)
     h, w = mask.shape
     x0, y0 = bounds[0], bounds[1]

@@ -58,7 +58,7 @@ def make_space(kind: str, turning_radius: float):
 
 
 def plan_geometric(problem: MobilePlanProblem, space_kind: str, planner: str, time_limit: float, seed: int,
-                   resolution: float, simplify_s: float, step_m: float) -> tuple[np.ndarray | None, dict]:
+                   resolution: float, simplify: bool, step_m: float) -> tuple[np.ndarray | None, dict]:
     """SE2 path (M, 3) from an OMPL geometric planner, densely interpolated (every ≤ step_m along xy)."""
     from ompl import base as ob
     from ompl import geometric as og
@@ -68,7 +68,8 @@ def plan_geometric(problem: MobilePlanProblem, space_kind: str, planner: str, ti
     _seed(seed)
     sp = make_space(space_kind, problem.turning_radius)
     sp.setBounds(_bounds(problem))
-    chk = FootprintChecker(problem.world, problem.footprint)
+    # states keep the problem's margin, so the swept final check (footprint + eps/2) passes between them
+    chk = FootprintChecker(problem.world, problem.footprint, grow_m=problem.clearance_margin)
     ss = og.SimpleSetup(sp)
     ss.setStateValidityChecker(lambda s: chk.collision(np.array([s.getX(), s.getY(), s.getYaw()])) is None)
     si = ss.getSpaceInformation()
@@ -90,8 +91,9 @@ def plan_geometric(problem: MobilePlanProblem, space_kind: str, planner: str, ti
     stats = {"ompl_status": status.asString(), "space": space_kind, "ompl_planner": planner}
     if not ss.haveExactSolutionPath():
         return None, {**stats, "reason": f"OMPL: {status.asString()}"}
-    if simplify_s > 0:
-        ss.simplifySolution(simplify_s)
+    if simplify:
+        # no time bound (0 = run to convergence): a time-bounded simplification differs with machine load
+        ss.simplifySolution(0.0)
     path = ss.getSolutionPath()
     states = path.getStates()
     stats["ompl_length_m"] = float(path.length())
@@ -119,7 +121,7 @@ def plan_control(problem: MobilePlanProblem, time_limit: float, seed: int, v_max
     cb.setLow(1, -w_max)
     cb.setHigh(1, w_max)
     cs.setBounds(cb)
-    chk = FootprintChecker(problem.world, problem.footprint)
+    chk = FootprintChecker(problem.world, problem.footprint, grow_m=problem.clearance_margin)
     ss = oc.SimpleSetup(cs)
     si = ss.getSpaceInformation()
     ss.setStateValidityChecker(lambda s: si.satisfiesBounds(s) and chk.collision(

@@ -46,3 +46,32 @@ def draw_footprint(ax, footprint: np.ndarray, pose: np.ndarray, **kw) -> None:
     pts = footprint @ np.array([[c, s], [-s, c]]) + pose[:2]
     pts = np.vstack([pts, pts[:1]])
     ax.plot(pts[:, 0], pts[:, 1], **kw)
+
+
+def odometry_figure(sim, path: str, world: PolygonWorld | None = None, planned_xy: np.ndarray | None = None,
+                    n_ellipses: int = 15, n_sigma: float = 2.0):
+    """PNG of a simulated run (``control.Simulation``): true and estimated tracks, n-sigma ellipses along
+    the way. Returns the path written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from pathlib import Path
+
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 6))
+    if world is not None:
+        draw_world(ax, world)
+    if planned_xy is not None:
+        ax.plot(planned_xy[:, 0], planned_xy[:, 1], "-", color="0.6", lw=1, label="plan")
+    ax.plot(sim.true[:, 0], sim.true[:, 1], "k-", lw=1.5, label="true")
+    ax.plot(sim.estimate[:, 0], sim.estimate[:, 1], "b--", lw=1, label="odometry")
+    for i in np.linspace(0, len(sim.t) - 1, n_ellipses + 1).astype(int)[1:]:
+        draw_ellipse(ax, sim.estimate[i, :2], sim.cov[i][:2, :2], n_sigma, color="tab:red", lw=0.8)
+    ax.set_aspect("equal")
+    ax.legend(fontsize=8)
+    ax.set_title(f"odometry with {n_sigma:g}-sigma position ellipses")
+    out = Path(path)
+    fig.savefig(out, dpi=90, bbox_inches="tight")
+    plt.close(fig)
+    return out

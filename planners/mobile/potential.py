@@ -15,7 +15,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from .wavefront import descend, wavefront_distances
 from .world import OccupancyGrid
@@ -37,6 +36,8 @@ class FieldParams:
 
 
 def _fields(grid: OccupancyGrid, rho0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    from scipy import ndimage
+
     rho = ndimage.distance_transform_edt(~grid.occ) * grid.resolution
     gy, gx = np.gradient(rho, grid.resolution)
     return rho, gx, gy

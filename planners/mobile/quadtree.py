@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
-from shapely.geometry import MultiPolygon, Polygon, box
+from shapely.geometry import MultiPolygon, Polygon
 
 from .cells import Portal, path_through_cells
 
@@ -38,29 +38,47 @@ def quadtree_leaves(free: Polygon | MultiPolygon, bounds: tuple[float, float, fl
     return np.vstack(leaves) if leaves else np.zeros((0, 4))
 
 
-def _portals(leaves: np.ndarray) -> list[Portal]:
-    a = leaves
-    i, j = np.triu_indices(len(a), 1)
+def _portals(leaves: np.ndarray, unit: float, origin: tuple[float, float]) -> list[Portal]:
+    """Shared edges of leaves, found by matching unit edge pieces (all leaf sides are multiples of ``unit``)."""
+    if len(leaves) == 0:
+        return []
+    q = np.rint((leaves - np.array([origin[0], origin[1], origin[0], origin[1]])) / unit).astype(np.int64)
     out = []
-    # vertical shared sides: a.xmax == b.xmin or a.xmin == b.xmax with overlapping y ranges
-    for xa, xb in ((2, 0), (0, 2)):
-        m = np.abs(a[i, xa] - a[j, xb]) < 1e-9
-        lo, hi = np.maximum(a[i, 1], a[j, 1]), np.minimum(a[i, 3], a[j, 3])
-        for k in np.flatnonzero(m & (hi - lo > 1e-9)):
-            x = a[i[k], xa]
-            out.append(Portal(int(i[k]), int(j[k]), np.array([x, lo[k]]), np.array([x, hi[k]])))
-    for ya, yb in ((3, 1), (1, 3)):
-        m = np.abs(a[i, ya] - a[j, yb]) < 1e-9
-        lo, hi = np.maximum(a[i, 0], a[j, 0]), np.minimum(a[i, 2], a[j, 2])
-        for k in np.flatnonzero(m & (hi - lo > 1e-9)):
-            y = a[i[k], ya]
-            out.append(Portal(int(i[k]), int(j[k]), np.array([lo[k], y]), np.array([hi[k], y])))
+    big = int(q.max()) + 2
+    # (axis of the shared side, index of the side on the first leaf, on the second, span columns)
+    for lo_side, hi_side, span in ((2, 0, (1, 3)), (3, 1, (0, 2))):
+        n = q[:, span[1]] - q[:, span[0]]
+        ids = np.repeat(np.arange(len(q)), n)
+        along = np.concatenate([np.arange(a, b) for a, b in zip(q[:, span[0]], q[:, span[1]], strict=True)])
+        key_hi = q[ids, lo_side] * big + along   # the leaf's right (top) side pieces
+        key_lo = q[ids, hi_side] * big + along   # the leaf's left (bottom) side pieces
+        order = np.argsort(key_lo)
+        pos = np.searchsorted(key_lo[order], key_hi)
+        pos = np.minimum(pos, len(order) - 1)
+        match = key_lo[order][pos] == key_hi
+        a, b, u = ids[match], ids[order][pos[match]], along[match]
+        pair = a * len(q) + b
+        order2 = np.argsort(pair, kind="stable")
+        pair, u = pair[order2], u[order2]
+        uniq, first = np.unique(pair, return_index=True)
+        umin = np.minimum.reduceat(u, first) * unit
+        umax = (np.maximum.reduceat(u, first) + 1) * unit
+        for pr, u0, u1 in zip(uniq, umin, umax, strict=True):
+            i, j = int(pr // len(q)), int(pr % len(q))
+            c = leaves[i, lo_side]
+            if lo_side == 2:
+                out.append(Portal(i, j, np.array([c, origin[1] + u0]), np.array([c, origin[1] + u1])))
+            else:
+                out.append(Portal(i, j, np.array([origin[0] + u0, c]), np.array([origin[0] + u1, c])))
     return out
 
 
 def plan_quadtree(free: Polygon | MultiPolygon, bounds, start: np.ndarray, goal: np.ndarray, min_size: float
                   ) -> tuple[np.ndarray | None, dict]:
     leaves = quadtree_leaves(free, bounds, min_size)
-    cells = [box(*b) for b in leaves]
-    path, stats = path_through_cells(cells, _portals(leaves), start, goal)
+    cells = list(shapely.box(leaves[:, 0], leaves[:, 1], leaves[:, 2], leaves[:, 3]))
+    # every leaf side is a whole number of smallest cells: side / 2^k ≥ min_size
+    side = max(bounds[2] - bounds[0], bounds[3] - bounds[1])
+    unit = side / 2 ** max(0, int(np.floor(np.log2(side / min_size + 1e-9))))
+    path, stats = path_through_cells(cells, _portals(leaves, unit, (bounds[0], bounds[1])), start, goal)
     return path, {**stats, "min_cell_m": min_size}

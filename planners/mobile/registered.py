@@ -234,7 +234,7 @@ def solve_vfh(problem: MobilePlanProblem, options: VFHOptions, seed: int, time_l
 class OmplGeometricOptions(PlannerOptions):
     planner: Literal["RRTConnect", "RRT", "RRTstar", "PRM", "KPIECE1", "BKPIECE1", "LBKPIECE1"] = "RRTConnect"
     resolution: float = Field(0.002, gt=0, lt=1, description="state check resolution (fraction of extent)")
-    simplify_s: float = Field(0.2, ge=0)
+    simplify: bool = True
     step_m: float = Field(0.02, gt=0, description="spacing of the returned states (m)")
 
 
@@ -243,7 +243,7 @@ def _ompl_geometric(space: str):
         from .ompl_se2 import plan_geometric
 
         path, stats = plan_geometric(problem, space, options.planner, time_limit, seed, options.resolution,
-                                     options.simplify_s, options.step_m)
+                                     options.simplify, options.step_m)
         if path is None:
             return fail(Status.TIMEOUT, stats["reason"], **stats)
         return finish(problem, se2=path, **stats)

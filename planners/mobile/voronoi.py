@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
-from scipy.spatial import Voronoi
 from shapely.geometry import MultiPolygon, Polygon
 
 from .graphs import free_segments, shortest_path
@@ -39,6 +38,8 @@ def _ring_samples(free: Polygon | MultiPolygon, spacing: float
 
 def voronoi_roadmap(free: Polygon | MultiPolygon, spacing: float) -> tuple[np.ndarray, np.ndarray]:
     """Roadmap vertices (V, 2) and edges (E, 2) of the approximate generalized Voronoi diagram."""
+    from scipy.spatial import Voronoi
+
     pts, lab, pos, count = _ring_samples(free, spacing)
     vor = Voronoi(pts)
     rp = vor.ridge_points

@@ -14,9 +14,9 @@ UNREACHED = -1
 def _offsets(width: int, connectivity: int) -> np.ndarray:
     four = [1, -1, width, -width]
     if connectivity == 4:
-        return np.array(four)
+        return np.array(four, np.int32)
     if connectivity == 8:
-        return np.array(four + [width + 1, width - 1, -width + 1, -width - 1])
+        return np.array(four + [width + 1, width - 1, -width + 1, -width - 1], np.int32)
     raise ValueError(f"connectivity must be 4 or 8, got {connectivity}")
 
 
@@ -34,10 +34,10 @@ def wavefront_distances(occ: np.ndarray, goal_rc: tuple[int, int], connectivity:
     open_[1:-1, 1:-1] = ~occ
     open_ = open_.ravel()
     dist = np.full(open_.shape, UNREACHED, np.int32)
-    mark = np.empty(open_.shape, np.int64)
+    mark = np.empty(open_.shape, np.int32)
     off = _offsets(W, connectivity)
     g = (r + 1) * W + (c + 1)
-    frontier = np.array([g])
+    frontier = np.array([g], np.int32)
     dist[g] = 0
     open_[g] = False
     d = 0
@@ -48,7 +48,7 @@ def wavefront_distances(occ: np.ndarray, goal_rc: tuple[int, int], connectivity:
         if nb.size == 0:
             break
         # Keep one copy of each cell without sorting: the last writer of ``mark`` wins.
-        k = np.arange(nb.size)
+        k = np.arange(nb.size, dtype=np.int32)
         mark[nb] = k
         nb = nb[mark[nb] == k]
         open_[nb] = False

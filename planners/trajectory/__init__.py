@@ -1,12 +1,23 @@
 """Trajectories: polynomials, LSPB, Ruckig chains through vias, TOPP-RA, and the one verifier.
 
 Importing this package registers the planners (``traj.*``) for the ``trajectory`` and
-``time_parameterization`` kinds. toppra, osqp and matplotlib are imported only when used.
+``time_parameterization`` kinds. toppra, osqp, casadi and matplotlib are imported only when used.
 """
 
 from . import planners as _planners  # noqa: F401  (registers the planners)
+from .cartesian import CartesianPathError, arc_poses, line_poses, time_cartesian_path, track_poses
 from .export import export_csv, export_json, plot_trajectory
-from .lspb import LSPBInfeasibleError, lspb, lspb_blend_time, lspb_min_time, lspb_through_vias, trapezoid_min_time
+from .lspb import (
+    LSPBInfeasibleError,
+    fit_lspb_through_vias,
+    lspb,
+    lspb_blend_time,
+    lspb_min_time,
+    lspb_through_vias,
+    trapezoid_min_time,
+)
+from .min_jerk import min_jerk_through_vias
+from .min_time import min_time_through_vias
 from .piecewise import PiecewisePolynomial, TrajectoryError, concatenate
 from .polynomial import (
     cubic,
@@ -20,15 +31,20 @@ from .polynomial import (
 )
 from .problem import TrajectoryProblem
 from .ruckig_chain import RateLimits, blend_through_vias, ruckig_to_piecewise, state_to_state, stop_at_vias
+from .timing import time_path
+from .toppra_param import ToppraFailure, toppra_parameterize
 from .verify import TrajectoryReport, verify_trajectory
 
 __all__ = [
+    "CartesianPathError",
     "LSPBInfeasibleError",
     "PiecewisePolynomial",
     "RateLimits",
+    "ToppraFailure",
     "TrajectoryError",
     "TrajectoryProblem",
     "TrajectoryReport",
+    "arc_poses",
     "blend_through_vias",
     "concatenate",
     "cubic",
@@ -37,11 +53,15 @@ __all__ = [
     "cubic_through_vias",
     "export_csv",
     "export_json",
+    "fit_lspb_through_vias",
     "heuristic_via_velocities",
+    "line_poses",
     "lspb",
     "lspb_blend_time",
     "lspb_min_time",
     "lspb_through_vias",
+    "min_jerk_through_vias",
+    "min_time_through_vias",
     "plot_trajectory",
     "quintic",
     "quintic_coefficients",
@@ -49,6 +69,10 @@ __all__ = [
     "ruckig_to_piecewise",
     "state_to_state",
     "stop_at_vias",
+    "time_cartesian_path",
+    "time_path",
+    "toppra_parameterize",
+    "track_poses",
     "trapezoid_min_time",
     "verify_trajectory",
 ]

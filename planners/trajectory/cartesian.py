@@ -69,8 +69,16 @@ def arc_poses(T0, center, axis, angle: float, n: int, R_end=None) -> np.ndarray:
     return out
 
 
-def track_poses(robot, poses: np.ndarray, q_start, *, max_joint_step: float = 0.25, tol: float = 1e-7,
-                max_iterations: int = 100, damping: float = 1e-3) -> np.ndarray:
+def track_poses(
+    robot,
+    poses: np.ndarray,
+    q_start,
+    *,
+    max_joint_step: float = 0.25,
+    tol: float = 1e-7,
+    max_iterations: int = 100,
+    damping: float = 1e-3,
+) -> np.ndarray:
     """Joint path (n, dof) following ``poses`` (n, 4, 4) from ``q_start`` (dof,), one IK per pose.
 
     Damped least squares on the geometric Jacobian, started at the previous solution; each
@@ -95,12 +103,18 @@ def track_poses(robot, poses: np.ndarray, q_start, *, max_joint_step: float = 0.
             q = np.clip(q + dq, lim.lower, lim.upper)
             err = pose_error(robot.fk(q), T)
         if np.linalg.norm(err) > tol:
-            raise CartesianPathError(f"pose {i}: IK residual {np.linalg.norm(err):.3g} > {tol:g} "
-                                     f"(unreachable, a joint limit, or a singularity)", i)
+            raise CartesianPathError(
+                f"pose {i}: IK residual {np.linalg.norm(err):.3g} > {tol:g} "
+                f"(unreachable, a joint limit, or a singularity)",
+                i,
+            )
         jump = float(np.max(np.abs(q - q_prev))) if i > 0 else 0.0
         if jump > max_joint_step:
-            raise CartesianPathError(f"pose {i}: joint jump of {jump:.3g} rad > {max_joint_step:g} rad from "
-                                     f"pose {i - 1} (branch change or singularity)", i)
+            raise CartesianPathError(
+                f"pose {i}: joint jump of {jump:.3g} rad > {max_joint_step:g} rad from "
+                f"pose {i - 1} (branch change or singularity)",
+                i,
+            )
         out[i] = q
     return out
 
@@ -128,9 +142,16 @@ def position_deviation(robot, traj: PiecewisePolynomial, poses: np.ndarray, hz: 
     return float(np.max(np.min(np.linalg.norm(P[:, None, :] - closest, axis=2), axis=1)))
 
 
-def time_cartesian_path(robot, poses: np.ndarray, q_start, limits: JointLimits | None = None, *,
-                        gridpoints: int = 200, max_joint_step: float = 0.25) -> CartesianTrajectory:
-    """Track ``poses`` with IK, then time the joint path with TOPP-RA under ``limits`` (default: the robot's)."""
+def time_cartesian_path(
+    robot,
+    poses: np.ndarray,
+    q_start,
+    limits: JointLimits | None = None,
+    *,
+    gridpoints: int = 200,
+    max_joint_step: float = 0.25,
+) -> CartesianTrajectory:
+    """Track ``poses`` with IK, then time the joint path with TOPP-RA under ``limits`` (default: robot's)."""
     from .toppra_param import toppra_parameterize
 
     Q = track_poses(robot, poses, q_start, max_joint_step=max_joint_step)
@@ -138,5 +159,6 @@ def time_cartesian_path(robot, poses: np.ndarray, q_start, limits: JointLimits |
     keep = np.concatenate([[True], np.linalg.norm(np.diff(Q, axis=0), axis=1) > 1e-12])
     res = toppra_parameterize(Q[keep], L.velocity, L.acceleration, gridpoints=gridpoints)
     dev = position_deviation(robot, res.trajectory, poses)
-    return CartesianTrajectory(trajectory=res.trajectory, joint_path=Q, waypoint_times=res.waypoint_times,
-                               max_position_deviation=dev)
+    return CartesianTrajectory(
+        trajectory=res.trajectory, joint_path=Q, waypoint_times=res.waypoint_times, max_position_deviation=dev
+    )

@@ -37,15 +37,29 @@ def export_json(traj: PiecewisePolynomial, path: str | Path, period: float = 0.0
     """Write {"period", "t", "q", "qd", "qdd", "qddd", "breaks", "coefficients"} to ``path``."""
     path = Path(path)
     t, d = _samples(traj, period)
-    data = {"period": period, "t": t.tolist(), "q": d[0].tolist(), "qd": d[1].tolist(), "qdd": d[2].tolist(),
-            "qddd": d[3].tolist(), "breaks": traj.breaks.tolist(), "coefficients": traj.coeffs.tolist()}
+    data = {
+        "period": period,
+        "t": t.tolist(),
+        "q": d[0].tolist(),
+        "qd": d[1].tolist(),
+        "qdd": d[2].tolist(),
+        "qddd": d[3].tolist(),
+        "breaks": traj.breaks.tolist(),
+        "coefficients": traj.coeffs.tolist(),
+    }
     path.write_text(json.dumps(data))
     return path
 
 
-def plot_trajectory(traj: PiecewisePolynomial, path: str | Path, limits: JointLimits | None = None,
-                    via_times: np.ndarray | None = None, period: float = 0.001, title: str = "") -> Path:
-    """Position, velocity, acceleration and jerk against time, limits dashed, vias dotted; PNG/SVG by suffix."""
+def plot_trajectory(
+    traj: PiecewisePolynomial,
+    path: str | Path,
+    limits: JointLimits | None = None,
+    via_times: np.ndarray | None = None,
+    period: float = 0.001,
+    title: str = "",
+) -> Path:
+    """Position, velocity, acceleration, jerk against time; limits dashed, vias dotted; format by suffix."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -56,8 +70,12 @@ def plot_trajectory(traj: PiecewisePolynomial, path: str | Path, limits: JointLi
     fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
     bounds = None
     if limits is not None:
-        bounds = [(limits.lower, limits.upper), (-limits.velocity, limits.velocity),
-                  (-limits.acceleration, limits.acceleration), (-limits.jerk, limits.jerk)]
+        bounds = [
+            (limits.lower, limits.upper),
+            (-limits.velocity, limits.velocity),
+            (-limits.acceleration, limits.acceleration),
+            (-limits.jerk, limits.jerk),
+        ]
     for k, ax in enumerate(axes):
         lines = ax.plot(t, d[k], lw=1.2)
         if bounds is not None:

@@ -42,7 +42,9 @@ def lspb_blend_time(q0: float, qf: float, tf: float, acceleration: float) -> flo
     if disc < -1e-12 * a * a * tf * tf:
         raise LSPBInfeasibleError(
             f"LSPB infeasible: acceleration {a:.6g} < 4*|qf-q0|/tf^2 = {4 * d / tf**2:.6g}; "
-            f"condition {FEASIBILITY} fails", FEASIBILITY)
+            f"condition {FEASIBILITY} fails",
+            FEASIBILITY,
+        )
     return 0.5 * tf - np.sqrt(max(disc, 0.0)) / (2.0 * a)
 
 
@@ -55,10 +57,14 @@ def _joint_lspb(q0: float, qf: float, tf: float, tb: float) -> tuple[np.ndarray,
     v = a * tb
     if tb >= 0.5 * tf * (1 - 1e-12):
         th = 0.5 * tf
-        return np.array([0.0, th, tf]), np.array([[q0, 0.0, 0.5 * a], [q0 + 0.5 * a * th * th, a * th, -0.5 * a]])
+        return np.array([0.0, th, tf]), np.array(
+            [[q0, 0.0, 0.5 * a], [q0 + 0.5 * a * th * th, a * th, -0.5 * a]]
+        )
     qb = q0 + 0.5 * a * tb * tb
-    return (np.array([0.0, tb, tf - tb, tf]),
-            np.array([[q0, 0.0, 0.5 * a], [qb, v, 0.0], [qf - 0.5 * a * tb * tb, v, -0.5 * a]]))
+    return (
+        np.array([0.0, tb, tf - tb, tf]),
+        np.array([[q0, 0.0, 0.5 * a], [qb, v, 0.0], [qf - 0.5 * a * tb * tb, v, -0.5 * a]]),
+    )
 
 
 def lspb(q0, qf, tf: float, *, acceleration=None, blend_time=None) -> PiecewisePolynomial:
@@ -89,7 +95,9 @@ def lspb(q0, qf, tf: float, *, acceleration=None, blend_time=None) -> PiecewiseP
         tbs = np.broadcast_to(np.asarray(blend_time, dtype=float), (n,))
         for j in range(n):
             if not (0.0 < tbs[j] <= 0.5 * tf):
-                raise LSPBInfeasibleError(f"joint {j}: blend time {tbs[j]} outside (0, tf/2]", "0 < tb <= tf/2", j)
+                raise LSPBInfeasibleError(
+                    f"joint {j}: blend time {tbs[j]} outside (0, tf/2]", "0 < tb <= tf/2", j
+                )
             pieces.append(_joint_lspb(q0[j], qf[j], tf, float(tbs[j])))
     return merge_joint_pieces(pieces)
 
@@ -126,7 +134,9 @@ def lspb_min_time(q0, qf, vmax, amax) -> PiecewisePolynomial:
     return merge_joint_pieces(pieces)
 
 
-def _multi_joint(theta: np.ndarray, td: np.ndarray, acc: np.ndarray, joint: int) -> tuple[np.ndarray, np.ndarray]:
+def _multi_joint(
+    theta: np.ndarray, td: np.ndarray, acc: np.ndarray, joint: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Craig 7.3 multi-segment LSPB for one joint: points (n,), durations (n-1,), |accel| (n,)."""
     n = theta.shape[0]
     if n == 2:
@@ -146,8 +156,12 @@ def _multi_joint(theta: np.ndarray, td: np.ndarray, acc: np.ndarray, joint: int)
         disc = td[0] ** 2 - 2.0 * d / a1
         if disc < 0:
             raise LSPBInfeasibleError(
-                f"joint {joint}: first segment needs |accel| >= 2|q1-q0|/t01^2 = {2 * abs(d) / td[0] ** 2:.6g}, "
-                f"got {acc[0]:.6g}", "|a_0| >= 2|q_1-q_0|/t_01^2", joint)
+                f"joint {joint}: first segment needs |accel| >= 2|q1-q0|/t01^2 = "
+                f"{2 * abs(d) / td[0] ** 2:.6g}, "
+                f"got {acc[0]:.6g}",
+                "|a_0| >= 2|q_1-q_0|/t_01^2",
+                joint,
+            )
         blend[0] = td[0] - np.sqrt(disc)
         accel[0] = a1
         vel[0] = d / (td[0] - 0.5 * blend[0])
@@ -158,8 +172,12 @@ def _multi_joint(theta: np.ndarray, td: np.ndarray, acc: np.ndarray, joint: int)
         disc = td[-1] ** 2 + 2.0 * d / an
         if disc < 0:
             raise LSPBInfeasibleError(
-                f"joint {joint}: last segment needs |accel| >= 2|qn-qn-1|/t^2 = {2 * abs(d) / td[-1] ** 2:.6g}, "
-                f"got {acc[-1]:.6g}", "|a_n| >= 2|q_n-q_n-1|/t_n-1,n^2", joint)
+                f"joint {joint}: last segment needs |accel| >= 2|qn-qn-1|/t^2 = "
+                f"{2 * abs(d) / td[-1] ** 2:.6g}, "
+                f"got {acc[-1]:.6g}",
+                "|a_n| >= 2|q_n-q_n-1|/t_n-1,n^2",
+                joint,
+            )
         blend[-1] = td[-1] - np.sqrt(disc)
         accel[-1] = an
         vel[-1] = d / (td[-1] - 0.5 * blend[-1])
@@ -180,13 +198,17 @@ def _multi_joint(theta: np.ndarray, td: np.ndarray, acc: np.ndarray, joint: int)
         if lin < -1e-12:
             raise LSPBInfeasibleError(
                 f"joint {joint}: blends at points {k} and {k + 1} overlap (linear time {lin:.4g} s < 0); "
-                f"raise the accelerations or the segment durations", "linear segment time >= 0", joint)
+                f"raise the accelerations or the segment durations",
+                "linear segment time >= 0",
+                joint,
+            )
     # Pieces: [start blend], then for each via: line, blend; final line, end blend.
     breaks = [0.0]
     coeffs = []
     if blend[0] > 0:
         coeffs.append([theta[0], 0.0, 0.5 * accel[0]])
         breaks.append(blend[0])
+
     # Line k passes through theta[k+1] at T[k+1] (first segment) or theta[k] at T[k] otherwise.
     def line_at(k: int, t: float) -> float:
         if k == 0:
@@ -216,8 +238,9 @@ def _multi_joint(theta: np.ndarray, td: np.ndarray, acc: np.ndarray, joint: int)
     return np.array(breaks), np.array(coeffs)
 
 
-def lspb_through_vias(points, durations, accelerations, pseudo_vias: bool = False,
-                      pseudo_fraction: float = 0.25) -> tuple[PiecewisePolynomial, np.ndarray, np.ndarray]:
+def lspb_through_vias(
+    points, durations, accelerations, pseudo_vias: bool = False, pseudo_fraction: float = 0.25
+) -> tuple[PiecewisePolynomial, np.ndarray, np.ndarray]:
     """Multi-segment LSPB (Craig 7.3) through ``points`` (n, dof) with segment ``durations`` (n-1,) s.
 
     ``accelerations``: blend acceleration magnitudes, scalar, (dof,) or (n, dof) rad/s². The
@@ -234,7 +257,9 @@ def lspb_through_vias(points, durations, accelerations, pseudo_vias: bool = Fals
     td = np.asarray(durations, dtype=float).reshape(-1)
     n, dof = P.shape
     if n < 2 or td.shape[0] != n - 1 or np.any(~(td > 0)):
-        raise TrajectoryError(f"need n >= 2 points and n-1 positive durations, got {n} points, durations {td}")
+        raise TrajectoryError(
+            f"need n >= 2 points and n-1 positive durations, got {n} points, durations {td}"
+        )
     try:
         acc = np.broadcast_to(np.asarray(accelerations, dtype=float), (n, dof))
     except ValueError:
@@ -272,7 +297,9 @@ def lspb_through_vias(points, durations, accelerations, pseudo_vias: bool = Fals
             bad = int(np.nonzero(~passed)[0][0])
             raise LSPBInfeasibleError(
                 f"pseudo-via blends reach via {bad} (deviation {dev[bad]:.3g}); raise the accelerations or "
-                f"lower pseudo_fraction", "blend time <= pseudo-via spacing")
+                f"lower pseudo_fraction",
+                "blend time <= pseudo-via spacing",
+            )
         return traj, times, passed
     pieces = [_multi_joint(P[:, j], td, acc[:, j], j) for j in range(dof)]
     traj = merge_joint_pieces(pieces)
@@ -281,9 +308,17 @@ def lspb_through_vias(points, durations, accelerations, pseudo_vias: bool = Fals
     return traj, times, passed
 
 
-def fit_lspb_through_vias(points, vmax, amax, durations=None, *, pseudo_vias: bool = False,
-                          pseudo_fraction: float = 0.25, max_stretch_steps: int = 30,
-                          stretch: bool = True) -> tuple[PiecewisePolynomial, np.ndarray, np.ndarray, int]:
+def fit_lspb_through_vias(
+    points,
+    vmax,
+    amax,
+    durations=None,
+    *,
+    pseudo_vias: bool = False,
+    pseudo_fraction: float = 0.25,
+    max_stretch_steps: int = 30,
+    stretch: bool = True,
+) -> tuple[PiecewisePolynomial, np.ndarray, np.ndarray, int]:
     """Multi-segment LSPB through ``points`` (n, dof) that respects |q̇| <= vmax with blends at ``amax``.
 
     ``durations`` (n-1,) s default to each segment's rest-to-rest trapezoid time of its
@@ -305,8 +340,9 @@ def fit_lspb_through_vias(points, vmax, amax, durations=None, *, pseudo_vias: bo
     last: LSPBInfeasibleError | None = None
     for step in range(max_stretch_steps):
         try:
-            traj, times, passed = lspb_through_vias(P, td, amax, pseudo_vias=pseudo_vias,
-                                                    pseudo_fraction=pseudo_fraction)
+            traj, times, passed = lspb_through_vias(
+                P, td, amax, pseudo_vias=pseudo_vias, pseudo_fraction=pseudo_fraction
+            )
         except LSPBInfeasibleError as err:
             last = err
             if not stretch:
@@ -316,12 +352,14 @@ def fit_lspb_through_vias(points, vmax, amax, durations=None, *, pseudo_vias: bo
         ratio = float(np.max(traj.max_abs(1)[0] / vmax))
         if ratio > 1.0 + 1e-12:
             if not stretch:
-                raise LSPBInfeasibleError(f"linear segments reach {ratio:.4f} x the velocity limit",
-                                          "|linear velocity| <= vmax")
+                raise LSPBInfeasibleError(
+                    f"linear segments reach {ratio:.4f} x the velocity limit", "|linear velocity| <= vmax"
+                )
             td = td * ratio * (1.0 + 1e-9)
             continue
         return traj, times, passed, step
     if last is not None:
         raise LSPBInfeasibleError(f"{last} (after {max_stretch_steps} stretches)", last.condition, last.joint)
-    raise LSPBInfeasibleError(f"velocity limit not met after {max_stretch_steps} stretches",
-                              "|linear velocity| <= vmax")
+    raise LSPBInfeasibleError(
+        f"velocity limit not met after {max_stretch_steps} stretches", "|linear velocity| <= vmax"
+    )

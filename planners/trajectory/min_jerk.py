@@ -73,8 +73,15 @@ def _bernstein_to_monomial(degree: int) -> np.ndarray:
 class MinJerkQP:
     """The QP for fixed waypoint count, relative durations τ (K,) and grid; bounds updated per solve."""
 
-    def __init__(self, tau: np.ndarray, *, degree: int = 7, cost_order: int = 3, grid: int = 20,
-                 with_position_rows: bool = False) -> None:
+    def __init__(
+        self,
+        tau: np.ndarray,
+        *,
+        degree: int = 7,
+        cost_order: int = 3,
+        grid: int = 20,
+        with_position_rows: bool = False,
+    ) -> None:
         import osqp
         import scipy.sparse as sp
 
@@ -89,14 +96,14 @@ class MinJerkQP:
         # Cost.
         H = _cost_block(D, cost_order)
         P = sp.block_diag([H * self.tau[k] ** (1 - 2 * cost_order) for k in range(K)], format="csc")
-        P = P + sp.identity(nv, format="csc") * 1e-12   # keeps the KKT system regular
+        P = P + sp.identity(nv, format="csc") * 1e-12  # keeps the KKT system regular
         self._P = P
         # Equalities.
         rows, kinds = [], []
 
         def block(k: int, vec: np.ndarray) -> np.ndarray:
             r = np.zeros(nv)
-            r[k * (D + 1):(k + 1) * (D + 1)] = vec
+            r[k * (D + 1) : (k + 1) * (D + 1)] = vec
             return r
 
         for k in range(K):
@@ -111,8 +118,10 @@ class MinJerkQP:
             kinds.append(("zero", 0))
         for k in range(K - 1):
             for order in (1, 2, 3):
-                rows.append(block(k, _deriv_row(D, order, 1.0) / self.tau[k] ** order)
-                            - block(k + 1, _deriv_row(D, order, 0.0) / self.tau[k + 1] ** order))
+                rows.append(
+                    block(k, _deriv_row(D, order, 1.0) / self.tau[k] ** order)
+                    - block(k + 1, _deriv_row(D, order, 0.0) / self.tau[k + 1] ** order)
+                )
                 kinds.append(("zero", 0))
         self.A_eq = np.array(rows)
         self.eq_kinds = kinds
@@ -143,34 +152,55 @@ class MinJerkQP:
         self._solver = osqp.OSQP()
         l0 = np.full(A.shape[0], -1.0)
         u0 = np.full(A.shape[0], 1.0)
-        self._solver.setup(P, np.zeros(nv), A, l0, u0, verbose=False, eps_abs=1e-6, eps_rel=1e-6,
-                           max_iter=4000, polishing=True, eps_prim_inf=1e-5)
+        self._solver.setup(
+            P,
+            np.zeros(nv),
+            A,
+            l0,
+            u0,
+            verbose=False,
+            eps_abs=1e-6,
+            eps_rel=1e-6,
+            max_iter=4000,
+            polishing=True,
+            eps_prim_inf=1e-5,
+        )
         # Least-norm projection onto the equality constraints (applied after OSQP).
         self._eq_pinv = np.linalg.pinv(self.A_eq)
         self.solves = 0
 
-    def _bounds(self, w: np.ndarray, lam: float, vmax: float, amax: float, jmax: float,
-                qlo: float, qhi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _bounds(
+        self, w: np.ndarray, lam: float, vmax: float, amax: float, jmax: float, qlo: float, qhi: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         beq = np.zeros(self.n_eq)
         for i, (kind, idx) in enumerate(self.eq_kinds):
             if kind == "pos":
                 beq[i] = w[idx]
         Tk = lam * self.tau[self.meta_k]
         big = 1e20
-        ub = np.select([self.meta_order == 0, self.meta_order == 1, self.meta_order == 2, self.meta_order == 3],
-                       [np.full_like(Tk, qhi if np.isfinite(qhi) else big), vmax * Tk, amax * Tk**2,
-                        jmax * Tk**3])
+        ub = np.select(
+            [self.meta_order == 0, self.meta_order == 1, self.meta_order == 2, self.meta_order == 3],
+            [np.full_like(Tk, qhi if np.isfinite(qhi) else big), vmax * Tk, amax * Tk**2, jmax * Tk**3],
+        )
         lb = np.select([self.meta_order == 0], [np.full_like(Tk, qlo if np.isfinite(qlo) else -big)], -ub)
         ub = np.minimum(ub * self.row_scale, big)
         lb = np.maximum(lb * self.row_scale, -big)
         return beq, np.concatenate([beq, lb]), np.concatenate([beq, ub])
 
-    def solve_joint(self, w: np.ndarray, lam: float, vmax: float, amax: float, jmax: float,
-                    qlo: float = -np.inf, qhi: float = np.inf) -> tuple[np.ndarray | None, float]:
+    def solve_joint(
+        self,
+        w: np.ndarray,
+        lam: float,
+        vmax: float,
+        amax: float,
+        jmax: float,
+        qlo: float = -np.inf,
+        qhi: float = np.inf,
+    ) -> tuple[np.ndarray | None, float]:
         """Coefficients (K, D+1) in s for one joint's waypoints ``w`` (K+1,), or None if infeasible."""
         beq, lo, hi = self._bounds(w, lam, vmax, amax, jmax, qlo, qhi)
         self._solver.update(l=lo, u=hi)
-        res = self._solver.solve()
+        res = self._solver.solve(raise_error=False)
         self.solves += 1
         if res.info.status not in ("solved", "solved inaccurate"):
             return None, np.inf
@@ -205,13 +235,21 @@ def _base_durations(W: np.ndarray, limits: JointLimits) -> np.ndarray:
 def _assemble(coeffs: list[np.ndarray], T: np.ndarray) -> PiecewisePolynomial:
     K, D1 = coeffs[0].shape
     m = np.arange(D1)
-    C = np.stack(coeffs, axis=2) / T[:, None, None] ** m[None, :, None]   # (K, D+1, dof) in t
+    C = np.stack(coeffs, axis=2) / T[:, None, None] ** m[None, :, None]  # (K, D+1, dof) in t
     return PiecewisePolynomial(np.concatenate([[0.0], np.cumsum(T)]), C)
 
 
-def min_jerk_through_vias(waypoints, limits: JointLimits, *, duration: float | None = None, degree: int = 7,
-                          cost_order: int = 3, grid: int = 20, bisection_steps: int = 8,
-                          durations=None) -> MinJerkResult:
+def min_jerk_through_vias(
+    waypoints,
+    limits: JointLimits,
+    *,
+    duration: float | None = None,
+    degree: int = 7,
+    cost_order: int = 3,
+    grid: int = 20,
+    bisection_steps: int = 8,
+    durations=None,
+) -> MinJerkResult:
     """Minimum-jerk (``cost_order`` 3) or minimum-snap (4) motion through ``waypoints`` (M, dof).
 
     ``duration`` (s): the total time; ``None`` searches the shortest λ at which every joint's
@@ -239,8 +277,15 @@ def min_jerk_through_vias(waypoints, limits: JointLimits, *, duration: float | N
         out: dict[int, np.ndarray] = {}
         cost = 0.0
         for j in list(joint_order):
-            c, obj = qp.solve_joint(W[:, j], lam, limits.velocity[j], limits.acceleration[j], jerk[j],
-                                    limits.lower[j], limits.upper[j])
+            c, obj = qp.solve_joint(
+                W[:, j],
+                lam,
+                limits.velocity[j],
+                limits.acceleration[j],
+                jerk[j],
+                limits.lower[j],
+                limits.upper[j],
+            )
             if c is None:
                 # Try the joint that failed first next time: infeasible solves are the slow ones.
                 joint_order.remove(j)
@@ -256,8 +301,10 @@ def min_jerk_through_vias(waypoints, limits: JointLimits, *, duration: float | N
         lam = float(duration)
         sol, cost = solve_all(lam)
         if sol is None:
-            raise TrajectoryError(f"no minimum-jerk trajectory within the limits in {duration} s "
-                                  f"(QP infeasible); allow more time")
+            raise TrajectoryError(
+                f"no minimum-jerk trajectory within the limits in {duration} s "
+                f"(QP infeasible); allow more time"
+            )
     else:
         # Without the grid inequalities the optimal shape does not depend on λ (the cost only
         # scales), so the unconstrained optimum slowed to meet the limits exactly is feasible:
@@ -301,5 +348,11 @@ def min_jerk_through_vias(waypoints, limits: JointLimits, *, duration: float | N
     if repair > 1.0:
         traj = traj.time_scaled(repair)
         T = T * repair
-    return MinJerkResult(trajectory=traj, via_times=np.concatenate([[0.0], np.cumsum(T)]), time_scale=lam,
-                         repair_scale=repair, qp_solves=qp.solves, cost=cost)
+    return MinJerkResult(
+        trajectory=traj,
+        via_times=np.concatenate([[0.0], np.cumsum(T)]),
+        time_scale=lam,
+        repair_scale=repair,
+        qp_solves=qp.solves,
+        cost=cost,
+    )

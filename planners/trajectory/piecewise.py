@@ -61,7 +61,9 @@ def _cubic_roots(c: np.ndarray) -> np.ndarray:
         pp = np.minimum(p[three], 0.0)
         r = np.sqrt(-pp / 3.0)
         with np.errstate(divide="ignore", invalid="ignore"):
-            arg = np.where(r > 0, (3.0 * q[three] / (2.0 * pp)) * np.sqrt(-3.0 / np.where(pp < 0, pp, -1.0)), 0.0)
+            arg = np.where(
+                r > 0, (3.0 * q[three] / (2.0 * pp)) * np.sqrt(-3.0 / np.where(pp < 0, pp, -1.0)), 0.0
+            )
         phi = np.arccos(np.clip(arg, -1.0, 1.0)) / 3.0
         for k in range(3):
             roots[three, k] = 2.0 * r * np.cos(phi - 2.0 * np.pi * k / 3.0) + shift[three]
@@ -95,7 +97,7 @@ def _bracketed_roots(c: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarra
     M, d1 = c.shape
     d = d1 - 1
     dc = c[:, 1:] * np.arange(1, d1)[None, :]
-    crit = real_roots_in(dc, lo, hi)                                   # (M, d-1)
+    crit = real_roots_in(dc, lo, hi)  # (M, d-1)
     pts = np.concatenate([lo[:, None], np.where(np.isnan(crit), hi[:, None], crit), hi[:, None]], axis=1)
     pts.sort(axis=1)
     fpts = _polyval(c, pts)
@@ -204,7 +206,8 @@ class PiecewisePolynomial:
         c = np.asarray(self.coeffs, dtype=float)
         if c.ndim != 3 or b.shape[0] != c.shape[0] + 1 or c.shape[0] == 0:
             raise TrajectoryError(
-                f"PiecewisePolynomial: breaks (K+1,) and coeffs (K, D+1, dof) required, got {b.shape} and {c.shape}"
+                "PiecewisePolynomial: breaks (K+1,) and coeffs (K, D+1, dof) required, "
+                f"got {b.shape} and {c.shape}"
             )
         if not np.all(np.diff(b) > 0):
             raise TrajectoryError("PiecewisePolynomial: breaks must be strictly increasing")
@@ -254,7 +257,7 @@ class PiecewisePolynomial:
         d1 = self.coeffs.shape[1]
         # Work in (dof, N) layout: contiguous rows make the Horner steps and the callers'
         # reductions over time fast; the results are returned as (N, dof) views.
-        ct = np.ascontiguousarray(np.transpose(self.coeffs, (1, 2, 0)))   # (D+1, dof, K)
+        ct = np.ascontiguousarray(np.transpose(self.coeffs, (1, 2, 0)))  # (D+1, dof, K)
         if idx.size > 1 and np.all(idx[1:] >= idx[:-1]):
             # Sorted times (the usual case): repeating each piece is much cheaper than a gather.
             counts = np.bincount(idx, minlength=self.n_pieces)
@@ -308,13 +311,13 @@ class PiecewisePolynomial:
     def _compute_extrema(self, order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         K, _, n = self.coeffs.shape
         h = np.diff(self.breaks)
-        p = _derivative_coeffs(self.coeffs, order)                  # (K, m, n)
-        dp = _derivative_coeffs(self.coeffs, order + 1)             # (K, m-1, n)
-        flat_dp = np.transpose(dp, (0, 2, 1)).reshape(K * n, -1)   # row = (piece, joint)
+        p = _derivative_coeffs(self.coeffs, order)  # (K, m, n)
+        dp = _derivative_coeffs(self.coeffs, order + 1)  # (K, m-1, n)
+        flat_dp = np.transpose(dp, (0, 2, 1)).reshape(K * n, -1)  # row = (piece, joint)
         hh = np.repeat(h, n)
-        roots = real_roots_in(flat_dp, np.zeros(K * n), hh)         # (K*n, r)
+        roots = real_roots_in(flat_dp, np.zeros(K * n), hh)  # (K*n, r)
         cand = np.concatenate([np.zeros((K * n, 1)), hh[:, None], roots], axis=1)
-        pflat = np.transpose(p, (0, 2, 1)).reshape(K * n, -1)      # (K*n, m)
+        pflat = np.transpose(p, (0, 2, 1)).reshape(K * n, -1)  # (K*n, m)
         tau = np.nan_to_num(cand, nan=0.0)
         val = np.zeros_like(tau)
         for k in range(pflat.shape[1] - 1, -1, -1):
@@ -322,7 +325,7 @@ class PiecewisePolynomial:
         valid = ~np.isnan(cand)
         vmax = np.where(valid, val, -np.inf).reshape(K, n, -1)
         vmin = np.where(valid, val, np.inf).reshape(K, n, -1)
-        tabs = (self.breaks[:-1, None, None] + tau.reshape(K, n, -1))
+        tabs = self.breaks[:-1, None, None] + tau.reshape(K, n, -1)
         # Reduce over pieces and candidates per joint.
         vmax2 = np.transpose(vmax, (1, 0, 2)).reshape(n, -1)
         vmin2 = np.transpose(vmin, (1, 0, 2)).reshape(n, -1)
@@ -363,9 +366,13 @@ class PiecewisePolynomial:
         b = self.t_start + (self.breaks - self.t_start) * factor
         out = PiecewisePolynomial(b, self.coeffs / factor ** m[None, :, None])
         for order, (lo, hi, tlo, thi) in self._extrema.items():
-            s = factor ** -order
-            out._extrema[order] = (lo * s, hi * s, self.t_start + (tlo - self.t_start) * factor,
-                                   self.t_start + (thi - self.t_start) * factor)
+            s = factor**-order
+            out._extrema[order] = (
+                lo * s,
+                hi * s,
+                self.t_start + (tlo - self.t_start) * factor,
+                self.t_start + (thi - self.t_start) * factor,
+            )
         return out
 
     def with_degree(self, degree: int) -> PiecewisePolynomial:
@@ -424,7 +431,10 @@ def _taylor_shift(c: np.ndarray, delta: np.ndarray) -> np.ndarray:
     out = np.zeros_like(c)
     for m in range(d1):
         # m-th derivative at δ divided by m!
-        dm = c[:, m:] * np.array([factorial(k) / (factorial(k - m) * factorial(m)) for k in range(m, d1)])[None, :]
+        dm = (
+            c[:, m:]
+            * np.array([factorial(k) / (factorial(k - m) * factorial(m)) for k in range(m, d1)])[None, :]
+        )
         val = np.zeros(c.shape[0])
         for k in range(dm.shape[1] - 1, -1, -1):
             val = val * delta + dm[:, k]
@@ -432,7 +442,9 @@ def _taylor_shift(c: np.ndarray, delta: np.ndarray) -> np.ndarray:
     return out
 
 
-def merge_joint_pieces(per_joint: list[tuple[np.ndarray, np.ndarray]], tol: float = 1e-12) -> PiecewisePolynomial:
+def merge_joint_pieces(
+    per_joint: list[tuple[np.ndarray, np.ndarray]], tol: float = 1e-12
+) -> PiecewisePolynomial:
     """One multi-joint trajectory from per-joint piecewise polynomials with their own breaks.
 
     ``per_joint[j] = (breaks_j (K_j+1,), coeffs_j (K_j, D_j+1))``; all joints must span the
@@ -462,3 +474,23 @@ def merge_joint_pieces(per_joint: list[tuple[np.ndarray, np.ndarray]], tol: floa
         idx = np.clip(np.searchsorted(b, mids, side="right") - 1, 0, c.shape[0] - 1)
         coeffs[:, :, j] = _taylor_shift(cc[idx], breaks[:-1] - b[idx])
     return PiecewisePolynomial(breaks, coeffs)
+
+
+def integrate_jerk(traj: PiecewisePolynomial) -> PiecewisePolynomial:
+    """``traj`` with each piece's position and velocity re-integrated from the previous piece's end.
+
+    Position and velocity are then continuous at every break to rounding (pieces computed
+    independently, e.g. from a solver's phase table, can disagree at the 1e-9 level); each
+    piece keeps its own acceleration and jerk, so an acceleration step (infinite jerk
+    limit) stays a step. Only for degree <= 3.
+    """
+    if traj.degree > 3:
+        raise TrajectoryError("integrate_jerk needs pieces of degree <= 3")
+    c = traj.with_degree(3).coeffs.copy()
+    h = np.diff(traj.breaks)
+    for k in range(1, traj.n_pieces):
+        p, v, a2, j6 = c[k - 1]
+        dt = h[k - 1]
+        c[k, 0] = ((j6 * dt + a2) * dt + v) * dt + p
+        c[k, 1] = (3.0 * j6 * dt + 2.0 * a2) * dt + v
+    return PiecewisePolynomial(traj.breaks, c)

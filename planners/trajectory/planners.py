@@ -8,6 +8,7 @@ trajectory that passes the verifier is ``solved``.
 
 from __future__ import annotations
 
+import functools
 import time
 from typing import Literal
 
@@ -30,7 +31,9 @@ class TrajectoryOptions(PlannerOptions):
     """Options shared by every trajectory planner."""
 
     sample_period: float = Field(0.01, gt=0, description="period (s) of the sampled solution")
-    verify_hz: float = Field(1000.0, gt=0, description="sampling rate (Hz) of the verifier, besides exact extrema")
+    verify_hz: float = Field(
+        1000.0, gt=0, description="sampling rate (Hz) of the verifier, besides exact extrema"
+    )
 
 
 class PolynomialOptions(TrajectoryOptions):
@@ -46,13 +49,18 @@ class PolynomialOptions(TrajectoryOptions):
 
 class CubicOptions(PolynomialOptions):
     via_velocities: Literal["heuristic", "spline"] = Field(
-        "heuristic", description="Craig's heuristic (C1) or the clamped cubic spline (C2)")
+        "heuristic", description="Craig's heuristic (C1) or the clamped cubic spline (C2)"
+    )
 
 
 class LSPBOptions(PolynomialOptions):
-    acceleration_fraction: float = Field(1.0, gt=0, le=1.0, description="blend acceleration as a fraction of amax")
+    acceleration_fraction: float = Field(
+        1.0, gt=0, le=1.0, description="blend acceleration as a fraction of amax"
+    )
     pseudo_vias: bool = Field(False, description="pass exactly through the vias with pseudo-via points")
-    max_stretch_steps: int = Field(30, ge=1, description="times the durations may be stretched by 10 % to fit")
+    max_stretch_steps: int = Field(
+        30, ge=1, description="times the durations may be stretched by 10 % to fit"
+    )
 
 
 class RuckigOptions(TrajectoryOptions):
@@ -65,7 +73,12 @@ class BlendOptions(TrajectoryOptions):
 
     tolerance: float | None = Field(None, ge=0)
     max_sweeps: int = Field(60, ge=1)
-    time_budget_s: float = Field(0.012, gt=0, description="wall-clock budget of the via-state search (s)")
+    max_calls: int | None = Field(
+        None,
+        ge=1,
+        description="Ruckig evaluations of the via search (None: 800 with jerk limits, 2000 without)",
+    )
+    time_budget_s: float = Field(0.05, gt=0, description="wall-clock cap of the via-state search (s)")
     seed_offset: int = Field(0, ge=0, description="added to the run seed for the random-perturbation phase")
 
 
@@ -91,7 +104,9 @@ def _estimate_times(problem: TrajectoryProblem) -> np.ndarray:
     """Per-segment rest-to-rest trapezoid times of the slowest joint (finite limits needed)."""
     L = problem.limits
     if not (np.all(np.isfinite(L.velocity)) and np.all(np.isfinite(L.acceleration))):
-        raise TrajectoryError("problem has no times and infinite velocity/acceleration limits: cannot choose times")
+        raise TrajectoryError(
+            "problem has no times and infinite velocity/acceleration limits: cannot choose times"
+        )
     d = np.abs(np.diff(problem.waypoints, axis=0))
     T = np.max(trapezoid_min_time(d, L.velocity[None, :], L.acceleration[None, :]), axis=1)
     return np.concatenate([[0.0], np.cumsum(np.maximum(T, 1e-3))])
@@ -118,22 +133,52 @@ def _scale_factor(traj: PiecewisePolynomial, problem: TrajectoryProblem, mode: s
     return max(lam, 1.0) if mode == "slow_down" else lam
 
 
-def _finish(problem: TrajectoryProblem, traj: PiecewisePolynomial, via_times: np.ndarray | None,
-            options: TrajectoryOptions, stats: dict, message: str = "", t_start: float | None = None) -> Result:
-    report = verify_trajectory(traj, problem.limits, vias=problem.waypoints, via_times=via_times,
-                               via_tolerance=problem.via_tolerance, sample_hz=options.verify_hz,
-                               scene=problem.scene, robot=problem.robot)
+def _finish(
+    problem: TrajectoryProblem,
+    traj: PiecewisePolynomial,
+    via_times: np.ndarray | None,
+    options: TrajectoryOptions,
+    stats: dict,
+    message: str = "",
+    t_start: float | None = None,
+) -> Result:
+    report = verify_trajectory(
+        traj,
+        problem.limits,
+        vias=problem.waypoints,
+        via_times=via_times,
+        via_tolerance=problem.via_tolerance,
+        sample_hz=options.verify_hz,
+        scene=problem.scene,
+        robot=problem.robot,
+    )
     return result_from(report, traj, problem, via_times, options.sample_period, stats, message, t_start)
 
 
-def result_from(report: TrajectoryReport, traj: PiecewisePolynomial, problem: TrajectoryProblem,
-                via_times: np.ndarray | None, period: float, stats: dict, message: str = "",
-                t_start: float | None = None) -> Result:
+def result_from(
+    report: TrajectoryReport,
+    traj: PiecewisePolynomial,
+    problem: TrajectoryProblem,
+    via_times: np.ndarray | None,
+    period: float,
+    stats: dict,
+    message: str = "",
+    t_start: float | None = None,
+) -> Result:
     """A Result from a verified trajectory: solved only when the report is valid."""
     t, q, qd, qdd = traj.sample(period)
-    solution = {"period": period, "times": t, "q": q, "qd": qd, "qdd": qdd, "duration": traj.duration,
-                "via_points": problem.waypoints, "via_times": via_times,
-                "breaks": traj.breaks, "coefficients": traj.coeffs}
+    solution = {
+        "period": period,
+        "times": t,
+        "q": q,
+        "qd": qd,
+        "qdd": qdd,
+        "duration": traj.duration,
+        "via_points": problem.waypoints,
+        "via_times": via_times,
+        "breaks": traj.breaks,
+        "coefficients": traj.coeffs,
+    }
     validation = report.to_validation()
     st = dict(stats)
     st.update(report.summary())
@@ -146,8 +191,15 @@ def result_from(report: TrajectoryReport, traj: PiecewisePolynomial, problem: Tr
         if report.collision is not None and not report.collision.valid:
             reasons.append("collision check failed")
         msg = (message + "; " if message else "") + "; ".join(reasons[:3])
-    r = Result(status=status, planner="", message=msg, solution=solution, validation=validation, stats=st,
-               problem=problem.name)
+    r = Result(
+        status=status,
+        planner="",
+        message=msg,
+        solution=solution,
+        validation=validation,
+        stats=st,
+        problem=problem.name,
+    )
     if t_start is not None:
         r.solve_time_s = time.perf_counter() - t_start
     return r
@@ -157,12 +209,32 @@ def _failed(problem: TrajectoryProblem, message: str, status: Status = Status.FA
     return Result(status=status, planner="", message=message, problem=problem.name)
 
 
+def _traj_planner(id: str, options: type[PlannerOptions], summary: str):
+    """register_planner for both kinds, turning bad input (TrajectoryError) into a failed Result."""
+
+    def deco(fn):
+        @functools.wraps(fn)
+        def guarded(problem, opts, seed: int, time_limit: float) -> Result:
+            if not isinstance(problem, TrajectoryProblem):
+                raise TypeError(f"{id} solves a TrajectoryProblem, got {type(problem).__name__}")
+            try:
+                return fn(problem, opts, seed, time_limit)
+            except TrajectoryError as err:
+                return _failed(problem, f"{type(err).__name__}: {err}")
+
+        register_planner(id, kinds=KINDS, options=options, summary=summary)(guarded)
+        return fn
+
+    return deco
+
+
 def _times(problem: TrajectoryProblem) -> np.ndarray:
     return problem.times if problem.times is not None else _estimate_times(problem)
 
 
-@register_planner("traj.cubic", kinds=KINDS, options=CubicOptions,
-                  summary="cubic segments through the vias (Craig heuristic C1, or clamped C2 spline)")
+@_traj_planner(
+    "traj.cubic", CubicOptions, "cubic segments through the vias (Craig heuristic C1, or clamped C2 spline)"
+)
 def solve_cubic(problem: TrajectoryProblem, options: CubicOptions, seed: int, time_limit: float) -> Result:
     t0 = time.perf_counter()
     T = _times(problem)
@@ -174,9 +246,12 @@ def solve_cubic(problem: TrajectoryProblem, options: CubicOptions, seed: int, ti
     return _finish(problem, traj, T * lam, options, {"time_scale": lam}, t_start=t0)
 
 
-@register_planner("traj.quintic", kinds=KINDS, options=PolynomialOptions,
-                  summary="quintic segments with heuristic via velocities and accelerations (C2)")
-def solve_quintic(problem: TrajectoryProblem, options: PolynomialOptions, seed: int, time_limit: float) -> Result:
+@_traj_planner(
+    "traj.quintic", PolynomialOptions, "quintic segments with heuristic via velocities and accelerations (C2)"
+)
+def solve_quintic(
+    problem: TrajectoryProblem, options: PolynomialOptions, seed: int, time_limit: float
+) -> Result:
     t0 = time.perf_counter()
     T = _times(problem)
     traj = quintic_through_vias(problem.waypoints, T)
@@ -186,8 +261,7 @@ def solve_quintic(problem: TrajectoryProblem, options: PolynomialOptions, seed: 
     return _finish(problem, traj, T * lam, options, {"time_scale": lam}, t_start=t0)
 
 
-@register_planner("traj.lspb", kinds=KINDS, options=LSPBOptions,
-                  summary="linear segments with parabolic blends through the vias (Craig 7.3)")
+@_traj_planner("traj.lspb", LSPBOptions, "linear segments with parabolic blends through the vias (Craig 7.3)")
 def solve_lspb(problem: TrajectoryProblem, options: LSPBOptions, seed: int, time_limit: float) -> Result:
     t0 = time.perf_counter()
     L = problem.limits
@@ -198,9 +272,14 @@ def solve_lspb(problem: TrajectoryProblem, options: LSPBOptions, seed: int, time
     td = None if problem.times is None else np.diff(problem.times)
     try:
         traj, via_times, passed, steps = fit_lspb_through_vias(
-            problem.waypoints, L.velocity, options.acceleration_fraction * L.acceleration, td,
-            pseudo_vias=options.pseudo_vias, max_stretch_steps=options.max_stretch_steps,
-            stretch=options.time_scaling != "none")
+            problem.waypoints,
+            L.velocity,
+            options.acceleration_fraction * L.acceleration,
+            td,
+            pseudo_vias=options.pseudo_vias,
+            max_stretch_steps=options.max_stretch_steps,
+            stretch=options.time_scaling != "none",
+        )
     except LSPBInfeasibleError as err:
         return _failed(problem, f"LSPB infeasible: {err} (condition: {err.condition})", Status.INFEASIBLE)
     stats = {"stretch_steps": steps, "vias_passed_exactly": passed.tolist()}
@@ -215,46 +294,75 @@ def _rate_limits(problem: TrajectoryProblem, jerk: bool = True) -> RateLimits:
     return RateLimits.make(problem.dof, L.velocity, L.acceleration, L.jerk if jerk else np.inf)
 
 
-@register_planner("traj.ruckig", kinds=KINDS, options=RuckigOptions,
-                  summary="Ruckig time-optimal jerk-limited state-to-state motion (two waypoints)")
+@_traj_planner(
+    "traj.ruckig", RuckigOptions, "Ruckig time-optimal jerk-limited state-to-state motion (two waypoints)"
+)
 def solve_ruckig(problem: TrajectoryProblem, options: RuckigOptions, seed: int, time_limit: float) -> Result:
     t0 = time.perf_counter()
     if problem.waypoints.shape[0] != 2:
-        return _failed(problem, "traj.ruckig moves between two states; use traj.ruckig_blend or "
-                                "traj.stop_at_vias for via points")
+        return _failed(
+            problem,
+            "traj.ruckig moves between two states; use traj.ruckig_blend or traj.stop_at_vias for via points",
+        )
     traj = state_to_state(_rate_limits(problem), problem.waypoints[0], problem.waypoints[1])
     return _finish(problem, traj, np.array([0.0, traj.duration]), options, {}, t_start=t0)
 
 
-@register_planner("traj.stop_at_vias", kinds=KINDS, options=RuckigOptions,
-                  summary="time-optimal jerk-limited segments, at rest at every via (the baseline chain)")
-def solve_stop_at_vias(problem: TrajectoryProblem, options: RuckigOptions, seed: int, time_limit: float) -> Result:
+@_traj_planner(
+    "traj.stop_at_vias",
+    RuckigOptions,
+    "time-optimal jerk-limited segments, at rest at every via (the baseline chain)",
+)
+def solve_stop_at_vias(
+    problem: TrajectoryProblem, options: RuckigOptions, seed: int, time_limit: float
+) -> Result:
     t0 = time.perf_counter()
     traj, vt = stop_at_vias(_rate_limits(problem), problem.waypoints)
     return _finish(problem, traj, vt, options, {}, t_start=t0)
 
 
-@register_planner("traj.ruckig_blend", kinds=KINDS, options=BlendOptions,
-                  summary="time-optimal jerk-limited motion through every via without stopping (chained Ruckig)")
-def solve_ruckig_blend(problem: TrajectoryProblem, options: BlendOptions, seed: int, time_limit: float) -> Result:
+@_traj_planner(
+    "traj.ruckig_blend",
+    BlendOptions,
+    "time-optimal jerk-limited motion through every via without stopping (chained Ruckig)",
+)
+def solve_ruckig_blend(
+    problem: TrajectoryProblem, options: BlendOptions, seed: int, time_limit: float
+) -> Result:
     t0 = time.perf_counter()
     tol = problem.via_tolerance if options.tolerance is None else options.tolerance
     if tol > problem.via_tolerance:
-        return _failed(problem, f"blend tolerance {tol} rad exceeds the problem's via_tolerance "
-                                f"{problem.via_tolerance} rad")
+        return _failed(
+            problem,
+            f"blend tolerance {tol} rad exceeds the problem's via_tolerance {problem.via_tolerance} rad",
+        )
     # Stay strictly inside the tolerance so rounding never puts a via just outside it.
-    traj, vt, st = blend_through_vias(_rate_limits(problem), problem.waypoints, tolerance=0.999 * tol,
-                                      max_sweeps=options.max_sweeps,
-                                      time_budget_s=min(options.time_budget_s, time_limit),
-                                      seed=seed + options.seed_offset)
-    stats = {"stop_chain_duration_s": st.stop_duration, "ruckig_calls": st.ruckig_calls, "sweeps": st.sweeps,
-             "search_time_s": st.compute_s,
-             "shortening": 1.0 - traj.duration / st.stop_duration if st.stop_duration > 0 else 0.0}
+    traj, vt, st = blend_through_vias(
+        _rate_limits(problem),
+        problem.waypoints,
+        tolerance=0.999 * tol,
+        max_sweeps=options.max_sweeps,
+        time_budget_s=min(options.time_budget_s, time_limit),
+        seed=seed + options.seed_offset,
+        max_calls=options.max_calls,
+        position_limits=(problem.limits.lower, problem.limits.upper),
+    )
+    stats = {
+        "stop_chain_duration_s": st.stop_duration,
+        "ruckig_calls": st.ruckig_calls,
+        "sweeps": st.sweeps,
+        "search_time_s": st.compute_s,
+        "via_state_scale": st.via_state_scale,
+        "shortening": 1.0 - traj.duration / st.stop_duration if st.stop_duration > 0 else 0.0,
+    }
     return _finish(problem, traj, vt, options, stats, t_start=t0)
 
 
-@register_planner("traj.toppra", kinds=KINDS, options=ToppraOptions,
-                  summary="TOPP-RA along the cubic-spline path, verified between gridpoints and repaired")
+@_traj_planner(
+    "traj.toppra",
+    ToppraOptions,
+    "TOPP-RA along the cubic-spline path, verified between gridpoints and repaired",
+)
 def solve_toppra(problem: TrajectoryProblem, options: ToppraOptions, seed: int, time_limit: float) -> Result:
     from .toppra_param import ToppraFailure, toppra_parameterize
 
@@ -263,58 +371,101 @@ def solve_toppra(problem: TrajectoryProblem, options: ToppraOptions, seed: int, 
     if np.any(np.isfinite(L.jerk)):
         return _failed(problem, "TOPP-RA does not limit jerk, and this problem has jerk limits")
     try:
-        res = toppra_parameterize(problem.waypoints, L.velocity, L.acceleration, gridpoints=options.gridpoints,
-                                  repair=options.repair, max_attempts=options.max_attempts,
-                                  safety=options.safety)
+        res = toppra_parameterize(
+            problem.waypoints,
+            L.velocity,
+            L.acceleration,
+            gridpoints=options.gridpoints,
+            repair=options.repair,
+            max_attempts=options.max_attempts,
+            safety=options.safety,
+        )
     except ToppraFailure as err:
         return _failed(problem, str(err))
-    stats = {"scaling": res.scaling, "margin": res.margin, "attempts": res.attempts, "gridpoints": res.gridpoints}
+    stats = {
+        "scaling": res.scaling,
+        "margin": res.margin,
+        "attempts": res.attempts,
+        "gridpoints": res.gridpoints,
+    }
     return _finish(problem, res.trajectory, res.waypoint_times, options, stats, t_start=t0)
 
 
-@register_planner("traj.min_jerk", kinds=KINDS, options=MinJerkOptions,
-                  summary="minimum-jerk/snap through the vias: OSQP on Bernstein coefficients, limits on a grid")
-def solve_min_jerk(problem: TrajectoryProblem, options: MinJerkOptions, seed: int, time_limit: float) -> Result:
+@_traj_planner(
+    "traj.min_jerk",
+    MinJerkOptions,
+    "minimum-jerk/snap through the vias: OSQP on Bernstein coefficients, limits on a grid",
+)
+def solve_min_jerk(
+    problem: TrajectoryProblem, options: MinJerkOptions, seed: int, time_limit: float
+) -> Result:
     from .min_jerk import min_jerk_through_vias
 
     t0 = time.perf_counter()
     try:
-        res = min_jerk_through_vias(problem.waypoints, problem.limits, duration=options.duration,
-                                    degree=options.degree, cost_order=3 if options.cost == "jerk" else 4,
-                                    grid=options.grid, bisection_steps=options.bisection_steps,
-                                    durations=None if problem.times is None else np.diff(problem.times))
+        res = min_jerk_through_vias(
+            problem.waypoints,
+            problem.limits,
+            duration=options.duration,
+            degree=options.degree,
+            cost_order=3 if options.cost == "jerk" else 4,
+            grid=options.grid,
+            bisection_steps=options.bisection_steps,
+            durations=None if problem.times is None else np.diff(problem.times),
+        )
     except TrajectoryError as err:
         return _failed(problem, str(err), Status.INFEASIBLE)
-    stats = {"time_scale": res.time_scale, "repair_scale": res.repair_scale, "qp_solves": res.qp_solves,
-             "cost": res.cost}
+    stats = {
+        "time_scale": res.time_scale,
+        "repair_scale": res.repair_scale,
+        "qp_solves": res.qp_solves,
+        "cost": res.cost,
+    }
     return _finish(problem, res.trajectory, res.via_times, options, stats, t_start=t0)
 
 
 class MinTimeOptions(TrajectoryOptions):
-    """``intervals``: constant-jerk intervals per segment; ``warm_budget_s``: time of the Ruckig blend warm start."""
+    """``intervals``: constant-jerk intervals per segment; ``warm_budget_s``: warm-start search time (s)."""
 
     intervals: int = Field(16, ge=2, le=200)
     max_iter: int = Field(200, ge=1)
-    warm_budget_s: float = Field(0.015, gt=0)
+    warm_budget_s: float = Field(0.05, gt=0)
 
 
-@register_planner("traj.min_time", kinds=KINDS, options=MinTimeOptions,
-                  summary="minimum time with jerk limits through the vias: casadi/Ipopt multiple shooting")
-def solve_min_time(problem: TrajectoryProblem, options: MinTimeOptions, seed: int, time_limit: float) -> Result:
+@_traj_planner(
+    "traj.min_time",
+    MinTimeOptions,
+    "minimum time with jerk limits through the vias: casadi/Ipopt multiple shooting",
+)
+def solve_min_time(
+    problem: TrajectoryProblem, options: MinTimeOptions, seed: int, time_limit: float
+) -> Result:
     from .min_time import min_time_through_vias
 
     t0 = time.perf_counter()
     L = problem.limits
     if not np.all(np.isfinite(L.jerk)):
         return _failed(problem, "traj.min_time needs finite jerk limits (use traj.ruckig_blend for v/a only)")
-    warm, warm_times, _ = blend_through_vias(_rate_limits(problem), problem.waypoints,
-                                             time_budget_s=options.warm_budget_s, seed=seed)
+    warm, warm_times, _ = blend_through_vias(
+        _rate_limits(problem), problem.waypoints, time_budget_s=options.warm_budget_s, seed=seed
+    )
     if np.any(np.diff(warm_times) <= 0):
         return _failed(problem, "repeated waypoints: remove duplicates for traj.min_time")
-    res = min_time_through_vias(problem.waypoints, L, warm, warm_times, intervals=options.intervals,
-                                max_iter=options.max_iter)
-    stats = {"warm_start_duration_s": res.warm_start_duration, "ipopt_status": res.status,
-             "iterations": res.iterations, "repair_scale": res.repair_scale}
+    res = min_time_through_vias(
+        problem.waypoints,
+        L,
+        warm,
+        warm_times,
+        intervals=options.intervals,
+        max_iter=options.max_iter,
+        max_wall_time=max(0.1, time_limit - (time.perf_counter() - t0)),
+    )
+    stats = {
+        "warm_start_duration_s": res.warm_start_duration,
+        "ipopt_status": res.status,
+        "iterations": res.iterations,
+        "repair_scale": res.repair_scale,
+    }
     traj, vt, msg = res.trajectory, res.via_times, ""
     if not res.status.startswith("Solve_Succeeded") or traj.duration > warm.duration:
         traj, vt = warm, warm_times

@@ -74,7 +74,9 @@ def _points_times(points, times) -> tuple[np.ndarray, np.ndarray]:
     if P.ndim != 2 or P.shape[0] < 2:
         raise TrajectoryError(f"points must be (M>=2, dof), got shape {P.shape}")
     if T.shape[0] != P.shape[0]:
-        raise TrajectoryError(f"times must have one entry per point: {T.shape[0]} times for {P.shape[0]} points")
+        raise TrajectoryError(
+            f"times must have one entry per point: {T.shape[0]} times for {P.shape[0]} points"
+        )
     if not np.all(np.diff(T) > 0) or not np.all(np.isfinite(T)):
         raise TrajectoryError("times must be finite and strictly increasing")
     if not np.all(np.isfinite(P)):

@@ -6,13 +6,23 @@ acceleration every joint has when passing each via. Each segment is time-synchro
 the joints; Ruckig reports its duration, and the whole chain is converted exactly to a
 piecewise cubic (``PiecewisePolynomial``) for the verifier.
 
+Why this is the right decomposition: any trajectory through the vias splits at the via
+passing times into segments, each no shorter than the time-optimal motion between its end
+states. So the minimum time through the vias is exactly the minimum over via states of
+the sum of time-optimal segment durations; Ruckig gives those exactly and fast.
+
 Via-state search: a via state (v, a) per joint is admissible when |a| <= amax and
 |v| + a²/(2 jmax) <= vmax (the velocity reached when the acceleration is ramped to zero
-stays within the limit, so neither neighbouring segment must break a limit). Starting from
-rest at every via (the stop-at-every-via chain, so the result is never longer than it),
-a pattern search moves one coordinate of one via at a time — and the whole via velocity
-vector along the neighbouring segment directions — keeping a move only if the two
-segments around that via get shorter in total. Steps halve when no move helps.
+stays within the limit, so neither neighbouring segment must break a limit). The search
+starts from the best of four whole chains (rest at every via — the stop-at-every-via chain,
+so the result is never longer than it —, Craig's heuristic velocities, the mean slopes,
+full speed where the direction is kept). A pattern search then moves, at one via at a time,
+the whole velocity vector along the neighbouring slopes, and the velocity and acceleration
+(and, with a blend tolerance, the position inside the tolerance ball) of each joint that
+nearly limits one of the two segments around it; a move is kept only if those two
+segments get shorter in total; steps halve when nothing helps. Leftover budget goes to
+seeded random perturbations of one via at a time. Budgets are counted in Ruckig calls, so
+results are deterministic.
 """
 
 from __future__ import annotations
@@ -22,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .piecewise import PiecewisePolynomial, TrajectoryError, concatenate, merge_joint_pieces
+from .piecewise import PiecewisePolynomial, TrajectoryError, concatenate, integrate_jerk, merge_joint_pieces
 
 
 @dataclass(frozen=True)
@@ -74,14 +84,19 @@ def _phase_pieces(profile, t_total: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def ruckig_to_piecewise(traj) -> PiecewisePolynomial:
-    """Exact conversion of a single-section ``ruckig.Trajectory`` to a piecewise cubic."""
+    """Exact conversion of a single-section ``ruckig.Trajectory`` to a piecewise cubic.
+
+    The phases' jerks and durations are integrated from the start state, so the result is
+    continuous in position, velocity and acceleration to rounding; Ruckig's own phase-start
+    positions agree with that integration to about 1e-9 rad.
+    """
     sections = traj.profiles
     if len(sections) != 1:
         raise TrajectoryError("only single-section Ruckig trajectories (no waypoints) are supported")
     T = float(traj.duration)
     if T <= 0:
         raise TrajectoryError("Ruckig trajectory has zero duration")
-    return merge_joint_pieces([_phase_pieces(p, T) for p in sections[0]])
+    return integrate_jerk(merge_joint_pieces([_phase_pieces(p, T) for p in sections[0]]))
 
 
 class RuckigSegments:
@@ -141,27 +156,26 @@ def _check_points(points, dof: int) -> np.ndarray:
     return P
 
 
-def _chain(seg: RuckigSegments, P: np.ndarray, V: np.ndarray, A: np.ndarray) -> tuple[PiecewisePolynomial, np.ndarray]:
-    parts = []
-    for k in range(P.shape[0] - 1):
-        if np.array_equal(P[k], P[k + 1]) and not V[k].any() and not V[k + 1].any() and not A[k].any():
-            continue
-        parts.append(seg.segment(P[k], V[k], A[k], P[k + 1], V[k + 1], A[k + 1]))
+def _chain(
+    seg: RuckigSegments, P: np.ndarray, V: np.ndarray, A: np.ndarray
+) -> tuple[PiecewisePolynomial, np.ndarray]:
+    """Ruckig segments between consecutive states, joined and integrated into one continuous cubic."""
+    moves = [
+        not (np.array_equal(P[k], P[k + 1]) and not V[k].any() and not V[k + 1].any() and not A[k].any())
+        for k in range(P.shape[0] - 1)
+    ]
+    parts = [
+        seg.segment(P[k], V[k], A[k], P[k + 1], V[k + 1], A[k + 1]) for k in range(len(moves)) if moves[k]
+    ]
     if not parts:
         raise TrajectoryError("all points are equal: nothing to move")
-    traj = concatenate(parts)
-    via_times = np.concatenate([[0.0], np.cumsum([p.duration for p in parts])])
-    if len(via_times) != P.shape[0]:
-        # Repeated points were skipped: they are passed at the time of their neighbour.
-        keep = [0] + [k + 1 for k in range(P.shape[0] - 1)
-                      if not (np.array_equal(P[k], P[k + 1]) and not V[k].any() and not V[k + 1].any())]
-        times = np.zeros(P.shape[0])
-        times[keep] = via_times
-        for k in range(1, P.shape[0]):
-            if k not in keep:
-                times[k] = times[k - 1]
-        via_times = times
-    return traj, via_times
+    traj = integrate_jerk(concatenate(parts))
+    durations = iter([p.duration for p in parts])
+    times = np.zeros(P.shape[0])
+    for k, moving in enumerate(moves):
+        # A repeated point is passed at the time of its neighbour.
+        times[k + 1] = times[k] + (next(durations) if moving else 0.0)
+    return traj, times
 
 
 def state_to_state(limits: RateLimits, p0, p1, v0=None, a0=None, v1=None, a1=None) -> PiecewisePolynomial:
@@ -172,8 +186,14 @@ def state_to_state(limits: RateLimits, p0, p1, v0=None, a0=None, v1=None, a1=Non
     p1 = np.asarray(p1, dtype=float)
     if p0.shape != (seg.dof,) or p1.shape != (seg.dof,):
         raise TrajectoryError(f"p0 and p1 must have {seg.dof} values")
-    return seg.segment(p0, z if v0 is None else v0, z if a0 is None else a0, p1,
-                       z if v1 is None else v1, z if a1 is None else a1)
+    return seg.segment(
+        p0,
+        z if v0 is None else v0,
+        z if a0 is None else a0,
+        p1,
+        z if v1 is None else v1,
+        z if a1 is None else a1,
+    )
 
 
 def stop_at_vias(limits: RateLimits, points) -> tuple[PiecewisePolynomial, np.ndarray]:
@@ -193,6 +213,7 @@ class BlendStats:
     ruckig_calls: int
     sweeps: int
     compute_s: float
+    via_state_scale: float = 1.0
 
 
 def _admissible(v: np.ndarray, a: np.ndarray, L: RateLimits) -> tuple[np.ndarray, np.ndarray]:
@@ -204,70 +225,147 @@ def _admissible(v: np.ndarray, a: np.ndarray, L: RateLimits) -> tuple[np.ndarray
 
 
 class _ViaSearch:
-    """Mutable state of the via search: via positions (offsets inside the tolerance), velocities, accelerations."""
+    """Mutable state of the via search: via offsets (inside the tolerance), velocities, accelerations.
+
+    States are plain Python lists (dof floats): the search makes thousands of tiny moves and
+    numpy's per-call overhead would cost more than Ruckig itself. Two Ruckig inputs keep the
+    fixed side of the segments around the via being moved, so a trial sets only one state.
+    """
 
     def __init__(self, seg: RuckigSegments, P: np.ndarray, tolerance: float) -> None:
+        from ruckig import InputParameter
+
         self.seg = seg
         self.P = P
         self.tol = tolerance
         M, n = P.shape
-        self.O = np.zeros((M, n))
-        self.V = np.zeros((M, n))
-        self.A = np.zeros((M, n))
+        self.n = n
+        L = seg.limits
+        self.vmax = (L.velocity * (1.0 - 1e-9)).tolist()
+        self.amax = L.acceleration.tolist()
+        self.half_inv_j = [0.0 if not np.isfinite(j) else 0.5 / j for j in L.jerk]
+        self.O = [[0.0] * n for _ in range(M)]
         self.Pl = [p.tolist() for p in P]
-        self.Vl = [[0.0] * n for _ in range(M)]
-        self.Al = [[0.0] * n for _ in range(M)]
-        self.T = np.zeros(M - 1)
-        self.indep = np.zeros((M - 1, n))
+        self.V = [[0.0] * n for _ in range(M)]
+        self.A = [[0.0] * n for _ in range(M)]
+        self.T = [0.0] * (M - 1)
+        self.indep = [[0.0] * n for _ in range(M - 1)]
+        self._in = InputParameter(n)
+        self._out = InputParameter(n)
+        for inp in (self._in, self._out):
+            inp.max_velocity = L.velocity.tolist()
+            inp.max_acceleration = L.acceleration.tolist()
+            inp.max_jerk = L.jerk.tolist()
+        self._k = -1
 
     def evaluate_all(self) -> float:
         for k in range(len(self.T)):
-            self.T[k] = self.seg.duration(self.Pl[k], self.Vl[k], self.Al[k], self.Pl[k + 1], self.Vl[k + 1],
-                                          self.Al[k + 1])
-            self.indep[k] = self.seg.independent_durations()
-        return float(self.T.sum())
+            self.T[k] = self.seg.duration(
+                self.Pl[k], self.V[k], self.A[k], self.Pl[k + 1], self.V[k + 1], self.A[k + 1]
+            )
+            self.indep[k] = list(self.seg.independent_durations())
+        self._k = -1
+        return float(sum(self.T))
 
     def set_all(self, V: np.ndarray, A: np.ndarray) -> None:
-        self.V, self.A = V.copy(), A.copy()
-        self.Vl = [v.tolist() for v in self.V]
-        self.Al = [a.tolist() for a in self.A]
+        self.V = [v.tolist() for v in V]
+        self.A = [a.tolist() for a in A]
+        self._k = -1
 
-    def try_state(self, k: int, o: np.ndarray, v: np.ndarray, a: np.ndarray) -> bool:
+    def project(self, v: list[float], a: list[float]) -> tuple[list[float], list[float]]:
+        """|a| <= amax and |v| + a²/(2j) <= vmax, element by element."""
+        vo, ao = [], []
+        for vi, ai, vm, am, hj in zip(v, a, self.vmax, self.amax, self.half_inv_j, strict=True):
+            ai = am if ai > am else (-am if ai < -am else ai)
+            room = vm - ai * ai * hj
+            room = room if room > 0.0 else 0.0
+            vo.append(room if vi > room else (-room if vi < -room else vi))
+            ao.append(ai)
+        return vo, ao
+
+    def _prepare(self, k: int) -> None:
+        """Fix the outer states of the two segments around via k in the two Ruckig inputs."""
+        i, o = self._in, self._out
+        i.current_position, i.current_velocity, i.current_acceleration = (
+            self.Pl[k - 1],
+            self.V[k - 1],
+            self.A[k - 1],
+        )
+        o.target_position, o.target_velocity, o.target_acceleration = (
+            self.Pl[k + 1],
+            self.V[k + 1],
+            self.A[k + 1],
+        )
+        self._k = k
+
+    def _time(self, inp) -> float:
+        from ruckig import RuckigError
+
+        seg = self.seg
+        seg.calls += 1
+        try:
+            seg._otg.calculate(inp, seg._traj)
+        except RuckigError:
+            return float("inf")
+        return float(seg._traj.duration)
+
+    def try_state(self, k: int, o: list[float] | None, v: list[float], a: list[float]) -> bool:
         """Replace via k's state if that shortens its two segments; True when accepted."""
-        L = self.seg.limits
-        v, a = _admissible(v, a, L)
-        if self.tol > 0:
-            norm = float(np.linalg.norm(o))
+        if self._k != k:
+            self._prepare(k)
+        v, a = self.project(v, a)
+        if self.tol > 0 and o is not None:
+            norm = float(np.sqrt(sum(x * x for x in o)))
             if norm > self.tol:
-                o = o * (self.tol / norm)
-        pl = (self.P[k] + o).tolist() if self.tol > 0 else self.Pl[k]
-        vl, al = v.tolist(), a.tolist()
+                o = [x * (self.tol / norm) for x in o]
+            pl = [p + x for p, x in zip(self.P[k].tolist(), o, strict=True)]
+        else:
+            o, pl = self.O[k], self.Pl[k]
         cur = self.T[k - 1] + self.T[k]
-        t1 = self.seg.duration(self.Pl[k - 1], self.Vl[k - 1], self.Al[k - 1], pl, vl, al)
+        i = self._in
+        i.target_position, i.target_velocity, i.target_acceleration = pl, v, a
+        t1 = self._time(i)
         if t1 >= cur:
             return False
-        i1 = self.seg.independent_durations()
-        t2 = self.seg.duration(pl, vl, al, self.Pl[k + 1], self.Vl[k + 1], self.Al[k + 1])
+        i1 = list(self.seg._traj.independent_min_durations)
+        out = self._out
+        out.current_position, out.current_velocity, out.current_acceleration = pl, v, a
+        t2 = self._time(out)
         if t1 + t2 >= cur - 1e-12:
             return False
-        self.O[k], self.V[k], self.A[k] = o, v, a
-        self.Pl[k], self.Vl[k], self.Al[k] = pl, vl, al
+        self.O[k], self.V[k], self.A[k], self.Pl[k] = o, v, a, pl
         self.T[k - 1], self.T[k] = t1, t2
-        self.indep[k - 1], self.indep[k] = i1, self.seg.independent_durations()
+        self.indep[k - 1], self.indep[k] = i1, list(self.seg._traj.independent_min_durations)
+        # Neighbouring vias see a new outer state.
+        self._k = -1
         return True
 
 
-def optimize_via_states(seg: RuckigSegments, P: np.ndarray, *, tolerance: float = 0.0, max_sweeps: int = 60,
-                        min_step: float = 1e-3, time_budget_s: float = 0.05, relevance: float = 0.9,
-                        seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, BlendStats]:
+def optimize_via_states(
+    seg: RuckigSegments,
+    P: np.ndarray,
+    *,
+    tolerance: float = 0.0,
+    max_sweeps: int = 60,
+    min_step: float = 1e-3,
+    time_budget_s: float = 0.05,
+    relevance: float = 0.9,
+    seed: int = 0,
+    max_calls: int | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, BlendStats]:
     """Via offsets O, velocities V and accelerations A (each (M, dof), zero at the ends) shortening the chain.
 
     ``tolerance`` (rad): the via positions may move by at most this (Euclidean, joint space);
     0 passes exactly through them. Only joints that nearly limit one of the two segments
     around a via (independent minimum duration >= ``relevance`` x the synchronized one) are
     moved: a joint with slack on both sides cannot shorten either segment. When the pattern
-    search has converged, the rest of the time budget goes to random perturbations of one
-    via at a time (seeded), accepted only when they shorten the chain.
+    search has converged, the rest of the budget goes to random perturbations of one via at
+    a time (seeded), accepted only when they shorten the chain.
+
+    The search stops after ``max_calls`` Ruckig evaluations (deterministic: same input and
+    seed, same result on any machine) or ``time_budget_s`` s, whichever comes first.
+    ``max_calls=None`` takes 800 with jerk limits and 2000 without (those calls are about
+    2.5x cheaper), about 12 ms on this machine either way.
     """
     t0 = time.perf_counter()
     L = seg.limits
@@ -277,54 +375,60 @@ def optimize_via_states(seg: RuckigSegments, P: np.ndarray, *, tolerance: float 
     stop_T = S.evaluate_all()
     use_acc = bool(np.all(np.isfinite(L.jerk)))
     with np.errstate(divide="ignore", invalid="ignore"):
-        slopes = np.diff(P, axis=0) / np.maximum(S.T, 1e-12)[:, None]
+        slopes = np.diff(P, axis=0) / np.maximum(np.array(S.T), 1e-12)[:, None]
     # Starting guesses besides rest: Craig's rule on the stop-chain timing (mean slope, 0 on a
     # sign change), the plain mean slope (overshooting allowed), and full speed where the
     # direction is kept. The best whole chain starts the search.
     mean = 0.5 * (slopes[:-1] + slopes[1:])
     same = np.sign(slopes[:-1]) * np.sign(slopes[1:]) > 0
-    best_T, best_V = stop_T, S.V.copy()
+    best_T, best_V = stop_T, np.zeros((M, n))
     zeros = np.zeros((M, n))
     for g in (np.where(same, mean, 0.0), mean, np.where(same, np.sign(mean) * L.velocity, 0.0)):
         Vg = np.zeros((M, n))
-        Vg[1:-1] = _admissible(g, np.zeros_like(g), L)[0]
+        for k in range(1, M - 1):
+            Vg[k] = S.project(g[k - 1].tolist(), [0.0] * n)[0]
         S.set_all(Vg, zeros)
         Tg = S.evaluate_all()
         if Tg < best_T:
             best_T, best_V = Tg, Vg
     S.set_all(best_V, zeros)
     S.evaluate_all()
-    vmax, amax, jerk = L.velocity, L.acceleration, L.jerk
+    vmax, amax = L.velocity.tolist(), L.acceleration.tolist()
+    directions = [(0.5 * (slopes[k - 1] + slopes[k])).tolist() for k in range(1, M - 1)]
     step = 0.5
     sweeps = 0
 
+    if max_calls is None:
+        max_calls = 800 if use_acc else 2000
+    call_limit = calls0 + max_calls
+
     def out_of_time() -> bool:
-        return time.perf_counter() - t0 > time_budget_s
+        return seg.calls >= call_limit or time.perf_counter() - t0 > time_budget_s
 
     while sweeps < max_sweeps and step >= min_step and not out_of_time():
         sweeps += 1
         improved = False
         for k in range(1, M - 1):
-            direction = 0.5 * (slopes[k - 1] + slopes[k])
-            for s in (1.0, -1.0):
-                improved |= S.try_state(k, S.O[k], S.V[k] + s * step * direction, S.A[k])
-            relevant = (S.indep[k - 1] >= relevance * S.T[k - 1]) | (S.indep[k] >= relevance * S.T[k])
-            for j in np.flatnonzero(relevant):
-                for s in (1.0, -1.0):
-                    v = S.V[k].copy()
-                    v[j] += s * step * vmax[j]
-                    improved |= S.try_state(k, S.O[k], v, S.A[k])
+            d = directions[k - 1]
+            for s in (step, -step):
+                v = [x + s * y for x, y in zip(S.V[k], d, strict=True)]
+                improved |= S.try_state(k, None, v, S.A[k])
+            Tin, Tout = S.T[k - 1] * relevance, S.T[k] * relevance
+            relevant = [j for j in range(n) if S.indep[k - 1][j] >= Tin or S.indep[k][j] >= Tout]
+            for j in relevant:
+                if out_of_time():
+                    break
+                for s in (step, -step):
+                    v = list(S.V[k])
+                    v[j] += s * vmax[j]
+                    improved |= S.try_state(k, None, v, S.A[k])
                     if use_acc:
-                        a = S.A[k].copy()
-                        a[j] += s * step * amax[j]
-                        # Keep the velocity admissible for the new acceleration.
-                        room = max(vmax[j] - a[j] ** 2 / (2.0 * jerk[j]), 0.0)
-                        v = S.V[k].copy()
-                        v[j] = float(np.clip(v[j], -room, room))
-                        improved |= S.try_state(k, S.O[k], v, a)
+                        a = list(S.A[k])
+                        a[j] += s * amax[j]
+                        improved |= S.try_state(k, None, S.V[k], a)
                     if tolerance > 0:
-                        o = S.O[k].copy()
-                        o[j] += s * step * tolerance
+                        o = list(S.O[k])
+                        o[j] += s * tolerance
                         improved |= S.try_state(k, o, S.V[k], S.A[k])
             if out_of_time():
                 break
@@ -333,31 +437,58 @@ def optimize_via_states(seg: RuckigSegments, P: np.ndarray, *, tolerance: float 
     # Random perturbations of one via at a time with the remaining budget.
     rng = np.random.default_rng(seed)
     sigma = 0.2
+    va = L.velocity
+    aa = L.acceleration
     while not out_of_time() and M > 2:
         k = int(rng.integers(1, M - 1))
         mask = rng.random(n) < 0.4
-        v = S.V[k] + sigma * vmax * rng.normal(size=n) * mask
-        a = S.A[k] + (sigma * amax * rng.normal(size=n) * mask if use_acc else 0.0)
-        o = S.O[k] + (sigma * tolerance * rng.normal(size=n) * mask if tolerance > 0 else 0.0)
+        v = (np.array(S.V[k]) + sigma * va * rng.normal(size=n) * mask).tolist()
+        a = (np.array(S.A[k]) + sigma * aa * rng.normal(size=n) * mask).tolist() if use_acc else S.A[k]
+        o = (
+            (np.array(S.O[k]) + sigma * tolerance * rng.normal(size=n) * mask).tolist()
+            if tolerance > 0
+            else None
+        )
         if S.try_state(k, o, v, a):
             sigma = min(1.5 * sigma, 0.5)
         else:
             sigma = max(0.98 * sigma, 0.005)
-    stats = BlendStats(stop_duration=stop_T, duration=float(S.T.sum()), ruckig_calls=seg.calls - calls0,
-                       sweeps=sweeps, compute_s=time.perf_counter() - t0)
-    return S.O, S.V, S.A, stats
+    stats = BlendStats(
+        stop_duration=stop_T,
+        duration=float(sum(S.T)),
+        ruckig_calls=seg.calls - calls0,
+        sweeps=sweeps,
+        compute_s=time.perf_counter() - t0,
+    )
+    O = np.array(S.O) if tolerance > 0 else np.zeros((M, n))
+    return O, np.array(S.V), np.array(S.A), stats
 
 
-def blend_through_vias(limits: RateLimits, points, *, tolerance: float = 0.0, max_sweeps: int = 60,
-                       min_step: float = 1e-3, time_budget_s: float = 0.012,
-                       seed: int = 0) -> tuple[PiecewisePolynomial, np.ndarray, BlendStats]:
+def blend_through_vias(
+    limits: RateLimits,
+    points,
+    *,
+    tolerance: float = 0.0,
+    max_sweeps: int = 60,
+    min_step: float = 1e-3,
+    time_budget_s: float = 0.05,
+    seed: int = 0,
+    max_calls: int | None = None,
+    position_limits: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[PiecewisePolynomial, np.ndarray, BlendStats]:
     """Time-optimal jerk-limited motion through every point without stopping at the vias.
 
     Returns (trajectory, via_times (M,), stats). With ``tolerance`` 0 the trajectory passes
     exactly through every point at ``via_times``; otherwise within ``tolerance`` rad
     (Euclidean, joint space) of each interior point. It is never longer than
     ``stop_at_vias`` with the same limits: the search starts from that chain and only
-    accepts improvements. The search stops after ``time_budget_s`` s (or on convergence).
+    accepts improvements. The search stops after ``max_calls`` Ruckig evaluations
+    (deterministic), ``time_budget_s`` s (a safety cap) or on convergence.
+
+    Ruckig does not enforce position limits. With ``position_limits`` (lower, upper) (dof,)
+    a chain that overshoots them is retried with the via velocities and accelerations scaled
+    by 0.75, 0.5, 0.25 and finally 0 (the stop-at-every-via chain); ``stats.via_state_scale``
+    records the factor used.
     """
     if tolerance < 0:
         raise TrajectoryError(f"tolerance must be >= 0 rad, got {tolerance}")
@@ -367,9 +498,27 @@ def blend_through_vias(limits: RateLimits, points, *, tolerance: float = 0.0, ma
     P = P[keep]
     if P.shape[0] < 2:
         raise TrajectoryError("all points are equal: nothing to move")
-    O, V, A, stats = optimize_via_states(seg, P, tolerance=tolerance, max_sweeps=max_sweeps, min_step=min_step,
-                                         time_budget_s=time_budget_s, seed=seed)
+    O, V, A, stats = optimize_via_states(
+        seg,
+        P,
+        tolerance=tolerance,
+        max_sweeps=max_sweeps,
+        min_step=min_step,
+        time_budget_s=time_budget_s,
+        seed=seed,
+        max_calls=max_calls,
+    )
     traj, via_times = _chain(seg, P + O, V, A)
+    if position_limits is not None:
+        lo, hi = (np.asarray(x, dtype=float) for x in position_limits)
+        for factor in (0.75, 0.5, 0.25, 0.0):
+            qmin, qmax, _, _ = traj.extrema(0)
+            if np.all(qmin >= lo - 1e-9) and np.all(qmax <= hi + 1e-9):
+                break
+            O = O * factor
+            traj, via_times = _chain(seg, P + O, V * factor, A * factor)
+            stats.via_state_scale = factor
+            stats.duration = traj.duration
     full_times = np.zeros(len(keep))
     full_times[keep] = via_times
     for k in range(1, len(keep)):

@@ -12,6 +12,7 @@ solved again with scaled limits; the safety scaling and achieved margin are repo
 
 from __future__ import annotations
 
+import functools
 import logging
 from dataclasses import dataclass
 
@@ -56,6 +57,56 @@ def path_spline(waypoints: np.ndarray):
     return CubicSpline(s, W, axis=0, bc_type="clamped"), s
 
 
+def _spline_path(spline, s_way: np.ndarray):
+    """A toppra geometric path on our own spline (toppra's SplineInterpolator would build a second one)."""
+    from toppra.interpolator import AbstractGeometricPath
+
+    knots = spline.x
+    c = np.transpose(spline.c[::-1], (1, 0, 2))  # (K, 4, dof) ascending in (s - knot)
+
+    class SplinePath(AbstractGeometricPath):
+        def __call__(self, path_positions, order: int = 0):
+            sv = np.atleast_1d(np.asarray(path_positions, dtype=float))
+            i = np.clip(np.searchsorted(knots, sv, side="right") - 1, 0, len(knots) - 2)
+            x = (sv - knots[i])[:, None]
+            cc = c[i]
+            if order == 0:
+                out = ((cc[:, 3] * x + cc[:, 2]) * x + cc[:, 1]) * x + cc[:, 0]
+            elif order == 1:
+                out = (3 * cc[:, 3] * x + 2 * cc[:, 2]) * x + cc[:, 1]
+            elif order == 2:
+                out = 6 * cc[:, 3] * x + 2 * cc[:, 2]
+            elif order == 3:
+                out = np.broadcast_to(6 * cc[:, 3], (len(sv), c.shape[2])).copy()
+            else:
+                out = np.zeros((len(sv), c.shape[2]))
+            return out[0] if np.ndim(path_positions) == 0 else out
+
+        @property
+        def dof(self) -> int:
+            return int(c.shape[2])
+
+        @property
+        def path_interval(self):
+            return np.array([s_way[0], s_way[-1]])
+
+    return SplinePath()
+
+
+@functools.lru_cache(maxsize=32)
+def _constraints(vmax: tuple[float, ...], amax: tuple[float, ...]):
+    """toppra's joint velocity/acceleration constraints, cached: building them formats arrays (slow)."""
+    import toppra.constraint as constraint
+
+    v = np.asarray(vmax)
+    a = np.asarray(amax)
+    vel = constraint.JointVelocityConstraint(np.stack([-v, v], axis=1))
+    acc = constraint.JointAccelerationConstraint(
+        np.stack([-a, a], axis=1), discretization_scheme=constraint.DiscretizationType.Interpolation
+    )
+    return vel, acc
+
+
 def _to_piecewise(spline, grid: np.ndarray, sd: np.ndarray) -> tuple[PiecewisePolynomial, np.ndarray]:
     """q(t) for constant path acceleration per grid interval: (trajectory, time at each gridpoint)."""
     ds = np.diff(grid)
@@ -65,7 +116,7 @@ def _to_piecewise(spline, grid: np.ndarray, sd: np.ndarray) -> tuple[PiecewisePo
     times = np.concatenate([[0.0], np.cumsum(dt)])
     knots = spline.x
     piece = np.clip(np.searchsorted(knots, 0.5 * (grid[:-1] + grid[1:]), side="right") - 1, 0, len(knots) - 2)
-    c = np.transpose(spline.c[::-1], (1, 0, 2))[piece]        # (N, 4, dof) ascending in (s - knot)
+    c = np.transpose(spline.c[::-1], (1, 0, 2))[piece]  # (N, 4, dof) ascending in (s - knot)
     s_poly = np.stack([grid[:-1] - knots[piece], sd[:-1], 0.5 * u], axis=1)
     coeffs = compose_polynomials(c, s_poly)
     return PiecewisePolynomial(times, coeffs), times
@@ -104,12 +155,12 @@ def _path_extrema(spline, grid: np.ndarray, sd: np.ndarray, times: np.ndarray) -
     of q̈ at the vertex of its parabola. Returns {order: (lo, hi, t_lo, t_hi)} for 0, 1, 2.
     """
     knots = spline.x
-    c = np.transpose(spline.c, (1, 0, 2))        # (K, 4, dof) descending in σ
+    c = np.transpose(spline.c, (1, 0, 2))  # (K, 4, dof) descending in σ
     ds = np.diff(grid)
     x = sd * sd
-    u = (x[1:] - x[:-1]) / (2.0 * ds)            # (N,)
+    u = (x[1:] - x[:-1]) / (2.0 * ds)  # (N,)
     piece = np.clip(np.searchsorted(knots, 0.5 * (grid[:-1] + grid[1:]), side="right") - 1, 0, len(knots) - 2)
-    c0, c1, c2, c3 = (c[piece, k, :] for k in range(4))     # (N, dof)
+    c0, c1, c2, c3 = (c[piece, k, :] for k in range(4))  # (N, dof)
     s0 = (grid[:-1] - knots[piece])[:, None]
     s1 = (grid[1:] - knots[piece])[:, None]
     uu = u[:, None]
@@ -164,8 +215,16 @@ def _path_extrema(spline, grid: np.ndarray, sd: np.ndarray, times: np.ndarray) -
     return out
 
 
-def toppra_parameterize(waypoints, vmax, amax, *, gridpoints: int = 100, repair: str = "time_scaling",
-                        max_attempts: int = 4, safety: float = 1e-4) -> ToppraResult:
+def toppra_parameterize(
+    waypoints,
+    vmax,
+    amax,
+    *,
+    gridpoints: int = 100,
+    repair: str = "time_scaling",
+    max_attempts: int = 4,
+    safety: float = 1e-4,
+) -> ToppraResult:
     """Time-optimal rest-to-rest timing of the spline through ``waypoints`` (M, dof).
 
     ``vmax``, ``amax``: (dof,) symmetric limits (rad/s, rad/s²); ``gridpoints``: TOPP-RA
@@ -175,9 +234,7 @@ def toppra_parameterize(waypoints, vmax, amax, *, gridpoints: int = 100, repair:
     ``"resolve"`` (solve again with limits scaled by (1 - safety)/ratio, up to
     ``max_attempts`` times). Raises ``ToppraFailure`` when TOPP-RA finds no parameterization.
     """
-    import toppra as ta
     import toppra.algorithm as algo
-    import toppra.constraint as constraint
 
     W = np.asarray(waypoints, dtype=float)
     vmax = np.broadcast_to(np.asarray(vmax, dtype=float), (W.shape[1],))
@@ -190,17 +247,14 @@ def toppra_parameterize(waypoints, vmax, amax, *, gridpoints: int = 100, repair:
     if repair not in ("time_scaling", "resolve"):
         raise TrajectoryError(f"repair must be 'time_scaling' or 'resolve', got {repair!r}")
     spline, s_way = path_spline(W)
-    path = ta.SplineInterpolator(s_way, W, bc_type="clamped")
+    path = _spline_path(spline, s_way)
     grid = np.unique(np.concatenate([np.linspace(0.0, s_way[-1], gridpoints), s_way]))
     logging.getLogger("toppra").setLevel(logging.ERROR)
     scale = 1.0
     attempts = 0
     while True:
         attempts += 1
-        vel = constraint.JointVelocityConstraint(np.stack([-vmax * scale, vmax * scale], axis=1))
-        acc = constraint.JointAccelerationConstraint(
-            np.stack([-amax * scale, amax * scale], axis=1),
-            discretization_scheme=constraint.DiscretizationType.Interpolation)
+        vel, acc = _constraints(tuple((vmax * scale).tolist()), tuple((amax * scale).tolist()))
         inst = algo.TOPPRA([vel, acc], path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
         _, sd, _ = inst.compute_parameterization(0.0, 0.0)
         if sd is None or np.any(~np.isfinite(sd)):
@@ -223,9 +277,18 @@ def toppra_parameterize(waypoints, vmax, amax, *, gridpoints: int = 100, repair:
             rv, ra = rv / lam, ra / lam**2
             break
         if attempts >= max_attempts:
-            raise ToppraFailure(f"TOPP-RA output still exceeds the limits by {100 * (max(rv, ra) - 1):.2f}% "
-                                f"after {max_attempts} solves")
+            raise ToppraFailure(
+                f"TOPP-RA output still exceeds the limits by {100 * (max(rv, ra) - 1):.2f}% "
+                f"after {max_attempts} solves"
+            )
         scale *= (1.0 - safety) / max(rv, ra)
     way_t = np.interp(s_way, used_grid, times)
-    return ToppraResult(trajectory=traj, waypoint_s=s_way, waypoint_times=way_t, scaling=scale,
-                        margin=1.0 - max(rv, ra), attempts=attempts, gridpoints=len(grid))
+    return ToppraResult(
+        trajectory=traj,
+        waypoint_s=s_way,
+        waypoint_times=way_t,
+        scaling=scale,
+        margin=1.0 - max(rv, ra),
+        attempts=attempts,
+        gridpoints=len(grid),
+    )

@@ -87,8 +87,14 @@ class TrajectoryReport:
             clearance = self.collision.min_clearance_m
             checked += "+" + self.collision.checked_at
             details["collision"] = self.collision.details
-        return Validation(valid=self.valid, collision_free=collision_free, min_clearance_m=clearance,
-                          within_limits=self.within_limits, checked_at=checked, details=details)
+        return Validation(
+            valid=self.valid,
+            collision_free=collision_free,
+            min_clearance_m=clearance,
+            within_limits=self.within_limits,
+            checked_at=checked,
+            details=details,
+        )
 
 
 def _closest_time(traj: PiecewisePolynomial, via: np.ndarray, t: np.ndarray, q: np.ndarray) -> float:
@@ -178,11 +184,15 @@ def verify_trajectory(
         ratio[name] = r
         for i in np.nonzero(r > 1.0 + rel_tol)[0]:
             if unbounded_next[i]:
-                violations.append(f"joint {i}: {name} unbounded (the lower derivative jumps at t={jump_at[i]:.4f} s) "
-                                  f"but its limit is {lim[i]:.6g}")
+                violations.append(
+                    f"joint {i}: {name} unbounded (the lower derivative jumps at t={jump_at[i]:.4f} s) "
+                    f"but its limit is {lim[i]:.6g}"
+                )
             else:
-                violations.append(f"joint {i}: {name} {m[i]:.6g} exceeds limit {lim[i]:.6g} "
-                                  f"(ratio {r[i]:.4f}) at t={when[i]:.4f} s")
+                violations.append(
+                    f"joint {i}: {name} {m[i]:.6g} exceeds limit {lim[i]:.6g} "
+                    f"(ratio {r[i]:.4f}) at t={when[i]:.4f} s"
+                )
         jumps = traj.jumps(order)
         if jumps.size:
             tol = 1e-6 * (1.0 + np.where(np.isfinite(m), m, 0.0))
@@ -222,6 +232,16 @@ def verify_trajectory(
             collision = _validate.validate_path(scene, qc, eps_m=eps_m)
         else:
             collision = _validate.validate_path(robot, qc, eps_m=eps_m)
-    return TrajectoryReport(duration=traj.duration, max_abs=max_abs, ratio=ratio, sampled_max_abs=sampled,
-                            position_min=qmin, position_max=qmax, position_margin=margin, via_deviation=via_dev,
-                            violations=violations, sample_hz=sample_hz, collision=collision)
+    return TrajectoryReport(
+        duration=traj.duration,
+        max_abs=max_abs,
+        ratio=ratio,
+        sampled_max_abs=sampled,
+        position_min=qmin,
+        position_max=qmax,
+        position_margin=margin,
+        via_deviation=via_dev,
+        violations=violations,
+        sample_hz=sample_hz,
+        collision=collision,
+    )

@@ -75,6 +75,10 @@ def build(section: IKSection, ctx: BuildContext) -> IKProblem:
         raise ProblemValidationError("the ik kind needs an arm", field="robot", expected="an arm model",
                                      got=getattr(robot, "name", type(robot).__name__), file=ctx.file)
     n = robot.dof
+    if getattr(robot, "planar", False) and n == 2 and not section.position_only:
+        raise ProblemValidationError("a planar 2R arm cannot set the end-effector orientation",
+                                     field="ik.position_only", expected="true for a 2-joint planar arm",
+                                     got=section.position_only, file=ctx.file)
     if section.target is not None:
         targets = section.target.to_matrix()[None]
     elif section.targets is not None:

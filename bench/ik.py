@@ -1,0 +1,228 @@
+"""IK benchmark, TRAC-IK protocol: closed form, numeric and NLP solvers side by side in one table.
+
+    /work/venv/bin/python bench/ik.py            # reduced counts (about a minute)
+    /work/venv/bin/python bench/ik.py --full     # 10,000 poses per row (NLP: 1,000)
+
+Protocol (Beeson & Ames, TRAC-IK, 2015): poses from uniformly random configurations within the
+joint limits; numeric solvers start at the middle of the joint limits; success = position error
+≤ 1e-6 m and orientation error ≤ 1e-6 rad, re-checked here by the robot's own FK, and the answer
+within the limits; numeric timeout 5 ms per pose. Times are wall clock per pose from Python.
+
+Rows:
+- closed form, PUMA 560 and UR5: one call per pose of the vectorized solver (all 8 branches),
+  the full ``solve_ik_analytic`` (2π copies inside the limits, dedupe, reasons), and one batch
+  call for all poses (time per pose). Success = some solution reproduces the pose to 1e-6 and
+  the set contains the original configuration (mod 2π).
+- numeric (Panda, UR5): ``solve_ik_numeric`` (LM + joint clamping + random restarts) and the
+  baseline: a plain pinocchio damped-least-squares loop from the same seed, no restarts.
+- NLP (Panda, weighted cost F, 4 box obstacles, link-sphere constraints): Ipopt from the
+  mid-range seed, Ipopt and casadi's sqpmethod seeded by one numeric solution (what ``ik.nlp``
+  does; the time includes the numeric seed); success also requires FCL collision-freedom.
+- roboticstoolbox-python ``Puma560().ikine_a`` (8 calls) when it is importable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from motionkit.planners.ik import solve_ik_analytic, solve_ik_analytic_batch, solve_ik_nlp, solve_ik_numeric
+from motionkit.planners.ik.pose import pose_errors
+from motionkit.planners.scene import Obstacle, Scene
+from motionkit.robots.catalog import load_robot
+from motionkit.robots.geometry import Box
+
+TOL = 1e-6
+TIMEOUT_S = 0.005
+# Puma560.ikine_a configurations: left/right arm, elbow up/down, wrist no-flip/flip.
+RTB_CONFIGS = ("lun", "luf", "ldn", "ldf", "run", "ruf", "rdn", "rdf")
+
+Row = dict
+
+
+def _row(solver, robot, ok, times, sols, target="") -> Row:
+    times = np.asarray(times, dtype=float)
+    return {"solver": solver, "robot": robot, "n": len(ok), "success": 100.0 * np.mean(ok),
+            "median_us": 1e6 * float(np.median(times)), "p95_us": 1e6 * float(np.percentile(times, 95)),
+            "solutions": float(np.mean(sols)), "target": target}
+
+
+def _reaches(robot, Q, T) -> np.ndarray:
+    dp, dr = pose_errors(robot.fk_batch(np.atleast_2d(Q)), T)
+    return (dp <= TOL) & (dr <= TOL)
+
+
+def closed_form_rows(name: str, n: int, rng) -> list[Row]:
+    robot = load_robot(name)
+    Q = robot.limits.sample(rng, n)
+    T = robot.fk_batch(Q)
+    solve_ik_analytic_batch(robot, T[:2])  # build and cache the solver
+    times, ok, sols = [], [], []
+    for k in range(n):
+        t0 = time.perf_counter()
+        out = solve_ik_analytic_batch(robot, T[k])
+        times.append(time.perf_counter() - t0)
+        valid = out.q[0, out.valid[0]]
+        good = _reaches(robot, valid, T[k]).any()
+        contains = (np.abs(np.mod(valid - Q[k] + np.pi, 2 * np.pi) - np.pi).max(axis=1) < 1e-7).any()
+        ok.append(bool(good and contains))
+        sols.append(valid.shape[0])
+    rows = [_row("closed form, one pose (8 branches)", name, ok, times, sols, "median ≤ 30 µs")]
+    m = min(n, 2000)
+    times, ok, sols = [], [], []
+    for k in range(m):
+        t0 = time.perf_counter()
+        s = solve_ik_analytic(robot, T[k])
+        times.append(time.perf_counter() - t0)
+        ok.append(bool(s.solved and np.abs(s.configurations - Q[k]).max(axis=1).min() < 1e-7))
+        sols.append(len(s))
+    rows.append(_row("closed form, solve_ik_analytic (2π copies)", name, ok, times, sols))
+    t0 = time.perf_counter()
+    out = solve_ik_analytic_batch(robot, T)
+    per = (time.perf_counter() - t0) / n
+    N, S, d = out.q.shape
+    Ts = robot.fk_batch(np.where(out.valid[..., None], out.q, 0.0).reshape(-1, d)).reshape(N, S, 4, 4)
+    dp, dr = pose_errors(Ts, T[:, None])
+    good = (out.valid & (dp <= TOL) & (dr <= TOL)).any(axis=1)
+    rows.append(_row(f"closed form, batch of {n}", name, good, [per], out.valid.sum(axis=1), "≤ 3 µs per pose"))
+    return rows
+
+
+def pinocchio_dls(robot, T, q0, timeout: float, damping: float = 1e-6, max_iter: int = 1000):
+    """The plain baseline: pinocchio FK + frame Jacobian, damped least squares, no restarts."""
+    import pinocchio as pin
+
+    model, data, fid = robot.pin_model, robot.pin_model.createData(), robot.ee_frame_id
+    target = pin.SE3(T[:3, :3], T[:3, 3])
+    q = q0.copy()
+    deadline = time.perf_counter() + timeout
+    for _ in range(max_iter):
+        pin.framesForwardKinematics(model, data, q)
+        err = pin.log6(data.oMf[fid].actInv(target)).vector  # local frame error
+        if np.linalg.norm(err[:3]) < TOL * 0.5 and np.linalg.norm(err[3:]) < TOL * 0.5:
+            break
+        J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
+        J = pin.Jlog6(data.oMf[fid].actInv(target)) @ J
+        v = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(6), err)
+        q = np.clip(pin.integrate(model, q, v), model.lowerPositionLimit, model.upperPositionLimit)
+        if time.perf_counter() > deadline:
+            break
+    return q
+
+
+def numeric_rows(name: str, n: int, rng) -> list[Row]:
+    robot = load_robot(name)
+    Q = robot.limits.sample(rng, n)
+    T = robot.fk_batch(Q)
+    mid = robot.limits.middle
+    solve_ik_numeric(robot, T[0], q0=mid)
+    times, ok = [], []
+    for k in range(n):
+        t0 = time.perf_counter()
+        s = solve_ik_numeric(robot, T[k], q0=mid, seed=k, time_limit=TIMEOUT_S)
+        times.append(time.perf_counter() - t0)
+        ok.append(bool(s.success and _reaches(robot, s.configurations[0], T[k]).all()
+                       and robot.limits.within(s.configurations[0])))
+    rows = [_row("numeric LM + restarts (5 ms)", name, ok, times, np.array(ok, float), "≥ 99.9 %, median ≤ 300 µs")]
+    times, ok = [], []
+    for k in range(n):
+        t0 = time.perf_counter()
+        q = pinocchio_dls(robot, T[k], mid, TIMEOUT_S)
+        times.append(time.perf_counter() - t0)
+        ok.append(bool(_reaches(robot, q, T[k]).all() and robot.limits.within(q)))
+    rows.append(_row("baseline: pinocchio DLS loop", name, ok, times, np.array(ok, float)))
+    return rows
+
+
+def _box(name, p, size) -> Obstacle:
+    T = np.eye(4)
+    T[:3, 3] = p
+    return Obstacle(name, Box(size=size), T)
+
+
+def nlp_rows(n: int, rng) -> list[Row]:
+    robot = load_robot("panda")
+    scene = Scene([_box("table", [0.5, 0.0, -0.06], (1.0, 1.0, 0.1)), _box("wall", [0.0, -0.6, 0.5], (2.0, 0.05, 1.0)),
+                   _box("shelf", [0.6, 0.4, 0.75], (0.3, 0.3, 0.05)), _box("post", [-0.4, 0.3, 0.4], (0.1, 0.1, 0.8))],
+                  robot)
+    Q = robot.limits.sample(rng, 4 * n)
+    Q = Q[~scene.in_collision_batch(Q)][:n]
+    T = robot.fk_batch(Q)
+    mid = robot.limits.middle
+    w = (robot.dof - np.arange(robot.dof)) / robot.dof
+    t0 = time.perf_counter()
+    solve_ik_nlp(robot, T[0], current=mid, scene=scene, weights=w, restarts=0)
+    build = time.perf_counter() - t0
+    solve_ik_nlp(robot, T[0], current=mid, scene=scene, weights=w, restarts=0, solver="sqpmethod")
+    rows = []
+    variants = (("NLP Ipopt, mid-range start", False, "ipopt"), ("NLP Ipopt, numeric-seeded (ik.nlp)", True, "ipopt"),
+                ("NLP sqpmethod, numeric-seeded", True, "sqpmethod"))
+    for label, seeded, solver in variants:
+        times, ok = [], []
+        for k in range(len(Q)):
+            t0 = time.perf_counter()
+            starts = None
+            if seeded:
+                ns = solve_ik_numeric(robot, T[k], q0=mid, seed=k, time_limit=TIMEOUT_S)
+                starts = ns.configurations[:1] if ns.success else None
+            s = solve_ik_nlp(robot, T[k], current=mid, scene=scene, weights=w, starts=starts, restarts=0,
+                             solver=solver)
+            times.append(time.perf_counter() - t0)
+            good = False
+            if s.success:
+                q = s.configurations[0]
+                good = bool(_reaches(robot, q, T[k]).all() and robot.limits.within(q) and not scene.in_collision(q))
+            ok.append(good)
+        rows.append(_row(label, "panda+4 boxes", ok, times, np.array(ok, float), "median ≤ 2 ms"))
+    rows[0]["target"] += f" (built once: {build * 1e3:.0f} ms incl. first solve)"
+    return rows
+
+
+def rtb_rows(n: int, rng) -> list[Row]:
+    try:
+        from roboticstoolbox.models.DH import Puma560
+    except ImportError:
+        return [{"solver": "roboticstoolbox Puma560().ikine_a", "robot": "puma560", "n": 0, "success": np.nan,
+                 "median_us": np.nan, "p95_us": np.nan, "solutions": np.nan, "target": "not installed (bench extra)"}]
+    rtb = Puma560()
+    Q = rng.uniform(rtb.qlim[0], rtb.qlim[1], size=(n, 6))
+    times, ok = [], []
+    for q in Q:
+        T = rtb.fkine(q)
+        t0 = time.perf_counter()
+        sols = [rtb.ikine_a(T, config=c) for c in RTB_CONFIGS]
+        times.append(time.perf_counter() - t0)
+        ok.append(any(s.success for s in sols))
+    return [_row("roboticstoolbox Puma560().ikine_a x8", "puma560", ok, times, np.full(n, 8.0))]
+
+
+def print_table(rows: list[Row]) -> None:
+    head = f"{'solver':44s} {'robot':14s} {'poses':>6s} {'success %':>9s} {'median µs':>10s} {'p95 µs':>9s} " \
+           f"{'sol/pose':>8s}  target"
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        print(f"{r['solver']:44s} {r['robot']:14s} {r['n']:6d} {r['success']:9.2f} {r['median_us']:10.1f} "
+              f"{r['p95_us']:9.1f} {r['solutions']:8.2f}  {r['target']}")
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--full", action="store_true", help="10,000 poses per row (NLP 1,000)")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    n_cf, n_num, n_nlp = (10_000, 10_000, 1_000) if args.full else (2_000, 500, 40)
+    rng = np.random.default_rng(args.seed)
+    rows: list[Row] = []
+    for name in ("puma560", "ur5"):
+        rows += closed_form_rows(name, n_cf, rng)
+    rows += rtb_rows(min(n_cf, 200), rng)
+    for name in ("panda", "ur5"):
+        rows += numeric_rows(name, n_num, rng)
+    rows += nlp_rows(n_nlp, rng)
+    print_table(rows)
+
+
+if __name__ == "__main__":
+    main()

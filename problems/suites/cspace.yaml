@@ -1,0 +1,4 @@
+name: cspace
+description: Configuration-space maps and grid paths.
+problems:
+  - "cspace/*.yaml"
