@@ -5,15 +5,18 @@ Run: python bench/mobile.py            (short: best of 3, about a minute)
      python bench/mobile.py --full     (best of 10)
 
 Timings are the planning algorithms alone (graph/field construction + search), like the rtb numbers
-they are compared with; the FCL validation of the returned path is a separate row. The rtb column
-shows roboticstoolbox-python measured on this machine when it is installed (the optional ``bench``
-extra), otherwise the figures quoted in the issue (marked "quoted").
+they are compared with; the FCL validation of the returned path is a separate row. The rtb column is
+roboticstoolbox-python measured on this machine (bench/_rtb_side.py, run in rtb's interpreter: this one
+if it has rtb, or ``--rtb-python /path/to/venv/bin/python``), otherwise the figures quoted in the issue
+(marked "quoted"). rtb is kept out of motionkit's own venv (pip install roboticstoolbox-python in a
+separate venv, ~30 s, ~0.5 GB).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import time
 
 import numpy as np
@@ -57,21 +60,24 @@ def wavefront_plan(occ: np.ndarray, start_xy, goal_xy, conn: int) -> np.ndarray:
     return cells[:, ::-1].astype(float)  # (x, y) cell indices, as rtb reports them
 
 
-def rtb_rows(G: np.ndarray, start, goal, repeats: int) -> dict[str, tuple[float, float]]:
-    """Measured rtb timings (ms) and path lengths (cells) when roboticstoolbox is installed."""
-    try:
-        import roboticstoolbox as rtb
-    except ImportError:
-        return {}
-    out = {}
-    bug = rtb.Bug2(occgrid=G)
-    t, p = best_of(lambda: bug.query(start=start, goal=goal), repeats)
-    out["bug2"] = (t, path_length(np.asarray(p, float)))
-    for name, metric in (("wavefront8", "euclidean"), ("wavefront4", "manhattan")):
-        dx = rtb.DistanceTransformPlanner(G, goal=goal, distance=metric)
-        t, p = best_of(lambda dx=dx: (dx.plan(), dx.query(start=start))[1], repeats)
-        out[name] = (t, path_length(np.asarray(p, float)))
-    return out
+def rtb_rows(python: str | None, repeats: int) -> dict[str, tuple[float, float]]:
+    """rtb timings (ms) and path lengths (cells) measured by bench/_rtb_side.py in ``python`` (an interpreter
+    with roboticstoolbox-python), or in this one when it has rtb; {} when neither is available."""
+    import importlib.util
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    if python is None:
+        if importlib.util.find_spec("roboticstoolbox") is None:
+            return {}
+        python = sys.executable
+    side = Path(__file__).with_name("_rtb_side.py")
+    done = subprocess.run([python, str(side), str(repeats)], capture_output=True, text=True, timeout=600)
+    if done.returncode != 0:
+        raise RuntimeError(f"rtb side failed: {done.stderr.strip().splitlines()[-1:]}")
+    return {k: tuple(v) for k, v in json.loads(done.stdout.strip().splitlines()[-1]).items()}
 
 
 def polygon_map(n: int = 20, seed: int = 3) -> PolygonWorld:
@@ -95,6 +101,9 @@ def polygon_map(n: int = 20, seed: int = 3) -> PolygonWorld:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--full", action="store_true", help="best of 10 instead of 3")
+    ap.add_argument("--rtb-python", default=os.environ.get("MOTIONKIT_RTB_PYTHON"),
+                    help="interpreter of a venv with roboticstoolbox-python (default: $MOTIONKIT_RTB_PYTHON, "
+                         "else this interpreter if it has rtb)")
     args = ap.parse_args()
     rep = 10 if args.full else 3
     rows: list[tuple[str, str, float, float | None, str, str]] = []
@@ -102,7 +111,7 @@ def main() -> None:
     # -- 1. the issue's grid case (1 m cells, point robot, start (10, 10), goal (90, 90)) ----------
     G = issue_grid()
     s, g = (10, 10), (90, 90)
-    rtb = rtb_rows(G, s, g, rep)
+    rtb = rtb_rows(args.rtb_python, rep)
 
     def ref(key):
         if key in rtb:
@@ -133,7 +142,8 @@ def main() -> None:
         t, p = best_of(fn, rep)
         rows.append(("grid 100x100", name, t, None if p is None else path_length(p),
                      ref("bug2") if name == "bug2" else "-", targets.get(name, "-")))
-    rows.append(("grid 100x100", "D* / PRM (not ours)", math.nan, None, f"{ref('dstar')} / {ref('prm')}", "-"))
+    rows.append(("grid 100x100", "D* (rtb only)", math.nan, None, ref("dstar"), "-"))
+    rows.append(("grid 100x100", "PRM 200 points (rtb only)", math.nan, None, ref("prm"), "-"))
 
     # -- 2. a 20-obstacle polygon map (≈ 100 vertices), a 0.3 m disc robot ---------------------------
     pw = polygon_map()
@@ -179,15 +189,13 @@ def main() -> None:
         t, p = best_of(fn, rep)
         rows.append(("grid 1000x1000", name, t, None if p is None else path_length(p), "-", "-"))
 
-    hdr = f"{'case':<24} {'planner':<34} {'ms':>9} {'length':>8}  {'rtb ms':<22} {'target ms':<10}"
+    hdr = f"{'case':<24} {'planner':<34} {'ms':>9} {'length':>8}  {'rtb ms':<24} {'target ms':<10}"
     print(hdr)
     print("-" * len(hdr))
     for case, name, t, length, r, tgt in rows:
         ls = f"{length:8.2f}" if length is not None else "       -"
         ts = f"{t:9.2f}" if not math.isnan(t) else "        -"
-        print(f"{case:<24} {name:<34} {ts} {ls}  {r:<22} {tgt:<10}")
-    import os
-
+        print(f"{case:<24} {name:<34} {ts} {ls}  {r:<24} {tgt:<10}")
     print(f"\nlengths in m (grid cases: 1 m cells; rtb lengths in cells). rtb installed: {bool(rtb)}; "
           f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 

@@ -43,7 +43,7 @@ def main() -> None:
     parser.add_argument("--max-runs", type=int, default=40)
     args = parser.parse_args()
 
-    from motionkit.problems.compare import plan_runs, resolve_inputs
+    from motionkit.problems.compare import longest_first, plan_runs, resolve_inputs
     from motionkit.problems.executor import DaskExecutor, LocalExecutor, preload_planners
 
     t0 = time.perf_counter()
@@ -51,6 +51,7 @@ def main() -> None:
     plan = plan_runs(suite)
     preload_planners()
     tasks = plan.tasks if args.full else plan.tasks[: args.max_runs]
+    tasks = longest_first(tasks, suite.name)  # the order compare uses (from the suite's baseline)
     print(f"suite {suite.name}: {len(plan.problems)} problems loaded in {time.perf_counter() - t0:.1f} s; "
           f"{len(tasks)} of {len(plan.tasks)} runs per configuration")
     if plan.load_failures:

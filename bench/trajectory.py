@@ -188,10 +188,10 @@ def main() -> None:
     )
     warm, warm_t, _ = blend_through_vias(RateLimits.make(N, V, A, J), W)
     add(
-        "traj.min_time (casadi/Ipopt, 16/segment, warm)",
+        "traj.min_time (casadi/Ipopt, 24/segment, warm)",
         J,
         lambda: (lambda r: (r.trajectory, r.via_times))(
-            min_time_through_vias(W, limits(J), warm, warm_t, intervals=16)
+            min_time_through_vias(W, limits(J), warm, warm_t, intervals=24)
         ),
     )
 

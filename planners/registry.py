@@ -82,7 +82,8 @@ def register_planner(id: str, kinds: tuple[str, ...] | list[str], options: type[
     def deco(fn: SolveFn) -> SolveFn:
         if id in _REGISTRY and _REGISTRY[id].fn is not fn:
             raise ValueError(f"planner id {id!r} registered twice")
-        doc = summary or (fn.__doc__ or "").strip().splitlines()[0] if (summary or fn.__doc__) else ""
+        doc_lines = (fn.__doc__ or "").strip().splitlines()
+        doc = summary or (doc_lines[0] if doc_lines else "")
         _REGISTRY[id] = PlannerSpec(id=id, kinds=tuple(kinds), options=options, fn=fn, summary=doc)
         return fn
 

@@ -182,7 +182,10 @@ def resolve_inputs(items: list[str]) -> Suite:
                 raise CompareInputError(f"{item}: no problem files in this folder")
             loose.extend(SuiteProblem(path=p) for p in found)
         elif path.is_file():
-            data = yaml.safe_load(path.read_text()) if path.suffix in (".yaml", ".yml") else None
+            try:
+                data = yaml.safe_load(path.read_text()) if path.suffix in (".yaml", ".yml") else None
+            except (yaml.YAMLError, UnicodeDecodeError):
+                data = None  # not a suite; the problem loader reports what is wrong with it
             if isinstance(data, dict) and "problems" in data and "kind" not in data:
                 suites.append(load_suite(path))
             else:
@@ -238,7 +241,8 @@ def _planner_kinds(planner_id: str) -> tuple[str, ...] | None:
 
 def plan_runs(suite: Suite, *, planners: list[str] | None = None, repeat: int | None = None,
               seed: int | None = None, time_limit: float | None = None, grace_s: float = 2.0,
-              memory_limit_mb: float | None = None, imports: tuple[str, ...] = ()) -> RunPlan:
+              memory_limit_mb: float | None = None, imports: tuple[str, ...] = (),
+              time_reference: bool = False) -> RunPlan:
     """Load every problem of ``suite`` and list its runs.
 
     Planners per problem: ``planners`` (ids; each one that accepts the problem's kind, with the
@@ -266,8 +270,9 @@ def plan_runs(suite: Suite, *, planners: list[str] | None = None, repeat: int | 
         ref = problem_ref_for(entry.path)
         try:
             loaded = load_cached(ref)
-        except (ProblemError, OSError, ValueError, KeyError, TypeError) as exc:
-            failures.append(LoadFailure(str(entry.path), f"{type(exc).__name__}: {exc}"))
+        except Exception as exc:  # noqa: BLE001 - one bad problem file must not stop the comparison
+            message = str(exc) if isinstance(exc, ProblemError) else f"{type(exc).__name__}: {exc}"
+            failures.append(LoadFailure(str(entry.path), " ".join(message.split())))
             continue
         problems[ref] = loaded
         own = {pid: opts for pid, opts in loaded.planners}
@@ -296,7 +301,7 @@ def plan_runs(suite: Suite, *, planners: list[str] | None = None, repeat: int | 
                 tasks.append(RunTask(problem=ref, planner_id=choice.id, seed=int(base_seed) + r, repeat=r,
                                      time_limit=float(limit), options=choice.options, label=label,
                                      grace_s=grace_s, memory_limit_mb=memory_limit_mb, imports=imports,
-                                     problem_name=loaded.name,
+                                     problem_name=loaded.name, time_reference=time_reference,
                                      fingerprint=run_fingerprint(problem_bytes, choice.id, choice.options,
                                                                  int(base_seed) + r, float(limit))))
     return RunPlan(tasks=tasks, problems=problems, load_failures=failures, skipped=skipped)
@@ -531,14 +536,15 @@ def run_comparison(suite: Suite, out_dir: Path, *, planners: list[str] | None = 
                    repeat: int | None = None, seed: int | None = None, time_limit: float | None = None,
                    workers: int = 1, dask: str | None = None, grace_s: float = 2.0,
                    memory_limit_mb: float | None = None, imports: tuple[str, ...] = (),
-                   progress: bool = True, report: bool = True) -> Comparison:
+                   progress: bool = True, report: bool = True, time_reference: bool = False) -> Comparison:
     """Run (or resume) a comparison into ``out_dir`` and write CSV, benchmark logs and report."""
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
     runs_dir = out_dir / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
     plan = plan_runs(suite, planners=planners, repeat=repeat, seed=seed, time_limit=time_limit,
-                     grace_s=grace_s, memory_limit_mb=memory_limit_mb, imports=imports)
+                     grace_s=grace_s, memory_limit_mb=memory_limit_mb, imports=imports,
+                     time_reference=time_reference)
     records: dict[str, dict[str, Any]] = {}
     todo: list[RunTask] = []
     stale = 0

@@ -25,6 +25,7 @@ from __future__ import annotations
 import atexit
 import contextlib
 import errno
+import functools
 import os
 import pickle
 import select
@@ -79,7 +80,9 @@ class RunTask:
     what its worker process already has (None: no limit); ``imports``: modules to import in the
     worker before loading (plugins registering extra kinds or planners); ``problem_name``: used
     for the run key; ``fingerprint``: what the run depends on (``run_fingerprint``), echoed in
-    its record so that a resumed comparison reuses a record only for the very same run.
+    its record so that a resumed comparison reuses a record only for the very same run;
+    ``time_reference``: also time ``reference_operation_s`` in the run's process just before
+    the solve (for timing ratios that survive a busy machine).
     """
 
     problem: str
@@ -94,6 +97,7 @@ class RunTask:
     imports: tuple[str, ...] = ()
     problem_name: str = ""
     fingerprint: str = ""
+    time_reference: bool = False
 
     @property
     def planner_label(self) -> str:
@@ -193,6 +197,30 @@ def solve_loaded(loaded: Any, task: RunTask) -> Result:
 # One isolated run: fork, solve in the child, collect or kill in the parent
 
 
+def reference_operation_s(repeats: int = 5) -> float:
+    """Best-of-``repeats`` time (s) of a fixed single-threaded CPU workload (about 2 ms).
+
+    Element-wise numpy work plus a Python loop, like a planner's inner loops; no BLAS call,
+    whose thread pool makes timings swing on a shared machine. Solve times divided by it
+    survive a move to a faster or a busier machine.
+    """
+    import math
+
+    import numpy as np
+
+    x = np.linspace(0.0, 1.0, 50_000)
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        acc = 0.0
+        for _ in range(5):
+            acc += float(np.sin(x).sum() + np.sqrt(x).sum())
+        for i in range(20_000):
+            acc += i * 0.5
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
 def _error_result(task: RunTask, status: Status, message: str, elapsed: float = 0.0) -> Result:
     return Result(status=status, planner=task.planner_id, message=message, seed=task.seed,
                   solve_time_s=elapsed, problem=task.problem_name, params=dict(task.options or {}))
@@ -207,14 +235,18 @@ def _current_address_space() -> int:
     return pages * os.sysconf("SC_PAGE_SIZE")
 
 
+@functools.cache
+def _libc() -> Any:
+    import ctypes
+
+    return ctypes.CDLL(None, use_errno=True)
+
+
 def _die_with_parent(parent_pid: int) -> None:
     """Ask Linux to SIGKILL this process when its parent dies (no orphaned hung planners)."""
     with contextlib.suppress(Exception):
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
         pr_set_pdeathsig = 1
-        libc.prctl(pr_set_pdeathsig, signal.SIGKILL)
+        _libc().prctl(pr_set_pdeathsig, signal.SIGKILL)
     if os.getppid() != parent_pid:  # the parent died before prctl took effect
         os._exit(71)
 
@@ -244,6 +276,7 @@ def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str, parent
 
             limit = _current_address_space() + int(task.memory_limit_mb * 2**20)
             resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+        reference_s = reference_operation_s(3) if task.time_reference else None
         t0 = time.perf_counter()
         try:
             result = solve_loaded(loaded, task)
@@ -253,7 +286,8 @@ def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str, parent
             tb = traceback.format_exc(limit=-3)
             result = _error_result(task, Status.ERROR, f"{type(exc).__name__}: {exc}")
             result.stats["traceback"] = tb
-        payload = {"result": result.to_dict(), "solve_call_s": time.perf_counter() - t0}
+        payload = {"result": result.to_dict(), "solve_call_s": time.perf_counter() - t0,
+                   "reference_s": reference_s}
         data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
         view = memoryview(data)
         while view:
@@ -282,6 +316,8 @@ class _ChildRun:
         self.started = time.perf_counter()
         self.started_wall = time.time()
         parent_pid = os.getpid()
+        with contextlib.suppress(Exception):
+            _libc()  # loaded once here, not in every child
         pid = os.fork()
         if pid == 0:
             os.close(read_fd)
@@ -356,6 +392,7 @@ class _ChildRun:
             os.unlink(self.log_path)
         task = self.task
         solve_call_s = None
+        reference_s = None
         if timed_out:
             result = _error_result(task, Status.TIMEOUT,
                                    f"killed after {elapsed:.2f} s (time limit {task.time_limit:g} s "
@@ -364,11 +401,13 @@ class _ChildRun:
         elif payload is not None:
             record = payload["result"]
             solve_call_s = payload["solve_call_s"]
+            reference_s = payload.get("reference_s")
         else:
             result = _error_result(task, Status.ERROR, _describe_exit(wait_status, log_tail), elapsed)
             record = result.to_dict()
         record["run"] = run_metadata(task, elapsed, self.started_wall, solve_call_s,
                                      log_tail if record.get("status") != Status.SOLVED.value else "")
+        record["run"]["reference_s"] = reference_s
         return record
 
 
@@ -427,7 +466,8 @@ def run_metadata(task: RunTask, wall_time_s: float, started_at: float, solve_cal
     ``options``, ``seed``, ``repeat``, ``time_limit_s``, ``grace_s``, ``wall_time_s`` (fork to
     reap, s), ``solve_call_s`` (time inside the child's solve call, s; None when it never
     returned), ``started_at`` (Unix time), ``host``, ``worker_pid``, ``log_tail`` (captured
-    stdout/stderr of runs that did not solve).
+    stdout/stderr of runs that did not solve), and ``reference_s`` (set by the executor:
+    ``reference_operation_s`` timed in the run's process, with ``RunTask.time_reference``).
     """
     return {
         "key": task.key,
@@ -447,6 +487,7 @@ def run_metadata(task: RunTask, wall_time_s: float, started_at: float, solve_cal
         "host": socket.gethostname(),
         "worker_pid": os.getpid(),
         "log_tail": log_tail[-2000:],
+        "reference_s": None,
     }
 
 
@@ -554,8 +595,9 @@ class LocalExecutor(Executor):
                 now = time.perf_counter()
                 for fd, child in list(self._running.items()):
                     if now >= child.deadline:
+                        child.read_available()  # a result may have arrived while we were busy
                         del self._running[fd]
-                        yield child.task, child.finish(timed_out=True)
+                        yield child.task, child.finish(timed_out=not child.eof)
         finally:
             self.close()
 

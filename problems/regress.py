@@ -14,9 +14,9 @@ planner × seed, key ``"PROBLEM | PLANNER | seed N"``) holds:
 - ``solution_hash`` — SHA-256 (16 hex digits) of the solution with every number rounded to
   ``HASH_DECIMALS`` decimals, only where the run is deterministic (every ``--update`` pass
   gave the same hash and status), else null;
-- ``time_ratio`` — solve time divided by the reference operation (``reference_operation_s``)
-  timed in the same regress run. Timing is only warned about (``TIME_WARN_FACTOR``), never
-  fails, because machines are noisy.
+- ``time_ratio`` — solve time divided by the reference operation
+  (``executor.reference_operation_s``) timed in the same process just before the solve.
+  Timing is only warned about (``TIME_WARN_FACTOR``), never fails, because machines are noisy.
 
 A run the baseline does not know (``NEW``: added since the last ``--update``) is a warning;
 one the baseline has but the suite no longer runs (``MISSING``) is a change.
@@ -36,7 +36,6 @@ import math
 import shutil
 import sys
 import tempfile
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -53,6 +52,7 @@ from motionkit.problems.compare import (
     run_comparison,
     write_json_atomic,
 )
+from motionkit.problems.executor import reference_operation_s
 
 BASELINE_FORMAT = "motionkit-baseline/1"
 HASH_DECIMALS = 6
@@ -94,28 +94,6 @@ def solution_hash(solution: dict[str, Any], decimals: int = HASH_DECIMALS) -> st
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def reference_operation_s(repeats: int = 5) -> float:
-    """Best-of-``repeats`` time (s) of a fixed single-threaded CPU workload (about 5 ms).
-
-    Element-wise numpy work plus a Python loop, like a planner's inner loops; no BLAS call,
-    whose thread pool makes timings swing on a shared machine. Solve times are divided by it,
-    so a baseline's timing survives a move to a faster or a busier machine.
-    """
-    import numpy as np
-
-    x = np.linspace(0.0, 1.0, 50_000)
-    best = math.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        acc = 0.0
-        for _ in range(5):
-            acc += float(np.sin(x).sum() + np.sqrt(x).sum())
-        for i in range(20_000):
-            acc += i * 0.5
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def entry_key(problem: str, planner: str, seed: Any) -> str:
     return f"{problem} | {planner} | seed {seed}"
 
@@ -135,6 +113,11 @@ class Observation:
     solve_time_s: float
     expected: Any = None
     stats: dict[str, float] = field(default_factory=dict)
+    reference_s: float | None = None  # the reference operation timed in the run's own process
+
+    def time_ratio(self, fallback_reference_s: float) -> float:
+        """Solve time over the reference operation (the run's own timing if it has one)."""
+        return self.solve_time_s / (self.reference_s or fallback_reference_s)
 
 
 def observe(comparison: Comparison) -> dict[str, Observation]:
@@ -157,7 +140,8 @@ def observe(comparison: Comparison) -> dict[str, Observation]:
             solution_hash=solution_hash(rec.get("solution") or {}),
             solve_time_s=float(rec.get("solve_time_s") or 0.0), expected=expected,
             stats={k: float(v) for k, v in (rec.get("stats") or {}).items()
-                   if isinstance(v, int | float) and not isinstance(v, bool)})
+                   if isinstance(v, int | float) and not isinstance(v, bool)},
+            reference_s=(rec.get("run") or {}).get("reference_s"))
     return out
 
 
@@ -195,7 +179,7 @@ def make_baseline(suite: Suite, first: dict[str, Observation], others: list[dict
             "status": obs.status,
             "also_seen": sorted({a.status for a in again} - {obs.status}), "deterministic": deterministic,
             "solution_hash": obs.solution_hash if deterministic else None,
-            "figures": figures, "time_ratio": round(obs.solve_time_s / reference_s, 3),
+            "figures": figures, "time_ratio": round(obs.time_ratio(reference_s), 3),
         }
     return {
         "format": BASELINE_FORMAT,
@@ -312,7 +296,7 @@ def compare_to_baseline(baseline: dict[str, Any], now: dict[str, Observation], r
             report.changes.append(Change("CHANGED", key, "solution_hash", base["solution_hash"],
                                          obs.solution_hash, "solution differs"))
         ratio_then = base.get("time_ratio")
-        ratio_now = obs.solve_time_s / reference_s
+        ratio_now = obs.time_ratio(reference_s)
         slower = ratio_then and ratio_now > TIME_WARN_FACTOR * ratio_then
         if slower and obs.solve_time_s > TIME_WARN_MIN_S:
             note = f"x{ratio_now / ratio_then:.1f} (solve time / reference operation)"
@@ -360,6 +344,7 @@ def run_regress(suite: Suite, baseline_path: Path, *, update: bool = False, out_
     if not update and not baseline_path.is_file():
         raise CompareInputError(f"no baseline at {baseline_path}; create it with --update")
     run_options.setdefault("report", False)
+    run_options.setdefault("time_reference", True)
     tmp = Path(tempfile.mkdtemp(prefix="motionkit-regress-"))
     try:
         first_dir = Path(out_dir) if out_dir is not None else tmp / "run1"
@@ -435,9 +420,12 @@ def cli_main(argv: list[str] | None = None) -> int:
         elif prev.changes:
             print(f"updated {outcome.baseline_path}; changes blessed:")
             print(format_changes(prev.changes))
+        new = [c for c in (prev.warnings if prev is not None else []) if c.kind == "NEW"]
+        if new:
+            print(f"{len(new)} new run(s) recorded: " + ", ".join(c.key for c in new))
         else:
             print(f"updated {outcome.baseline_path}: no change beyond tolerance ({report.checked} runs)")
-    if report.warnings:
+    if report.warnings and not outcome.updated:
         print("warnings (not failures):")
         print(format_changes(report.warnings))
     if report.changes:

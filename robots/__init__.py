@@ -4,6 +4,7 @@ from .catalog import RobotParameterError, UnknownRobotError, list_robots, load_r
 from .dh import DHJoint, SerialChain
 from .geometry import Box, Capsule, CollisionGeometry, Cylinder, Mesh, Shape, Sphere, capsule_between
 from .limits import JointLimits
+from .mobile import PRESETS, KinematicConstraintError, MobileBase, load_base
 from .model import ArmModel
 from .spatial import (
     axis_angle_to_matrix,
@@ -25,6 +26,7 @@ from .spatial import (
     rpy_to_matrix,
     transform,
 )
+from .wheels import Wheel, WheelType
 
 __all__ = [
     "ArmModel",
@@ -61,4 +63,10 @@ __all__ = [
     "Shape",
     "Sphere",
     "capsule_between",
+    "PRESETS",
+    "KinematicConstraintError",
+    "MobileBase",
+    "load_base",
+    "Wheel",
+    "WheelType",
 ]

@@ -53,10 +53,16 @@ def test_resample_keeps_endpoints_and_spacing():
 
 @pytest.fixture(scope="module")
 def clipped_problem():
-    """Planar 2R whose straight joint-space motion sweeps link 2 through a small sphere."""
+    """Planar 2R (1 m links) whose straight joint-space motion stretches the arm into a small ball.
+
+    Half way, the straight line has q2 = 0 (tip 2.0 m from the base, at 0.5 rad); the ball sits
+    2.1 m out at that angle, so bending the elbow a little clears it.
+    """
     robot = load_robot("planar2r")
-    scene = Scene([Obstacle("ball", Sphere(0.1), np.array([[1, 0, 0, 1.3], [0, 1, 0, 0.66], [0, 0, 1, 0],
-                                                            [0, 0, 0, 1.0]]))])
+    centre = 2.1 * np.array([np.cos(0.5), np.sin(0.5), 0.0])
+    pose = np.eye(4)
+    pose[:3, 3] = centre
+    scene = Scene([Obstacle("ball", Sphere(0.1), pose)])
     start, goal = np.array([0.0, 0.6]), np.array([1.0, -0.6])
     return ArmPlanProblem(robot, scene, start, JointGoal(goal[None]), name="clipped")
 
@@ -66,7 +72,7 @@ def test_trajopt_from_a_colliding_straight_line_is_fcl_free_and_no_costlier_than
     problem = clipped_problem
     straight = np.vstack([problem.start, problem.goal.configurations[0]])
     assert not validate_path(problem.scene, straight).valid
-    result = get_planner("arm.trajopt").solve(problem, {"initial": "straight", "waypoints": 16}, seed=0,
+    result = get_planner("arm.trajopt").solve(problem, {"initial": "straight", "waypoints": 12}, seed=0,
                                              time_limit=60.0)
     assert result.solved, result.message
     path = np.asarray(result.solution["path"])
@@ -75,9 +81,13 @@ def test_trajopt_from_a_colliding_straight_line_is_fcl_free_and_no_costlier_than
     assert np.array_equal(path[0], problem.start) and np.array_equal(path[-1], problem.goal.configurations[0])
     st = result.stats
     assert st["constraint_violation"] <= 1e-6 and st["iterations"] > 0
-    sampling = get_planner("arm.rrt_connect").solve(problem, seed=0, time_limit=5.0)
+    # The sampling path with the clearance the optimization keeps (the planner's warm start).
+    from motionkit.planners.arm.trajopt import TrajOptOptions, warm_start_options
+
+    sampling = get_planner("arm.rrt_connect").solve(problem, warm_start_options(TrajOptOptions()), seed=0,
+                                                    time_limit=5.0)
     assert sampling.solved
-    reference = smoothness_cost(resample_by_arc_length(sampling.solution["path"], 16), 0.05)
+    reference = smoothness_cost(resample_by_arc_length(sampling.solution["path"], len(path)), 0.05)
     assert st["cost"] == pytest.approx(smoothness_cost(path, 0.05))
     assert st["cost"] <= reference
     # The velocity limits hold at the optimized duration.
@@ -85,13 +95,22 @@ def test_trajopt_from_a_colliding_straight_line_is_fcl_free_and_no_costlier_than
     assert np.all(np.abs(np.diff(path, axis=0)) / dt <= problem.robot.limits.velocity + 1e-6)
 
 
-def test_trajopt_warm_started_from_sampling_reuses_the_solver_and_lowers_the_cost(clipped_problem):
+def test_trajopt_warm_started_from_sampling_lowers_the_cost(clipped_problem):
     spec = get_planner("arm.trajopt")
-    opts = {"initial": "sampling", "waypoints": 16}
-    first = spec.solve(clipped_problem, opts, seed=1, time_limit=60.0)
-    second = spec.solve(clipped_problem, opts, seed=2, time_limit=60.0)
-    assert first.solved and second.solved
-    assert second.stats["solver_reused"] and second.stats["build_time_s"] == 0.0
-    for r in (first, second):
-        assert r.stats["cost"] <= r.stats["initial_cost"] + 1e-9
-        assert validate_path(clipped_problem.scene, r.solution["path"]).valid
+    warm = spec.solve(clipped_problem, {"initial": "sampling", "waypoints": 12}, seed=1, time_limit=60.0)
+    assert warm.solved, warm.message
+    assert warm.stats["cost"] <= warm.stats["initial_cost"] + 1e-9
+    assert validate_path(clipped_problem.scene, warm.solution["path"]).valid
+
+
+
+def test_the_solver_is_built_once_per_robot_and_problem_size():
+    from motionkit.planners.arm.trajopt import TrajOptOptions, trajopt_solver
+
+    robot = load_robot("planar2r")
+    opts = TrajOptOptions()
+    a, built_a = trajopt_solver(robot, 10, 1, 1, 1, 2, opts)
+    b, built_b = trajopt_solver(robot, 10, 1, 1, 1, 2, opts)
+    c, built_c = trajopt_solver(robot, 11, 1, 1, 1, 2, opts)
+    assert built_a and not built_b and built_c
+    assert a is b and c is not a

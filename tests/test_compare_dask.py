@@ -35,3 +35,18 @@ def test_local_cluster_matches_the_local_pool(tmp_path):
         assert other["stats"] == rec["stats"], key
     statuses = {k.split("__")[1]: r["status"] for k, r in remote.records.items()}
     assert statuses == {"probe.ok": "solved", "probe.raise": "error", "probe.exit": "error"}
+
+
+def test_a_scheduler_address_runs_the_same_comparison(tmp_path):
+    from dask.distributed import LocalCluster
+
+    path = probe.write_problem(tmp_path, "gamma", [{"id": "probe.ok", "options": {"jitter": 0.3}}], seed=11)
+    suite = resolve_inputs([path])
+    kw = dict(repeat=3, progress=False, report=False, imports=(probe.PROBE_PLUGIN,))
+    local = run_comparison(suite, tmp_path / "local", **kw)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=40) as cluster:
+        remote = run_comparison(suite, tmp_path / "remote", dask=cluster.scheduler_address, **kw)
+    assert remote.executor == f"dask:{cluster.scheduler_address}"
+    assert {k: r["solution"] for k, r in remote.records.items()} == {k: r["solution"] for k, r in local.records.items()}
+    assert sorted(r["seed"] for r in remote.records.values()) == [11, 12, 13]

@@ -221,3 +221,17 @@ def test_the_motionkit_cli_dispatches_compare_and_regress(tmp_path, capsys):
     assert main(["regress", "no-such-suite"]) == 2
     err = capsys.readouterr().err
     assert "motionkit compare: 'no-such-suite'" in err and "motionkit regress: 'no-such-suite'" in err
+
+
+def test_a_problem_that_fails_to_load_is_reported_and_the_rest_runs(tmp_path, capsys):
+    good = probe.write_problem(tmp_path, "good", [{"id": "probe.ok"}])
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("format_version: 1\nname: bad\nkind: probe\nplanners: [{id: probe.ok}]\nprobe: {target: [1]\n")
+    out = tmp_path / "out"
+    rc = cli_main([good, str(bad), "--out", str(out), "--quiet"])
+    captured = capsys.readouterr()
+    assert rc == 1
+    assert "could not load" in captured.err and "bad.yaml" in captured.err
+    assert [p.name for p in (out / "runs").glob("*.json")] == ["good__probe.ok__s0__r0.json"]
+    html = (out / "report.html").read_text()
+    assert "Problems that failed to load" in html and "YAML syntax error" in html

@@ -12,6 +12,7 @@ from motionkit.planners.ik import (
     planar2r_geometric,
     solve_ik_analytic,
     solve_ik_analytic_batch,
+    solve_ik_analytic_many,
     wrap_to_pi,
 )
 from motionkit.planners.ik.pose import pose_errors
@@ -239,8 +240,10 @@ def test_batch_matches_single_pose_solutions():
     Q = robot.limits.sample(rng, 20)
     T = robot.fk_batch(Q)
     batch = solve_ik_analytic_batch(robot, T)
+    many = solve_ik_analytic_many(robot, T, within_limits=False)
     for k in range(20):
         single = solve_ik_analytic(robot, T[k], within_limits=False).configurations
+        assert np.array_equal(many[k].configurations, single)
         B = batch.q[k, batch.valid[k]]
         d = np.abs(wrap_to_pi(single[:, None] - B[None])).max(axis=2)
         assert (d.min(axis=1) < 1e-12).all()

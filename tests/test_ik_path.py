@@ -108,3 +108,22 @@ def test_path_planner_needs_a_step_limit():
     problem = IKProblem(robot=robot, targets=cartesian_line(robot.fk(QA), robot.fk(QB), 3), current=QA)
     res = get_planner("ik.path").solve(problem)
     assert res.status.value == "error" and "maximum joint step" in res.message
+
+
+def test_path_planner_on_a_redundant_arm_uses_numeric_solutions():
+    robot = load_robot("panda")
+    q0 = np.array([0.2, -0.3, 0.1, -2.0, 0.1, 1.8, 0.6])
+    T0 = robot.fk(q0)
+    T1 = T0.copy()
+    T1[:3, 3] += [0.0, 0.15, 0.05]
+    line = cartesian_line(T0, T1, 6)
+    problem = IKProblem(robot=robot, targets=line, current=q0, max_joint_step=0.5)
+    res = get_planner("ik.path").solve(problem, {"numeric_solutions": 3}, seed=0, time_limit=3.0)
+    assert res.solved, res.message
+    assert res.solution["source"] == "numeric"
+    path = res.solution["configurations"]
+    dp, dr = pose_errors(robot.fk_batch(path), line)
+    assert dp.max() <= 1e-6 and dr.max() <= 1e-6
+    assert np.abs(np.diff(path, axis=0)).max() <= 0.5
+    nearest = get_planner("ik.numeric").solve(problem, {"num_solutions": 2}, seed=0, time_limit=3.0)
+    assert nearest.solved and nearest.solution["configurations"].shape == (6, 7)

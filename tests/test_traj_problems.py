@@ -52,6 +52,14 @@ def test_library_problem_solves_as_expected(path):
         assert np.asarray(sol["q"]).shape == (len(t), loaded.problem.dof)
         assert np.asarray(sol["qdd"]).shape == (len(t), loaded.problem.dof)
         assert r.stats["violations"] == 0
+        for name, spec in loaded.expected.for_planner(r.planner).figures.items():
+            got = r.stats[name]
+            if spec.value is not None:
+                assert abs(got - spec.value) <= (spec.abs_tol or 0.0) + (spec.rel_tol or 0.0) * abs(
+                    spec.value
+                )
+            assert spec.min is None or got >= spec.min, (r.planner, name, got)
+            assert spec.max is None or got <= spec.max, (r.planner, name, got)
 
 
 def test_craig_problem_gives_the_textbook_cubic():
@@ -152,3 +160,23 @@ def test_time_path_for_other_planners(method):
     traj, times, rep = time_path(P, L, method=method)
     assert rep.valid, rep.violations
     np.testing.assert_allclose(traj.evaluate(times), P, atol=1e-9)
+
+
+def test_cubic_with_given_via_velocities(tmp_path):
+    p = tmp_path / "v.yaml"
+    p.write_text(
+        "format_version: 1\nname: v\nkind: trajectory\nplanners:\n"
+        "  - {id: traj.cubic, options: {via_velocities: given, time_scaling: none}}\n"
+        "trajectory:\n  waypoints: [[0.0], [1.0], [0.5]]\n  times: [0.0, 1.0, 2.0]\n"
+        "  velocities: [[0.0], [0.3], [0.0]]\n  limits: {velocity: 5.0, acceleration: 20.0}\n"
+    )
+    loaded = load_problem(p)
+    (r,) = solve_problem(loaded)
+    assert r.solved
+    c = np.asarray(r.solution["coefficients"])
+    np.testing.assert_allclose(c[0, 1, 0], 0.0, atol=1e-15)
+    np.testing.assert_allclose(c[1, 1, 0], 0.3, atol=1e-15)  # velocity at the via, as given
+    bad = tmp_path / "b.yaml"
+    bad.write_text(p.read_text().replace("[[0.0], [0.3], [0.0]]", "[[0.0], [0.3]]"))
+    with pytest.raises(ProblemValidationError):
+        load_problem(bad)

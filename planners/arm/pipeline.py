@@ -35,7 +35,8 @@ class ArmPlannerOptions(PlannerOptions):
 
     ``checker``: the collision test the search uses: "fcl" (exact, python-fcl ``Scene``; the
     default, being the faster of the two on the Panda today, see bench/arm_planning.py) or
-    "spheres" (the conservative ``SphereChecker``). ``edge_resolution_m``: edges are sampled so that no point of the robot
+    "spheres" (the conservative ``SphereChecker``). ``inflate_m``: grow the robot's spheres by this
+    much (m; "spheres" only) to plan with a clearance. ``edge_resolution_m``: edges are sampled so that no point of the robot
     moves more than this between checked samples (m). ``simplify``: "shortcut" (our batched
     shortcutter) or "none". ``shortcut_rounds``: rounds of ``shortcut_candidates`` random shortcuts;
     ``simplify_time_s``: optional time cap of the shortcutting (s; None = only the run's time
@@ -45,6 +46,7 @@ class ArmPlannerOptions(PlannerOptions):
     """
 
     checker: Literal["spheres", "fcl"] = "fcl"
+    inflate_m: float = 0.0
     edge_resolution_m: float = 0.02
     simplify: Literal["shortcut", "none"] = "shortcut"
     shortcut_rounds: int = 20
@@ -73,17 +75,21 @@ SearchFn = Callable[[SearchContext], np.ndarray | None]
 _SPHERE_CHECKERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def batch_collision_function(problem: ArmPlanProblem, kind: str) -> Callable[[np.ndarray], np.ndarray]:
+def batch_collision_function(problem: ArmPlanProblem, kind: str,
+                             inflate_m: float = 0.0) -> Callable[[np.ndarray], np.ndarray]:
     """(N, dof) -> (N,) bool collision test for the problem's scene: sphere model or exact FCL."""
     scene = problem.scene
     if kind == "fcl":
+        if inflate_m:
+            raise ValueError("inflate_m needs checker='spheres' (the FCL scene cannot inflate the robot)")
         return scene.in_collision_batch
-    checker = _SPHERE_CHECKERS.get(scene)
+    per_scene = _SPHERE_CHECKERS.setdefault(scene, {})
+    checker = per_scene.get(inflate_m)
     if checker is None:
         from ..spheres import SphereChecker
 
-        checker = SphereChecker(scene)
-        _SPHERE_CHECKERS[scene] = checker
+        checker = SphereChecker(scene, inflate_m=inflate_m)
+        per_scene[inflate_m] = checker
     return checker.in_collision_batch
 
 
@@ -155,7 +161,7 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
     if early is not None:
         early.problem = problem.name
         return early
-    collide = batch_collision_function(problem, options.checker)
+    collide = batch_collision_function(problem, options.checker, options.inflate_m)
     checker = make_motion_checker(problem, collide, options.edge_resolution_m)
     stats: dict = {"attempts": 0, "search_time_s": 0.0, "simplify_time_s": 0.0, "validation_time_s": 0.0}
     if options.checker != "fcl" and (not checker.valid(problem.start) or not checker.valid_batch(goals).any()):

@@ -41,14 +41,17 @@ from .problem import ArmPlanProblem, JointGoal
 class TrajOptOptions(ArmPlannerOptions):
     """``waypoints``: N. ``margin_m``: required clearance of every robot sphere (m). ``eps_m``:
     smoothing length of the signed distances (m). ``initial``: "straight" or "sampling" (warm
-    start from ``sampling_planner``'s validated path). The duration T (s) is a decision variable
+    start from ``sampling_planner``'s validated path, run with ``sampling_options`` and, on the
+    sphere checker, its spheres inflated by ``margin_m + sphere_slack_m`` so that the warm start
+    keeps about the clearance the optimization asks for). The duration T (s) is a decision variable
     in [1 ms, ``max_duration_s``] with cost ``time_weight``·T, started at ``duration_factor`` times
     the fastest traversal of the initial guess. ``acceleration_weight``: w_acc.
     ``max_iterations``: Ipopt's limit; ``hessian``: Ipopt's Hessian ("exact" converges in far
     fewer iterations here); ``expand``: expand the NLP to SX (faster iterations, much slower to
     build). ``max_step_rad``: bound on every joint's change between consecutive waypoints (rad);
     the clearance-checked points inside each segment follow from it (``checks_per_segment``) so
-    that no obstacle slips between checked points. N is raised when
+    that no obstacle slips between checked points. ``sphere_slack_m``: slack of the sphere
+    covering used here (m; coarser than the checker's: fewer spheres, smaller NLP). N is raised when
     ``(N-1) · max_step_rad`` is less than 1.5 times the initial guess's largest joint travel.
     ``retries``: re-solves (same solver) with a doubled margin when the result fails FCL
     validation."""
@@ -58,6 +61,7 @@ class TrajOptOptions(ArmPlannerOptions):
     eps_m: float = 0.004
     initial: Literal["straight", "sampling"] = "sampling"
     sampling_planner: str = "arm.rrt_connect"
+    sampling_options: dict = {"checker": "spheres"}
     duration_factor: float = 1.5
     max_duration_s: float = 60.0
     time_weight: float = 0.01
@@ -66,6 +70,7 @@ class TrajOptOptions(ArmPlannerOptions):
     hessian: Literal["exact", "limited-memory"] = "exact"
     expand: bool = False
     max_step_rad: float = 0.1
+    sphere_slack_m: float = 0.02
     retries: int = 1
 
 
@@ -151,13 +156,22 @@ def _smooth_sdf_terms(ca, eps: float):
     return sabs, box_like
 
 
-def _sphere_model(robot):
-    """(link index (S,), centre in link frame (S, 3), radius (S,)) of the robot's collision spheres."""
-    from ..spheres import SphereModel
+def _sphere_model(robot, slack_m: float):
+    """(link index (S,), centre in link frame (S, 3), radius (S,)) of spheres covering the robot.
 
-    model = SphereModel.for_robot(robot)
-    return np.asarray(model.link, dtype=int), np.asarray(model.centre, dtype=float), \
-        np.asarray(model.radius, dtype=float)
+    The covering is the sphere model's own (``spheres.cover_shape``) with a coarser ``slack_m``:
+    fewer, larger spheres (still containing every collision geometry) keep the NLP small.
+    """
+    from ..spheres import cover_shape
+
+    links, centres, radii = [], [], []
+    for g in robot.geometries:
+        C, r = cover_shape(g.shape, slack_m=slack_m)
+        off = np.asarray(g.offset, dtype=float)
+        centres.append(C @ off[:3, :3].T + off[:3, 3])
+        radii.append(np.asarray(r, dtype=float))
+        links.append(np.full(len(r), g.link))
+    return np.concatenate(links).astype(int), np.vstack(centres), np.concatenate(radii)
 
 
 class _Solver:
@@ -168,7 +182,7 @@ class _Solver:
 
         t0 = time.perf_counter()
         dof = robot.dof
-        links, centres, radii = _sphere_model(robot)
+        links, centres, radii = _sphere_model(robot, opts.sphere_slack_m)
         self.sphere_count = len(radii)
         q = ca.SX.sym("q", dof)
         frames = link_pose_expressions(robot, q)
@@ -258,7 +272,8 @@ class _Solver:
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "ipopt.max_iter": int(opts.max_iterations),
-            "ipopt.tol": 1e-6,
+            "ipopt.tol": 1e-4,
+            "ipopt.mu_strategy": "adaptive",
             "ipopt.constr_viol_tol": 1e-6,
             "ipopt.hessian_approximation": opts.hessian,
         })
@@ -301,6 +316,14 @@ class _Solver:
 _SOLVERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
+def warm_start_options(opts: TrajOptOptions) -> dict:
+    """Options of the sampling planner that warm-starts the optimization (see ``TrajOptOptions``)."""
+    out = dict(opts.sampling_options)
+    if out.get("checker") == "spheres" and "inflate_m" not in out:
+        out["inflate_m"] = opts.margin_m + opts.sphere_slack_m
+    return out
+
+
 def checks_per_segment(robot, opts: TrajOptOptions, margin: float) -> int:
     """Interior check points per segment so that the motion between checked points stays clear.
 
@@ -324,7 +347,7 @@ def trajopt_solver(robot, n: int, nb: int, ns: int, nc: int, checks: int,
                    opts: TrajOptOptions) -> tuple[_Solver, bool]:
     """The cached solver for this robot and problem size, and whether it was built just now."""
     per_robot = _SOLVERS.setdefault(robot, {})
-    key = (n, checks, max(nb, 1), max(ns, 1), max(nc, 1), opts.eps_m, opts.acceleration_weight, opts.time_weight,
+    key = (n, checks, opts.sphere_slack_m, max(nb, 1), max(ns, 1), max(nc, 1), opts.eps_m, opts.acceleration_weight, opts.time_weight,
            opts.max_iterations, opts.hessian, opts.expand)
     if key in per_robot:
         return per_robot[key], False
@@ -385,7 +408,7 @@ def solve_trajopt(problem: ArmPlanProblem, options: TrajOptOptions, seed: int, t
     stats: dict = {"initial": options.initial}
     if options.initial == "sampling":
         sub = ArmPlanProblem(problem.robot, problem.scene, problem.start, JointGoal(goals), name=problem.name)
-        first = get_planner(options.sampling_planner).solve(sub, {}, seed=seed,
+        first = get_planner(options.sampling_planner).solve(sub, warm_start_options(options), seed=seed,
                                                             time_limit=max(0.05, 0.5 * (deadline - time.perf_counter())))
         if not first.solved:
             return Result(status=Status.FAILED, planner="arm.trajopt",

@@ -5,7 +5,13 @@ Importing this package registers the planners ``ik.analytic``, ``ik.numeric``, `
 """
 
 from . import planners as _planners  # noqa: F401  (registers the IK planners)
-from .analytic import closed_form_for, has_closed_form, solve_ik_analytic, solve_ik_analytic_batch
+from .analytic import (
+    closed_form_for,
+    has_closed_form,
+    solve_ik_analytic,
+    solve_ik_analytic_batch,
+    solve_ik_analytic_many,
+)
 from .angles import copies_within_limits, joint_difference, wrap_to_pi
 from .closed_form_common import BatchSolutions, NoClosedFormError
 from .closed_form_planar import planar2r_geometric
@@ -47,6 +53,7 @@ __all__ = [
     "solve_all",
     "solve_ik_analytic",
     "solve_ik_analytic_batch",
+    "solve_ik_analytic_many",
     "solve_ik_nlp",
     "solve_ik_numeric",
     "validate_ik",

@@ -56,12 +56,6 @@ def _copy_range(q: np.ndarray, lower, upper, revolute, tol: float) -> tuple[np.n
     return kmin.astype(int), kmax.astype(int)
 
 
-def joints_without_copy(q, lower, upper, revolute, tol: float = 1e-9) -> np.ndarray:
-    """Indices of the joints of ``q`` (dof,) with no 2π copy inside their limits."""
-    kmin, kmax = _copy_range(q, lower, upper, revolute, tol)
-    return np.flatnonzero(kmax < kmin)
-
-
 def copies_within_limits(q, lower, upper, revolute, tol: float = 1e-9) -> np.ndarray:
     """Every 2π copy of configuration ``q`` (dof,) inside [lower, upper] (inclusive, ``tol``).
 

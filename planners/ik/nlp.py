@@ -277,9 +277,18 @@ class NLPIKSolver:
         self.solves += 1
         q = np.asarray(sol["x"]).reshape(-1)[:n]
         ok = bool(stats.get("success", False))
+        status = str(stats.get("return_status", ""))
+        if not ok and self.solver_name == "sqpmethod":
+            # SQP may stop on a tiny step at a point that is feasible; accept it as a solution
+            # (not proven optimal) when every constraint holds.
+            gv = np.asarray(sol["g"]).reshape(-1)
+            pose_ok = self.pose_constraint != "equality" or np.abs(gv[:6]).max() <= 1e-9
+            if pose_ok and np.all(gv >= lbg - 1e-9) and np.all(gv <= self.ubg + 1e-9):
+                ok = True
+                status += " (feasible point accepted)"
         if ok:
             self._last = {"lam_x": np.asarray(sol["lam_x"]).reshape(-1), "lam_g": np.asarray(sol["lam_g"]).reshape(-1)}
-        return NLPOutcome(q=q, success=ok, status=str(stats.get("return_status", "")),
+        return NLPOutcome(q=q, success=ok, status=status,
                           iterations=int(stats.get("iter_count", -1)), cost=float(sol["f"]),
                           time_s=time.perf_counter() - t0)
 

@@ -21,7 +21,6 @@ import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg.lapack import dposv
 
 from .angles import wrap_to_pi
 from .problem import check_pose
@@ -47,6 +46,9 @@ class NumericSolutions:
     @property
     def success(self) -> bool:
         return self.configurations.shape[0] > 0
+
+
+LAMBDA_FLOOR = 1e-12
 
 
 def _log3(R: np.ndarray) -> np.ndarray:
@@ -125,6 +127,8 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
     count once; the search for more stops after ``patience`` converged runs in a row found
     nothing new (the arm may have fewer solutions than asked).
     """
+    from scipy.linalg.lapack import dposv  # LAPACK Cholesky solve: ~1 µs for 6x6, numpy's solve ~4 µs
+
     T = check_pose(T)
     n = robot.dof
     lo = np.asarray(robot.limits.lower, dtype=float)
@@ -180,7 +184,7 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
             if not all_free:
                 J = J[:, free_idx]
             err2 = ep2 + ew2
-            lam = damping * err2 + 1e-12
+            lam = damping * err2 + LAMBDA_FLOOR
             A = J @ J.T
             A.flat[diag] += lam
             _, x, info = dposv(A, e)

@@ -152,16 +152,7 @@ def _candidates_per_pose(problem: IKProblem, numeric_solutions: int, seed: int, 
             s = solve_ik_analytic(robot, problem.targets[m], nominal=problem.current)
             out.append((s.configurations, s.notes + ([s.reason] if s.reason else [])))
         return out, "analytic"
-    per_pose = time_limit / max(M, 1)
-    q0 = problem.current
-    for m in range(M):
-        s = solve_ik_numeric(robot, problem.targets[m], q0=q0, seed=seed + m, time_limit=per_pose,
-                             num_solutions=numeric_solutions, position_tol=problem.position_tol,
-                             orientation_tol=problem.orientation_tol, position_only=problem.position_only)
-        out.append((s.configurations, []))
-        if s.success:
-            q0 = s.configurations[0]
-    return out, "numeric"
+    return _numeric_per_pose(problem, numeric_solutions, seed, time_limit), "numeric"
 
 
 def _filter(problem: IKProblem, Q: np.ndarray) -> np.ndarray:
@@ -249,7 +240,7 @@ def solve_numeric(problem: IKProblem, options: NumericIKOptions, seed: int, time
     problem = _need_problem(problem)
     robot = problem.robot
     if problem.is_path:
-        per_pose, _ = _numeric_per_pose(problem, options, seed, time_limit)
+        per_pose = _numeric_per_pose(problem, options.num_solutions, seed, time_limit)
         return _path_result(problem, per_pose, "numeric", consistent=False, max_step=problem.max_joint_step,
                             message_prefix="numeric, nearest solution pose by pose")
     s = solve_ik_numeric(robot, problem.target, q0=problem.current, seed=seed, time_limit=time_limit,
@@ -267,20 +258,20 @@ def solve_numeric(problem: IKProblem, options: NumericIKOptions, seed: int, time
     return _single_result(problem, s.configurations, exhaustive=False, stats=stats)
 
 
-def _numeric_per_pose(problem: IKProblem, options, seed: int, time_limit: float):
+def _numeric_per_pose(problem: IKProblem, num_solutions: int, seed: int, time_limit: float):
+    """Per pose: (distinct numeric solutions (k, dof), notes); each pose starts from the previous answer."""
     robot = problem.robot
     M = problem.targets.shape[0]
     per_pose = []
     q0 = problem.current
     for m in range(M):
         s = solve_ik_numeric(robot, problem.targets[m], q0=q0, seed=seed + m, time_limit=time_limit / M,
-                             num_solutions=getattr(options, "num_solutions", 1),
-                             position_tol=problem.position_tol, orientation_tol=problem.orientation_tol,
-                             position_only=problem.position_only)
+                             num_solutions=num_solutions, position_tol=problem.position_tol,
+                             orientation_tol=problem.orientation_tol, position_only=problem.position_only)
         per_pose.append((s.configurations, []))
         if s.success:
             q0 = s.configurations[0]
-    return per_pose, "numeric"
+    return per_pose
 
 
 @register_planner("ik.nlp", kinds=("ik",), options=NLPIKOptions,

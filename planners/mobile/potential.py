@@ -83,12 +83,12 @@ def plan_potential(grid: OccupancyGrid, start: np.ndarray, goal: np.ndarray, prm
         f = field_force(p, goal, grid, rho, gx, gy, prm)
         nf = np.linalg.norm(f)
         q = p + (prm.step * f / nf if nf > 1e-12 else 0.0)
-        rq, cq = grid.cell_of(q)
-        if not grid.occ[rq, cq]:
+        blocked = _occupied(grid, q)
+        if not blocked:
             p = q
             path.append(p.copy())
         stuck = len(path) > prm.window and np.linalg.norm(path[-1] - path[-prm.window]) < 2 * prm.step
-        if stuck or nf <= 1e-12 or grid.occ[rq, cq]:
+        if stuck or nf <= 1e-12 or blocked:
             minima.append(p.round(4).tolist())
             if escapes >= prm.max_escapes:
                 break
@@ -104,16 +104,21 @@ def plan_potential(grid: OccupancyGrid, start: np.ndarray, goal: np.ndarray, prm
     return None, {"local_minima": minima, "escapes": escapes, "steps": len(path)}
 
 
+def _occupied(grid: OccupancyGrid, q: np.ndarray) -> bool:
+    """True for a point in an occupied cell or outside the grid."""
+    try:
+        r, c = grid.cell_of(q)
+    except ValueError:
+        return True
+    return bool(grid.occ[r, c])
+
+
 def _random_walk(grid: OccupancyGrid, p: np.ndarray, prm: FieldParams, rng: np.random.Generator,
                  path: list) -> np.ndarray:
     for _ in range(prm.walk_steps):
         a = rng.uniform(-np.pi, np.pi)
         q = p + prm.step * 2 * np.array([np.cos(a), np.sin(a)])
-        try:
-            rq, cq = grid.cell_of(q)
-        except ValueError:
-            continue
-        if not grid.occ[rq, cq]:
+        if not _occupied(grid, q):
             p = q
             path.append(p.copy())
     return p

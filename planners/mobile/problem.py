@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -29,7 +29,6 @@ class MobilePlanProblem:
     turning_radius: float = 0.5
     clearance_margin: float = 0.02
     name: str = ""
-    extras: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.start = np.asarray(self.start, dtype=float).reshape(-1)

@@ -33,6 +33,7 @@ from .problem import TrajectoryProblem
 from .ruckig_chain import RateLimits, blend_through_vias, ruckig_to_piecewise, state_to_state, stop_at_vias
 from .timing import time_path
 from .toppra_param import ToppraFailure, toppra_parameterize
+from .torque import TorqueModel
 from .verify import TrajectoryReport, verify_trajectory
 
 __all__ = [
@@ -41,6 +42,7 @@ __all__ = [
     "PiecewisePolynomial",
     "RateLimits",
     "ToppraFailure",
+    "TorqueModel",
     "TrajectoryError",
     "TrajectoryProblem",
     "TrajectoryReport",

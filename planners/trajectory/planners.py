@@ -48,8 +48,10 @@ class PolynomialOptions(TrajectoryOptions):
 
 
 class CubicOptions(PolynomialOptions):
-    via_velocities: Literal["heuristic", "spline"] = Field(
-        "heuristic", description="Craig's heuristic (C1) or the clamped cubic spline (C2)"
+    via_velocities: Literal["heuristic", "spline", "given"] = Field(
+        "heuristic",
+        description="Craig's heuristic (C1), the clamped cubic spline (C2), or the problem's velocities "
+        "(scaled by 1/λ when time scaling stretches time by λ)",
     )
 
 
@@ -151,6 +153,7 @@ def _finish(
         sample_hz=options.verify_hz,
         scene=problem.scene,
         robot=problem.robot,
+        torque=problem.torque,
     )
     return result_from(report, traj, problem, via_times, options.sample_period, stats, message, t_start)
 
@@ -238,8 +241,14 @@ def _times(problem: TrajectoryProblem) -> np.ndarray:
 def solve_cubic(problem: TrajectoryProblem, options: CubicOptions, seed: int, time_limit: float) -> Result:
     t0 = time.perf_counter()
     T = _times(problem)
-    build = cubic_spline if options.via_velocities == "spline" else cubic_through_vias
-    traj = build(problem.waypoints, T)
+    if options.via_velocities == "given":
+        if problem.velocities is None:
+            return _failed(problem, "via_velocities='given' but the problem states no velocities")
+        traj = cubic_through_vias(problem.waypoints, T, velocities=problem.velocities)
+    elif options.via_velocities == "spline":
+        traj = cubic_spline(problem.waypoints, T)
+    else:
+        traj = cubic_through_vias(problem.waypoints, T)
     lam = _scale_factor(traj, problem, options.time_scaling)
     if lam != 1.0:
         traj = traj.time_scaled(lam)
@@ -377,6 +386,7 @@ def solve_toppra(problem: TrajectoryProblem, options: ToppraOptions, seed: int, 
             L.acceleration,
             gridpoints=options.gridpoints,
             repair=options.repair,
+            torque=problem.torque,
             max_attempts=options.max_attempts,
             safety=options.safety,
         )
@@ -387,6 +397,7 @@ def solve_toppra(problem: TrajectoryProblem, options: ToppraOptions, seed: int, 
         "margin": res.margin,
         "attempts": res.attempts,
         "gridpoints": res.gridpoints,
+        "torque_ratio": res.torque_ratio,
     }
     return _finish(problem, res.trajectory, res.waypoint_times, options, stats, t_start=t0)
 
@@ -427,7 +438,7 @@ def solve_min_jerk(
 class MinTimeOptions(TrajectoryOptions):
     """``intervals``: constant-jerk intervals per segment; ``warm_budget_s``: warm-start search time (s)."""
 
-    intervals: int = Field(16, ge=2, le=200)
+    intervals: int = Field(24, ge=2, le=200)
     max_iter: int = Field(200, ge=1)
     warm_budget_s: float = Field(0.05, gt=0)
 

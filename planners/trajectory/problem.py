@@ -20,6 +20,9 @@ class TrajectoryProblem:
     largest allowed joint-space distance (rad) from each waypoint. ``kind`` is
     ``"trajectory"`` or ``"time_parameterization"`` (a geometric path to be timed).
     ``scene``/``robot``: when given, sampled positions are also collision-checked.
+    ``velocities`` (M, dof) rad/s: velocities at the waypoints, for planners that take them
+    (``traj.cubic`` with ``via_velocities: given``). ``torque``: a ``torque.TorqueModel``
+    (URDF arms): its limits join the verification and TOPP-RA's constraints.
     """
 
     waypoints: np.ndarray
@@ -30,6 +33,8 @@ class TrajectoryProblem:
     name: str = ""
     scene: Any = None
     robot: Any = None
+    velocities: np.ndarray | None = None
+    torque: Any = None
 
     def __post_init__(self) -> None:
         W = np.asarray(self.waypoints, dtype=float)
@@ -45,6 +50,11 @@ class TrajectoryProblem:
             if T.shape[0] != W.shape[0] or not np.all(np.diff(T) > 0):
                 raise TrajectoryError("times must be strictly increasing, one per waypoint")
             self.times = T
+        if self.velocities is not None:
+            V = np.asarray(self.velocities, dtype=float)
+            if V.shape != W.shape or not np.all(np.isfinite(V)):
+                raise TrajectoryError(f"velocities must be finite, shaped like the waypoints {W.shape}")
+            self.velocities = V
 
     @property
     def dof(self) -> int:

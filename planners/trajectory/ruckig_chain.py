@@ -352,6 +352,7 @@ def optimize_via_states(
     relevance: float = 0.9,
     seed: int = 0,
     max_calls: int | None = None,
+    initial_step: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, BlendStats]:
     """Via offsets O, velocities V and accelerations A (each (M, dof), zero at the ends) shortening the chain.
 
@@ -395,7 +396,9 @@ def optimize_via_states(
     S.evaluate_all()
     vmax, amax = L.velocity.tolist(), L.acceleration.tolist()
     directions = [(0.5 * (slopes[k - 1] + slopes[k])).tolist() for k in range(1, M - 1)]
-    step = 0.5
+    # Pattern step as a fraction of the limits; smaller first steps did better with jerk limits
+    # (mean over 12 random 6-joint cases), larger ones without.
+    step = (0.25 if use_acc else 0.5) if initial_step is None else initial_step
     sweeps = 0
 
     if max_calls is None:

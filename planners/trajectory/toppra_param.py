@@ -41,6 +41,7 @@ class ToppraResult:
     margin: float
     attempts: int
     gridpoints: int
+    torque_ratio: float | None = None
 
 
 def path_spline(waypoints: np.ndarray):
@@ -224,6 +225,7 @@ def toppra_parameterize(
     repair: str = "time_scaling",
     max_attempts: int = 4,
     safety: float = 1e-4,
+    torque=None,
 ) -> ToppraResult:
     """Time-optimal rest-to-rest timing of the spline through ``waypoints`` (M, dof).
 
@@ -233,6 +235,11 @@ def toppra_parameterize(
     whole trajectory by λ = max(r_v, sqrt(r_a))·(1 + safety): exact, no re-solve) or
     ``"resolve"`` (solve again with limits scaled by (1 - safety)/ratio, up to
     ``max_attempts`` times). Raises ``ToppraFailure`` when TOPP-RA finds no parameterization.
+
+    ``torque``: a ``torque.TorqueModel`` adds its torque limits as a TOPP-RA constraint
+    (inverse dynamics by pinocchio); torques are then checked on 1 kHz samples and, if they
+    overshoot between gridpoints, repaired by the uniform time stretch that bounds them
+    (``torque.time_scale_for_torque``).
     """
     import toppra.algorithm as algo
 
@@ -255,7 +262,20 @@ def toppra_parameterize(
     while True:
         attempts += 1
         vel, acc = _constraints(tuple((vmax * scale).tolist()), tuple((amax * scale).tolist()))
-        inst = algo.TOPPRA([vel, acc], path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
+        constraints = [vel, acc]
+        if torque is not None:
+            import toppra.constraint as constraint
+
+            tl = torque.limits * scale
+            constraints.append(
+                constraint.JointTorqueConstraint(
+                    torque.inverse_dynamics,
+                    np.stack([-tl, tl], axis=1),
+                    np.zeros(len(tl)),
+                    discretization_scheme=constraint.DiscretizationType.Interpolation,
+                )
+            )
+        inst = algo.TOPPRA(constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel")
         _, sd, _ = inst.compute_parameterization(0.0, 0.0)
         if sd is None or np.any(~np.isfinite(sd)):
             code = getattr(inst.problem_data, "return_code", None)
@@ -282,6 +302,22 @@ def toppra_parameterize(
                 f"after {max_attempts} solves"
             )
         scale *= (1.0 - safety) / max(rv, ra)
+    if torque is not None:
+        from .torque import time_scale_for_torque
+
+        lam_tau = time_scale_for_torque(torque, traj)
+        if lam_tau > 1.0:
+            lam_tau *= 1.0 + safety
+            traj = traj.time_scaled(lam_tau)
+            times = times * lam_tau
+            rv, ra = rv / lam_tau, ra / lam_tau**2
+            scale /= lam_tau
+    torque_ratio = None
+    if torque is not None:
+        from .torque import torque_profile
+
+        _, tau, _ = torque_profile(torque, traj)
+        torque_ratio = float(np.max(np.abs(tau) / torque.limits[None, :]))
     way_t = np.interp(s_way, used_grid, times)
     return ToppraResult(
         trajectory=traj,
@@ -291,4 +327,5 @@ def toppra_parameterize(
         margin=1.0 - max(rv, ra),
         attempts=attempts,
         gridpoints=len(grid),
+        torque_ratio=torque_ratio,
     )

@@ -28,8 +28,9 @@ class TrajectoryReport:
     ``max_abs[name]``: exact max |q̇|, |q̈|, |q⃛| (rad/s, rad/s², rad/s³; ``inf`` when the
     derivative is unbounded because the previous one jumps). ``ratio[name]``: max_abs/limit
     (0 where the limit is infinite). ``sampled_max_abs[name]``: the same maxima on the
-    fixed-rate samples only. ``position_min/max``: exact extrema of q; ``position_margin``:
-    min over time of the distance to the nearer position limit (negative = outside).
+    fixed-rate samples only (NaN for jerk when no joint has a jerk limit: not sampled).
+    ``position_min/max``: exact extrema of q; ``position_margin``: min over time of the
+    distance to the nearer position limit (negative = outside).
     ``via_deviation`` (M,): Euclidean joint-space distance (rad) from each via to the
     trajectory (at its via time when known, else the closest sampled-and-refined point).
     ``violations``: one line per broken limit; empty means the trajectory is within limits.
@@ -46,6 +47,7 @@ class TrajectoryReport:
     violations: list[str] = field(default_factory=list)
     sample_hz: float = 1000.0
     collision: Validation | None = None
+    torque_ratio: np.ndarray | None = None
 
     @property
     def within_limits(self) -> bool:
@@ -71,6 +73,8 @@ class TrajectoryReport:
             out[f"max_{name}_ratio"] = self.worst_ratio(name)
         out["min_position_margin"] = float(np.min(self.position_margin))
         out["max_via_deviation"] = self.max_via_deviation
+        if self.torque_ratio is not None:
+            out["max_torque_ratio"] = float(np.max(self.torque_ratio))
         out["violations"] = len(self.violations)
         return out
 
@@ -129,6 +133,7 @@ def verify_trajectory(
     scene: Any = None,
     robot: Any = None,
     eps_m: float = 0.005,
+    torque: Any = None,
 ) -> TrajectoryReport:
     """Check ``traj`` against ``limits`` and the via points.
 
@@ -137,7 +142,10 @@ def verify_trajectory(
     deviation. A derivative may exceed its limit by the relative ``rel_tol`` (rounding of
     solvers that sit exactly on a limit). With a ``scene`` (planners.scene.Scene) the
     sampled positions also go through ``planners.validate.validate_path``; with only a
-    ``robot``, through ``validate_path`` on the robot alone (self-collision); both on 100 Hz samples.
+    ``robot``, through ``validate_path`` on the robot alone (self-collision); both on samples
+    at >= 100 Hz, dense enough that the chords stay within 1e-4 rad of the curve. With a
+    ``torque`` (``torque.TorqueModel``) the inverse-dynamics torques are checked against its
+    limits on the ``sample_hz`` samples (torques are not polynomials: no exact bound).
     """
     if traj.dof != limits.dof:
         raise TrajectoryError(f"trajectory has {traj.dof} joints but the limits have {limits.dof}")
@@ -146,7 +154,9 @@ def verify_trajectory(
     violations: list[str] = []
     period = 1.0 / sample_hz
     t = np.concatenate([traj.t_start + period * np.arange(int(traj.duration * sample_hz) + 1), [traj.t_end]])
-    sampled_d = traj.evaluate_many(t, (0, 1, 2, 3))
+    # Jerk samples only matter against a finite jerk limit (the exact extrema are computed anyway).
+    orders = (0, 1, 2, 3) if np.any(np.isfinite(limits.jerk)) else (0, 1, 2)
+    sampled_d = traj.evaluate_many(t, orders)
     q = sampled_d[0]
 
     qmin, qmax, tqmin, tqmax = traj.extrema(0)
@@ -172,9 +182,9 @@ def verify_trajectory(
     jump_at = np.zeros(traj.dof)
     for order, name in enumerate(DERIVATIVES, start=1):
         exact, when = traj.max_abs(order)
-        s = np.max(np.abs(sampled_d[order]), axis=0)
+        s = np.max(np.abs(sampled_d[order]), axis=0) if order < len(sampled_d) else np.full(traj.dof, np.nan)
         sampled[name] = s
-        m = np.maximum(exact, s)
+        m = np.fmax(exact, s)
         m = np.where(unbounded_next, np.inf, m)
         max_abs[name] = m
         lim = bounds[name]
@@ -218,13 +228,25 @@ def verify_trajectory(
         for k in np.nonzero(via_dev > via_tolerance)[0]:
             violations.append(f"via {k}: missed by {via_dev[k]:.3g} rad (tolerance {via_tolerance:.3g})")
 
+    torque_ratio = None
+    if torque is not None:
+        tau = torque.torques(*sampled_d[:3])
+        torque_ratio = np.max(np.abs(tau), axis=0) / torque.limits
+        for i in np.nonzero(torque_ratio > 1.0 + rel_tol)[0]:
+            k = int(np.argmax(np.abs(tau[:, i])))
+            violations.append(
+                f"joint {i}: torque {tau[k, i]:.6g} exceeds limit {torque.limits[i]:.6g} at t={t[k]:.4f} s"
+            )
+
     collision = None
     if scene is not None or robot is not None:
         from .. import validate as _validate
 
-        # Straight segments between 100 Hz samples deviate from the curve by at most
-        # max|q̈| dt²/8 (2.5e-5 rad at 2 rad/s²), far below the validator's resolution.
-        tc = np.linspace(traj.t_start, traj.t_end, max(2, int(np.ceil(traj.duration * 100.0)) + 1))
+        # A straight segment between samples dt apart deviates from the curve by at most
+        # max|q̈| dt²/8 per joint: sample at >= 100 Hz and finely enough to keep that <= 1e-4 rad.
+        acc = float(np.max(np.where(np.isfinite(max_abs["acceleration"]), max_abs["acceleration"], 0.0)))
+        hz = max(100.0, np.sqrt(acc / (8.0 * 1e-4)))
+        tc = np.linspace(traj.t_start, traj.t_end, max(2, int(np.ceil(traj.duration * hz)) + 1))
         qc = traj.evaluate(tc)
         if scene is not None:
             if robot is not None and getattr(scene, "robot", None) is None:
@@ -244,4 +266,5 @@ def verify_trajectory(
         violations=violations,
         sample_hz=sample_hz,
         collision=collision,
+        torque_ratio=torque_ratio,
     )

@@ -13,12 +13,15 @@ Schema (one section, named after the kind)::
         max_joint_step: 0.25             # rad between consecutive poses (branch-flip check)
       units: rad                         # or deg (waypoints and position limits converted to rad)
       times: [0.0, 1.0, ...]             # optional: when each waypoint is passed (s)
+      velocities: [[...], ...]           # optional: velocity at each waypoint (traj.cubic, given)
       limits:                            # optional; each entry a number (all joints) or a list,
         lower: ..., upper: ...           #   omitted = from the robot (position, velocity,
         velocity: 1.0                    #   acceleration) or unbounded without a robot
         acceleration: 2.0
         jerk: 10.0                       # jerk is never taken from the robot unless robot_jerk
       robot_jerk: false                  # use the robot's jerk limits
+      torque_limits: false               # true: the URDF arm's effort limits (N·m); or a list;
+                                         #   checked by inverse dynamics, and a TOPP-RA constraint
       via_tolerance: 1.0e-6              # rad, allowed joint-space distance from each waypoint
       check_collisions: true             # sampled positions through the scene/robot validator
 
@@ -79,8 +82,10 @@ class TrajectorySection(Section):
     cartesian: CartesianSpec | None = None
     units: Literal["rad", "deg"] = "rad"
     times: Vector | None = None
+    velocities: list[Vector] | None = None
     limits: LimitsSpec = Field(default_factory=LimitsSpec)
     robot_jerk: bool = False
+    torque_limits: bool | Vector = False
     via_tolerance: NonNegativeNumber = 1e-6
     check_collisions: bool = True
 
@@ -230,6 +235,28 @@ def _build(section: TrajectorySection, ctx: BuildContext):
             raise ProblemValidationError(
                 "times must increase strictly", field=f"{kind}.times", got=section.times, file=ctx.file
             )
+    torque = None
+    if section.torque_limits is not False:
+        from motionkit.planners.trajectory.piecewise import TrajectoryError
+        from motionkit.planners.trajectory.torque import TorqueModel
+
+        given = None if section.torque_limits is True else section.torque_limits
+        try:
+            torque = TorqueModel.for_robot(robot, given)
+        except TrajectoryError as err:
+            raise ProblemValidationError(str(err), field=f"{kind}.torque_limits", file=ctx.file) from None
+    velocities = None
+    if section.velocities is not None:
+        V = np.asarray(section.velocities, dtype=float) if section.velocities else np.zeros((0, dof))
+        if V.ndim != 2 or V.shape != W.shape:
+            raise ProblemValidationError(
+                "one velocity vector per waypoint",
+                field=f"{kind}.velocities",
+                expected=f"{W.shape[0]} x {dof} numbers",
+                got=list(V.shape),
+                file=ctx.file,
+            )
+        velocities = V * scale
     use_checks = section.check_collisions
     scene = (
         ctx.scene if (use_checks and ctx.scene is not None and getattr(ctx.scene, "obstacles", ())) else None
@@ -243,6 +270,8 @@ def _build(section: TrajectorySection, ctx: BuildContext):
         name=ctx.name,
         scene=scene,
         robot=robot if (use_checks and robot is not None) else None,
+        velocities=velocities,
+        torque=torque,
     )
 
 

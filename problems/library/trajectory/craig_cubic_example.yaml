@@ -18,3 +18,8 @@ trajectory:
   limits: {velocity: 40.0, acceleration: 41.0}
 expected:
   status: solved
+  figures:
+    violations: {value: 0, abs_tol: 0}
+  planners:
+    traj.cubic: {figures: {duration_s: {value: 3.0, abs_tol: 1.0e-12}}}
+    traj.quintic: {figures: {duration_s: {value: 3.0, abs_tol: 1.0e-12}}}

@@ -18,3 +18,5 @@ trajectory:
   via_tolerance: 0.1        # the rounded (blended) vias pass within 0.1 rad
 expected:
   status: solved
+  figures:
+    violations: {value: 0, abs_tol: 0}

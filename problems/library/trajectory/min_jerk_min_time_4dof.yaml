@@ -23,3 +23,8 @@ trajectory:
   limits: {velocity: 1.0, acceleration: 3.0, jerk: 20.0}
 expected:
   status: solved
+  figures:
+    violations: {value: 0, abs_tol: 0}
+  planners:
+    traj.min_time: {figures: {duration_s: {max: 3.92}}}
+    traj.ruckig_blend: {figures: {duration_s: {max: 3.92}}}

@@ -23,3 +23,9 @@ trajectory:
   check_collisions: true
 expected:
   status: solved
+  figures:
+    violations: {value: 0, abs_tol: 0}
+    max_via_deviation: {max: 1.0e-6}
+  planners:
+    traj.stop_at_vias: {figures: {duration_s: {value: 3.0310, abs_tol: 1.0e-3}}}
+    traj.ruckig_blend: {figures: {duration_s: {max: 2.75}}}

@@ -16,3 +16,5 @@ trajectory:
   limits: {velocity: 1.5, acceleration: 4.0, jerk: 40.0}
 expected:
   status: solved
+  figures:
+    violations: {value: 0, abs_tol: 0}

@@ -22,3 +22,7 @@ time_parameterization:
   limits: {velocity: 1.0, acceleration: 2.0}
 expected:
   status: solved
+  figures:
+    violations: {value: 0, abs_tol: 0}
+    max_acceleration_ratio: {max: 1.000001}
+    max_velocity_ratio: {max: 1.000001}

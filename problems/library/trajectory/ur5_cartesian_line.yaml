@@ -20,3 +20,5 @@ time_parameterization:
   check_collisions: false
 expected:
   status: solved
+  figures:
+    violations: {value: 0, abs_tol: 0}

@@ -1,0 +1,160 @@
+"""Arm planners on the MotionBenchMaker Panda dev split (../shared/mbm), one table per family.
+
+    /work/venv/bin/python bench/arm_planning.py            # 2 problems per family, ~1-2 min
+    /work/venv/bin/python bench/arm_planning.py --full     # all 280 problems, 5 s limit each
+    ... --planners arm.rrt_connect,arm.ompl.bit_star --per-family 5 --checker spheres
+
+Columns: success % (solved / problems), median and p95 of the planning time (search +
+shortcutting, s) and of the whole run (planning + final FCL validation), median path length
+(rad, L2 in joint space), median validation time, and the share of solved paths that pass FCL
+validation (discrete + continuous) when re-checked here (must be 100 %). Problems our Panda model
+calls infeasible (start or goal in collision or outside the URDF limits) are counted and named.
+The naive baseline is OMPL RRTConnect with a per-state FCL Python callback (``arm.ompl.rrt_connect_naive``).
+pyroboplan runs only when importable (it is not a dependency).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+MBM = REPO.parent / "shared" / "mbm" / "mbm_panda_dev.tar.bz2"
+DEFAULT_PLANNERS = ("arm.rrt_connect", "arm.ompl.rrt_connect", "arm.ompl.rrt_connect_naive")
+
+
+def load_problems(per_family: int | None, extract_to: Path):
+    from motionkit.planners.arm import ArmPlanProblem, JointGoal
+    from motionkit.planners.scene import Scene
+    from motionkit.problems.moveit import load_moveit_request, load_moveit_scene, mbm_problems
+    from motionkit.robots.catalog import load_robot
+
+    robot = load_robot("panda")
+    out = []
+    for family, i, scene_file, request_file in mbm_problems(MBM, extract_to=extract_to):
+        if per_family is not None and i > per_family:
+            continue
+        req = load_moveit_request(request_file)
+        out.append((family, ArmPlanProblem(robot, Scene(load_moveit_scene(scene_file)),
+                                           req.start_vector(robot.joint_names),
+                                           JointGoal(req.goal_vectors(robot.joint_names)),
+                                           name=f"{family}{i:04d}")))
+    return out
+
+
+def run(problems, planners, time_limit: float, seed: int, options: dict, revalidate: bool):
+    from motionkit.planners.registry import get_planner
+    from motionkit.planners.validate import validate_path
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    rows = []
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  transient=True) as progress:
+        task = progress.add_task("planning", total=len(problems) * len(planners))
+        for family, problem in problems:
+            for pid in planners:
+                progress.update(task, description=f"{pid} {problem.name}")
+                result = get_planner(pid).solve(problem, dict(options), seed=seed, time_limit=time_limit)
+                st = result.stats
+                row = {
+                    "family": family, "planner": pid, "problem": problem.name, "status": result.status.value,
+                    "total_s": result.solve_time_s,
+                    "planning_s": st.get("search_time_s", 0.0) + st.get("simplify_time_s", 0.0),
+                    "validation_s": st.get("validation_time_s", 0.0),
+                    "length": st.get("path_length_rad", np.nan), "message": result.message,
+                    "fcl_ok": None,
+                }
+                if result.solved:
+                    row["fcl_ok"] = bool(validate_path(problem.scene, result.solution["path"]).valid) \
+                        if revalidate else bool(result.validation.valid)
+                rows.append(row)
+                progress.advance(task)
+    return rows
+
+
+def _pct(values, q):
+    return float(np.percentile(values, q)) if len(values) else float("nan")
+
+
+def print_tables(rows, planners, time_limit: float) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    families = sorted({r["family"] for r in rows})
+    for group in families + ["overall"]:
+        sel = [r for r in rows if group == "overall" or r["family"] == group]
+        table = Table(title=f"{group} ({len({r['problem'] for r in sel})} problems, {time_limit:g} s limit)")
+        for col in ("planner", "success %", "infeasible", "plan med s", "plan p95 s", "total med s",
+                    "total p95 s", "len med rad", "valid. med s", "FCL-valid %"):
+            table.add_column(col, justify="right" if col != "planner" else "left")
+        for pid in planners:
+            mine = [r for r in sel if r["planner"] == pid]
+            solved = [r for r in mine if r["status"] == "solved"]
+            infeasible = sum(r["status"] == "infeasible" for r in mine)
+            plan = [r["planning_s"] for r in solved]
+            total = [r["total_s"] for r in solved]
+            ok = [r["fcl_ok"] for r in solved]
+            table.add_row(
+                pid, f"{100.0 * len(solved) / max(1, len(mine)):.1f}", str(infeasible),
+                f"{_pct(plan, 50):.3f}", f"{_pct(plan, 95):.3f}", f"{_pct(total, 50):.3f}", f"{_pct(total, 95):.3f}",
+                f"{_pct([r['length'] for r in solved], 50):.2f}",
+                f"{_pct([r['validation_s'] for r in solved], 50):.3f}",
+                f"{100.0 * sum(ok) / len(ok):.1f}" if ok else "-",
+            )
+        console.print(table)
+    infeasible = sorted({(r["problem"], r["message"][:110]) for r in rows if r["status"] == "infeasible"})
+    if infeasible:
+        console.print(f"[bold]{len(infeasible)} problems infeasible for our Panda model:[/bold]")
+        for name, msg in infeasible:
+            console.print(f"  {name}: {msg}")
+    failed = [r for r in rows if r["status"] not in ("solved", "infeasible")]
+    for r in failed:
+        console.print(f"  {r['planner']} {r['problem']}: {r['status']}: {r['message'][:140]}")
+
+
+def pyroboplan_note() -> str:
+    if importlib.util.find_spec("pyroboplan") is None:
+        return "pyroboplan is not installed in this environment: its comparison was skipped."
+    return "pyroboplan is importable, but its example-scene run is not part of this script."
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--full", action="store_true", help="all 280 problems (default: --per-family of each family)")
+    ap.add_argument("--per-family", type=int, default=2)
+    ap.add_argument("--planners", default=",".join(DEFAULT_PLANNERS))
+    ap.add_argument("--time-limit", type=float, default=5.0)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--checker", choices=("fcl", "spheres"), default=None,
+                    help="search checker for our planners (default: the planners' own default)")
+    ap.add_argument("--revalidate", action="store_true", help="re-run the FCL validator on every solved path")
+    args = ap.parse_args(argv)
+    if not MBM.is_file():
+        print(f"MBM archive not found: {MBM}", file=sys.stderr)
+        return 2
+    planners = [p.strip() for p in args.planners.split(",") if p.strip()]
+    options = {"checker": args.checker} if args.checker else {}
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        problems = load_problems(None if args.full else args.per_family, Path(tmp))
+        rows = []
+        for pid in planners:
+            # Options apply to our planners only; the naive baseline keeps its own checker.
+            opts = {} if pid.endswith("_naive") else options
+            rows += run(problems, [pid], args.time_limit, args.seed, opts, args.revalidate)
+        print_tables(rows, planners, args.time_limit)
+        print(pyroboplan_note())
+        print(f"wall time {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
