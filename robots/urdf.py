@@ -444,9 +444,9 @@ def build_panda(finger_opening: float = 0.04) -> UrdfArm:
     0 … 0.04 (0.04 = fully open); up to 0.08 is accepted because problem data can state a
     wider opening (the MotionBenchMaker start states say 0.065, and with 0.04 the closed-in
     fingers touch the grasp target in 27 of the 40 cage goals, while 0.065 clears all of them).
-    End-effector ``panda_hand_tcp``. Home [0, −0.785, 0, −2.356, 0, 1.571, 0.785] (the SRDF "default" pose; ``pin.neutral`` is
-    outside the joint-4 limits). Allowed collisions: the SRDF's ``disable_collisions`` pairs
-    and shapes on one rigid link (hand and fingers are rigid on link 7 once locked).
+    End-effector ``panda_hand_tcp``. Home [0, −0.785, 0, −2.356, 0, 1.571, 0.785] (the SRDF
+    "default" pose; ``pin.neutral`` is outside the joint-4 limits). Allowed collisions: the
+    SRDF's ``disable_collisions`` pairs and shapes on one rigid link (hand and fingers are rigid on link 7 once locked).
     """
     try:
         opening = float(finger_opening)

@@ -78,7 +78,8 @@ class BlendOptions(TrajectoryOptions):
     max_calls: int | None = Field(
         None,
         ge=1,
-        description="Ruckig evaluations of the via search (None: 800 with jerk limits, 2000 without)",
+        description="Ruckig evaluations of the via search (None: 800 with jerk limits, 2000 without, "
+        "per three vias)",
     )
     time_budget_s: float = Field(0.05, gt=0, description="wall-clock cap of the via-state search (s)")
     seed_offset: int = Field(0, ge=0, description="added to the run seed for the random-perturbation phase")

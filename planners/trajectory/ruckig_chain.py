@@ -366,7 +366,8 @@ def optimize_via_states(
     The search stops after ``max_calls`` Ruckig evaluations (deterministic: same input and
     seed, same result on any machine) or ``time_budget_s`` s, whichever comes first.
     ``max_calls=None`` takes 800 with jerk limits and 2000 without (those calls are about
-    2.5x cheaper), about 12 ms on this machine either way.
+    2.5x cheaper) for up to three vias, about 12 ms on this machine either way, and
+    proportionally more for more vias.
     """
     t0 = time.perf_counter()
     L = seg.limits
@@ -402,7 +403,7 @@ def optimize_via_states(
     sweeps = 0
 
     if max_calls is None:
-        max_calls = 800 if use_acc else 2000
+        max_calls = int((800 if use_acc else 2000) * max(1.0, (M - 2) / 3.0))
     call_limit = calls0 + max_calls
 
     def out_of_time() -> bool:

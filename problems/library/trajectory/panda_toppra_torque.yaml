@@ -4,7 +4,7 @@ kind: time_parameterization
 description: >
   Franka Panda along a three-waypoint joint path timed by TOPP-RA with the model's velocity
   and acceleration limits plus joint torque limits (inverse dynamics by pinocchio),
-  lowered so that torque binds: the motion takes about 1.3 s instead of 0.77 s. Torques
+  lowered so that torque binds: the motion takes about 1.05 s instead of 0.77 s. Torques
   are verified on 1 kHz samples.
 robot: panda
 planners:
