@@ -20,7 +20,6 @@ import importlib.util
 import sys
 import tempfile
 import time
-from collections import defaultdict
 from pathlib import Path
 
 import numpy as np

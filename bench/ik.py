@@ -12,7 +12,7 @@ Rows:
 - closed form, PUMA 560 and UR5: one call per pose of the vectorized solver (all 8 branches),
   the full ``solve_ik_analytic`` (2π copies inside the limits, dedupe, reasons), and one batch
   call for all poses (time per pose). Success = some solution reproduces the pose to 1e-6 and
-  the set contains the original configuration (mod 2π).
+  the set contains the original configuration (mod 2π, to 1e-6 rad).
 - numeric (Panda, UR5): ``solve_ik_numeric`` (LM + joint clamping + random restarts) and the
   baseline: a plain pinocchio damped-least-squares loop from the same seed, no restarts.
 - NLP (Panda, weighted cost F, 4 box obstacles, link-sphere constraints): Ipopt from the
@@ -24,6 +24,7 @@ Rows:
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -34,6 +35,9 @@ from motionkit.robots.catalog import load_robot
 from motionkit.robots.geometry import Box
 
 TOL = 1e-6
+# rad: "the set contains the original". Near a singularity the UR5 URDF's 11-digit π/2 (a 1e-11
+# pose difference from its DH model) moves a solution by up to ~5e-7 rad (pose still within 1e-11).
+CONTAINS_TOL = 1e-6
 TIMEOUT_S = 0.005
 # Puma560.ikine_a configurations: left/right arm, elbow up/down, wrist no-flip/flip.
 RTB_CONFIGS = ("lun", "luf", "ldn", "ldf", "run", "ruf", "rdn", "rdf")
@@ -65,7 +69,7 @@ def closed_form_rows(name: str, n: int, rng) -> list[Row]:
         times.append(time.perf_counter() - t0)
         valid = out.q[0, out.valid[0]]
         good = _reaches(robot, valid, T[k]).any()
-        contains = (np.abs(np.mod(valid - Q[k] + np.pi, 2 * np.pi) - np.pi).max(axis=1) < 1e-7).any()
+        contains = (np.abs(np.mod(valid - Q[k] + np.pi, 2 * np.pi) - np.pi).max(axis=1) < CONTAINS_TOL).any()
         ok.append(bool(good and contains))
         sols.append(valid.shape[0])
     rows = [_row("closed form, one pose (8 branches)", name, ok, times, sols, "median ≤ 30 µs")]
@@ -75,7 +79,7 @@ def closed_form_rows(name: str, n: int, rng) -> list[Row]:
         t0 = time.perf_counter()
         s = solve_ik_analytic(robot, T[k])
         times.append(time.perf_counter() - t0)
-        ok.append(bool(s.solved and np.abs(s.configurations - Q[k]).max(axis=1).min() < 1e-7))
+        ok.append(bool(s.solved and np.abs(s.configurations - Q[k]).max(axis=1).min() < CONTAINS_TOL))
         sols.append(len(s))
     rows.append(_row("closed form, solve_ik_analytic (2π copies)", name, ok, times, sols))
     t0 = time.perf_counter()
@@ -222,6 +226,10 @@ def main(argv=None) -> None:
         rows += numeric_rows(name, n_num, rng)
     rows += nlp_rows(n_nlp, rng)
     print_table(rows)
+    # Times are wall clock: on a shared machine they scale with the load, so print it.
+    load = os.getloadavg()
+    print(f"load average (1/5/15 min) at the end: {load[0]:.2f} / {load[1]:.2f} / {load[2]:.2f} on "
+          f"{os.cpu_count()} CPUs")
 
 
 if __name__ == "__main__":

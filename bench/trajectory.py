@@ -9,8 +9,9 @@ one verifier (exact extrema of the polynomial pieces + 1 kHz samples). "compute 
 median wall time of the method itself (for traj.toppra: TOPP-RA, exact composition and the
 overshoot repair; for the polynomial/LSPB rows: construction, time fitting and sampling at
 100 Hz), "verify ms" the median time of the full verifier, "total ms" their sum. The raw
-toppra row samples toppra's own output densely (10 kHz) and is not verified. The blend rows
-use the default deterministic budget (800 Ruckig calls with jerk limits, 2000 without).
+toppra row samples toppra's own output densely (10 kHz); "viol" there counts joints over
+their velocity or acceleration limit on those samples. The blend rows
+use the default deterministic budget (400 Ruckig calls with jerk limits, 2000 without).
 Rows for roboticstoolbox-python / pyroboplan are printed only when they are importable.
 Timings depend on the machine's load; the load average is printed.
 """
@@ -113,7 +114,13 @@ def main() -> None:
             tr.duration,
             ms,
             None,
-            (np.max(np.abs(qd)) / V, np.max(np.abs(qdd)) / A, via_dev),
+            (
+                np.max(np.abs(qd)) / V,
+                np.max(np.abs(qdd)) / A,
+                via_dev,
+                # joints over a limit somewhere on the 10 kHz samples (velocity + acceleration)
+                int(np.sum(np.max(np.abs(qd), axis=0) > V) + np.sum(np.max(np.abs(qdd), axis=0) > A)),
+            ),
             np.inf,
             "ref 10.0 s",
         )
@@ -215,10 +222,10 @@ def main() -> None:
             print(name)
             continue
         if isinstance(rep, tuple):
-            rv, ra, dev = rep
+            rv, ra, dev, nviol = rep
             print(
                 f"{name:50s} {dur:10.3f} {ms:10.2f} {'-':>9s} {ms:8.2f} {rv:9.3f} {ra:10.3f} {'-':>11s} "
-                f"{dev:11.2e} {'?':>4s} {target}"
+                f"{dev:11.2e} {nviol:4d} {target}"
             )
             continue
         rj = rep.worst_ratio("jerk")

@@ -14,7 +14,8 @@ Output directory layout (``--out DIR``):
 
 Suites are YAML files (``problems/suites/NAME.yaml``): ``name``, ``description``, ``problems``
 (paths or glob patterns relative to the problem library, or ``{path, planners}`` entries) and
-optional ``planners`` (planner overrides), ``repeat``, ``seed``, ``time_limit``.
+optional ``planners`` (planner overrides), ``repeat``, ``seed``, ``time_limit`` and
+``volatile`` (planners whose answers depend on timing; see ``regress``).
 """
 
 from __future__ import annotations
@@ -77,6 +78,9 @@ class SuiteFile(BaseModel):
     repeat: int | None = Field(default=None, ge=1)
     seed: int | None = None
     time_limit: float | None = Field(default=None, gt=0)
+    volatile: list[str] = Field(default_factory=list)
+    """Planner ids (or ``"PROBLEM | PLANNER"``) whose answers depend on timing (time-budgeted
+    searches): ``regress`` checks them loosely (status and figures within 25 %, no hash)."""
 
 
 @dataclass
@@ -97,6 +101,7 @@ class Suite:
     seed: int | None = None
     time_limit: float | None = None
     source: str = ""
+    volatile: list[str] = field(default_factory=list)
 
 
 def suites_root() -> Path:
@@ -152,7 +157,8 @@ def load_suite(path: Path) -> Suite:
         loc = ".".join(str(p) for p in err["loc"])
         raise CompareInputError(f"{path}: {loc}: {err['msg']}") from None
     suite = Suite(name=spec.name, description=spec.description, planners=spec.planners,
-                  repeat=spec.repeat, seed=spec.seed, time_limit=spec.time_limit, source=str(path))
+                  repeat=spec.repeat, seed=spec.seed, time_limit=spec.time_limit, source=str(path),
+                  volatile=list(spec.volatile))
     root = library_root()
     for item in spec.problems:
         entry = SuiteEntry(path=item) if isinstance(item, str) else item
@@ -206,6 +212,7 @@ def resolve_inputs(items: list[str]) -> Suite:
         merged.repeat = merged.repeat or s.repeat
         merged.time_limit = merged.time_limit or s.time_limit
         merged.seed = merged.seed if merged.seed is not None else s.seed
+        merged.volatile.extend(s.volatile)
     merged.problems.extend(loose)
     seen: set[Path] = set()
     merged.problems = [p for p in merged.problems if not (p.path in seen or seen.add(p.path))]
@@ -607,8 +614,23 @@ def _csv_value(v: Any) -> Any:
 # CLI
 
 
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse whose errors are one line (``CompareInputError``), not usage + message."""
+
+    def error(self, message: str):  # noqa: D401 - argparse's hook
+        raise CompareInputError(" ".join(message.split()))
+
+
+def parse_args(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace | int:
+    """The parsed arguments, or the exit status of ``--help`` (0)."""
+    try:
+        return parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0) if isinstance(exc.code, int | None) else 2
+
+
 def build_parser(prog: str = "motionkit compare") -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog=prog, description="Run planners on problem files and write a "
+    p = ArgumentParser(prog=prog, description="Run planners on problem files and write a "
                                 "comparison (run JSONs, CSV, OMPL benchmark logs, HTML report).")
     p.add_argument("inputs", nargs="+", metavar="SUITE_OR_FILES",
                    help="built-in suite names, suite files, problem files or folders")
@@ -659,9 +681,10 @@ def check_run_arguments(args: argparse.Namespace) -> None:
 
 def cli_main(argv: list[str] | None = None) -> int:
     """``motionkit compare``: 0 when every run ended without ``error``, 1 otherwise, 2 bad input."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        args = parse_args(build_parser(), argv)
+        if isinstance(args, int):
+            return args
         check_run_arguments(args)
         suite = resolve_inputs(args.inputs)
         workers = args.workers or default_workers(args.dask)

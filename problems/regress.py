@@ -5,6 +5,8 @@ planner × seed, key ``"PROBLEM | PLANNER | seed N"``) holds:
 
 - ``status`` — must match, or be one of ``also_seen`` (other statuses the ``--update``
   passes saw for the same seed: a flaky run is recorded as such rather than failing at random);
+  a run of a planner the suite lists as ``volatile`` (its answer depends on timing) may change
+  status, and is never held to a hash or to deterministic tolerances;
 - ``figures`` — the key figures of ``compare.key_figures`` (``cost``, ``path_length``,
   ``duration_s``, ``n_solutions``) that the run has, each ``{value, abs_tol, rel_tol}``; a
   change is ``|now - value| > abs_tol + rel_tol * |value|``. Tolerances: for a deterministic
@@ -12,8 +14,11 @@ planner × seed, key ``"PROBLEM | PLANNER | seed N"``) holds:
   passes, ``rel_tol = max(0.25, 3 × the largest relative spread seen)``; a figure the problem
   file states in ``expected.figures`` keeps the file's tolerance;
 - ``solution_hash`` — SHA-256 (16 hex digits) of the solution with every number rounded to
-  ``HASH_DECIMALS`` decimals, only where the run is deterministic (every ``--update`` pass
-  gave the same hash and status), else null;
+  ``HASH_DECIMALS`` decimals, and ``solution_signature`` (per solution field: count, mean,
+  RMS, min, max of its numbers), only where the run is deterministic (every ``--update`` pass
+  gave the same status and solution), else null. A different hash is a change unless the
+  signature agrees to 1e-6 of each field's scale: rounding turns 1e-9 solver noise on a value
+  next to a rounding boundary into another hash, and that is not a change of the answer;
 - ``time_ratio`` — solve time divided by the reference operation
   (``executor.reference_operation_s``) timed in the same process just before the solve.
   Timing is only warned about (``TIME_WARN_FACTOR``), never fails, because machines are noisy.
@@ -28,7 +33,6 @@ The problem file's own ``expected`` (status and figures: a ``stats`` entry, a ke
 
 from __future__ import annotations
 
-import argparse
 import datetime as _dt
 import hashlib
 import json
@@ -41,6 +45,7 @@ from pathlib import Path
 from typing import Any
 
 from motionkit.problems.compare import (
+    ArgumentParser,
     CompareInputError,
     Comparison,
     Suite,
@@ -48,6 +53,7 @@ from motionkit.problems.compare import (
     check_run_arguments,
     default_workers,
     key_figures,
+    parse_args,
     resolve_inputs,
     run_comparison,
     write_json_atomic,
@@ -94,6 +100,54 @@ def solution_hash(solution: dict[str, Any], decimals: int = HASH_DECIMALS) -> st
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def _numeric_leaves(value: Any, prefix: str, out: dict[str, list[float]]) -> None:
+    if isinstance(value, bool):
+        out.setdefault(prefix, []).append(float(value))
+    elif isinstance(value, int | float):
+        out.setdefault(prefix, []).append(float(value))
+    elif isinstance(value, dict):
+        for k in sorted(value, key=str):
+            _numeric_leaves(value[k], f"{prefix}.{k}" if prefix else str(k), out)
+    elif isinstance(value, list | tuple):
+        for v in value:
+            _numeric_leaves(v, prefix, out)
+
+
+def solution_signature(solution: dict[str, Any]) -> dict[str, list[float]]:
+    """Per solution field (dotted path), the numbers it holds summarised as
+    ``[count, mean, root-mean-square, min, max]`` — compared with a tolerance when the hash
+    differs, so that 1e-9 noise on a value sitting at a rounding boundary is not a change."""
+    leaves: dict[str, list[float]] = {}
+    _numeric_leaves(solution or {}, "", leaves)
+    out = {}
+    for key, values in sorted(leaves.items()):
+        finite = [v for v in values if math.isfinite(v)]
+        if not finite:
+            out[key] = [float(len(values)), 0.0, 0.0, 0.0, 0.0]
+            continue
+        n = len(finite)
+        mean = math.fsum(finite) / n
+        rms = math.sqrt(math.fsum(v * v for v in finite) / n)
+        out[key] = [float(len(values)), mean, rms, min(finite), max(finite)]
+    return out
+
+
+def signature_difference(then: dict[str, list[float]], now: dict[str, list[float]],
+                         rel_tol: float = 1e-6) -> str | None:
+    """The first field whose summary moved beyond ``rel_tol`` of its scale, or None."""
+    for key in sorted(set(then) | set(now)):
+        a, b = then.get(key), now.get(key)
+        if a is None or b is None:
+            return f"{key} {'added' if a is None else 'removed'}"
+        if a[0] != b[0]:
+            return f"{key}: {int(a[0])} -> {int(b[0])} numbers"
+        scale = max(abs(a[3]), abs(a[4]), abs(a[2]), 1e-9)
+        for name, x, y in zip(("mean", "rms", "min", "max"), a[1:], b[1:], strict=True):
+            if abs(x - y) > rel_tol * scale:
+                return f"{key} {name}: {x:.9g} -> {y:.9g}"
+    return None
+
+
 def entry_key(problem: str, planner: str, seed: Any) -> str:
     return f"{problem} | {planner} | seed {seed}"
 
@@ -111,6 +165,7 @@ class Observation:
     figures: dict[str, float | None]
     solution_hash: str
     solve_time_s: float
+    signature: dict[str, list[float]] = field(default_factory=dict)
     expected: Any = None
     stats: dict[str, float] = field(default_factory=dict)
     reference_s: float | None = None  # the reference operation timed in the run's own process
@@ -138,6 +193,7 @@ def observe(comparison: Comparison) -> dict[str, Observation]:
             seed=task.seed, status=rec.get("status", "error"),
             figures=key_figures(rec, getattr(loaded, "kind", "")),
             solution_hash=solution_hash(rec.get("solution") or {}),
+            signature=solution_signature(rec.get("solution") or {}),
             solve_time_s=float(rec.get("solve_time_s") or 0.0), expected=expected,
             stats={k: float(v) for k, v in (rec.get("stats") or {}).items()
                    if isinstance(v, int | float) and not isinstance(v, bool)},
@@ -157,8 +213,11 @@ def make_baseline(suite: Suite, first: dict[str, Observation], others: list[dict
     runs: dict[str, Any] = {}
     for key, obs in sorted(first.items()):
         again = [o[key] for o in others if key in o]
-        deterministic = len(again) == len(others) and bool(others) and all(
-            a.solution_hash == obs.solution_hash and a.status == obs.status for a in again)
+        volatile = obs.planner_id in suite.volatile or f"{obs.problem} | {obs.planner}" in suite.volatile
+        deterministic = not volatile and len(again) == len(others) and bool(others) and all(
+            a.status == obs.status and (a.solution_hash == obs.solution_hash
+                                        or signature_difference(obs.signature, a.signature) is None)
+            for a in again)
         figures = {}
         for name, value in obs.figures.items():
             if value is None:
@@ -176,9 +235,10 @@ def make_baseline(suite: Suite, first: dict[str, Observation], others: list[dict
             figures[name] = {"value": value, **tol}
         runs[key] = {
             "problem": obs.problem, "planner": obs.planner, "planner_id": obs.planner_id, "seed": obs.seed,
-            "status": obs.status,
+            "status": obs.status, "volatile": volatile,
             "also_seen": sorted({a.status for a in again} - {obs.status}), "deterministic": deterministic,
             "solution_hash": obs.solution_hash if deterministic else None,
+            "solution_signature": obs.signature if deterministic else None,
             "figures": figures, "time_ratio": round(obs.time_ratio(reference_s), 3),
         }
     return {
@@ -209,7 +269,8 @@ def read_baseline(path: Path) -> dict[str, Any]:
 
 @dataclass
 class Change:
-    """A difference: ``kind`` is CHANGED, MISSING or EXPECTED (failures), NEW or SLOWER (warnings)."""
+    """A difference: ``kind`` is CHANGED, MISSING or EXPECTED (failures), NEW, SLOWER or VOLATILE
+    (warnings)."""
 
     kind: str
     key: str
@@ -277,7 +338,10 @@ def compare_to_baseline(baseline: dict[str, Any], now: dict[str, Observation], r
             report.warnings.append(Change("NEW", key, "status", "-", obs.status, "no baseline yet (--update)"))
             continue
         if obs.status != base["status"]:
-            if obs.status not in base.get("also_seen", ()):
+            if base.get("volatile"):
+                report.warnings.append(Change("VOLATILE", key, "status", base["status"], obs.status,
+                                              "timing-dependent planner (suite: volatile)"))
+            elif obs.status not in base.get("also_seen", ()):
                 report.changes.append(Change("CHANGED", key, "status", base["status"], obs.status))
             continue  # figures and hash belong to the baseline's status
         for name, spec in (base.get("figures") or {}).items():
@@ -293,8 +357,10 @@ def compare_to_baseline(baseline: dict[str, Any], now: dict[str, Observation], r
             if value is not None and name not in (base.get("figures") or {}):
                 report.changes.append(Change("CHANGED", key, name, "absent", _fmt(value)))
         if base.get("solution_hash") and base["solution_hash"] != obs.solution_hash:
-            report.changes.append(Change("CHANGED", key, "solution_hash", base["solution_hash"],
-                                         obs.solution_hash, "solution differs"))
+            moved = signature_difference(base.get("solution_signature") or {}, obs.signature)
+            if moved is not None or not base.get("solution_signature"):
+                report.changes.append(Change("CHANGED", key, "solution_hash", base["solution_hash"],
+                                             obs.solution_hash, f"solution differs: {moved}"))
         ratio_then = base.get("time_ratio")
         ratio_now = obs.time_ratio(reference_s)
         slower = ratio_then and ratio_now > TIME_WARN_FACTOR * ratio_then
@@ -382,7 +448,7 @@ def default_baseline_path(suite: Suite) -> Path:
 
 def cli_main(argv: list[str] | None = None) -> int:
     """``motionkit regress``: 0 no change beyond tolerance, 1 changes, 2 bad input."""
-    p = argparse.ArgumentParser(prog="motionkit regress", description="Run a suite and compare every "
+    p = ArgumentParser(prog="motionkit regress", description="Run a suite and compare every "
                                 "run with its regression baseline (or bless a new baseline with --update).")
     p.add_argument("inputs", nargs="+", metavar="SUITE_OR_FILES")
     p.add_argument("--update", action="store_true",
@@ -393,8 +459,10 @@ def cli_main(argv: list[str] | None = None) -> int:
     p.add_argument("--update-passes", type=int, default=3,
                    help="with --update: passes over the suite that decide what is deterministic (>= 2)")
     add_run_arguments(p)
-    args = p.parse_args(argv)
     try:
+        args = parse_args(p, argv)
+        if isinstance(args, int):
+            return args
         check_run_arguments(args)
         if args.update_passes < 2:
             raise CompareInputError(f"--update-passes must be >= 2, got {args.update_passes}")

@@ -115,7 +115,7 @@ OTHER_PLANNERS = [
 @pytest.mark.parametrize(("planner", "options"), OTHER_PLANNERS)
 def test_other_planners_solved_paths_are_valid(mbm, planner, options):
     problem = mbm("table_pick", 2)
-    result = get_planner(planner).solve(problem, options, seed=0, time_limit=3.0)
+    result = get_planner(planner).solve(problem, options, seed=0, time_limit=2.0)
     assert result.status in (Status.SOLVED, Status.FAILED)
     if result.status == Status.FAILED:
         # Never solved with an invalid path: a failure either ran out of time or names the

@@ -168,6 +168,7 @@ def test_the_builtin_suite_resolves_inside_the_package():
     (["{p}", "--repeat", "0"], "--repeat"),
     (["{p}", "--time-limit", "-1"], "--time-limit"),
     (["{p}", "--planners", "no.such.planner"], "unknown planner"),
+    (["{p}", "--workers", "two"], "--workers: invalid int value"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
     path = probe.write_problem(tmp_path, "p", [{"id": "probe.ok"}])

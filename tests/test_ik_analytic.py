@@ -22,6 +22,7 @@ from motionkit.robots.spatial import rpy_to_matrix
 
 N_ROUND_TRIP = 10_000
 TOL = 1e-9
+CONTAINS_TOL = 1e-6  # rad, see test_round_trip_contains_original_and_reproduces_pose
 
 
 def _pose(p, rpy=(0.0, 0.0, 0.0)) -> np.ndarray:
@@ -50,8 +51,10 @@ def test_round_trip_contains_original_and_reproduces_pose(name):
     out = solve_ik_analytic_batch(robot, T)
     N, S, n = out.q.shape
     assert out.valid.any(axis=1).all()
-    # The set contains the original (each canonical branch is a 2π-wrapped representative).
-    contains = (np.abs(wrap_to_pi(out.q - Q[:, None])).max(axis=2) < 1e-7).any(axis=1)
+    # The set contains the original (each canonical branch is a 2π-wrapped representative). The
+    # joint tolerance is CONTAINS_TOL: near a singularity a pose error of 1e-11 (the UR5 URDF's
+    # 11-digit π/2) moves the solution by up to ~5e-7 rad while the pose still matches to 1e-11.
+    contains = (np.abs(wrap_to_pi(out.q - Q[:, None])).max(axis=2) < CONTAINS_TOL).any(axis=1)
     assert contains.all(), f"{(~contains).sum()} originals missing"
     # Every returned solution reproduces the pose to 1e-9 m / rad.
     Qs = np.where(out.valid[..., None], out.q, 0.0).reshape(-1, n)
@@ -85,7 +88,7 @@ def test_single_pose_set_contains_exact_original_with_copies(name):
         sols = solve_ik_analytic(robot, robot.fk(q))
         assert sols.solved
         assert robot.limits.within(sols.configurations).all()
-        assert np.abs(sols.configurations - q).max(axis=1).min() < 1e-7
+        assert np.abs(sols.configurations - q).max(axis=1).min() < CONTAINS_TOL
 
 
 def test_generic_puma_pose_has_exactly_eight_distinct_solutions():

@@ -134,3 +134,35 @@ def test_statuses_seen_while_blessing_are_accepted_and_others_are_not():
     assert [(c.kind, c.figure) for c in worse.changes] == [("CHANGED", "path_length")]
     failed = compare_to_baseline(doc, obs("failed", None, "f"), 0.005)
     assert ("CHANGED", "status") in [(c.kind, c.figure) for c in failed.changes]
+
+
+def test_a_volatile_planner_is_held_loosely(tmp_path, capsys):
+    path = probe.write_problem(tmp_path, "reach", [{"id": "probe.ok"}])
+    suite = tmp_path / "suite.yaml"
+    suite.write_text(f"name: vol\nproblems: [{path}]\nvolatile: [probe.ok]\n")
+    baseline = tmp_path / "baseline.json"
+    assert cli_main([str(suite), "--baseline", str(baseline), "--update", "--quiet"]) == 0
+    entry = json.loads(baseline.read_text())["runs"]["reach | probe.ok | seed 0"]
+    assert entry["volatile"] is True and entry["solution_hash"] is None
+    assert entry["figures"]["cost"]["rel_tol"] == 0.25
+    probe.write_problem(tmp_path, "reach", [{"id": "probe.ok", "options": {"weight": 1.1}}])  # +10 %: within 25 %
+    capsys.readouterr()
+    assert cli_main([str(suite), "--baseline", str(baseline), "--quiet"]) == 0
+    probe.write_problem(tmp_path, "reach", [{"id": "probe.ok", "options": {"weight": 1.5}}])  # +50 %: caught
+    assert cli_main([str(suite), "--baseline", str(baseline), "--quiet"]) == 1
+    assert "CHANGED  reach | probe.ok | seed 0  cost" in capsys.readouterr().out
+
+
+def test_rounding_noise_is_not_a_change_but_a_real_difference_is():
+    from motionkit.problems.regress import signature_difference, solution_signature
+
+    base = {"path": [[0.0, 0.1234565], [1.0, 2.0]], "selected": 1}
+    noise = {"path": [[0.0, 0.1234565 + 2e-12], [1.0, 2.0]], "selected": 1}  # crosses the 1e-6 rounding edge
+    moved = {"path": [[0.0, 0.1235], [1.0, 2.0]], "selected": 1}
+    other = {"path": [[0.0, 0.1234565], [1.0, 2.0]], "selected": 0}
+    assert solution_hash(base) != solution_hash(noise)
+    assert signature_difference(solution_signature(base), solution_signature(noise)) is None
+    assert signature_difference(solution_signature(base), solution_signature(moved)).startswith("path ")
+    assert signature_difference(solution_signature(base), solution_signature(other)).startswith("selected ")
+    sig = solution_signature(base)["path"]
+    assert sig == pytest.approx([4, (0.1234565 + 3.0) / 4, ((0.1234565**2 + 1 + 4) / 4) ** 0.5, 0.0, 2.0])

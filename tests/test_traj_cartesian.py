@@ -71,3 +71,26 @@ def test_unreachable_pose_and_joint_jump_are_reported():
     T1 = robot.fk(np.array([2.0, -1.0]))
     with pytest.raises(CartesianPathError, match="joint jump"):
         track_poses(robot, np.stack([T0, T1]), q0, max_joint_step=0.1)
+
+
+def test_consistent_closed_form_path_equals_dls_tracking():
+    # Two independent routes to the joint path: every analytic IK solution + least-motion DP,
+    # and damped-least-squares tracking from the start configuration.
+    from motionkit.planners.trajectory.cartesian import joint_path
+
+    robot = load_robot("ur5")
+    T0 = robot.fk(Q0)
+    arc = arc_poses(T0, T0[:3, 3] + [0.08, 0.0, 0.0], [0, 0, 1], 0.8, 25)
+    Qc, how_c = joint_path(robot, arc, Q0)
+    Qd, how_d = joint_path(robot, arc, Q0, method="dls")
+    assert (how_c, how_d) == ("consistent", "dls")
+    np.testing.assert_allclose(Qc, Qd, atol=1e-6)
+    panda = load_robot("panda")
+    Tp = panda.fk(panda.home)
+    Tq = Tp.copy()
+    Tq[:3, 3] += [0.05, 0.0, -0.03]
+    Qp, how = joint_path(panda, line_poses(Tp, Tq, 10), panda.home)
+    assert how == "dls"  # no closed form for the redundant arm
+    np.testing.assert_allclose(panda.fk_batch(Qp)[:, :3, 3], line_poses(Tp, Tq, 10)[:, :3, 3], atol=1e-6)
+    with pytest.raises(CartesianPathError, match="start configuration"):
+        track_poses(panda, line_poses(T0, T0, 2), panda.home)  # a pose far from the start

@@ -59,7 +59,7 @@ def test_min_time_nlp_improves_or_matches_its_warm_start():
     W = np.random.default_rng(0).uniform(-1.0, 1.0, (4, 3))
     L = _limits(3, 1.0, 2.0, 10.0)
     rl = RateLimits.make(3, 1.0, 2.0, 10.0)
-    warm, wt, _ = blend_through_vias(rl, W, time_budget_s=0.01)
+    warm, wt, _ = blend_through_vias(rl, W, max_calls=300)
     res = min_time_through_vias(W, L, warm, wt, intervals=10)
     rep = verify_trajectory(res.trajectory, L, vias=W, via_times=res.via_times, via_tolerance=1e-6)
     assert rep.within_limits, rep.violations

@@ -8,8 +8,13 @@
    robot-derived resolution plus continuous). A path that fails is never reported: the search is
    re-run with a fresh random stream and half the edge step while time and attempts remain, and
    the last failure's segment and contact pair are reported otherwise.
-5. Time parameterization is not applied yet (the trajectory layer's API is not available to
-   this module); the solution is a geometric path.
+5. The validated path is time-parameterized (TOPP-RA through the trajectory layer's
+   ``toppra_parameterize``: a cubic spline through the waypoints, rest to rest, under the robot's
+   velocity and acceleration limits). The spline leaves the straight segments, so the sampled
+   trajectory is validated again (FCL, continuous, plus the rate limits); when it fails, each
+   straight segment is timed rest to rest instead (it then stays on the validated path). The geometric path is
+   the solution either way; the trajectory is added only when it passed, otherwise the reason is
+   in ``stats["trajectory"]``.
 """
 
 from __future__ import annotations
@@ -35,25 +40,30 @@ class ArmPlannerOptions(PlannerOptions):
 
     ``checker``: the collision test the search uses: "fcl" (exact, python-fcl ``Scene``; the
     default, being the faster of the two on the Panda today, see bench/arm_planning.py) or
-    "spheres" (the conservative ``SphereChecker``). ``inflate_m``: grow the robot's spheres by this
-    much (m; "spheres" only) to plan with a clearance. ``edge_resolution_m``: edges are sampled so that no point of the robot
-    moves more than this between checked samples (m). ``simplify``: "shortcut" (our batched
-    shortcutter) or "none". ``shortcut_rounds``: rounds of ``shortcut_candidates`` random shortcuts;
-    ``simplify_time_s``: optional time cap of the shortcutting (s; None = only the run's time
-    limit; a cap makes the result depend on the machine's speed, so it is off by default).
-    ``validation_eps_m``: resolution of the final FCL validation (m). ``max_attempts``: searches
-    tried when a path fails final validation.
+    "spheres" (the conservative ``SphereChecker``). ``inflate_m``: grow the robot's spheres by
+    this much (m; "spheres" only) to plan with a clearance. ``edge_resolution_m``: edges are
+    sampled so that no point of the robot moves more than this between checked samples (m; the
+    validator's motion bound; halved after a path fails final validation). ``simplify``:
+    "shortcut" (our batched shortcutter) or "none". ``shortcut_rounds``: rounds of
+    ``shortcut_candidates`` random shortcuts; ``simplify_time_s``: optional time cap of the
+    shortcutting (s; None = only the run's time limit; a cap makes the result depend on the
+    machine's speed, so it is off by default). ``validation_eps_m``: resolution of the final FCL
+    validation (m). ``max_attempts``: searches tried when a path fails final validation.
+    ``time_parameterize``: add a TOPP-RA trajectory (validated, sampled every
+    ``trajectory_period_s`` s) to the solution.
     """
 
     checker: Literal["spheres", "fcl"] = "fcl"
     inflate_m: float = 0.0
-    edge_resolution_m: float = 0.02
+    edge_resolution_m: float = 0.05
     simplify: Literal["shortcut", "none"] = "shortcut"
-    shortcut_rounds: int = 20
+    shortcut_rounds: int = 12
     shortcut_candidates: int = 8
     simplify_time_s: float | None = None
     validation_eps_m: float = 0.005
     max_attempts: int = 4
+    time_parameterize: bool = True
+    trajectory_period_s: float = 0.01
 
 
 @dataclass
@@ -214,10 +224,14 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
                 checker_time_s=checker.time_s,
             )
             goal_index = int(np.argmin(np.linalg.norm(goals - path[-1], axis=1)))
+            solution = {"path": path, "joint_names": list(problem.robot.joint_names), "goal": goals[goal_index],
+                        "time_parameterized": False}
+            if options.time_parameterize:
+                ts = time.perf_counter()
+                solution.update(time_parameterize(problem, path, options, stats))
+                stats["trajectory_time_s"] = time.perf_counter() - ts
             return Result(status=Status.SOLVED, planner=name, message="path found and validated",
-                          solution={"path": path, "joint_names": list(problem.robot.joint_names),
-                                    "goal": goals[goal_index], "time_parameterized": False},
-                          validation=validation, stats=stats, problem=problem.name)
+                          solution=solution, validation=validation, stats=stats, problem=problem.name)
         last_failure = validation
     stats.update(planning_time_s=time.perf_counter() - t0, checker_calls=checker.calls,
                  checker_states=checker.states, checker_time_s=checker.time_s)
@@ -227,6 +241,53 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
         message = f"{name}: no path found within the time limit of {time_limit:.3g} s"
     return Result(status=Status.FAILED, planner=name, message=message, validation=last_failure, stats=stats,
                   problem=problem.name)
+
+
+def time_parameterize(problem: ArmPlanProblem, path: np.ndarray, options: ArmPlannerOptions,
+                      stats: dict) -> dict:
+    """Solution entries of a validated TOPP-RA trajectory along ``path``, or {} (reason in stats)."""
+    from ..trajectory.piecewise import TrajectoryError
+    from ..trajectory.toppra_param import toppra_parameterize
+    from ..validate import validate_trajectory
+
+    lim = problem.robot.limits
+    if not (np.all(np.isfinite(lim.velocity)) and np.all(np.isfinite(lim.acceleration))):
+        stats["trajectory"] = "skipped: the robot has no finite velocity and acceleration limits"
+        return {}
+    # First a spline through the waypoints (smooth, but it may bulge off the validated segments at
+    # the corners); then rest-to-rest along every straight segment, which stays on the path.
+    from ..trajectory.piecewise import concatenate
+
+    check = None
+    for attempt in range(2):
+        try:
+            if attempt == 0:
+                res = toppra_parameterize(path, lim.velocity, lim.acceleration)
+                traj, waypoint_times = res.trajectory, res.waypoint_times
+            else:
+                parts, waypoint_times, t_end = [], [0.0], 0.0
+                for a, b in zip(path[:-1], path[1:], strict=True):
+                    piece = toppra_parameterize(np.vstack([a, b]), lim.velocity, lim.acceleration).trajectory
+                    parts.append(piece.shifted(t_end - piece.t_start))
+                    t_end += piece.duration
+                    waypoint_times.append(t_end)
+                traj, waypoint_times = concatenate(parts), np.array(waypoint_times)
+        except TrajectoryError as exc:
+            stats["trajectory"] = f"TOPP-RA failed: {exc}"
+            return {}
+        t, q, qd, qdd = traj.sample(options.trajectory_period_s)
+        check = validate_trajectory(problem.scene, t, q, qd, qdd, eps_m=options.validation_eps_m,
+                                    continuous=True, clearance=False)
+        if check.valid:
+            stats["trajectory_attempts"] = attempt + 1
+            break
+    if not check.valid:
+        stats["trajectory"] = f"the timed trajectory failed validation: {check.details.get('stage')}"
+        return {}
+    stats["trajectory"] = "toppra spline, validated" if attempt == 0 else "toppra rest-to-rest per segment, validated"
+    stats["duration_s"] = float(traj.duration)
+    return {"time_parameterized": True, "times": t, "positions": q, "velocities": qd, "accelerations": qdd,
+            "waypoint_times": waypoint_times}
 
 
 def _snap_endpoints(path: np.ndarray, start: np.ndarray, goals: np.ndarray) -> np.ndarray:

@@ -347,8 +347,8 @@ def trajopt_solver(robot, n: int, nb: int, ns: int, nc: int, checks: int,
                    opts: TrajOptOptions) -> tuple[_Solver, bool]:
     """The cached solver for this robot and problem size, and whether it was built just now."""
     per_robot = _SOLVERS.setdefault(robot, {})
-    key = (n, checks, opts.sphere_slack_m, max(nb, 1), max(ns, 1), max(nc, 1), opts.eps_m, opts.acceleration_weight, opts.time_weight,
-           opts.max_iterations, opts.hessian, opts.expand)
+    key = (n, checks, opts.sphere_slack_m, max(nb, 1), max(ns, 1), max(nc, 1), opts.eps_m,
+           opts.acceleration_weight, opts.time_weight, opts.max_iterations, opts.hessian, opts.expand)
     if key in per_robot:
         return per_robot[key], False
     solver = _Solver(robot, n, max(nb, 1), max(ns, 1), max(nc, 1), checks, opts)
@@ -408,8 +408,9 @@ def solve_trajopt(problem: ArmPlanProblem, options: TrajOptOptions, seed: int, t
     stats: dict = {"initial": options.initial}
     if options.initial == "sampling":
         sub = ArmPlanProblem(problem.robot, problem.scene, problem.start, JointGoal(goals), name=problem.name)
+        budget = max(0.05, 0.5 * (deadline - time.perf_counter()))
         first = get_planner(options.sampling_planner).solve(sub, warm_start_options(options), seed=seed,
-                                                            time_limit=max(0.05, 0.5 * (deadline - time.perf_counter())))
+                                                            time_limit=budget)
         if not first.solved:
             return Result(status=Status.FAILED, planner="arm.trajopt",
                           message=f"warm start by {options.sampling_planner} failed: {first.message}",

@@ -6,6 +6,7 @@ robot's base frame (m, rad); configurations are (dof,) joint vectors (rad / m).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -60,7 +61,8 @@ class IKProblem:
     the selector measures displacement from (default: the robot's home). ``scene``: a
     planners ``Scene`` or None. ``weights``: (dof,) for F = Σ wᵢ|Δθᵢ| (default
     ``default_weights``). ``position_tol`` (m) and ``orientation_tol`` (rad, rotation angle of
-    the error) define success. ``selection``: the ranking rule name (see ``select.RULES``).
+    the error) define success. ``selection``: the ranking rule name (see ``select.RULES``) or a
+    callable ``cost(q, current) -> float`` (lower is better).
     ``min_clearance``: candidates closer than this to an obstacle are rejected (m, None = off).
     ``max_joint_step``: the largest allowed joint change between consecutive path poses (rad).
     ``position_only``: ignore orientation (used for arms that cannot set it, e.g. planar 2R).
@@ -73,7 +75,7 @@ class IKProblem:
     weights: np.ndarray | None = None
     position_tol: float = 1e-6
     orientation_tol: float = 1e-6
-    selection: str = "weighted"
+    selection: str | Callable = "weighted"
     min_clearance: float | None = None
     max_joint_step: float | None = None
     position_only: bool = False

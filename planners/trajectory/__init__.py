@@ -1,11 +1,24 @@
-"""Trajectories: polynomials, LSPB, Ruckig chains through vias, TOPP-RA, and the one verifier.
+"""Trajectories: polynomials, LSPB, optimal and time-optimal timing, and the one verifier.
 
-Importing this package registers the planners (``traj.*``) for the ``trajectory`` and
-``time_parameterization`` kinds. toppra, osqp, casadi and matplotlib are imported only when used.
+Every trajectory is a ``PiecewisePolynomial`` (piecewise polynomial in time, evaluable for
+q, q̇, q̈, q⃛ at arrays of times, with exact extrema per piece) and every planner's output goes
+through ``verify_trajectory`` (exact extrema + 1 kHz samples, via distances, optional
+collision and torque checks) before it may be called solved.
+
+Planners (kinds ``trajectory`` and ``time_parameterization``):
+``traj.cubic`` (Craig heuristic / given via velocities / C2 spline), ``traj.quintic``,
+``traj.lspb`` (Craig 7.3, pseudo-vias), ``traj.ruckig`` (state to state),
+``traj.stop_at_vias`` (rest at every via), ``traj.ruckig_blend`` (time-optimal,
+jerk-limited, through the vias without stopping), ``traj.toppra`` (TOPP-RA, verified and
+repaired; torque limits for URDF arms), ``traj.min_jerk`` (OSQP), ``traj.min_time``
+(casadi/Ipopt). ``time_path`` times any joint path for other planners.
+
+Importing this package registers the planners. toppra, osqp, casadi, pinocchio and
+matplotlib are imported only when used.
 """
 
 from . import planners as _planners  # noqa: F401  (registers the planners)
-from .cartesian import CartesianPathError, arc_poses, line_poses, time_cartesian_path, track_poses
+from .cartesian import CartesianPathError, arc_poses, joint_path, line_poses, time_cartesian_path, track_poses
 from .export import export_csv, export_json, plot_trajectory
 from .lspb import (
     LSPBInfeasibleError,
@@ -57,6 +70,7 @@ __all__ = [
     "export_json",
     "fit_lspb_through_vias",
     "heuristic_via_velocities",
+    "joint_path",
     "line_poses",
     "lspb",
     "lspb_blend_time",

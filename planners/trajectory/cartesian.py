@@ -4,7 +4,10 @@ Poses are 4x4 transforms in the robot's base frame (m, rad). The joint path is f
 damped-least-squares IK tracking: each pose starts from the previous pose's solution, so
 the branch never changes silently; a joint step above ``max_joint_step`` between consecutive
 poses (a branch flip or a singularity) or an unmet pose raises ``CartesianPathError`` naming
-the pose. The joint path is then timed like any geometric path (TOPP-RA by default).
+the pose. For arms with a closed-form IK, ``joint_path`` instead takes every solution of
+every pose and the least-motion consistent branch through them (the IK package's
+``consistent_path``), with the same checks. The joint path is then timed like any
+geometric path (TOPP-RA by default).
 """
 
 from __future__ import annotations
@@ -108,15 +111,55 @@ def track_poses(
                 f"(unreachable, a joint limit, or a singularity)",
                 i,
             )
-        jump = float(np.max(np.abs(q - q_prev))) if i > 0 else 0.0
+        jump = float(np.max(np.abs(q - q_prev)))
         if jump > max_joint_step:
+            origin = f"pose {i - 1}" if i > 0 else "the start configuration"
             raise CartesianPathError(
                 f"pose {i}: joint jump of {jump:.3g} rad > {max_joint_step:g} rad from "
-                f"pose {i - 1} (branch change or singularity)",
+                f"{origin} (branch change or singularity)",
                 i,
             )
         out[i] = q
     return out
+
+
+def joint_path(
+    robot, poses: np.ndarray, q_start, *, max_joint_step: float = 0.25, method: str = "auto"
+) -> tuple[np.ndarray, str]:
+    """Joint path (n, dof) through ``poses`` starting at ``q_start``, and the method used.
+
+    ``method``: ``"consistent"`` — every closed-form IK solution of every pose and the least
+    total joint motion through them with no step above ``max_joint_step`` (the IK package's
+    ``consistent_path``); ``"dls"`` — damped-least-squares tracking (``track_poses``);
+    ``"auto"`` — consistent when the arm has a closed form, else DLS. Either way a branch
+    change or an unreachable pose raises ``CartesianPathError`` naming the pose.
+    """
+    q0 = robot.check_configuration(np.asarray(q_start, dtype=float))
+    if method not in ("auto", "consistent", "dls"):
+        raise TrajectoryError(f"method must be 'auto', 'consistent' or 'dls', got {method!r}")
+    if method != "dls":
+        from ..ik import consistent_path, has_closed_form, solve_ik_analytic
+
+        if has_closed_form(robot):
+            sols = [solve_ik_analytic(robot, T).configurations for T in poses]
+            for i, S in enumerate(sols):
+                if len(S) == 0:
+                    raise CartesianPathError(f"pose {i}: no IK solution within the joint limits", i)
+            choice = consistent_path(robot, sols, max_joint_step=max_joint_step, current=q0)
+            if not choice.consistent:
+                b = choice.breaks[0]
+                raise CartesianPathError(f"pose {b['pose']}: {b['reason']}", int(b["pose"]))
+            Q = np.asarray(choice.path, dtype=float)
+            jump = float(np.max(np.abs(Q[0] - q0)))
+            if jump > max_joint_step:
+                raise CartesianPathError(
+                    f"pose 0: the consistent branch starts {jump:.3g} rad away from the start configuration",
+                    0,
+                )
+            return Q, "consistent"
+        if method == "consistent":
+            raise CartesianPathError(f"{robot.name} has no closed-form IK for the consistent path", 0)
+    return track_poses(robot, poses, q0, max_joint_step=max_joint_step), "dls"
 
 
 @dataclass
@@ -151,10 +194,10 @@ def time_cartesian_path(
     gridpoints: int = 200,
     max_joint_step: float = 0.25,
 ) -> CartesianTrajectory:
-    """Track ``poses`` with IK, then time the joint path with TOPP-RA under ``limits`` (default: robot's)."""
+    """Joint path for ``poses`` (``joint_path``), then TOPP-RA timing under ``limits`` (default: robot's)."""
     from .toppra_param import toppra_parameterize
 
-    Q = track_poses(robot, poses, q_start, max_joint_step=max_joint_step)
+    Q, _ = joint_path(robot, poses, q_start, max_joint_step=max_joint_step)
     L = robot.limits if limits is None else limits
     keep = np.concatenate([[True], np.linalg.norm(np.diff(Q, axis=0), axis=1) > 1e-12])
     res = toppra_parameterize(Q[keep], L.velocity, L.acceleration, gridpoints=gridpoints)

@@ -78,10 +78,10 @@ class BlendOptions(TrajectoryOptions):
     max_calls: int | None = Field(
         None,
         ge=1,
-        description="Ruckig evaluations of the via search (None: 800 with jerk limits, 2000 without, "
+        description="Ruckig evaluations of the via search (None: 400 with jerk limits, 2000 without, "
         "per three vias)",
     )
-    time_budget_s: float = Field(0.05, gt=0, description="wall-clock cap of the via-state search (s)")
+    time_budget_s: float = Field(1.0, gt=0, description="wall-clock cap of the via-state search (s)")
     seed_offset: int = Field(0, ge=0, description="added to the run seed for the random-perturbation phase")
 
 
@@ -437,11 +437,11 @@ def solve_min_jerk(
 
 
 class MinTimeOptions(TrajectoryOptions):
-    """``intervals``: constant-jerk intervals per segment; ``warm_budget_s``: warm-start search time (s)."""
+    """``intervals``: constant-jerk intervals per segment; ``warm_budget_s``: cap (s) of the warm start."""
 
     intervals: int = Field(24, ge=2, le=200)
     max_iter: int = Field(200, ge=1)
-    warm_budget_s: float = Field(0.05, gt=0)
+    warm_budget_s: float = Field(1.0, gt=0)
 
 
 @_traj_planner(

@@ -348,7 +348,7 @@ def optimize_via_states(
     tolerance: float = 0.0,
     max_sweeps: int = 60,
     min_step: float = 1e-3,
-    time_budget_s: float = 0.05,
+    time_budget_s: float = 1.0,
     relevance: float = 0.9,
     seed: int = 0,
     max_calls: int | None = None,
@@ -365,9 +365,10 @@ def optimize_via_states(
 
     The search stops after ``max_calls`` Ruckig evaluations (deterministic: same input and
     seed, same result on any machine) or ``time_budget_s`` s, whichever comes first.
-    ``max_calls=None`` takes 800 with jerk limits and 2000 without (those calls are about
-    2.5x cheaper) for up to three vias, about 12 ms on this machine either way, and
-    proportionally more for more vias.
+    ``max_calls=None`` takes 400 with jerk limits and 2000 without (those calls are about
+    2.5x cheaper) for up to three vias, and proportionally more for more vias (with jerk
+    limits, the mean blend/stop duration ratio over 12 random 6-joint cases was 0.872 with 400
+    calls and 0.871 with 800).
     """
     t0 = time.perf_counter()
     L = seg.limits
@@ -403,7 +404,7 @@ def optimize_via_states(
     sweeps = 0
 
     if max_calls is None:
-        max_calls = int((800 if use_acc else 2000) * max(1.0, (M - 2) / 3.0))
+        max_calls = int((400 if use_acc else 2000) * max(1.0, (M - 2) / 3.0))
     call_limit = calls0 + max_calls
 
     def out_of_time() -> bool:
@@ -475,7 +476,7 @@ def blend_through_vias(
     tolerance: float = 0.0,
     max_sweeps: int = 60,
     min_step: float = 1e-3,
-    time_budget_s: float = 0.05,
+    time_budget_s: float = 1.0,
     seed: int = 0,
     max_calls: int | None = None,
     position_limits: tuple[np.ndarray, np.ndarray] | None = None,

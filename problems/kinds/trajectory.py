@@ -11,6 +11,8 @@ Schema (one section, named after the kind)::
         # arc: {center: [x, y, z], axis: [x, y, z], angle: 1.0}   (instead of line_to)
         poses: 40                        # samples along the path (SLERP orientation)
         max_joint_step: 0.25             # rad between consecutive poses (branch-flip check)
+        # closed-form arms: the least-motion consistent branch over every IK solution;
+        # others (Panda): damped-least-squares tracking from start
       units: rad                         # or deg (waypoints and position limits converted to rad)
       times: [0.0, 1.0, ...]             # optional: when each waypoint is passed (s)
       velocities: [[...], ...]           # optional: velocity at each waypoint (traj.cubic, given)
@@ -61,8 +63,8 @@ class ArcSpec(StrictModel):
 
 class CartesianSpec(StrictModel):
     """A Cartesian path from the end-effector pose at ``start`` (joint values): a straight
-    line to ``line_to`` or an ``arc``, orientation by SLERP, ``poses`` samples, followed by
-    IK tracking with at most ``max_joint_step`` rad between consecutive poses."""
+    line to ``line_to`` or an ``arc``, orientation by SLERP, ``poses`` samples, turned into
+    joints with at most ``max_joint_step`` rad between consecutive poses."""
 
     start: Vector
     line_to: PoseSpec | None = None
@@ -131,8 +133,8 @@ def _vector(
 
 
 def _cartesian_waypoints(section: TrajectorySection, robot, ctx: BuildContext) -> np.ndarray:
-    """The joint path of the section's Cartesian line or arc (IK tracking from ``start``)."""
-    from motionkit.planners.trajectory.cartesian import CartesianPathError, arc_poses, line_poses, track_poses
+    """The joint path of the section's Cartesian line or arc from ``start`` (consistent IK or DLS)."""
+    from motionkit.planners.trajectory.cartesian import CartesianPathError, arc_poses, joint_path, line_poses
 
     kind = ctx.kind
     spec = section.cartesian
@@ -158,7 +160,7 @@ def _cartesian_waypoints(section: TrajectorySection, robot, ctx: BuildContext) -
         except ValueError as err:
             raise ProblemValidationError(str(err), field=f"{kind}.cartesian.arc", file=ctx.file) from None
     try:
-        return track_poses(robot, poses, q0, max_joint_step=spec.max_joint_step)
+        return joint_path(robot, poses, q0, max_joint_step=spec.max_joint_step)[0]
     except CartesianPathError as err:
         raise ProblemValidationError(
             f"the Cartesian path cannot be followed: {err}", field=f"{kind}.cartesian", file=ctx.file

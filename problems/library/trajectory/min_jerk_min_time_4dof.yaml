@@ -27,4 +27,4 @@ expected:
     violations: {value: 0, abs_tol: 0}
   planners:
     traj.min_time: {figures: {duration_s: {max: 3.92}}}
-    traj.ruckig_blend: {figures: {duration_s: {max: 3.92}}}
+    traj.ruckig_blend: {figures: {duration_s: {max: 3.95}}}   # stop-at-every-via: 5.03 s

@@ -8,7 +8,7 @@ description: >
 robot: ur5
 planners:
   - {id: traj.toppra, options: {gridpoints: 200}}
-  - {id: traj.ruckig_blend, options: {time_budget_s: 0.05}}
+  - {id: traj.ruckig_blend}
 time_limit: 5
 seed: 0
 time_parameterization:

@@ -1,0 +1,124 @@
+"""The ``arm_plan`` problem kind: schema, building, and the library examples' expected outcomes."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from motionkit.planners.arm import JointGoal, PoseGoal
+from motionkit.planners.result import Status
+from motionkit.problems.errors import ProblemError, ProblemValidationError
+from motionkit.problems.loader import load_problem, load_problem_text
+from motionkit.problems.run import solve_problem
+
+LIBRARY = Path(__file__).resolve().parents[1] / "problems" / "library" / "arm"
+
+BASE = """
+format_version: 1
+name: t
+kind: arm_plan
+robot: planar2r
+planners: [{id: arm.rrt_connect}]
+time_limit: 1.0
+"""
+
+
+def test_wrong_start_length_names_the_field():
+    with pytest.raises(ProblemValidationError) as err:
+        load_problem_text(BASE + "arm_plan: {start: [0.0, 0.1, 0.2], goal: [1.0, 0.0]}\n")
+    assert err.value.field == "arm_plan.start" and err.value.got == 3
+
+
+def test_wrong_goal_set_entry_names_its_index():
+    with pytest.raises(ProblemValidationError) as err:
+        load_problem_text(BASE + "arm_plan: {start: [0.0, 0.1], goals: [[1.0, 0.0], [1.0]]}\n")
+    assert err.value.field == "arm_plan.goals[1]"
+
+
+@pytest.mark.parametrize("section", [
+    "arm_plan: {start: [0.0, 0.1]}",
+    "arm_plan: {start: [0.0, 0.1], goal: [1.0, 0.0], goals: [[1.0, 0.0]]}",
+    "arm_plan: {goal: [1.0, 0.0]}",
+    "arm_plan: {start: [0.0, 0.1], goal: [1.0, 0.0], speed: 3}",
+])
+def test_ambiguous_or_incomplete_sections_are_rejected(section):
+    with pytest.raises(ProblemError):
+        load_problem_text(BASE + section + "\n")
+
+
+def test_moveit_request_gives_start_and_a_goal_set():
+    loaded = load_problem(LIBRARY / "panda_table_moveit.yaml")
+    problem = loaded.problem
+    assert isinstance(problem.goal, JointGoal) and problem.goal.configurations.shape == (2, 7)
+    assert np.allclose(problem.start, [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    assert len(problem.scene.obstacles) == 3
+
+
+def test_pose_goal_builds_a_pose_goal():
+    loaded = load_problem(LIBRARY / "planar3r_pose_goal.yaml")
+    goal = loaded.problem.goal
+    assert isinstance(goal, PoseGoal)
+    assert np.allclose(goal.pose[:3, 3], [0.2, 1.9, 0.0])
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in LIBRARY.glob("*.yaml")))
+def test_library_problem_meets_its_expected_status(name):
+    loaded = load_problem(LIBRARY / name)
+    assert loaded.expected is not None and loaded.expected.status
+    # The first planner of each file is enough here (every planner's validity is tested on MBM).
+    result = solve_problem(loaded, planner_id=loaded.planners[0][0])[0]
+    assert result.status.value == loaded.expected.status, result.message
+    if result.status == Status.SOLVED:
+        path = np.asarray(result.solution["path"])
+        assert np.array_equal(path[0], loaded.problem.start)
+        assert result.validation.valid
+        goal = loaded.problem.goal
+        if isinstance(goal, PoseGoal):
+            T = loaded.robot.fk(path[-1])
+            assert np.linalg.norm(T[:3, 3] - goal.pose[:3, 3]) <= goal.position_tolerance_m
+        else:
+            assert min(np.abs(path[-1] - g).max() for g in goal.configurations) == 0.0
+        if result.solution.get("time_parameterized"):
+            check_trajectory(loaded, result.solution)
+    if result.status == Status.INFEASIBLE:
+        assert "<->" in result.message
+
+
+def check_trajectory(loaded, solution) -> None:
+    """The TOPP-RA trajectory: from the path's start to its end, within the rate limits, FCL-valid."""
+    from motionkit.planners.validate import validate_trajectory
+
+    t, q = np.asarray(solution["times"]), np.asarray(solution["positions"])
+    qd, qdd = np.asarray(solution["velocities"]), np.asarray(solution["accelerations"])
+    lim = loaded.robot.limits
+    path = np.asarray(solution["path"])
+    assert np.all(np.diff(t) > 0)
+    assert np.allclose(q[0], path[0], atol=1e-9) and np.allclose(q[-1], path[-1], atol=1e-9)
+    assert np.allclose(qd[0], 0.0, atol=1e-9) and np.allclose(qd[-1], 0.0, atol=1e-6)
+    assert np.all(np.abs(qd) <= lim.velocity * (1 + 1e-6)) and np.all(np.abs(qdd) <= lim.acceleration * (1 + 1e-6))
+    # Finite differences of the sampled positions agree with the reported velocities.
+    mid = 0.5 * (qd[1:] + qd[:-1])
+    assert np.allclose(np.diff(q, axis=0) / np.diff(t)[:, None], mid, atol=0.05 * lim.velocity.max())
+    assert validate_trajectory(loaded.scene, t, q, qd, qdd).valid
+
+
+def test_enclosed_goal_fails_at_the_time_limit_and_really_has_no_path():
+    from scipy import ndimage
+
+    loaded = load_problem(LIBRARY / "planar2r_enclosed_goal.yaml")
+    problem = loaded.problem
+    # Independent truth: on a 2-degree grid of the joint space (FCL, the arm's own limits), start
+    # and goal lie in different free components; the blocked band is far wider than a grid cell.
+    g = np.linspace(-np.pi, np.pi, 181)
+    grid = np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2)
+    occupied = problem.scene.in_collision_batch(grid).reshape(181, 181)
+    labels, _ = ndimage.label(~occupied)
+
+    def cell(q):
+        return tuple(np.round((q + np.pi) / (2 * np.pi) * 180).astype(int))
+
+    goal = problem.goal.configurations[0]
+    assert labels[cell(problem.start)] and labels[cell(goal)]
+    assert labels[cell(problem.start)] != labels[cell(goal)]
+    result = solve_problem(loaded, time_limit=0.3)[0]
+    assert result.status == Status.FAILED and "time limit" in result.message
+    assert result.solve_time_s >= 0.3
