@@ -35,8 +35,9 @@ class DHJoint:
 _IDENTITY = np.eye(4)
 
 
-def _dh_matrices(theta: np.ndarray, d: np.ndarray, a: float, alpha: float) -> np.ndarray:
-    """Stack of DH transforms (..., 4, 4) for arrays ``theta``, ``d`` of equal shape."""
+def dh_transform(theta, d, a: float, alpha: float) -> np.ndarray:
+    """Standard DH transforms Rz(θ)·Tz(d)·Tx(a)·Rx(α) -> (..., 4, 4); ``theta`` and ``d`` broadcast."""
+    theta, d = np.broadcast_arrays(np.asarray(theta, dtype=float), np.asarray(d, dtype=float))
     ct, st = np.cos(theta), np.sin(theta)
     ca, sa = np.cos(alpha), np.sin(alpha)
     A = np.zeros(theta.shape + (4, 4))

@@ -15,6 +15,7 @@ import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
+from motionkit.robots.dh import dh_transform
 
 from .angles import TWO_PI, _copy_range, copies_within_limits, wrap_to_pi
 from .closed_form_common import (
@@ -26,7 +27,6 @@ from .closed_form_common import (
     WRIST,
     BatchSolutions,
     NoClosedFormError,
-    dh_matrix,
     inv_transform,
     translation_z,
 )
@@ -126,7 +126,7 @@ def _puma_solver(robot) -> ClosedFormSolver | None:
         return None
     # d1 commutes with Rz(q1): fold it into the base. Row 6 minus Rz(q6) is constant: fold into the tool.
     pre = inv_transform(robot.base @ translation_z(rows[0].d))
-    c6 = dh_matrix(0.0, rows[5].d, rows[5].a, rows[5].alpha)
+    c6 = dh_transform(0.0, rows[5].d, rows[5].a, rows[5].alpha)
     post = inv_transform(c6 @ robot.tool)
     params = {"a2": rows[1].a, "a3": rows[2].a, "d23": rows[1].d + rows[2].d, "d4": rows[3].d}
     if _close(params["a2"], 0):
@@ -144,7 +144,7 @@ def _ur_solver_dh(robot) -> ClosedFormSolver | None:
     if not all(_close(rows[k].a, 0) for k in (0, 3, 4)) or _close(rows[5].d, 0):
         return None
     pre = inv_transform(robot.base @ translation_z(rows[0].d))
-    post = inv_transform(dh_matrix(0.0, 0.0, rows[5].a, rows[5].alpha) @ robot.tool)
+    post = inv_transform(dh_transform(0.0, 0.0, rows[5].a, rows[5].alpha) @ robot.tool)
     params = {"a2": rows[1].a, "a3": rows[2].a, "d4": rows[1].d + rows[2].d + rows[3].d, "d5": rows[4].d,
               "d6": rows[5].d}
     return ClosedFormSolver("ur", 6, params, pre, post, np.array([j.offset for j in rows]))
@@ -156,7 +156,7 @@ def _ur_dh_fk(Q: np.ndarray, dh: dict) -> np.ndarray:
              (dh["d4"], 0.0, _HALF_PI), (dh["d5"], 0.0, -_HALF_PI), (dh["d6"], 0.0, 0.0)]
     T = np.broadcast_to(np.eye(4), (Q.shape[0], 4, 4))
     for i, (d, a, alpha) in enumerate(table):
-        T = T @ dh_matrix(Q[:, i], d, a, alpha)
+        T = T @ dh_transform(Q[:, i], d, a, alpha)
     return T
 
 
@@ -175,7 +175,7 @@ def _ur_solver_urdf(robot, dh: dict) -> ClosedFormSolver:
     Fc = _ur_dh_fk(Qcheck, dh)
     F0 = _ur_dh_fk(np.zeros((1, 6)), dh)[0]
     for k in range(4):
-        B = dh_matrix(k * _HALF_PI, 0.0, 0.0, 0.0)
+        B = dh_transform(k * _HALF_PI, 0.0, 0.0, 0.0)
         T = inv_transform(B @ F0) @ U0
         if np.abs(B @ Fc @ T - Uc).max() < 1e-8:
             pre = inv_transform(B @ translation_z(dh["d1"]))

@@ -65,27 +65,6 @@ class BatchSolutions:
         return self.valid.sum(axis=1)
 
 
-def dh_matrix(theta, d: float, a: float, alpha: float) -> np.ndarray:
-    """Standard DH transforms Rz(θ)·Tz(d)·Tx(a)·Rx(α) for θ of any shape -> (..., 4, 4)."""
-    theta = np.asarray(theta, dtype=float)
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    A = np.zeros(theta.shape + (4, 4))
-    A[..., 0, 0] = ct
-    A[..., 0, 1] = -st * ca
-    A[..., 0, 2] = st * sa
-    A[..., 0, 3] = a * ct
-    A[..., 1, 0] = st
-    A[..., 1, 1] = ct * ca
-    A[..., 1, 2] = -ct * sa
-    A[..., 1, 3] = a * st
-    A[..., 2, 1] = sa
-    A[..., 2, 2] = ca
-    A[..., 2, 3] = d
-    A[..., 3, 3] = 1.0
-    return A
-
-
 def inv_transform(T: np.ndarray) -> np.ndarray:
     """Inverse of rigid transforms (..., 4, 4)."""
     R = T[..., :3, :3]
