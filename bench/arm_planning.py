@@ -86,7 +86,7 @@ def print_tables(rows, planners, time_limit: float) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    console = Console()
+    console = Console(width=160)
     families = sorted({r["family"] for r in rows})
     for group in families + ["overall"]:
         sel = [r for r in rows if group == "overall" or r["family"] == group]
@@ -135,12 +135,16 @@ def main(argv=None) -> int:
     ap.add_argument("--checker", choices=("fcl", "spheres"), default=None,
                     help="search checker for our planners (default: the planners' own default)")
     ap.add_argument("--revalidate", action="store_true", help="re-run the FCL validator on every solved path")
+    ap.add_argument("--edge-resolution", type=float, default=None,
+                    help="edge_resolution_m of our planners (m; default: the planners' own)")
     args = ap.parse_args(argv)
     if not MBM.is_file():
         print(f"MBM archive not found: {MBM}", file=sys.stderr)
         return 2
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
     options = {"checker": args.checker} if args.checker else {}
+    if args.edge_resolution is not None:
+        options["edge_resolution_m"] = args.edge_resolution
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         problems = load_problems(None if args.full else args.per_family, Path(tmp))

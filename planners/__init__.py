@@ -2,8 +2,32 @@
 
 from .registry import PlannerOptions, PlannerSpec, UnknownPlannerError, get_planner, list_planners, register_planner
 from .result import Result, Status, Validation
+from .scene import Obstacle, Scene, SceneError, load_stl
+from .spheres import SphereChecker, SphereModel
+from .validate import (
+    ValidationInputError,
+    clearance_profile,
+    joint_step_for,
+    motion_bound,
+    validate_configurations,
+    validate_path,
+    validate_trajectory,
+)
 
 __all__ = [
+    "Obstacle",
+    "Scene",
+    "SceneError",
+    "SphereChecker",
+    "SphereModel",
+    "ValidationInputError",
+    "clearance_profile",
+    "joint_step_for",
+    "load_stl",
+    "motion_bound",
+    "validate_configurations",
+    "validate_path",
+    "validate_trajectory",
     "PlannerOptions",
     "PlannerSpec",
     "Result",

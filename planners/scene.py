@@ -412,26 +412,21 @@ class Scene:
 def _signed_distance(o1: fcl.CollisionObject, o2: fcl.CollisionObject) -> float:
     """Signed distance (m) between two placed FCL objects; negative = penetration.
 
-    Separated pairs use FCL's unsigned distance (exact for sphere/box pairs, GJK-accurate to
-    ~1e-4 m for capsules and cylinders; FCL's signed mode is worse there). Penetrating
-    primitive pairs use FCL's signed distance (exact depth, checked: sphere–box, box–box,
-    capsule–box). When a mesh is involved FCL returns -1 for any penetration, so the depth
-    is taken from the triangle contacts instead: the sign is right, the magnitude is only an
-    estimate (at least 1e-9).
+    Separated pairs: FCL's unsigned distance (exact for sphere/box pairs, GJK-accurate to
+    ~1e-4 m for capsules and cylinders). Penetrating pairs: minus the largest contact depth of
+    ``fcl.collide`` (exact for sphere–sphere, sphere–box, box–box, capsule–sphere and
+    capsule–capsule, checked; only an estimate for capsule–box and meshes, at least 1e-9 so
+    the sign is always right). FCL's signed-distance mode is not used: it is off by ~1e-4 m
+    for separated pairs and hangs (EPA) on degenerate contacts such as a sphere centred on a
+    capsule's axis.
     """
-    if o1.getObjectType() == fcl.OBJECT_TYPE.OT_BVH or o2.getObjectType() == fcl.OBJECT_TYPE.OT_BVH:
-        res = fcl.CollisionResult()
-        if fcl.collide(o1, o2, fcl.CollisionRequest(num_max_contacts=16, enable_contact=True), res):
-            return -max(_penetration(res), 1e-9)
-        return float(fcl.distance(o1, o2, fcl.DistanceRequest(), fcl.DistanceResult()))
-    # Separated pairs: the unsigned distance is exact, FCL's signed one is off by ~1e-4 m there.
-    d = float(fcl.distance(o1, o2, fcl.DistanceRequest(), fcl.DistanceResult()))
-    if d > 0:
-        return d
-    return float(fcl.distance(o1, o2, _SIGNED, fcl.DistanceResult()))
+    res = fcl.CollisionResult()
+    if fcl.collide(o1, o2, _CONTACTS, res):
+        return -max(_penetration(res), 1e-9)
+    return float(fcl.distance(o1, o2, fcl.DistanceRequest(), fcl.DistanceResult()))
 
 
-_SIGNED = fcl.DistanceRequest(enable_signed_distance=True)
+_CONTACTS = fcl.CollisionRequest(num_max_contacts=16, enable_contact=True)
 
 
 class _World:

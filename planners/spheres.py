@@ -14,14 +14,20 @@ replaced by spheres whose union contains it:
   ≤ h is within h/√3 of one of its vertices (the circumradius bound), so growing every
   sphere by h/√3 makes the union contain every triangle, not only the samples.
 
-Every radius also gets ``margin_m`` (1e-6 m) against rounding in FCL and here. With the
-sphere–primitive tests exact, a pair that FCL reports in contact shares a point that lies in
-one of our spheres, so the checker never calls free what FCL calls colliding (tested on MBM
-scenes). Scene meshes are replaced by their bounding box in the mesh frame (conservative).
+Every radius also gets 1e-6 m against rounding in FCL and here. With the sphere–primitive
+tests exact, a pair that FCL reports in contact shares a point that lies in one of our
+spheres, so the checker never calls free what FCL calls colliding (tested on MBM scenes).
+Scene meshes are replaced by their bounding box in the mesh frame (conservative). Parameters
+used for meshes: h = 8 mm (margin h/√3 = 4.6 mm), slack 15 mm, 15 mm grid of interior
+centres; primitives: slack 5 mm on capsules/cylinders, box cells of at least 1 cm. On the
+Panda this gives 270 spheres and about 5 % false collisions on random MBM configurations.
 
-**Checking.** Two levels, both vectorized over the whole batch: one bounding sphere per
-geometry against every obstacle and every non-allowed geometry pair, then the fine spheres
-of only the candidate (configuration, geometry, obstacle) and (configuration, pair) triples.
+**Checking.** Vectorized over the whole batch: one bounding sphere per geometry against
+every obstacle (all configurations at once), then, per geometry, its spheres for only the
+candidate (configuration, obstacle) pairs. Self-collision, per non-allowed geometry pair:
+bounding spheres, then the spheres of one geometry against the other's bounding sphere, then
+each surviving sphere against all spheres of the other. Geometries no joint moves (the base)
+are tested against the world once, when the checker is built.
 
 Units: m, rad; frames: the robot base frame. This is a planner's fast check, never a
 substitute for the final FCL validation in ``planners/validate.py``.
@@ -229,112 +235,110 @@ def _fit_robot(robot: ArmModel) -> SphereModel:
     )
 
 
-# ---- sphere–primitive distance tests (exact) ---------------------------------------------------
-
-
-def _box_gap2(p_local: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """Squared distance (...,) from local points (..., 3) to a solid box of half extents (..., 3)."""
-    e = np.maximum(np.abs(p_local) - half, 0.0)
-    return e[..., 0] ** 2 + e[..., 1] ** 2 + e[..., 2] ** 2
-
-
-def _sphere_gap2(p_local: np.ndarray, radius: np.ndarray) -> np.ndarray:
-    d = np.sqrt(np.einsum("...k,...k->...", p_local, p_local))
-    return np.maximum(d - radius, 0.0) ** 2
-
-
-def _cylinder_gap2(p_local: np.ndarray, radius: np.ndarray, half: np.ndarray) -> np.ndarray:
-    rho = np.sqrt(p_local[..., 0] ** 2 + p_local[..., 1] ** 2)
-    return np.maximum(rho - radius, 0.0) ** 2 + np.maximum(np.abs(p_local[..., 2]) - half, 0.0) ** 2
-
-
-def _capsule_gap2(p_local: np.ndarray, radius: np.ndarray, half: np.ndarray) -> np.ndarray:
-    z = np.clip(p_local[..., 2], -half, half)
-    d = np.sqrt(p_local[..., 0] ** 2 + p_local[..., 1] ** 2 + (p_local[..., 2] - z) ** 2)
-    return np.maximum(d - radius, 0.0) ** 2
+# ---- obstacles as flat arrays: one distance formula for every primitive ------------------------
 
 
 class _Obstacles:
-    """Scene obstacles as arrays, one group per primitive type (meshes as their local box)."""
+    """Scene obstacles as flat arrays with one exact point–solid distance formula for all types.
+
+    Every obstacle is a core, a point set grown by a rounding radius ``rr``: a box is its own
+    core (half extents ``half``, ``rr`` = 0); a sphere is a point grown by its radius; a capsule a
+    segment (half extents (0, 0, h)) grown by its radius; a cylinder is a disc of radius ``rc``
+    swept along z over ±h (``cyl`` True). The squared distance from a local point to the core is
+    ``ex² + ey² + ez²`` with ``e = max(|p| - half, 0)``, the x-y part replaced for cylinders by
+    ``max(ρ - rc, 0)²``. A ball of radius r touches the obstacle iff that is ≤ (r + rr)².
+    Meshes are replaced by their bounding box in the mesh frame (conservative).
+    """
 
     def __init__(self, scene: Scene) -> None:
-        R, p, kind, a, b = [], [], [], [], []
+        R, p, half, rc, rr, cyl = [], [], [], [], [], []
         for o in scene.obstacles:
-            s = o.shape
+            s, pose = o.shape, np.asarray(o.pose, dtype=float)
             if isinstance(s, Mesh):
                 V = np.asarray(s.vertices, dtype=float)
                 lo, hi = V.min(axis=0), V.max(axis=0)
-                T = o.pose.copy()
-                T[:3, 3] = o.pose[:3, :3] @ (0.5 * (lo + hi)) + o.pose[:3, 3]
-                s, pose = Box(tuple(hi - lo)), T
-            else:
-                pose = o.pose
+                pose = pose.copy()
+                pose[:3, 3] = pose[:3, :3] @ (0.5 * (lo + hi)) + pose[:3, 3]
+                s = Box(tuple(hi - lo))
             R.append(pose[:3, :3])
             p.append(pose[:3, 3])
             if isinstance(s, Box):
-                kind.append(0)
-                a.append(0.5 * np.asarray(s.size, dtype=float))
-                b.append(0.0)
+                half.append(0.5 * np.asarray(s.size, dtype=float))
+                rc.append(0.0), rr.append(0.0), cyl.append(False)
             elif isinstance(s, Sphere):
-                kind.append(1)
-                a.append(np.array([s.radius, 0.0, 0.0]))
-                b.append(0.0)
+                half.append(np.zeros(3))
+                rc.append(0.0), rr.append(float(s.radius)), cyl.append(False)
             elif isinstance(s, Cylinder):
-                kind.append(2)
-                a.append(np.array([s.radius, 0.0, 0.0]))
-                b.append(0.5 * s.length)
+                half.append(np.array([0.0, 0.0, 0.5 * s.length]))
+                rc.append(float(s.radius)), rr.append(0.0), cyl.append(True)
+            elif isinstance(s, Capsule):
+                half.append(np.array([0.0, 0.0, 0.5 * s.length]))
+                rc.append(0.0), rr.append(float(s.radius)), cyl.append(False)
             else:
-                kind.append(3)
-                a.append(np.array([s.radius, 0.0, 0.0]))
-                b.append(0.5 * s.length)
-        self.count = len(kind)
-        self.R = np.array(R).reshape(-1, 3, 3)
-        self.p = np.array(p).reshape(-1, 3)
-        self.kind = np.array(kind, dtype=int)
-        self.a = np.array(a).reshape(-1, 3)
-        self.b = np.array(b)
+                raise SceneError(f"obstacle {o.name!r}: the sphere checker cannot test a {type(s).__name__}")
+        self.count = len(R)
+        self.R = np.array(R, dtype=float).reshape(-1, 3, 3)
+        self.p = np.array(p, dtype=float).reshape(-1, 3)
+        self.half = np.array(half, dtype=float).reshape(-1, 3)
+        self.rc = np.array(rc, dtype=float)
+        self.rr = np.array(rr, dtype=float)
+        self.cyl = np.array(cyl, dtype=bool)
+        self.any_cyl = bool(self.cyl.any())
 
-        # local = (x - p_o) R_o for every obstacle at once: one (M, 3) @ (3, 3·O) product.
-        self._Rcat = np.concatenate(list(self.R), axis=1) if self.count else np.zeros((3, 0))
-        self._bcat = -np.einsum("oi,oij->oj", self.p, self.R).reshape(-1)
-        self._groups = [(k, np.flatnonzero(self.kind == k)) for k in range(4) if (self.kind == k).any()]
+    def core_gap2(self, local: np.ndarray, o) -> np.ndarray:
+        """Squared distance (...,) from points ``local`` (..., 3), each in the frame of obstacle ``o``
+        (index array broadcasting against ``local[..., 0]``, or a slice), to that obstacle's core."""
+        e = np.maximum(np.abs(local) - self.half[o], 0.0)
+        g = e[..., 2] * e[..., 2]
+        exy = e[..., 0] * e[..., 0] + e[..., 1] * e[..., 1]
+        if self.any_cyl:
+            rho = np.sqrt(local[..., 0] ** 2 + local[..., 1] ** 2)
+            ec = np.maximum(rho - self.rc[o], 0.0)
+            exy = np.where(self.cyl[o], ec * ec, exy)
+        return g + exy
 
-    def _kind_gap2(self, k: int, local: np.ndarray, oi) -> np.ndarray:
-        if k == 0:
-            return _box_gap2(local, self.a[oi])
-        if k == 1:
-            return _sphere_gap2(local, self.a[oi, 0])
-        if k == 2:
-            return _cylinder_gap2(local, self.a[oi, 0], self.b[oi])
-        return _capsule_gap2(local, self.a[oi, 0], self.b[oi])
+    def to_local_all(self, X: np.ndarray) -> np.ndarray:
+        """Points ``X`` (..., 3) in the frame of every obstacle, (..., O, 3): R_oᵀ (x - p_o)."""
+        d = X[..., None, :] - self.p
+        R = self.R
+        return d[..., 0:1] * R[:, 0, :] + d[..., 1:2] * R[:, 1, :] + d[..., 2:3] * R[:, 2, :]
 
     def gap2_all(self, X: np.ndarray) -> np.ndarray:
-        """Squared distance (M, O) from points ``X`` (M, 3) to every obstacle (0 inside)."""
-        # Written out: a BLAS call on a (M, 3) @ (3, 3·O) product is slower here (thread start-up).
-        R = self._Rcat
-        local = (X[:, 0:1] * R[0] + X[:, 1:2] * R[1] + X[:, 2:3] * R[2] + self._bcat).reshape(len(X), self.count, 3)
-        out = np.empty((len(X), self.count))
-        for k, idx in self._groups:
-            out[:, idx] = self._kind_gap2(k, local[:, idx], idx)
-        return out
-
-    def gap2_one(self, X: np.ndarray, obstacle: np.ndarray) -> np.ndarray:
-        """Squared distance (C, K) from points ``X`` (C, K, 3) to obstacle ``obstacle[c]`` (C,) each."""
-        out = np.empty(X.shape[:2])
-        kind = self.kind[obstacle]
-        for k, _ in self._groups:
-            m = np.flatnonzero(kind == k)
-            if not len(m):
-                continue
-            oi = obstacle[m]
-            # local = (x - p) R, i.e. R^T (x - p), for each candidate's own obstacle.
-            Rt = np.swapaxes(self.R[oi], 1, 2)[:, None]
-            local = _rotate(Rt, X[m] - self.p[oi][:, None])
-            out[m] = self._kind_gap2(k, local, oi[:, None])
-        return out
+        """Squared distance (..., O) from points ``X`` (..., 3) to every obstacle's core."""
+        return self.core_gap2(self.to_local_all(X), slice(None))
 
 
 # ---- the checker ------------------------------------------------------------------------------
+
+
+def _group_key(name: str, link: int) -> tuple[int, str]:
+    """Geometries of one body split into numbered pieces (``panda_leftfinger_0`` … ``_3``) form one group."""
+    stem, _, tail = name.rpartition("_")
+    return (link, stem if stem and tail.isdigit() else name)
+
+
+def _expand(counts: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For items with ``counts`` (C,) and ``starts`` (C,) into a flat table: (owner (P,), index (P,))."""
+    owner = np.repeat(np.arange(len(counts)), counts)
+    first = np.cumsum(counts) - counts
+    return owner, np.arange(owner.size) - first[owner] + starts[owner]
+
+
+def _bisect(C: np.ndarray, r: np.ndarray, idx: np.ndarray, size: int) -> list[np.ndarray]:
+    """Split sphere indices ``idx`` by recursive halving along the longest extent into chunks ≤ ``size``."""
+    if len(idx) <= size:
+        return [idx]
+    X = C[idx]
+    axis = int(np.argmax(X.max(axis=0) - X.min(axis=0)))
+    order = idx[np.argsort(X[:, axis], kind="stable")]
+    half = len(order) // 2
+    return _bisect(C, r, order[:half], size) + _bisect(C, r, order[half:], size)
+
+
+def _enclosing(C: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, float]:
+    """A sphere (centre (3,), radius) containing the spheres (C (K, 3), r (K,))."""
+    c = 0.5 * (C.min(axis=0) + C.max(axis=0))
+    return c, float((np.linalg.norm(C - c, axis=1) + r).max())
 
 
 class SphereChecker:
@@ -343,67 +347,118 @@ class SphereChecker:
     ``scene`` must have a robot. Obstacles: boxes, spheres, cylinders, capsules exactly;
     meshes as their bounding box. Self-collision: spheres of non-allowed geometry pairs.
     ``inflate_m`` grows every robot sphere (m; 0 by default).
+
+    A three-level sphere hierarchy with no Python loop over links, obstacles or pairs in the
+    hot path: the geometries of a body form a *group* (one bounding sphere), each group is split
+    into *clusters* of at most ``cluster_size`` spheres (one bounding sphere each), clusters hold
+    the spheres. Groups no joint moves (the base) are tested against the world once, here. Per
+    batch: the moving groups' bounding spheres against every obstacle (exact distance, all
+    configurations at once); the (configuration, cluster, obstacle) triples of the candidates;
+    the spheres of the surviving triples, all flattened into single arrays. Self-collision the
+    same way over the non-allowed group pairs, cluster pairs and sphere pairs. Every level tests
+    an enclosing sphere exactly, so no level can drop a contact of the level below.
     """
 
-    def __init__(self, scene: Scene, *, inflate_m: float = 0.0) -> None:
+    def __init__(self, scene: Scene, *, inflate_m: float = 0.0, cluster_size: int = 8) -> None:
         if scene.robot is None:
             raise SceneError("SphereChecker needs a scene with a robot")
         if inflate_m < 0:
             raise SceneError(f"inflate_m must be >= 0, got {inflate_m}")
+        if cluster_size < 1:
+            raise SceneError(f"cluster_size must be >= 1, got {cluster_size}")
         self.scene = scene
-        self.robot = scene.robot
-        self.model = SphereModel.for_robot(self.robot)
+        self.robot = robot = scene.robot
+        self.model = m = SphereModel.for_robot(robot)
         self.inflate_m = float(inflate_m)
-        self.obstacles = _Obstacles(scene)
-        m = self.model
-        G = len(m.geometry_names)
+        self.obstacles = O = _Obstacles(scene)
         from .validate import motion_bound
 
-        # Geometries no joint moves (the base) are tested against the world once, here.
-        moving = motion_bound(self.robot).geometry_weights.sum(axis=1) > 0
-        self._world_sets = _SphereSets(m, [[g] for g in range(G)])  # one set per geometry
-        self._moving = np.flatnonzero(moving)
-        static = _SphereSets(m, [[g] for g in range(G) if not moving[g]])
+        geoms = robot.geometries
+        moving_geo = motion_bound(robot).geometry_weights.sum(axis=1) > 0
+        keys: dict[tuple[int, str], int] = {}
+        geo_group = np.array([keys.setdefault(_group_key(g.name, g.link), len(keys)) for g in geoms], dtype=int)
+        G = len(keys)
+        g_link = np.array([geoms[int(np.flatnonzero(geo_group == k)[0])].link for k in range(G)], dtype=int)
+        g_moving = np.array([bool(moving_geo[geo_group == k].any()) for k in range(G)])
+        # Spheres ordered by group, then cluster: cluster j owns s_*[k_start[j] : k_start[j] + k_count[j]].
+        radius = m.radius + self.inflate_m
+        sphere_group = geo_group[m.geometry]
+        order, k_group = [], []
+        for g in range(G):
+            for chunk in _bisect(m.centre, radius, np.flatnonzero(sphere_group == g), cluster_size):
+                order.append(chunk)
+                k_group.append(g)
+        self._s_c = m.centre[np.concatenate(order)]
+        self._s_r = radius[np.concatenate(order)]
+        self._s_geo = m.geometry[np.concatenate(order)]
+        K = len(order)
+        self._k_group = np.array(k_group, dtype=int)
+        self._k_count = np.array([len(c) for c in order], dtype=int)
+        self._k_start = np.cumsum(self._k_count) - self._k_count
+        self._k_link = g_link[self._k_group]
+        self._k_c, self._k_r = np.zeros((K, 3)), np.zeros(K)
+        for j in range(K):
+            sl = slice(self._k_start[j], self._k_start[j] + self._k_count[j])
+            self._k_c[j], self._k_r[j] = _enclosing(self._s_c[sl], self._s_r[sl])
+        self._s_link = np.repeat(self._k_link, self._k_count)
+        # Groups: bounding sphere over their spheres, cluster range.
+        self._g_link = g_link
+        self._g_kcount = np.bincount(self._k_group, minlength=G)
+        self._g_kstart = np.cumsum(self._g_kcount) - self._g_kcount
+        self._g_c, self._g_r = np.zeros((G, 3)), np.zeros(G)
+        for g in range(G):
+            sl = slice(self._k_start[self._g_kstart[g]], self._k_start[self._g_kstart[g]] + self._k_count[
+                self._g_kstart[g]: self._g_kstart[g] + self._g_kcount[g]].sum())
+            self._g_c[g], self._g_r[g] = _enclosing(self._s_c[sl], self._s_r[sl])
+        self._mg = np.flatnonzero(g_moving)
+        self._mg_link = g_link[self._mg]
+        self._mg_c, self._mg_r = self._g_c[self._mg], self._g_r[self._mg]
+        # Static groups against the world, once (their pose is the same in every configuration).
+        L0 = np.asarray(robot.link_poses(robot.home), dtype=float)
         self._static_hit = False
-        if static.count and self.obstacles.count:
-            L0 = np.asarray(self.robot.link_poses(self.robot.home))[static.link]
-            C = _rotate(L0[:, None, :3, :3], static.fine_c) + L0[:, None, :3, 3]
-            gap2 = self.obstacles.gap2_all(C.reshape(-1, 3)).reshape(static.count, -1, self.obstacles.count)
-            self._static_hit = bool((gap2 <= ((static.fine_r + self.inflate_m) ** 2)[:, :, None]).any())
-        # Self-collision bodies: non-allowed pairs grouped as (A on link la) x (B on link lb) products,
-        # so e.g. link 5 against the eight finger boxes is one coarse test, not eight.
-        names = m.geometry_names
-        links = [g.link for g in self.robot.geometries]
-        partners: dict[tuple[int, int], list[int]] = {}
-        for i in range(G):
-            for j in range(i + 1, G):
-                if not self.robot.allowed(names[i], names[j]):
-                    partners.setdefault((i, links[j]), []).append(j)
-        bodies: dict[tuple[int, tuple[int, ...]], list[int]] = {}
-        for (i, _), js in partners.items():
-            bodies.setdefault((links[i], tuple(js)), []).append(i)
-        set_a = [A for A in bodies.values()]
-        set_b = [list(B) for (_, B) in bodies]
-        self._self_sets = _SphereSets(m, set_a + set_b)
-        self._pa = np.arange(len(set_a))
-        self._pb = np.arange(len(set_a), len(set_a) + len(set_b))
-        # The geometry pairs inside each body pair, the one with more spheres first (it is the
-        # one filtered against the other's bounding sphere before the full sphere-sphere test).
-        counts = np.bincount(m.geometry, minlength=G)
-        gp_a, gp_b, start, size = [], [], [], []
-        for A, Bs in zip(set_a, set_b, strict=True):
-            start.append(len(gp_a))
-            for i in A:
-                for j in Bs:
-                    first, second = (i, j) if counts[i] >= counts[j] else (j, i)
-                    gp_a.append(first)
-                    gp_b.append(second)
-            size.append(len(A) * len(Bs))
-        self._gp_a = np.array(gp_a, dtype=int)
-        self._gp_b = np.array(gp_b, dtype=int)
-        self._bp_start = np.array(start, dtype=int)
-        self._bp_size = np.array(size, dtype=int)
-        self.self_pairs = len(gp_a)
+        static = np.flatnonzero(~g_moving[self._k_group[np.repeat(np.arange(K), self._k_count)]])
+        if len(static) and O.count:
+            T = L0[self._s_link[static]]
+            X = np.einsum("sij,sj->si", T[:, :3, :3], self._s_c[static]) + T[:, :3, 3]
+            self._static_hit = bool((O.gap2_all(X) <= (self._s_r[static][:, None] + O.rr) ** 2).any())
+        self._build_self_tables(geo_group, g_moving)
+
+    def _build_self_tables(self, geo_group: np.ndarray, g_moving: np.ndarray) -> None:
+        """Non-allowed pairs as three flat tables: group pairs → cluster pairs → sphere pairs."""
+        robot, names = self.robot, self.model.geometry_names
+        n_geo = len(names)
+        bad = np.zeros((n_geo, n_geo), dtype=bool)
+        for i in range(n_geo):
+            for j in range(i + 1, n_geo):
+                gi, gj = int(geo_group[i]), int(geo_group[j])
+                if robot.allowed(names[i], names[j]) or not (g_moving[gi] or g_moving[gj]):
+                    continue
+                if gi == gj:
+                    raise SceneError(f"{robot.name}: {names[i]} and {names[j]} share a rigid body but may collide")
+                bad[i, j] = bad[j, i] = True
+        self.self_pairs = int(bad.sum() // 2)
+        G = len(self._g_link)
+        sphere_ids = [np.arange(self._k_start[j], self._k_start[j] + self._k_count[j]) for j in range(len(self._k_c))]
+        pa, pb, p_kstart, p_kcount = [], [], [], []
+        ka, kb, k_sstart, k_scount = [], [], [], []
+        sa, sb = [], []
+        for a in range(G):
+            for b in range(a + 1, G):
+                first = len(ka)
+                for i in range(self._g_kstart[a], self._g_kstart[a] + self._g_kcount[a]):
+                    for j in range(self._g_kstart[b], self._g_kstart[b] + self._g_kcount[b]):
+                        A, B = sphere_ids[i], sphere_ids[j]
+                        I, J = np.nonzero(bad[self._s_geo[A]][:, self._s_geo[B]])
+                        if not len(I):
+                            continue
+                        ka.append(i), kb.append(j), k_sstart.append(len(sa) and sum(k_scount)), k_scount.append(len(I))
+                        sa.extend(A[I]), sb.extend(B[J])
+                if len(ka) > first:
+                    pa.append(a), pb.append(b), p_kstart.append(first), p_kcount.append(len(ka) - first)
+        as_int = lambda v: np.array(v, dtype=int)  # noqa: E731
+        self._pa, self._pb, self._p_kstart, self._p_kcount = map(as_int, (pa, pb, p_kstart, p_kcount))
+        self._ka, self._kb, self._k_sstart, self._k_scount = map(as_int, (ka, kb, k_sstart, k_scount))
+        self._sa, self._sb = as_int(sa), as_int(sb)
 
     # ---- queries ------------------------------------------------------------------------
     def in_collision(self, q) -> bool:
@@ -411,7 +466,7 @@ class SphereChecker:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.robot.dof,):
             raise SceneError(f"{self.robot.name}: expected a configuration of {self.robot.dof} joints, got {q.shape}")
-        return bool(self._check(q[None], self.inflate_m)[0])
+        return bool(self._check(q[None], 0.0)[0])
 
     def in_collision_batch(self, Q) -> np.ndarray:
         """(N,) bool for configurations ``Q`` (N, dof): True = possibly colliding, False = surely free."""
@@ -422,7 +477,7 @@ class SphereChecker:
             )
         if not np.all(np.isfinite(Q)):
             raise SceneError(f"{self.robot.name}: configurations contain non-finite values")
-        return self._check(Q, self.inflate_m)
+        return self._check(Q, 0.0)
 
     def edge_free(self, q0, q1, step: float, *, swept: bool = False) -> bool:
         """True when the straight edge q0 → q1 is free at samples ``step`` apart (max-norm, rad or m).
@@ -438,102 +493,90 @@ class SphereChecker:
             raise SceneError(f"{self.robot.name}: edge ends must have shape ({self.robot.dof},)")
         if not step > 0:
             raise SceneError(f"edge step must be positive, got {step}")
-        n = max(1, int(np.ceil(np.abs(q1 - q0).max() / step)))
+        n = max(1, int(np.ceil(np.abs(q1 - q0).max() / step - 1e-9)))  # 1e-9: 0.4 - 0.3 is not 0.1
         t = np.linspace(0.0, 1.0, n + 1)[:, None]
         Q = q0 + t * (q1 - q0)
-        grow = self.inflate_m
+        grow = 0.0
         if swept:
             from .validate import motion_bound
 
-            grow += 0.5 * motion_bound(self.robot).displacement((q1 - q0) / n)
+            grow = 0.5 * motion_bound(self.robot).displacement((q1 - q0) / n)
         return not bool(self._check(Q, grow).any())
 
-    # ---- the two-level test -------------------------------------------------------------
+    # ---- the hierarchical test ----------------------------------------------------------
     def _check(self, Q: np.ndarray, grow: float) -> np.ndarray:
         N = len(Q)
-        L = self.robot.link_poses_batch(Q) if N > 4 else np.array([self.robot.link_poses(q) for q in Q])
         hit = np.full(N, self._static_hit)
+        if self._static_hit:
+            return hit
+        L = self.robot.link_poses_batch(Q)
+        Rl, pl = L[..., :3, :3], L[..., :3, 3]  # (N, links, 3, 3), (N, links, 3)
         O = self.obstacles
-        W = self._world_sets  # one set per geometry
-        Lw = L[:, W.link]
-        Rg, pg = Lw[..., :3, :3], Lw[..., :3, 3]  # (N, G, 3, 3), (N, G, 3)
-        Cc = _rotate(Rg, W.coarse_c) + pg  # (N, G, 3) geometry bounding-sphere centres
-        rc = W.coarse_r + grow
-        mv = self._moving
-        if O.count and len(mv):
-            gap2 = O.gap2_all(Cc[:, mv].reshape(-1, 3)).reshape(N, len(mv), O.count)
-            n_i, g_i, o_i = np.nonzero(gap2 <= (rc[mv] ** 2)[None, :, None])
-            if len(n_i):
-                g_i = mv[g_i]
-                # Fine level: every sphere of geometry g at configuration n against obstacle o.
-                Cf = _rotate(Rg[n_i, g_i][:, None], W.fine_c[g_i]) + pg[n_i, g_i][:, None]
-                gf2 = O.gap2_one(Cf, o_i)
-                hit[n_i[(gf2 <= (W.fine_r[g_i] + grow) ** 2).any(axis=1)]] = True
+        if O.count and len(self._mg):
+            self._world_check(Rl, pl, grow, hit)
         if len(self._pa):
-            B = self._self_sets
-            a, b = self._pa, self._pb
-            Lb = L[:, B.link]
-            Cb = _rotate(Lb[..., :3, :3], B.coarse_c) + Lb[..., :3, 3]  # (N, sets, 3)
-            rb = B.coarse_r + grow
-            d = Cb[:, a] - Cb[:, b]
-            close = np.einsum("npk,npk->np", d, d) <= (rb[a] + rb[b]) ** 2
-            n_i, p_i = np.nonzero(close & ~hit[:, None])
-            if len(n_i):
-                # Body pair -> its geometry pairs, tested on the geometries' bounding spheres.
-                reps = self._bp_size[p_i]
-                n_g = np.repeat(n_i, reps)
-                offs = np.arange(reps.sum()) - np.repeat(np.cumsum(reps) - reps, reps)
-                gp = np.repeat(self._bp_start[p_i], reps) + offs
-                ga, gb = self._gp_a[gp], self._gp_b[gp]
-                d = Cc[n_g, ga] - Cc[n_g, gb]
-                keep = np.einsum("ck,ck->c", d, d) <= (rc[ga] + rc[gb]) ** 2
-                n_g, ga, gb = n_g[keep], ga[keep], gb[keep]
-                if len(n_g):
-                    # Spheres of the first geometry against the bounding sphere of the second …
-                    Ca = _rotate(Rg[n_g, ga][:, None], W.fine_c[ga]) + pg[n_g, ga][:, None]
-                    da = Ca - Cc[n_g, gb][:, None]
-                    reach = W.fine_r[ga] + grow + rc[gb][:, None]
-                    c_i, k_i = np.nonzero(np.einsum("cki,cki->ck", da, da) <= reach**2)
-                    if len(c_i):
-                        # … and each survivor against every sphere of the second.
-                        nb, gbb = n_g[c_i], gb[c_i]
-                        Cs = _rotate(Rg[nb, gbb][:, None], W.fine_c[gbb]) + pg[nb, gbb][:, None]
-                        dd = Ca[c_i, k_i][:, None] - Cs
-                        lim = W.fine_r[ga[c_i], k_i][:, None] + W.fine_r[gbb] + 2.0 * grow
-                        hit[nb[(np.einsum("mki,mki->mk", dd, dd) <= lim**2).any(axis=1)]] = True
+            self._self_check(Rl, pl, grow, hit)
         return hit
+
+    def _world_check(self, Rl: np.ndarray, pl: np.ndarray, grow: float, hit: np.ndarray) -> None:
+        O = self.obstacles
+        # Level 1: bounding sphere of every moving group against every obstacle, exactly.
+        c = _rotate(Rl[:, self._mg_link], self._mg_c) + pl[:, self._mg_link]  # (N, Gm, 3)
+        n_i, g_i, o_i = np.nonzero(O.gap2_all(c) <= (self._mg_r[:, None] + grow + O.rr) ** 2)
+        if not n_i.size:
+            return
+        # Level 2: the clusters of the candidate groups; the transform into the obstacle frame
+        # is per (configuration, link, obstacle): local = M x + t, M = R_oᵀ R_l, t = R_oᵀ (p_l - p_o).
+        g = self._mg[g_i]
+        lk = self._g_link[g]
+        Ro_t = np.swapaxes(O.R[o_i], 1, 2)
+        M = Ro_t @ Rl[n_i, lk]
+        t = np.einsum("cij,cj->ci", Ro_t, pl[n_i, lk] - O.p[o_i])
+        own, k = _expand(self._g_kcount[g], self._g_kstart[g])
+        oo = o_i[own]
+        keep = O.core_gap2(_rotate(M[own], self._k_c[k]) + t[own], oo) <= (self._k_r[k] + grow + O.rr[oo]) ** 2
+        own, k = own[keep], k[keep]
+        if not own.size:
+            return
+        # Level 3: the spheres of the surviving clusters.
+        own2, s = _expand(self._k_count[k], self._k_start[k])
+        c_of = own[own2]
+        oo = o_i[c_of]
+        close = O.core_gap2(_rotate(M[c_of], self._s_c[s]) + t[c_of], oo) <= (self._s_r[s] + grow + O.rr[oo]) ** 2
+        hit[n_i[c_of[close]]] = True
+
+    def _self_check(self, Rl: np.ndarray, pl: np.ndarray, grow: float, hit: np.ndarray) -> None:
+        """Mark configurations whose non-allowed sphere pairs overlap (in place on ``hit``)."""
+        ga, gb = self._pa, self._pb
+        d = (_rotate(Rl[:, self._g_link[ga]], self._g_c[ga]) + pl[:, self._g_link[ga]]
+             - _rotate(Rl[:, self._g_link[gb]], self._g_c[gb]) - pl[:, self._g_link[gb]])  # (N, P, 3)
+        reach = self._g_r[ga] + self._g_r[gb] + 2.0 * grow
+        n_i, p_i = np.nonzero((np.einsum("npk,npk->np", d, d) <= reach**2) & ~hit[:, None])
+        if not n_i.size:
+            return
+        # Centres of every cluster and sphere, only for the configurations with a candidate.
+        states, n_u = np.unique(n_i, return_inverse=True)
+        R, p = Rl[states], pl[states]
+        Kc = _rotate(R[:, self._k_link], self._k_c) + p[:, self._k_link]  # (U, K, 3)
+        # Cluster pairs of the candidate group pairs.
+        own, kp = _expand(self._p_kcount[p_i], self._p_kstart[p_i])
+        u_k = n_u[own]
+        d = Kc[u_k, self._ka[kp]] - Kc[u_k, self._kb[kp]]
+        reach = self._k_r[self._ka[kp]] + self._k_r[self._kb[kp]] + 2.0 * grow
+        keep = np.einsum("ik,ik->i", d, d) <= reach**2
+        u_k, kp = u_k[keep], kp[keep]
+        if not u_k.size:
+            return
+        # Sphere pairs of the surviving cluster pairs.
+        Sc = _rotate(R[:, self._s_link], self._s_c) + p[:, self._s_link]  # (U, S, 3)
+        own, sp = _expand(self._k_scount[kp], self._k_sstart[kp])
+        u_s = u_k[own]
+        a, b = self._sa[sp], self._sb[sp]
+        d = Sc[u_s, a] - Sc[u_s, b]
+        reach = self._s_r[a] + self._s_r[b] + 2.0 * grow
+        hit[states[u_s[np.einsum("ik,ik->i", d, d) <= reach**2]]] = True
 
 
 def _rotate(R: np.ndarray, x: np.ndarray) -> np.ndarray:
     """R @ x for stacks: R (..., 3, 3), x (..., 3) broadcast; written out to avoid BLAS on tiny matrices."""
     return x[..., 0:1] * R[..., :, 0] + x[..., 1:2] * R[..., :, 1] + x[..., 2:3] * R[..., :, 2]
-
-
-class _SphereSets:
-    """Padded sphere tables of sets of geometries that share a link.
-
-    ``link`` (S,), ``fine_c`` (S, K, 3) link frame, ``fine_r`` (S, K) (padding: a far-away
-    centre with radius 0, so it never touches anything), ``coarse_c`` (S, 3) and ``coarse_r``
-    (S,) one sphere enclosing each set.
-    """
-
-    FAR = 1e6
-
-    def __init__(self, model: SphereModel, sets: list[list[int]]) -> None:
-        self.count = len(sets)
-        members = [np.flatnonzero(np.isin(model.geometry, s)) for s in sets]
-        K = max((len(m) for m in members), default=0)
-        self.link = np.array([model.link[m[0]] for m in members], dtype=int)
-        self.fine_c = np.full((self.count, K, 3), self.FAR)
-        self.fine_r = np.zeros((self.count, K))
-        self.coarse_c = np.zeros((self.count, 3))
-        self.coarse_r = np.zeros(self.count)
-        for i, m in enumerate(members):
-            if len(set(model.link[m].tolist())) != 1:
-                raise SceneError("a sphere set must lie on one link")
-            C, r = model.centre[m], model.radius[m]
-            self.fine_c[i, : len(m)] = C
-            self.fine_r[i, : len(m)] = r
-            c = 0.5 * (C.min(axis=0) + C.max(axis=0))
-            self.coarse_c[i] = c
-            self.coarse_r[i] = float((np.linalg.norm(C - c, axis=1) + r).max())

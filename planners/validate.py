@@ -483,7 +483,19 @@ def _hull(shape: Mesh) -> fcl.Convex:
 
 
 def _ccd_geometry(shape: Shape):
-    return _hull(shape) if isinstance(shape, Mesh) else fcl_geometry(shape)
+    """The geometry swept in continuous checks: primitives as they are, meshes as their hull."""
+    if not isinstance(shape, Mesh):
+        return fcl_geometry(shape)
+    from scipy.spatial import QhullError
+
+    try:
+        return _hull(shape)
+    except QhullError:
+        # A flat or degenerate mesh has no 3-D hull: sweep its (slightly thickened) bounding box.
+        V = np.asarray(shape.vertices, dtype=float)
+        lo, hi = V.min(axis=0) - 1e-6, V.max(axis=0) + 1e-6
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        return _hull(Mesh(vertices=corners, faces=np.zeros((0, 3), dtype=int), source=shape.source))
 
 
 def _transform(T: np.ndarray) -> fcl.Transform:

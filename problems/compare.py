@@ -35,6 +35,7 @@ from typing import Any
 import yaml
 from motionkit.problems.errors import ProblemError
 from motionkit.problems.executor import (
+    ExecutorConnectError,
     RunTask,
     load_cached,
     make_executor,
@@ -281,6 +282,10 @@ def plan_runs(suite: Suite, *, planners: list[str] | None = None, repeat: int | 
             message = str(exc) if isinstance(exc, ProblemError) else f"{type(exc).__name__}: {exc}"
             failures.append(LoadFailure(str(entry.path), " ".join(message.split())))
             continue
+        clash = next((p for p in problems.values() if p.name == loaded.name), None)
+        if clash is not None:
+            raise CompareInputError(f"two problem files are named {loaded.name!r}: {clash.path} and {entry.path} "
+                                    "(run keys and reports go by name)")
         problems[ref] = loaded
         own = {pid: opts for pid, opts in loaded.planners}
         if planners:
@@ -339,7 +344,9 @@ same keys as numbers directly in ``Result.solution``).
 When neither carries them: ``path_length`` is the sum of step norms of ``solution["path"]``
 (joint space, rad, for arms; x-y only, m, for ``mobile_plan`` paths of (x, y, θ) rows);
 ``duration_s`` is the time span of ``solution["t"]`` (or ``"time"``/``"times"``) in s;
-``n_solutions`` is the length of ``solution["configurations"]`` (or ``"solutions"``).
+``n_solutions`` is the length of ``solution["configurations"]`` (or ``"solutions"``);
+``cost`` is the ``cost`` of the selected entry of ``solution["ranking"]`` (IK: the weighted
+cost of the chosen solution).
 """
 
 
@@ -387,6 +394,10 @@ def key_figures(record: dict[str, Any], kind: str = "") -> dict[str, float | Non
     for k in ("configurations", "solutions"):
         if out["n_solutions"] is None and isinstance(solution.get(k), list):
             out["n_solutions"] = float(len(solution[k]))
+    ranking = solution.get("ranking")
+    if out["cost"] is None and isinstance(ranking, list) and ranking and isinstance(ranking[0], dict):
+        chosen = next((r for r in ranking if r.get("index") == solution.get("selected")), ranking[0])
+        out["cost"] = _number(chosen.get("cost"))
     return out
 
 
@@ -692,7 +703,7 @@ def cli_main(argv: list[str] | None = None) -> int:
             suite, args.out, planners=args.planners, repeat=args.repeat, seed=args.seed,
             time_limit=args.time_limit, workers=workers, dask=args.dask, grace_s=args.grace,
             memory_limit_mb=args.memory_limit, imports=tuple(args.imports), progress=not args.quiet)
-    except CompareInputError as exc:
+    except (CompareInputError, ExecutorConnectError) as exc:
         print(f"motionkit compare: {exc}", file=sys.stderr)
         return 2
     except ModuleNotFoundError as exc:

@@ -286,8 +286,11 @@ def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str, parent
             tb = traceback.format_exc(limit=-3)
             result = _error_result(task, Status.ERROR, f"{type(exc).__name__}: {exc}")
             result.stats["traceback"] = tb
+        import resource
+
+        usage = resource.getrusage(resource.RUSAGE_SELF)  # this child only, all its threads
         payload = {"result": result.to_dict(), "solve_call_s": time.perf_counter() - t0,
-                   "reference_s": reference_s}
+                   "reference_s": reference_s, "cpu_s": usage.ru_utime + usage.ru_stime}
         data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
         view = memoryview(data)
         while view:
@@ -393,6 +396,7 @@ class _ChildRun:
         task = self.task
         solve_call_s = None
         reference_s = None
+        cpu_s = None
         if timed_out:
             result = _error_result(task, Status.TIMEOUT,
                                    f"killed after {elapsed:.2f} s (time limit {task.time_limit:g} s "
@@ -402,12 +406,14 @@ class _ChildRun:
             record = payload["result"]
             solve_call_s = payload["solve_call_s"]
             reference_s = payload.get("reference_s")
+            cpu_s = payload.get("cpu_s")
         else:
             result = _error_result(task, Status.ERROR, _describe_exit(wait_status, log_tail), elapsed)
             record = result.to_dict()
         record["run"] = run_metadata(task, elapsed, self.started_wall, solve_call_s,
                                      log_tail if record.get("status") != Status.SOLVED.value else "")
         record["run"]["reference_s"] = reference_s
+        record["run"]["cpu_s"] = cpu_s
         return record
 
 
@@ -466,8 +472,10 @@ def run_metadata(task: RunTask, wall_time_s: float, started_at: float, solve_cal
     ``options``, ``seed``, ``repeat``, ``time_limit_s``, ``grace_s``, ``wall_time_s`` (fork to
     reap, s), ``solve_call_s`` (time inside the child's solve call, s; None when it never
     returned), ``started_at`` (Unix time), ``host``, ``worker_pid``, ``log_tail`` (captured
-    stdout/stderr of runs that did not solve), and ``reference_s`` (set by the executor:
-    ``reference_operation_s`` timed in the run's process, with ``RunTask.time_reference``).
+    stdout/stderr of runs that did not solve), ``reference_s`` (set by the executor:
+    ``reference_operation_s`` timed in the run's process, with ``RunTask.time_reference``) and
+    ``cpu_s`` (user + system CPU time of the run's process, all threads, s; more than the wall
+    time means the planner ran threads).
     """
     return {
         "key": task.key,
@@ -488,6 +496,7 @@ def run_metadata(task: RunTask, wall_time_s: float, started_at: float, solve_cal
         "worker_pid": os.getpid(),
         "log_tail": log_tail[-2000:],
         "reference_s": None,
+        "cpu_s": None,
     }
 
 
@@ -614,6 +623,10 @@ class LocalExecutor(Executor):
         reap_finished(block=True)
 
 
+class ExecutorConnectError(ConnectionError):
+    """The dask scheduler could not be reached (bad address, nothing listening, timeout)."""
+
+
 class DaskExecutor(Executor):
     """Runs each task as one dask task (``execute_task``) on a dask.distributed cluster.
 
@@ -621,7 +634,7 @@ class DaskExecutor(Executor):
     ``workers`` single-threaded worker processes on this machine.
     """
 
-    def __init__(self, address: str, workers: int = 2) -> None:
+    def __init__(self, address: str, workers: int = 2, connect_timeout_s: float = 20.0) -> None:
         from dask.distributed import Client, LocalCluster
 
         self.address = address
@@ -631,7 +644,11 @@ class DaskExecutor(Executor):
                                          dashboard_address=None, silence_logs=40)
             self._client = Client(self._cluster)
         else:
-            self._client = Client(address, timeout=20)
+            try:
+                self._client = Client(address, timeout=connect_timeout_s)
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise ExecutorConnectError(f"cannot connect to the dask scheduler at {address!r}: "
+                                           f"{' '.join(str(exc).split())}") from None
         self.workers = max(1, sum(w.get("nthreads", 1) for w in
                                   self._client.scheduler_info().get("workers", {}).values()))
 

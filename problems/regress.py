@@ -21,7 +21,8 @@ planner × seed, key ``"PROBLEM | PLANNER | seed N"``) holds:
   next to a rounding boundary into another hash, and that is not a change of the answer;
 - ``time_ratio`` — solve time divided by the reference operation
   (``executor.reference_operation_s``) timed in the same process just before the solve.
-  Timing is only warned about (``TIME_WARN_FACTOR``), never fails, because machines are noisy.
+  Timing is only warned about (``TIME_WARN_FACTOR``), never fails, because machines are noisy;
+  so is a run that now hits its time limit (status ``timeout``, baseline or file said otherwise).
 
 A run the baseline does not know (``NEW``: added since the last ``--update``) is a warning;
 one the baseline has but the suite no longer runs (``MISSING``) is a change.
@@ -58,7 +59,7 @@ from motionkit.problems.compare import (
     run_comparison,
     write_json_atomic,
 )
-from motionkit.problems.executor import reference_operation_s
+from motionkit.problems.executor import ExecutorConnectError, reference_operation_s
 
 BASELINE_FORMAT = "motionkit-baseline/1"
 HASH_DECIMALS = 6
@@ -269,8 +270,8 @@ def read_baseline(path: Path) -> dict[str, Any]:
 
 @dataclass
 class Change:
-    """A difference: ``kind`` is CHANGED, MISSING or EXPECTED (failures), NEW, SLOWER or VOLATILE
-    (warnings)."""
+    """A difference: ``kind`` is CHANGED, MISSING or EXPECTED (failures), NEW, SLOWER, TIMEOUT or
+    VOLATILE (warnings)."""
 
     kind: str
     key: str
@@ -306,7 +307,10 @@ def check_expected(obs: Observation) -> list[Change]:
         return []
     out = []
     if exp.status is not None and exp.status != obs.status:
-        out.append(Change("EXPECTED", obs.key, "status", exp.status, obs.status, "problem file"))
+        kind = "TIMEOUT" if obs.status == "timeout" else "EXPECTED"
+        out.append(Change(kind, obs.key, "status", exp.status, obs.status, "problem file"))
+        if kind == "TIMEOUT":
+            return out
     for name, spec in exp.figures.items():
         # a stated figure is a stats entry, a key figure, or solve_time_s
         now = obs.solve_time_s if name == "solve_time_s" else obs.stats.get(name, obs.figures.get(name))
@@ -331,14 +335,19 @@ def compare_to_baseline(baseline: dict[str, Any], now: dict[str, Observation], r
     runs = baseline.get("runs", {})
     for key, obs in now.items():
         report.checked += 1
-        report.changes.extend(check_expected(obs))
+        for change in check_expected(obs):
+            (report.warnings if change.kind == "TIMEOUT" else report.changes).append(change)
         base = runs.get(key)
         if base is None:
             # nothing to regress against yet (a problem or planner added since the last --update)
             report.warnings.append(Change("NEW", key, "status", "-", obs.status, "no baseline yet (--update)"))
             continue
         if obs.status != base["status"]:
-            if base.get("volatile"):
+            if obs.status == "timeout":
+                # ran out of time: a timing regression (or a busy machine), which only warns
+                report.warnings.append(Change("TIMEOUT", key, "status", base["status"], obs.status,
+                                              "hit its time limit (timing only warns)"))
+            elif base.get("volatile"):
                 report.warnings.append(Change("VOLATILE", key, "status", base["status"], obs.status,
                                               "timing-dependent planner (suite: volatile)"))
             elif obs.status not in base.get("also_seen", ()):
@@ -474,7 +483,7 @@ def cli_main(argv: list[str] | None = None) -> int:
             planners=args.planners, repeat=args.repeat,
             seed=args.seed, time_limit=args.time_limit, workers=workers, dask=args.dask, grace_s=args.grace,
             memory_limit_mb=args.memory_limit, imports=tuple(args.imports), progress=not args.quiet)
-    except CompareInputError as exc:
+    except (CompareInputError, ExecutorConnectError) as exc:
         print(f"motionkit regress: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

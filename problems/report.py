@@ -464,22 +464,55 @@ def _figures_for(problem: str) -> tuple[str | None, str | None, str | None, str]
     return plot_problem_scene(loaded), plot_problem_stats(prow), solutions, note
 
 
+def _quiet_crashes() -> None:
+    """In a plotting process: no fatal-error traceback on the caller's stderr (the report says it)."""
+    import faulthandler
+
+    faulthandler.disable()
+
+
 def render_figures(comparison: Any, rows: list[dict[str, Any]], problems: list[str],
                    workers: int = 2) -> dict[str, tuple[str | None, str | None, str | None, str]]:
-    """Every problem's figures, drawn by ``workers`` forked processes (matplotlib is the slow
-    part of the report); serially when there are few problems or forking fails."""
+    """Every problem's figures, drawn in ``workers`` forked processes: matplotlib is the slow
+    part of the report, and a plot hook that crashes must not take the report down with it
+    (that problem gets no figures and a note)."""
     global _FIGURE_JOB
+    if not hasattr(os, "fork"):
+        _FIGURE_JOB = (comparison, rows)
+        try:
+            return {p: _figures_for(p) for p in problems}
+        finally:
+            _FIGURE_JOB = None
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    ctx = multiprocessing.get_context("fork")
+    out: dict[str, tuple[str | None, str | None, str | None, str]] = {}
+
+    def run(names: list[str], n: int) -> None:
+        with ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_quiet_crashes) as pool:
+            futures = {pool.submit(_figures_for, name): name for name in names}
+            for fut in as_completed(futures):
+                try:
+                    out[futures[fut]] = fut.result()
+                except BrokenProcessPool:
+                    raise
+                except Exception as exc:  # noqa: BLE001 - one problem's figures, not the report
+                    out[futures[fut]] = (None, None, None, f"drawing failed: {type(exc).__name__}: {exc}")
+
     _FIGURE_JOB = (comparison, rows)
     try:
-        if workers > 1 and len(problems) > 3 and hasattr(os, "fork"):
-            import multiprocessing
-
-            try:
-                with multiprocessing.get_context("fork").Pool(processes=workers) as pool:
-                    return dict(zip(problems, pool.map(_figures_for, problems, chunksize=1), strict=True))
-            except (OSError, multiprocessing.ProcessError):
-                pass
-        return {p: _figures_for(p) for p in problems}
+        try:
+            run(problems, max(1, workers))
+        except BrokenProcessPool:
+            # find the culprit: the rest one at a time, each in its own process
+            for name in [p for p in problems if p not in out]:
+                try:
+                    run([name], 1)
+                except BrokenProcessPool:
+                    out[name] = (None, None, None, "drawing the figures crashed the plotting process")
+        return {p: out[p] for p in problems}
     finally:
         _FIGURE_JOB = None
 

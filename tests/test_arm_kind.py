@@ -53,6 +53,17 @@ def test_moveit_request_gives_start_and_a_goal_set():
     assert len(problem.scene.obstacles) == 3
 
 
+def test_a_moveit_pair_becomes_a_problem_file():
+    from motionkit.problems.kinds.arm_plan import moveit_problem_yaml
+
+    text = moveit_problem_yaml("pair", "moveit/panda_table_scene.yaml", "moveit/panda_table_request.yaml")
+    loaded = load_problem_text(text, base_dir=LIBRARY)
+    direct = load_problem(LIBRARY / "panda_table_moveit.yaml")
+    assert np.array_equal(loaded.problem.start, direct.problem.start)
+    assert np.array_equal(loaded.problem.goal.configurations, direct.problem.goal.configurations)
+    assert [o.name for o in loaded.problem.scene.obstacles] == [o.name for o in direct.problem.scene.obstacles]
+
+
 def test_pose_goal_builds_a_pose_goal():
     loaded = load_problem(LIBRARY / "planar3r_pose_goal.yaml")
     goal = loaded.problem.goal

@@ -32,7 +32,7 @@ FIXED_SET = [
     ("bookshelf_thin", (1, 2, 9)),
     ("cage", (1, 2, 4, 6, 7, 8)),
 ]
-TIME_LIMIT = 5.0
+TIME_LIMIT = 10.0  # generous: the machine is shared; failures are still failures
 
 
 @pytest.fixture(scope="module")

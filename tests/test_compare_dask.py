@@ -50,3 +50,10 @@ def test_a_scheduler_address_runs_the_same_comparison(tmp_path):
     assert remote.executor == f"dask:{cluster.scheduler_address}"
     assert {k: r["solution"] for k, r in remote.records.items()} == {k: r["solution"] for k, r in local.records.items()}
     assert sorted(r["seed"] for r in remote.records.values()) == [11, 12, 13]
+
+
+def test_an_unreachable_scheduler_is_a_clear_error():
+    from motionkit.problems.executor import DaskExecutor, ExecutorConnectError
+
+    with pytest.raises(ExecutorConnectError, match="cannot connect to the dask scheduler at 'tcp://127.0.0.1:1'"):
+        DaskExecutor("tcp://127.0.0.1:1", connect_timeout_s=1.0)

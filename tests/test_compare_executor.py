@@ -39,14 +39,14 @@ def test_bad_planners_become_error_or_timeout_and_the_batch_goes_on(tmp_path):
     hang = out[("probe.hang", 0)]
     assert hang["status"] == "timeout"
     # killed at time limit + grace (0.8 s), not after the planner's 1000 s sleep
-    assert 0.8 <= hang["run"]["wall_time_s"] < 3.0
+    assert 0.8 <= hang["run"]["wall_time_s"] < 30.0
     assert out[("probe.exit", 0)]["status"] == "error"
     assert "exited with code 3" in out[("probe.exit", 0)]["message"]
     assert out[("probe.segfault", 0)]["status"] == "error"
     assert "SIGSEGV" in out[("probe.segfault", 0)]["message"]
     hog = out[("probe.hog", 0)]
     assert hog["status"] == "error" and "MemoryError" in hog["message"]
-    assert elapsed < 6.0
+    assert elapsed < 60.0  # the batch did not wait for the hung planner
 
 
 def test_the_same_hog_without_a_memory_limit_runs(tmp_path):

@@ -190,6 +190,9 @@ def test_key_figures_from_stats_or_from_the_solution():
     assert key_figures(traj) == {"cost": 7.0, "path_length": None, "duration_s": 2.5, "n_solutions": None}
     ik = {"solution": {"configurations": [[0.0], [1.0], [2.0]], "cost": 1.5}}
     assert key_figures(ik)["n_solutions"] == 3.0 and key_figures(ik)["cost"] == 1.5
+    ranked = {"solution": {"configurations": [[0.0], [1.0]], "selected": 1,
+                           "ranking": [{"index": 1, "cost": 0.25}, {"index": 0, "cost": 0.75}]}}
+    assert key_figures(ranked)["cost"] == 0.25
     assert key_figures({"stats": {"path_length_rad": 2.0, "accepted": 8}, "solution": {"path": [[0], [9]]}}) == {
         "cost": None, "path_length": 2.0, "duration_s": None, "n_solutions": 8.0}
 
@@ -236,3 +239,12 @@ def test_a_problem_that_fails_to_load_is_reported_and_the_rest_runs(tmp_path, ca
     assert [p.name for p in (out / "runs").glob("*.json")] == ["good__probe.ok__s0__r0.json"]
     html = (out / "report.html").read_text()
     assert "Problems that failed to load" in html and "YAML syntax error" in html
+
+
+def test_two_problem_files_with_one_name_are_bad_input(tmp_path, capsys):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    pa = probe.write_problem(tmp_path / "a", "same", [{"id": "probe.ok"}])
+    pb = probe.write_problem(tmp_path / "b", "same", [{"id": "probe.ok"}])
+    assert cli_main([pa, pb, "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    assert "two problem files are named 'same'" in capsys.readouterr().err

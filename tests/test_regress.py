@@ -166,3 +166,33 @@ def test_rounding_noise_is_not_a_change_but_a_real_difference_is():
     assert signature_difference(solution_signature(base), solution_signature(other)).startswith("selected ")
     sig = solution_signature(base)["path"]
     assert sig == pytest.approx([4, (0.1234565 + 3.0) / 4, ((0.1234565**2 + 1 + 4) / 4) ** 0.5, 0.0, 2.0])
+
+
+def test_a_run_that_now_hits_its_time_limit_only_warns(tmp_path, capsys):
+    path = probe.write_problem(tmp_path, "slowish", [{"id": "probe.ok"}], time_limit=0.3,
+                               expected={"status": "solved"})
+    baseline = tmp_path / "baseline.json"
+    assert _regress(path, baseline, "--update", "--grace", "0.1") == 0
+    probe.write_problem(tmp_path, "slowish", [{"id": "probe.ok", "options": {"sleep_s": 5.0}}], time_limit=0.3,
+                        expected={"status": "solved"})
+    capsys.readouterr()
+    assert _regress(path, baseline, "--grace", "0.1") == 0
+    out = capsys.readouterr().out
+    assert re.search(r"TIMEOUT +slowish \| probe.ok \| seed 0 +status +solved +timeout", out)
+
+
+def test_regress_catches_a_perturbed_cost_weight_in_a_library_problem(tmp_path, capsys):
+    from motionkit.problems.executor import library_root
+
+    source = (library_root() / "ik" / "planar3r_heading_weighted.yaml").read_text()
+    assert "weights: [3.0, 2.0, 1.0]" in source
+    path = tmp_path / "weighted.yaml"
+    path.write_text(source)
+    baseline = tmp_path / "baseline.json"
+    assert cli_main([str(path), "--baseline", str(baseline), "--update", "--planners", "ik.analytic",
+                     "--quiet"]) == 0
+    path.write_text(source.replace("weights: [3.0, 2.0, 1.0]", "weights: [3.0, 2.0, 1.1]"))
+    capsys.readouterr()
+    assert cli_main([str(path), "--baseline", str(baseline), "--planners", "ik.analytic", "--quiet"]) == 1
+    out = capsys.readouterr().out
+    assert re.search(r"CHANGED +ik_planar3r_heading_weighted \| ik.analytic \| seed 0 +cost", out)

@@ -85,3 +85,26 @@ def test_chromium_renders_the_whole_report(report, tmp_path):
     assert pixels.shape[:2] == (2400, 1200)
     ink = (pixels[..., :3].mean(axis=2) < 0.9).mean()
     assert ink > 0.02  # tables and figures drawn, not a blank page
+
+
+def test_a_plot_hook_that_crashes_costs_only_its_figures(tmp_path, monkeypatch):
+    import ctypes
+
+    from motionkit.problems import report as report_module
+
+    def hook_for(kind):
+        def crash(loaded, results, fig):
+            if loaded.name == "boom":
+                ctypes.string_at(0)  # SIGSEGV in the plotting process
+            raise ValueError("no drawing for you")
+        return crash
+
+    monkeypatch.setattr(report_module, "plot_hook_for", hook_for)
+    paths = [probe.write_problem(tmp_path, name, [{"id": "probe.ok"}]) for name in ("a1", "a2", "boom", "a3", "a4")]
+    comparison = run_comparison(resolve_inputs(paths), tmp_path / "out", progress=False)
+    html = (tmp_path / "out" / "report.html").read_text()
+    assert "drawing the figures crashed the plotting process" in html
+    # the hook that raises falls back to the generic figure; every other problem keeps its figures
+    assert html.count("plot hook failed (ValueError: no drawing for you); generic figure") == 4
+    assert html.count("data:image/png;base64,") == 1 + 4 * 2
+    assert len(comparison.records) == 5

@@ -246,7 +246,7 @@ def test_validate_configurations_names_colliding_indices(arm2r):
     Q = np.array([[np.pi / 2, 0.0], [0.0, 0.0], [np.pi, 0.0]])
     v = validate_configurations(scene, Q)
     assert not v.valid and v.within_limits and v.details["colliding"] == [1]
-    assert v.details["first_colliding"]["pairs"] == [("link1_a", "ball")]
+    assert set(v.details["first_colliding"]["pairs"]) == {("link1_a", "ball"), ("link2_a", "ball")}
     assert v.min_clearance_m < 0
     robot_only = validate_configurations(arm2r, Q[[0, 2]])
     assert robot_only.valid and robot_only.collision_free
@@ -264,3 +264,16 @@ def test_bad_input_raises_typed_errors(arm2r):
         validate_path("not a scene", [[0.0, 0.0]])
     with pytest.raises(ValidationInputError, match="positive"):
         joint_step_for(arm2r, 0.0)
+
+
+def test_zero_thickness_mesh_wall_is_caught_by_each_check(arm2r):
+    # A flat rectangle (two triangles) standing in the arm's sweep: no volume, no 3-D hull.
+    a = 0.35
+    u = np.array([np.cos(a), np.sin(a), 0.0])
+    V = np.array([1.5 * u + [0, 0, -0.2], 2.2 * u + [0, 0, -0.2], 2.2 * u + [0, 0, 0.2], 1.5 * u + [0, 0, 0.2]])
+    sheet = Obstacle("sheet", Mesh(vertices=V, faces=np.array([[0, 1, 2], [0, 2, 3]]), source="sheet"))
+    scene = Scene([sheet], arm2r)
+    assert naive_sampled_free(scene, [0.3, 0.0], [0.4, 0.0], 0.1)
+    for kwargs in ({"continuous": False}, {"discrete": False}):
+        v = validate_path(scene, [[0.3, 0.0], [0.4, 0.0]], **kwargs)
+        assert not v.valid and ("link2_a", "sheet") in v.details["collision"]["pairs"], kwargs

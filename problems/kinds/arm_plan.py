@@ -129,4 +129,29 @@ def build(section: ArmPlanSection, ctx: BuildContext):
         raise ProblemValidationError(str(exc), field="arm_plan", file=ctx.file) from None
 
 
+def moveit_problem_yaml(name: str, scene_file: str | Path, request_file: str | Path, *, robot: str = "panda",
+                        planners: tuple[str, ...] = ("arm.rrt_connect",), time_limit: float = 5.0,
+                        seed: int = 0) -> str:
+    """The text of an ``arm_plan`` problem file for one MoveIt (scene, request) pair, e.g. an MBM problem.
+
+    Paths are written as given (absolute paths work from anywhere; relative ones are relative
+    to wherever the text is saved or loaded with ``load_problem_text(base_dir=...)``).
+    """
+    import yaml
+
+    data = {
+        "format_version": 1,
+        "name": name,
+        "kind": "arm_plan",
+        "description": f"MoveIt scene {Path(scene_file).name} with request {Path(request_file).name}",
+        "robot": robot,
+        "scene": {"moveit": str(scene_file)},
+        "planners": [{"id": p} for p in planners],
+        "time_limit": float(time_limit),
+        "seed": int(seed),
+        "arm_plan": {"moveit_request": str(request_file)},
+    }
+    return yaml.safe_dump(data, sort_keys=False)
+
+
 register_kind("arm_plan", ArmPlanSection, build, "joint-space motion planning for an arm among obstacles")
