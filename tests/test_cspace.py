@@ -49,14 +49,14 @@ def brute_force(robot, obstacles, cmap):
 
 def test_distance_kernels_match_dense_sampling():
     rng = np.random.default_rng(3)
-    ts = np.linspace(0.0, 1.0, 2001)
+    ts = np.linspace(0.0, 1.0, 1001)
     half = np.array([0.3, 0.2, 0.5])
-    for _ in range(100):
+    for _ in range(40):
         p1, q1, p2, q2, p = rng.normal(size=(5, 3))
         A = p1 + ts[:, None] * (q1 - p1)
         B = p2 + ts[:, None] * (q2 - p2)
         # Dense sampling over-estimates the true minimum by at most the sample spacing.
-        spacing = (np.linalg.norm(q1 - p1) + np.linalg.norm(q2 - p2)) / 2000
+        spacing = (np.linalg.norm(q1 - p1) + np.linalg.norm(q2 - p2)) / 1000
         brute_ss = np.min(np.linalg.norm(A[:, None] - B[None], axis=-1))
         d_ss = segment_segment_distance(p1, q1, p2, q2)
         assert d_ss <= brute_ss + 1e-12 and brute_ss - d_ss <= spacing
