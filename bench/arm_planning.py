@@ -3,11 +3,13 @@
     /work/venv/bin/python bench/arm_planning.py            # 2 problems per family, ~1-2 min
     /work/venv/bin/python bench/arm_planning.py --full     # all 280 problems, 5 s limit each
     ... --planners arm.rrt_connect,arm.ompl.bit_star --per-family 5 --checker spheres
+    ... --per-family 10                                    # 70 problems, the sample in the issue note
 
 Columns: success % (solved / problems), median and p95 of the planning time (search +
 shortcutting, s) and of the whole run (planning + final FCL validation), median path length
 (rad, L2 in joint space), median validation time, and the share of solved paths that pass FCL
-validation (discrete + continuous) when re-checked here (must be 100 %). Problems our Panda model
+validation (discrete + continuous) when re-checked here (must be 100 %). Every Panda is built with
+its request's finger opening (``panda_finger_joint1``, 0.065 m in MBM). Problems our Panda model
 calls infeasible (start or goal in collision or outside the URDF limits) are counted and named.
 The naive baseline is OMPL RRTConnect with a per-state FCL Python callback (``arm.ompl.rrt_connect_naive``).
 pyroboplan runs only when importable (it is not a dependency).
@@ -29,18 +31,25 @@ MBM = REPO.parent / "shared" / "mbm" / "mbm_panda_dev.tar.bz2"
 DEFAULT_PLANNERS = ("arm.rrt_connect", "arm.ompl.rrt_connect", "arm.ompl.rrt_connect_naive")
 
 
+def panda_for_request(req):
+    """The Panda with its fingers locked at the request's ``panda_finger_joint1`` value (m; MBM: 0.065)."""
+    from motionkit.robots.catalog import load_robot
+
+    fingers = req.start.get("panda_finger_joint1")
+    return load_robot("panda") if fingers is None else load_robot("panda", finger_opening=float(fingers))
+
+
 def load_problems(per_family: int | None, extract_to: Path):
     from motionkit.planners.arm import ArmPlanProblem, JointGoal
     from motionkit.planners.scene import Scene
     from motionkit.problems.moveit import load_moveit_request, load_moveit_scene, mbm_problems
-    from motionkit.robots.catalog import load_robot
 
-    robot = load_robot("panda")
     out = []
     for family, i, scene_file, request_file in mbm_problems(MBM, extract_to=extract_to):
         if per_family is not None and i > per_family:
             continue
         req = load_moveit_request(request_file)
+        robot = panda_for_request(req)
         out.append((family, ArmPlanProblem(robot, Scene(load_moveit_scene(scene_file)),
                                            req.start_vector(robot.joint_names),
                                            JointGoal(req.goal_vectors(robot.joint_names)),
@@ -132,7 +141,7 @@ def main(argv=None) -> int:
     ap.add_argument("--planners", default=",".join(DEFAULT_PLANNERS))
     ap.add_argument("--time-limit", type=float, default=5.0)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--checker", choices=("fcl", "spheres"), default=None,
+    ap.add_argument("--checker", choices=("fcl", "spheres", "spheres_fcl"), default=None,
                     help="search checker for our planners (default: the planners' own default)")
     ap.add_argument("--revalidate", action="store_true", help="re-run the FCL validator on every solved path")
     ap.add_argument("--edge-resolution", type=float, default=None,

@@ -79,7 +79,7 @@ def main() -> None:
     if not TARBALL.exists():
         raise SystemExit(f"MBM data not found: {TARBALL}")
     rng = np.random.default_rng(args.seed)
-    panda = load_robot("panda")
+    panda = load_robot("panda", finger_opening=0.065)  # the MBM requests' finger state
     rows: list[tuple[str, str, str]] = []
     # Machine reference: dependencies.md measured 0.76 µs for a free capsule–box fcl.collide.
     import fcl

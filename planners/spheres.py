@@ -22,12 +22,17 @@ used for meshes: h = 8 mm (margin h/√3 = 4.6 mm), slack 15 mm, 15 mm grid of i
 centres; primitives: slack 5 mm on capsules/cylinders, box cells of at least 1 cm. On the
 Panda this gives 270 spheres and about 5 % false collisions on random MBM configurations.
 
-**Checking.** Vectorized over the whole batch: one bounding sphere per geometry against
-every obstacle (all configurations at once), then, per geometry, its spheres for only the
-candidate (configuration, obstacle) pairs. Self-collision, per non-allowed geometry pair:
-bounding spheres, then the spheres of one geometry against the other's bounding sphere, then
-each surviving sphere against all spheres of the other. Geometries no joint moves (the base)
-are tested against the world once, when the checker is built.
+**Checking.** A three-level hierarchy, vectorized over the whole batch with no Python loop over
+links, obstacles or pairs: the geometries of one body form a group (one bounding sphere), each
+group is cut into clusters of at most 8 spheres (one bounding sphere each). Groups no joint
+moves (the base) are tested against the world once, when the checker is built. World: every
+moving group's bounding sphere against every obstacle with one exact point–solid distance
+formula (boxes, spheres, capsules, cylinders; meshes as their box); the clusters of the
+candidate (configuration, group, obstacle) triples; the spheres of the surviving clusters, all
+flattened into single arrays. Self-collision: group pairs with a non-allowed geometry pair,
+then their cluster pairs, then each side's spheres against the other cluster's bounding sphere,
+then the surviving sphere pairs. Every level tests an enclosing sphere exactly, so no level can
+drop a contact of the level below: the answer is as conservative as the covering.
 
 Units: m, rad; frames: the robot base frame. This is a planner's fast check, never a
 substitute for the final FCL validation in ``planners/validate.py``.
@@ -277,13 +282,20 @@ class _Obstacles:
             else:
                 raise SceneError(f"obstacle {o.name!r}: the sphere checker cannot test a {type(s).__name__}")
         self.count = len(R)
-        self.R = np.array(R, dtype=float).reshape(-1, 3, 3)
-        self.p = np.array(p, dtype=float).reshape(-1, 3)
-        self.half = np.array(half, dtype=float).reshape(-1, 3)
-        self.rc = np.array(rc, dtype=float)
-        self.rr = np.array(rr, dtype=float)
-        self.cyl = np.array(cyl, dtype=bool)
+        # Cylinders last, so that the whole-scene distance splits into two contiguous slices.
+        order = np.argsort(np.array(cyl, dtype=bool), kind="stable")
+        self.R = np.array(R, dtype=float).reshape(-1, 3, 3)[order]
+        self.p = np.array(p, dtype=float).reshape(-1, 3)[order]
+        self.half = np.array(half, dtype=float).reshape(-1, 3)[order]
+        self.rc = np.array(rc, dtype=float)[order]
+        self.rr = np.array(rr, dtype=float)[order]
+        self.cyl = np.array(cyl, dtype=bool)[order]
         self.any_cyl = bool(self.cyl.any())
+        self._n_plain = int((~self.cyl).sum())
+        # local = x R_o - p_o R_o for every obstacle at once: x (M, 3) against (3, 3·O) and (3·O,).
+        self._Rcat = np.concatenate(list(self.R), axis=1) if self.count else np.zeros((3, 0))
+        self._bcat = -np.einsum("oi,oij->oj", self.p, self.R).reshape(-1)
+        self._half_flat = self.half.reshape(-1)
 
     def core_gap2(self, local: np.ndarray, o) -> np.ndarray:
         """Squared distance (...,) from points ``local`` (..., 3), each in the frame of obstacle ``o``
@@ -297,15 +309,27 @@ class _Obstacles:
             exy = np.where(self.cyl[o], ec * ec, exy)
         return g + exy
 
-    def to_local_all(self, X: np.ndarray) -> np.ndarray:
-        """Points ``X`` (..., 3) in the frame of every obstacle, (..., O, 3): R_oᵀ (x - p_o)."""
-        d = X[..., None, :] - self.p
-        R = self.R
-        return d[..., 0:1] * R[:, 0, :] + d[..., 1:2] * R[:, 1, :] + d[..., 2:3] * R[:, 2, :]
-
     def gap2_all(self, X: np.ndarray) -> np.ndarray:
         """Squared distance (..., O) from points ``X`` (..., 3) to every obstacle's core."""
-        return self.core_gap2(self.to_local_all(X), slice(None))
+        shape = X.shape[:-1]
+        X = X.reshape(-1, 3)
+        R = self._Rcat
+        # Written out: contiguous (M, 3·O) rows, no BLAS start-up on tiny products.
+        local = X[:, 0:1] * R[0] + X[:, 1:2] * R[1] + X[:, 2:3] * R[2] + self._bcat
+        e = np.abs(local)
+        e -= self._half_flat
+        np.maximum(e, 0.0, out=e)
+        e *= e
+        e = e.reshape(len(X), self.count, 3)
+        out = e[..., 2].copy()
+        k = self._n_plain
+        out[:, :k] += e[:, :k, 0] + e[:, :k, 1]
+        if k < self.count:
+            L = local.reshape(len(X), self.count, 3)[:, k:]
+            rho = np.sqrt(L[..., 0] ** 2 + L[..., 1] ** 2)
+            ec = np.maximum(rho - self.rc[k:], 0.0)
+            out[:, k:] += ec * ec
+        return out.reshape(*shape, self.count)
 
 
 # ---- the checker ------------------------------------------------------------------------------
@@ -438,27 +462,25 @@ class SphereChecker:
                 bad[i, j] = bad[j, i] = True
         self.self_pairs = int(bad.sum() // 2)
         G = len(self._g_link)
-        sphere_ids = [np.arange(self._k_start[j], self._k_start[j] + self._k_count[j]) for j in range(len(self._k_c))]
-        pa, pb, p_kstart, p_kcount = [], [], [], []
-        ka, kb, k_sstart, k_scount = [], [], [], []
-        sa, sb = [], []
+        # Group pairs → cluster pairs; a cluster pair's spheres are all tested against each other,
+        # so the allowed matrix must be uniform over a pair of groups (true when a group is a body).
+        first_geo = [int(np.flatnonzero(geo_group == g)[0]) for g in range(G)]
+        pa, pb, p_kstart, p_kcount, ka, kb = [], [], [], [], [], []
         for a in range(G):
             for b in range(a + 1, G):
-                first = len(ka)
-                for i in range(self._g_kstart[a], self._g_kstart[a] + self._g_kcount[a]):
-                    for j in range(self._g_kstart[b], self._g_kstart[b] + self._g_kcount[b]):
-                        A, B = sphere_ids[i], sphere_ids[j]
-                        I, J = np.nonzero(bad[self._s_geo[A]][:, self._s_geo[B]])
-                        if not len(I):
-                            continue
-                        ka.append(i), kb.append(j), k_sstart.append(len(sa) and sum(k_scount)), k_scount.append(len(I))
-                        sa.extend(A[I]), sb.extend(B[J])
-                if len(ka) > first:
-                    pa.append(a), pb.append(b), p_kstart.append(first), p_kcount.append(len(ka) - first)
+                block = bad[np.ix_(geo_group == a, geo_group == b)]
+                if block.any() != block.all():
+                    raise SceneError(f"{robot.name}: the allowed-collision matrix splits the bodies of "
+                                     f"{names[first_geo[a]]} and {names[first_geo[b]]}")
+                if not block.any():
+                    continue
+                ks_a = np.arange(self._g_kstart[a], self._g_kstart[a] + self._g_kcount[a])
+                ks_b = np.arange(self._g_kstart[b], self._g_kstart[b] + self._g_kcount[b])
+                pa.append(a), pb.append(b), p_kstart.append(len(ka)), p_kcount.append(len(ks_a) * len(ks_b))
+                ka.extend(np.repeat(ks_a, len(ks_b))), kb.extend(np.tile(ks_b, len(ks_a)))
         as_int = lambda v: np.array(v, dtype=int)  # noqa: E731
         self._pa, self._pb, self._p_kstart, self._p_kcount = map(as_int, (pa, pb, p_kstart, p_kcount))
-        self._ka, self._kb, self._k_sstart, self._k_scount = map(as_int, (ka, kb, k_sstart, k_scount))
-        self._sa, self._sb = as_int(sa), as_int(sb)
+        self._ka, self._kb = as_int(ka), as_int(kb)
 
     # ---- queries ------------------------------------------------------------------------
     def in_collision(self, q) -> bool:
@@ -509,7 +531,8 @@ class SphereChecker:
         hit = np.full(N, self._static_hit)
         if self._static_hit:
             return hit
-        L = self.robot.link_poses_batch(Q)
+        # One configuration at a time is cheaper than the batched FK's fixed cost for a few.
+        L = self.robot.link_poses_batch(Q) if N > 6 else np.array([self.robot.link_poses(q) for q in Q])
         Rl, pl = L[..., :3, :3], L[..., :3, 3]  # (N, links, 3, 3), (N, links, 3)
         O = self.obstacles
         if O.count and len(self._mg):
@@ -554,27 +577,44 @@ class SphereChecker:
         n_i, p_i = np.nonzero((np.einsum("npk,npk->np", d, d) <= reach**2) & ~hit[:, None])
         if not n_i.size:
             return
-        # Centres of every cluster and sphere, only for the configurations with a candidate.
+        # Cluster pairs of the candidate group pairs (cluster centres only of those configurations).
         states, n_u = np.unique(n_i, return_inverse=True)
         R, p = Rl[states], pl[states]
         Kc = _rotate(R[:, self._k_link], self._k_c) + p[:, self._k_link]  # (U, K, 3)
-        # Cluster pairs of the candidate group pairs.
         own, kp = _expand(self._p_kcount[p_i], self._p_kstart[p_i])
-        u_k = n_u[own]
-        d = Kc[u_k, self._ka[kp]] - Kc[u_k, self._kb[kp]]
-        reach = self._k_r[self._ka[kp]] + self._k_r[self._kb[kp]] + 2.0 * grow
+        u = n_u[own]
+        ka, kb = self._ka[kp], self._kb[kp]
+        d = Kc[u, ka] - Kc[u, kb]
+        reach = self._k_r[ka] + self._k_r[kb] + 2.0 * grow
         keep = np.einsum("ik,ik->i", d, d) <= reach**2
-        u_k, kp = u_k[keep], kp[keep]
-        if not u_k.size:
+        u, ka, kb = u[keep], ka[keep], kb[keep]
+        if not u.size:
             return
-        # Sphere pairs of the surviving cluster pairs.
-        Sc = _rotate(R[:, self._s_link], self._s_c) + p[:, self._s_link]  # (U, S, 3)
-        own, sp = _expand(self._k_scount[kp], self._k_sstart[kp])
-        u_s = u_k[own]
-        a, b = self._sa[sp], self._sb[sp]
-        d = Sc[u_s, a] - Sc[u_s, b]
-        reach = self._s_r[a] + self._s_r[b] + 2.0 * grow
-        hit[states[u_s[np.einsum("ik,ik->i", d, d) <= reach**2]]] = True
+        # Each side's spheres against the other cluster's bounding sphere …
+        Xa, ra, own_a = self._survivors(R, p, u, ka, Kc[u, kb], self._k_r[kb] + 2.0 * grow)
+        Xb, rb, own_b = self._survivors(R, p, u, kb, Kc[u, ka], self._k_r[ka] + 2.0 * grow)
+        C = len(u)
+        na = np.bincount(own_a, minlength=C)
+        nb = np.bincount(own_b, minlength=C)
+        # … then every pair of survivors of a cluster pair (the pair's blocks are all non-allowed).
+        own, j = _expand(na * nb, np.zeros(C, dtype=int))
+        first_a = np.cumsum(na) - na
+        first_b = np.cumsum(nb) - nb
+        ia = first_a[own] + j // nb[own]
+        ib = first_b[own] + j % nb[own]
+        d = Xa[ia] - Xb[ib]
+        reach = ra[ia] + rb[ib] + 2.0 * grow
+        hit[states[u[own[np.einsum("ik,ik->i", d, d) <= reach**2]]]] = True
+
+    def _survivors(self, R, p, u, k, centre, radius):
+        """World centres (M, 3), radii (M,) and owner (M,) of the spheres of clusters ``k`` (C,) at
+        configurations ``u`` (C,) that touch a sphere (``centre`` (C, 3), ``radius`` (C,)), by owner."""
+        own, s = _expand(self._k_count[k], self._k_start[k])
+        lk = self._s_link[s]
+        X = _rotate(R[u[own], lk], self._s_c[s]) + p[u[own], lk]
+        d = X - centre[own]
+        keep = np.einsum("ik,ik->i", d, d) <= (self._s_r[s] + radius[own]) ** 2
+        return X[keep], self._s_r[s][keep], own[keep]
 
 
 def _rotate(R: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -56,12 +56,33 @@ def test_moveit_request_gives_start_and_a_goal_set():
 def test_a_moveit_pair_becomes_a_problem_file():
     from motionkit.problems.kinds.arm_plan import moveit_problem_yaml
 
-    text = moveit_problem_yaml("pair", "moveit/panda_table_scene.yaml", "moveit/panda_table_request.yaml")
+    text = moveit_problem_yaml("pair", "moveit/panda_table_scene.yaml", "moveit/panda_table_request.yaml",
+                               base_dir=LIBRARY)
     loaded = load_problem_text(text, base_dir=LIBRARY)
+    # The request's finger opening (0.04 m here) shapes the Panda's hand.
+    assert "finger_opening: 0.04" in text
     direct = load_problem(LIBRARY / "panda_table_moveit.yaml")
     assert np.array_equal(loaded.problem.start, direct.problem.start)
     assert np.array_equal(loaded.problem.goal.configurations, direct.problem.goal.configurations)
     assert [o.name for o in loaded.problem.scene.obstacles] == [o.name for o in direct.problem.scene.obstacles]
+
+
+def test_an_mbm_pair_builds_the_panda_with_the_requests_fingers(tmp_path):
+    from motionkit.problems.kinds.arm_plan import moveit_problem_yaml
+
+    request = (LIBRARY / "moveit" / "panda_table_request.yaml").read_text().replace("0.04, 0.04]", "0.065, 0.065]")
+    (tmp_path / "request.yaml").write_text(request)
+    (tmp_path / "scene.yaml").write_text((LIBRARY / "moveit" / "panda_table_scene.yaml").read_text())
+    loaded = load_problem_text(moveit_problem_yaml("wide", "scene.yaml", "request.yaml", base_dir=tmp_path),
+                               base_dir=tmp_path)
+    narrow = load_problem(LIBRARY / "panda_table_moveit.yaml").robot
+
+    def finger_origin(robot):
+        g = next(g for g in robot.geometries if g.name == "panda_leftfinger_0")
+        return (robot.link_poses(robot.home)[g.link] @ g.offset)[:3, 3]
+
+    # Each finger sits 0.065 m from the hand's centre plane instead of 0.04 m: 2.5 cm further out.
+    assert abs(np.linalg.norm(finger_origin(loaded.robot) - finger_origin(narrow)) - 0.025) < 1e-9
 
 
 def test_pose_goal_builds_a_pose_goal():
@@ -133,3 +154,47 @@ def test_enclosed_goal_fails_at_the_time_limit_and_really_has_no_path():
     result = solve_problem(loaded, time_limit=0.3)[0]
     assert result.status == Status.FAILED and "time limit" in result.message
     assert result.solve_time_s >= 0.3
+
+
+def test_sphere_filter_with_fcl_confirmation_gives_fcls_answers():
+    from motionkit.planners.arm import ArmPlanProblem
+    from motionkit.planners.arm.pipeline import batch_collision_function
+    from motionkit.planners.scene import Obstacle, Scene
+    from motionkit.robots.catalog import load_robot
+    from motionkit.robots.geometry import Box
+    from motionkit.robots.spatial import transform
+
+    robot = load_robot("planar2r")
+    scene = Scene([Obstacle("block", Box((0.4, 0.3, 0.2)), transform(p=[1.1, 0.6, 0.0]))], robot)
+    problem = ArmPlanProblem(robot, scene, [0.0, 0.0], JointGoal(np.array([[1.0, 0.0]])))
+    Q = robot.limits.sample(np.random.default_rng(3), 2000)
+    truth = scene.in_collision_batch(Q)
+    spheres = batch_collision_function(problem, "spheres")(Q)
+    assert not np.any(truth & ~spheres) and np.any(spheres & ~truth)  # conservative, not exact
+    np.testing.assert_array_equal(batch_collision_function(problem, "spheres_fcl")(Q), truth)
+
+
+def test_a_segment_the_validator_rejects_is_replanned_and_the_result_is_fcl_valid():
+    from motionkit.planners.arm import ArmPlanProblem
+    from motionkit.planners.registry import get_planner
+    from motionkit.planners.scene import Obstacle, Scene
+    from motionkit.planners.validate import validate_path
+    from motionkit.robots.catalog import load_robot
+    from motionkit.robots.geometry import Box
+    from motionkit.robots.spatial import rotz, transform
+
+    robot = load_robot("planar2r")
+    # A 1 mm radial wall at 0.35 rad, radius 1.5 to 2.2 m: the straight swing 0 -> 0.7 rad crosses it
+    # between the samples of a coarse edge check (0.3 m of motion apart).
+    wall = Obstacle("wall", Box((0.7, 0.001, 0.5)), transform(rotz(0.35), [1.85 * np.cos(0.35),
+                                                                          1.85 * np.sin(0.35), 0.0]))
+    problem = ArmPlanProblem(robot, Scene([wall], robot), [0.0, 0.0], JointGoal(np.array([[0.7, 0.0]])))
+    assert not validate_path(problem.scene, np.array([[0.0, 0.0], [0.7, 0.0]])).valid
+    options = {"edge_resolution_m": 0.3, "time_parameterize": False, "max_attempts": 8}
+    once = get_planner("arm.rrt_connect").solve(problem, dict(options, max_attempts=1), seed=0, time_limit=5.0)
+    assert once.status == Status.FAILED and "wall" in str(once.message)
+    result = get_planner("arm.rrt_connect").solve(problem, options, seed=0, time_limit=5.0)
+    assert result.status == Status.SOLVED and result.stats["segment_repairs"] >= 1
+    path = np.asarray(result.solution["path"])
+    assert np.array_equal(path[0], [0.0, 0.0]) and np.array_equal(path[-1], [0.7, 0.0])
+    assert validate_path(problem.scene, path).valid

@@ -21,8 +21,8 @@ from motionkit.robots.catalog import load_robot
 MBM_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "mbm"
 ARCHIVE = MBM_DIR / "mbm_panda_dev.tar.bz2"
 
-# 30 problems, all seven families (cage 1, 2, 4, 6, 7: goals the Panda's fingers put inside the grasped
-# cube; table_under_pick 3: a goal beyond joint 4's URDF limit).
+# 30 problems, all seven families (table_under_pick 3: a goal beyond joint 4's URDF limit; the cage goals
+# are grasps that clear the cube only with the request's finger opening of 0.065 m).
 FIXED_SET = [
     ("table_pick", (1, 2, 3, 4, 6, 8)),
     ("table_under_pick", (1, 2, 3, 5, 6)),
@@ -43,11 +43,11 @@ def mbm(tmp_path_factory):
 
     root = tmp_path_factory.mktemp("mbm")
     index = {(fam, i): (scene, req) for fam, i, scene, req in mbm_problems(ARCHIVE, extract_to=root)}
-    robot = load_robot("panda")
-
     def problem(family: str, i: int) -> ArmPlanProblem:
         scene_file, request_file = index[(family, i)]
         req = load_moveit_request(request_file)
+        # The request's finger state (0.065 m in MBM) shapes the hand: build the Panda with it.
+        robot = load_robot("panda", finger_opening=req.start["panda_finger_joint1"])
         return ArmPlanProblem(robot, Scene(load_moveit_scene(scene_file)), req.start_vector(robot.joint_names),
                               JointGoal(req.goal_vectors(robot.joint_names)), name=f"{family}{i:04d}")
 
@@ -128,7 +128,7 @@ def test_other_planners_solved_paths_are_valid(mbm, planner, options):
 
 @pytest.mark.parametrize("planner", ["arm.rrt_connect", "arm.ompl.rrt_connect"])
 def test_same_seed_same_path_different_seed_different_path(mbm, planner):
-    problem = mbm("table_pick", 1)
+    problem = mbm("box", 2)  # no straight start-goal edge: the search's samples decide the path
     spec = get_planner(planner)
     a, b, c = (spec.solve(problem, seed=s, time_limit=TIME_LIMIT) for s in (3, 3, 4))
     assert a.solved and b.solved and c.solved
@@ -137,11 +137,23 @@ def test_same_seed_same_path_different_seed_different_path(mbm, planner):
     assert pa.shape != pc.shape or not np.allclose(pa, pc)
 
 
-def test_infeasible_goal_names_the_contact_without_searching(mbm):
+def test_cage_goals_are_feasible_with_the_requests_finger_opening(mbm):
     problem = mbm("cage", 1)
-    pairs = problem.scene.contacts(problem.goal.configurations[0])
-    assert pairs, "cage 1's goal is expected to touch the cube with this Panda model"
+    goal = problem.goal.configurations[0]
+    assert not problem.scene.contacts(goal)
+    # With the fingers at the URDF's 0.04 m the same grasp puts them inside the cube.
+    narrow = Scene(problem.scene.obstacles, load_robot("panda"))
+    assert narrow.contacts(goal)
+    result = get_planner("arm.rrt_connect").solve(problem, seed=0, time_limit=TIME_LIMIT)
+    check_result(problem, result)
+    assert result.status == Status.SOLVED
+
+
+def test_infeasible_goal_names_the_joint_without_searching(mbm):
+    problem = mbm("table_under_pick", 3)
+    bad = problem.robot.limits.violations(problem.goal.configurations[0])
+    assert bad, "table_under_pick 3's goal is expected beyond a joint limit"
     result = get_planner("arm.rrt_connect").solve(problem, seed=0, time_limit=TIME_LIMIT)
     assert result.status == Status.INFEASIBLE
     assert "search_time_s" not in result.stats
-    assert any(f"{a} <-> {b}" in result.message for a, b in pairs)
+    assert problem.robot.joint_names[bad[0][0]] in result.message

@@ -148,3 +148,37 @@ def test_coarse_to_fine_gives_the_same_answers_as_a_plain_pass(stride):
         n = len(Q)
         expect = 1.0 if not bad else (0.0 if bad[0] == 0 else bad[0] / n)
         assert staged.edge_valid_fraction(a, b) == pytest.approx(expect)
+    # The batched form agrees with the brute force on every edge at once.
+    expect = []
+    for a, b in zip(A, B, strict=True):
+        Q = plain.samples_of(a, b)
+        bad = [k for k in range(len(Q)) if in_collision(Q[k])[0]]
+        expect.append(1.0 if not bad else bad[0] / len(Q))
+    np.testing.assert_allclose(staged.edges_valid_fraction(A, B), expect)
+
+
+@pytest.mark.parametrize("batch", [4, 16])
+def test_batched_rrt_connect_finds_free_paths_deterministically(checker, batch):
+    goals = np.array([[1.0, -0.5], [2.0, 1.0]])
+    runs = [plan_rrt_connect(START, goals, checker, np.random.default_rng(s), time.perf_counter() + 5.0,
+                             step_range=0.5, try_direct=False, batch=batch) for s in (5, 5, 6)]
+    for path, stats in runs:
+        assert path is not None
+        assert np.allclose(path[0], START) and np.allclose(path[-1], goals[stats.goal_index])
+        assert dense_free(path, step=2e-3)
+    assert np.array_equal(runs[0][0], runs[1][0])
+    assert runs[0][0].shape != runs[2][0].shape or not np.allclose(runs[0][0], runs[2][0])
+    with pytest.raises(ValueError, match="batch"):
+        plan_rrt_connect(START, goals, checker, np.random.default_rng(0), time.perf_counter() + 1.0, batch=0)
+
+
+def test_reduce_vertices_all_pairs_call_equals_the_per_vertex_loop(checker):
+    path, _ = plan_rrt_connect(START, GOAL[None], checker, np.random.default_rng(4), time.perf_counter() + 5.0,
+                               step_range=0.4)
+    assert 4 <= len(path) <= 24
+    calls = checker.calls
+    one = reduce_vertices(path, checker)
+    assert checker.calls - calls <= 2  # coarse + fine pass of one batched call
+    loop = reduce_vertices(path, checker, all_pairs_max=0)
+    assert np.array_equal(one, loop) and len(one) < len(path)
+    assert checker.path_valid(one)

@@ -166,7 +166,7 @@ def test_never_free_where_fcl_collides_on_mbm_scenes(tmp_path):
     wanted = [f"problems/{f}_panda/scene{i:04d}.yaml" for f in families for i in (1, 2)]
     with tarfile.open(MBM_TARBALL, "r:bz2") as tar:
         tar.extractall(tmp_path, members=[tar.getmember(w) for w in wanted], filter="data")
-    panda = load_robot("panda")
+    panda = load_robot("panda", finger_opening=0.065)  # the MBM requests' finger state
     rng = np.random.default_rng(11)
     false_free = false_coll = n_coll = total = 0
     for w in wanted:

@@ -109,6 +109,31 @@ class MotionChecker:
                     first_bad = int(before[np.argmin(okb)])
         return 0.0 if first_bad == 0 else float(t[first_bad - 1])
 
+    def edges_valid_fraction(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        """(K,) largest t in [0, 1] per edge such that the samples of A[k] -> A[k] + t (B[k] - A[k]) are
+        valid (A[k] assumed valid); ``edge_valid_fraction`` for K edges in two batched calls.
+
+        Coarse samples of every edge first; then, per edge, the fine samples before its first
+        coarse failure (all of them when the coarse pass found none).
+        """
+        A = np.asarray(A, dtype=float)
+        B = np.asarray(B, dtype=float)
+        n = self.sample_counts(B - A)
+        owner = np.repeat(np.arange(len(A)), n)
+        start = np.cumsum(n) - n
+        local = np.arange(owner.size) - start[owner]
+        t = (local + 1) / n[owner]
+        coarse = ((local + 1) % self.stride == 0) | (local == n[owner] - 1)
+        first_bad = n.copy()  # per edge: index of its first invalid sample (n = none)
+        idx = np.flatnonzero(coarse)
+        ok = self.valid_batch(A[owner[idx]] + t[idx, None] * (B[owner[idx]] - A[owner[idx]]))
+        np.minimum.at(first_bad, owner[idx[~ok]], local[idx[~ok]])
+        idx = np.flatnonzero(~coarse & (local < first_bad[owner]))
+        if idx.size:
+            ok = self.valid_batch(A[owner[idx]] + t[idx, None] * (B[owner[idx]] - A[owner[idx]]))
+            np.minimum.at(first_bad, owner[idx[~ok]], local[idx[~ok]])
+        return first_bad / n
+
     def edges_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
         """(K,) bool for K edges A[k] -> B[k] (A, B: (K, dof)).
 

@@ -5,9 +5,10 @@
    usable goal, returns ``infeasible`` at once, naming the contact pair or the joint.
 3. The planner's search runs on a ``MotionChecker`` over the fast sphere checker (or exact FCL).
 4. The raw path is shortcut (batched), then checked by the FCL validator (discrete at the
-   robot-derived resolution plus continuous). A path that fails is never reported: the search is
-   re-run with a fresh random stream and half the edge step while time and attempts remain, and
-   the last failure's segment and contact pair are reported otherwise.
+   robot-derived resolution plus continuous). A path that fails is never reported: the edge step
+   is halved and the segment the validator names is re-planned (fresh random stream) and spliced
+   in, the rest of the path kept, then the whole path is validated again, while time and
+   attempts remain; the last failure's segment and contact pair are reported otherwise.
 5. The validated path is time-parameterized (TOPP-RA through the trajectory layer's
    ``toppra_parameterize``: a cubic spline through the waypoints, rest to rest, under the robot's
    velocity and acceleration limits). The spline leaves the straight segments, so the sampled
@@ -38,9 +39,11 @@ from .shortcut import path_length, shortcut_path
 class ArmPlannerOptions(PlannerOptions):
     """Options shared by every arm planner.
 
-    ``checker``: the collision test the search uses: "fcl" (exact, python-fcl ``Scene``; the
-    default, being the faster of the two on the Panda today, see bench/arm_planning.py) or
-    "spheres" (the conservative ``SphereChecker``). ``inflate_m``: grow the robot's spheres by
+    ``checker``: the collision test the search and the shortcutting use: "spheres" (the
+    conservative ``SphereChecker``; the default, the fastest at the batch sizes of the batched
+    searches, see bench/arm_planning.py; when the start or every goal touches the sphere model
+    the run switches to "spheres_fcl"), "spheres_fcl" (spheres as a filter, FCL confirming every
+    state they flag: FCL's answers) or "fcl" (exact, python-fcl ``Scene``). ``inflate_m``: grow the robot's spheres by
     this much (m; "spheres" only) to plan with a clearance. ``edge_resolution_m``: edges are
     sampled so that no point of the robot moves more than this between checked samples (m; the
     validator's motion bound; halved after a path fails final validation). ``simplify``:
@@ -48,12 +51,12 @@ class ArmPlannerOptions(PlannerOptions):
     ``shortcut_candidates`` random shortcuts; ``simplify_time_s``: optional time cap of the
     shortcutting (s; None = only the run's time limit; a cap makes the result depend on the
     machine's speed, so it is off by default). ``validation_eps_m``: resolution of the final FCL
-    validation (m). ``max_attempts``: searches tried when a path fails final validation.
-    ``time_parameterize``: add a TOPP-RA trajectory (validated, sampled every
+    validation (m). ``max_attempts``: searches and segment repairs tried in all (each failed
+    final validation leads to one more). ``time_parameterize``: add a TOPP-RA trajectory (validated, sampled every
     ``trajectory_period_s`` s) to the solution.
     """
 
-    checker: Literal["spheres", "fcl"] = "fcl"
+    checker: Literal["spheres", "spheres_fcl", "fcl"] = "spheres_fcl"
     inflate_m: float = 0.0
     edge_resolution_m: float = 0.05
     simplify: Literal["shortcut", "none"] = "shortcut"
@@ -61,7 +64,7 @@ class ArmPlannerOptions(PlannerOptions):
     shortcut_candidates: int = 8
     simplify_time_s: float | None = None
     validation_eps_m: float = 0.005
-    max_attempts: int = 4
+    max_attempts: int = 8
     time_parameterize: bool = True
     trajectory_period_s: float = 0.01
 
@@ -78,6 +81,7 @@ class SearchContext:
     attempt: int
     deadline: float
     stats: dict = field(default_factory=dict)
+    repair: bool = False  # re-planning a segment whose straight edge the validator rejected
 
 
 SearchFn = Callable[[SearchContext], np.ndarray | None]
@@ -93,6 +97,21 @@ def batch_collision_function(problem: ArmPlanProblem, kind: str,
         if inflate_m:
             raise ValueError("inflate_m needs checker='spheres' (the FCL scene cannot inflate the robot)")
         return scene.in_collision_batch
+    if kind == "spheres_fcl":
+        if inflate_m:
+            raise ValueError("inflate_m needs checker='spheres' (FCL confirms contacts of the uninflated robot)")
+        spheres = batch_collision_function(problem, "spheres")
+
+        def filtered(Q: np.ndarray) -> np.ndarray:
+            # The sphere model never calls free what FCL calls colliding, so only the states it
+            # flags need FCL: the answer is FCL's, at the spheres' price for free states.
+            hit = spheres(Q)
+            if hit.any():
+                idx = np.flatnonzero(hit)
+                hit[idx] = scene.in_collision_batch(Q[idx])
+            return hit
+
+        return filtered
     per_scene = _SPHERE_CHECKERS.setdefault(scene, {})
     checker = per_scene.get(inflate_m)
     if checker is None:
@@ -174,45 +193,79 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
     collide = batch_collision_function(problem, options.checker, options.inflate_m)
     checker = make_motion_checker(problem, collide, options.edge_resolution_m)
     stats: dict = {"attempts": 0, "search_time_s": 0.0, "simplify_time_s": 0.0, "validation_time_s": 0.0}
-    if options.checker != "fcl" and (not checker.valid(problem.start) or not checker.valid_batch(goals).any()):
-        # The sphere model is conservative: an FCL-free start or goal can still touch its spheres.
-        # Plan with the exact checker then rather than fail.
-        checker = make_motion_checker(problem, problem.scene.in_collision_batch, options.edge_resolution_m)
-        stats["checker"] = "fcl (start or goal touches the sphere model)"
+    if options.checker == "spheres" and (not checker.valid(problem.start) or not checker.valid_batch(goals).any()):
+        # The sphere model is conservative: an FCL-free start or goal can still touch its spheres
+        # (grasps do). Plan then with the spheres as a filter and FCL confirming what they flag,
+        # whose answers are FCL's, rather than fail.
+        checker = make_motion_checker(problem, batch_collision_function(problem, "spheres_fcl"),
+                                      options.edge_resolution_m)
+        stats["checker"] = "spheres_fcl (start or goal touches the sphere model)"
     else:
         stats["checker"] = options.checker
     goals = goals[checker.valid_batch(goals)]
     last_failure: Validation | None = None
     rng_root = np.random.SeedSequence(seed)
     streams = rng_root.spawn(options.max_attempts)
+    repair: tuple[np.ndarray, int] | None = None  # (path, index of its segment that failed validation)
+    spliced: tuple[int, int] | None = None  # segments [first, last) of the path that the last repair replaced
     for attempt in range(options.max_attempts):
         if time.perf_counter() >= deadline:
             break
         stats["attempts"] = attempt + 1
-        ctx = SearchContext(problem, problem.start, goals, checker, int(streams[attempt].generate_state(1)[0]),
-                            attempt, deadline, stats)
-        ts = time.perf_counter()
-        raw = search(ctx)
-        stats["search_time_s"] += time.perf_counter() - ts
-        if raw is None:
-            continue
-        raw = _snap_endpoints(raw, problem.start, goals)
-        ts = time.perf_counter()
-        path = raw
-        if options.simplify == "shortcut":
-            path = shortcut_path(raw, checker, np.random.default_rng(streams[attempt]),
-                                 rounds=options.shortcut_rounds, candidates=options.shortcut_candidates,
-                                 deadline=deadline if options.simplify_time_s is None
-                                 else min(deadline, time.perf_counter() + options.simplify_time_s))
-        stats["simplify_time_s"] += time.perf_counter() - ts
+        seed_k = int(streams[attempt].generate_state(1)[0])
+        if repair is not None:
+            # Re-plan only the segment the validator rejected (at the halved edge step) and
+            # splice it in; the rest of the path is kept as it was.
+            old, s = repair
+            repair = None
+            ctx = SearchContext(problem, old[s], old[s + 1][None], checker, seed_k, attempt, deadline, stats,
+                                repair=True)
+            ts = time.perf_counter()
+            sub = search(ctx)
+            stats["search_time_s"] += time.perf_counter() - ts
+            if sub is None:
+                continue
+            sub = _snap_endpoints(sub, old[s], old[s + 1][None])
+            if options.simplify == "shortcut":
+                ts = time.perf_counter()
+                sub = shortcut_path(sub, checker, np.random.default_rng(streams[attempt]),
+                                    rounds=options.shortcut_rounds, candidates=options.shortcut_candidates,
+                                    deadline=deadline)
+                stats["simplify_time_s"] += time.perf_counter() - ts
+            path = np.vstack([old[:s], sub, old[s + 2:]])
+            spliced = (s, s + len(sub) - 1)
+            stats["segment_repairs"] = stats.get("segment_repairs", 0) + 1
+        else:
+            spliced = None
+            ctx = SearchContext(problem, problem.start, goals, checker, seed_k, attempt, deadline, stats)
+            ts = time.perf_counter()
+            raw = search(ctx)
+            stats["search_time_s"] += time.perf_counter() - ts
+            if raw is None:
+                continue
+            raw = _snap_endpoints(raw, problem.start, goals)
+            ts = time.perf_counter()
+            path = raw
+            if options.simplify == "shortcut":
+                path = shortcut_path(raw, checker, np.random.default_rng(streams[attempt]),
+                                     rounds=options.shortcut_rounds, candidates=options.shortcut_candidates,
+                                     deadline=deadline if options.simplify_time_s is None
+                                     else min(deadline, time.perf_counter() + options.simplify_time_s))
+            stats["simplify_time_s"] += time.perf_counter() - ts
         ts = time.perf_counter()
         validation = validate_path(problem.scene, path, eps_m=options.validation_eps_m, continuous=True)
         stats["validation_time_s"] += time.perf_counter() - ts
         if not validation.valid:
             # The search's edge resolution let a motion through that the validator's finer one
-            # rejects: search again with half the step.
+            # rejects: halve the step, and re-plan the failing segment (or, for a failure that
+            # names no segment, everything).
             checker.step = max(checker.step * 0.5, options.validation_eps_m)
             stats["edge_resolution_m"] = checker.step
+            seg = (validation.details or {}).get("collision", {}).get("segment")
+            # A failure inside the part a repair just planned calls for a whole new search.
+            fresh = spliced is not None and spliced[0] <= (seg if seg is not None else -1) < spliced[1]
+            if seg is not None and not fresh and problem.robot.limits.within(path).all():
+                repair = (path, int(seg))
         if validation.valid:
             stats.update(
                 planning_time_s=time.perf_counter() - t0,

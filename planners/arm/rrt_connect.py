@@ -8,6 +8,11 @@ nearest-neighbour queries and two checker calls. The goal tree is a forest roote
 configuration, so goal sets cost nothing extra. Trees live in preallocated arrays; the nearest
 neighbour is a brute-force squared-distance argmin (fast enough for the few thousand nodes these
 problems need).
+
+Batched mode (``batch`` > 1, the planner's default): each iteration extends the active tree
+towards ``batch`` samples and greedily connects the other tree to every new node, the edges of
+each step checked in one call. Python-side checkers have a large fixed cost per call (batched
+FK, numpy set-up), so fewer, larger calls find paths in a fraction of the time.
 """
 
 from __future__ import annotations
@@ -71,13 +76,18 @@ class _Tree:
 
 def plan_rrt_connect(start: np.ndarray, goals: np.ndarray, checker: MotionChecker, rng: np.random.Generator,
                      deadline: float, step_range: float = 1.0, try_direct: bool = True,
-                     max_iterations: int = 1_000_000) -> tuple[np.ndarray | None, RRTConnectStats]:
+                     max_iterations: int = 1_000_000, batch: int = 1) -> tuple[np.ndarray | None, RRTConnectStats]:
     """A path (M, dof) from ``start`` (dof,) to one of ``goals`` (G, dof), or None at ``deadline``.
 
     ``deadline`` is a ``time.perf_counter()`` value; ``step_range`` is the extend step (rad,
     L2). Start and goals must be valid (the caller checks). Samples are drawn from ``rng``
-    uniformly inside the checker's bounds.
+    uniformly inside the checker's bounds. ``batch`` > 1: each iteration extends the active
+    tree towards ``batch`` samples at once and connects the other tree to every new node, all
+    edges of a step in one batched check (fewer, larger checker calls; ``max_iterations``
+    then counts these batched iterations).
     """
+    if batch < 1:
+        raise ValueError(f"batch must be >= 1, got {batch}")
     stats = RRTConnectStats()
     start = np.asarray(start, dtype=float)
     goals = np.atleast_2d(np.asarray(goals, dtype=float))
@@ -88,6 +98,8 @@ def plan_rrt_connect(start: np.ndarray, goals: np.ndarray, checker: MotionChecke
             stats.direct = True
             stats.goal_index = g
             return np.vstack([start, goals[g]]), stats
+    if batch > 1:
+        return _plan_batched(start, goals, checker, rng, deadline, step_range, max_iterations, batch, stats)
     ta, tb = _Tree(start[None]), _Tree(goals)
     a_is_start = True
     lo, hi = checker.lower, checker.upper
@@ -128,6 +140,55 @@ def plan_rrt_connect(start: np.ndarray, goals: np.ndarray, checker: MotionChecke
                     if not a_is_start:
                         root_goal = int(ta.root_id[i_new])
                     stats.goal_index = root_goal
+                    stats.nodes_start_tree = ta.n if a_is_start else tb.n
+                    stats.nodes_goal_tree = tb.n if a_is_start else ta.n
+                    return path, stats
+        ta, tb = tb, ta
+        a_is_start = not a_is_start
+    stats.nodes_start_tree = ta.n if a_is_start else tb.n
+    stats.nodes_goal_tree = tb.n if a_is_start else ta.n
+    return None, stats
+
+
+def _plan_batched(start: np.ndarray, goals: np.ndarray, checker: MotionChecker, rng: np.random.Generator,
+                  deadline: float, step_range: float, max_iterations: int, k: int,
+                  stats: RRTConnectStats) -> tuple[np.ndarray | None, RRTConnectStats]:
+    """RRT-Connect with ``k`` extensions and ``k`` greedy connects per iteration (see ``plan_rrt_connect``)."""
+    ta, tb = _Tree(start[None]), _Tree(goals)
+    a_is_start = True
+    lo, hi = checker.lower, checker.upper
+    while stats.iterations < max_iterations and time.perf_counter() < deadline:
+        stats.iterations += 1
+        targets = rng.uniform(lo, hi, size=(k, len(lo)))
+        near = np.array([ta.nearest(q) for q in targets])
+        delta = targets - ta.nodes[near]
+        dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+        scale = np.minimum(1.0, step_range / np.maximum(dist, 1e-12))
+        q_new = ta.nodes[near] + delta * scale[:, None]
+        ok = checker.edges_valid(ta.nodes[near], q_new)
+        if ok.any():
+            new_ids = [ta.add(q, int(i)) for q, i in zip(q_new[ok], near[ok], strict=True)]
+            targets_b = ta.nodes[new_ids]
+            near_b = np.array([tb.nearest(q) for q in targets_b])
+            q_from = tb.nodes[near_b].copy()
+            frac = checker.edges_valid_fraction(q_from, targets_b)
+            for e in np.flatnonzero(frac > 0.0):
+                seg = targets_b[e] - q_from[e]
+                length = float(np.sqrt(seg @ seg)) * frac[e]
+                m = max(1, int(np.ceil(length / step_range)))
+                j = int(near_b[e])
+                for s in range(1, m + 1):
+                    j = tb.add(q_from[e] + seg * (frac[e] * s / m), j)
+                if frac[e] >= 1.0:
+                    i_new = new_ids[e]
+                    path_a = ta.branch(i_new)[::-1]
+                    path_b = tb.branch(j)[1:]
+                    if a_is_start:
+                        path = np.vstack([path_a, path_b])
+                        stats.goal_index = int(tb.root_id[j])
+                    else:
+                        path = np.vstack([path_b[::-1], path_a[::-1]])
+                        stats.goal_index = int(ta.root_id[i_new])
                     stats.nodes_start_tree = ta.n if a_is_start else tb.n
                     stats.nodes_goal_tree = tb.n if a_is_start else ta.n
                     return path, stats

@@ -16,6 +16,7 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
+from pydantic import Field
 
 from ..registry import register_planner
 from ..result import Result
@@ -29,10 +30,12 @@ KIND = ("arm_plan",)
 
 class RRTConnectOptions(ArmPlannerOptions):
     """``range``: extend step (rad, L2 in joint space). ``try_direct``: test the straight
-    start–goal edges first."""
+    start–goal edges first. ``batch``: extensions (and greedy connects) per iteration, all
+    checked in one call (1 = classic RRT-Connect)."""
 
-    range: float = 1.0
+    range: float = 0.5
     try_direct: bool = True
+    batch: int = Field(default=16, ge=1, le=1024)
 
 
 @register_planner("arm.rrt_connect", kinds=KIND, options=RRTConnectOptions,
@@ -40,7 +43,9 @@ class RRTConnectOptions(ArmPlannerOptions):
 def solve_rrt_connect(problem: ArmPlanProblem, options: RRTConnectOptions, seed: int, time_limit: float) -> Result:
     def search(ctx: SearchContext) -> np.ndarray | None:
         path, st = plan_rrt_connect(ctx.start, ctx.goals, ctx.checker, np.random.default_rng(ctx.seed),
-                                    ctx.deadline, step_range=options.range, try_direct=options.try_direct)
+                                    ctx.deadline, step_range=options.range,
+                                    try_direct=options.try_direct and not ctx.repair,
+                                    batch=options.batch)
         ctx.stats["iterations"] = ctx.stats.get("iterations", 0) + st.iterations
         ctx.stats["tree_nodes"] = st.nodes_start_tree + st.nodes_goal_tree
         ctx.stats["direct"] = st.direct

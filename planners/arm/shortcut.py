@@ -26,15 +26,32 @@ def path_length(path: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if len(path) > 1 else 0.0
 
 
-def reduce_vertices(path: np.ndarray, checker: MotionChecker) -> np.ndarray:
-    """Drop waypoints that can be skipped with a valid straight edge, (M', dof) with M' <= M."""
+def reduce_vertices(path: np.ndarray, checker: MotionChecker, all_pairs_max: int = 24) -> np.ndarray:
+    """Drop waypoints that can be skipped with a valid straight edge, (M', dof) with M' <= M.
+
+    From each kept waypoint, jump to the farthest later waypoint it reaches directly. Paths of
+    at most ``all_pairs_max`` waypoints have every pair (i, j > i + 1) checked in ONE batched
+    call (a checker's fixed cost per call dominates small checks); longer ones one call per
+    kept waypoint.
+    """
     path = np.asarray(path, dtype=float)
-    if len(path) <= 2:
+    M = len(path)
+    if M <= 2:
         return path
+    if M <= all_pairs_max:
+        i_idx, j_idx = np.triu_indices(M, k=2)
+        reach = np.zeros((M, M), dtype=bool)
+        reach[i_idx, j_idx] = checker.edges_valid(path[i_idx], path[j_idx])
+        # i -> i+1 is an existing valid edge.
+        reach[np.arange(M - 1), np.arange(1, M)] = True
+        keep = [0]
+        while keep[-1] < M - 1:
+            keep.append(int(np.flatnonzero(reach[keep[-1]])[-1]))
+        return path[keep]
     keep = [0]
     i = 0
-    while i < len(path) - 1:
-        cand = np.arange(i + 1, len(path))
+    while i < M - 1:
+        cand = np.arange(i + 1, M)
         ok = checker.edges_valid(np.broadcast_to(path[i], (len(cand), path.shape[1])), path[cand])
         # i -> i+1 is an existing valid edge, so at least that one is accepted.
         ok[0] = True

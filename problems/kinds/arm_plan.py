@@ -131,20 +131,33 @@ def build(section: ArmPlanSection, ctx: BuildContext):
 
 def moveit_problem_yaml(name: str, scene_file: str | Path, request_file: str | Path, *, robot: str = "panda",
                         planners: tuple[str, ...] = ("arm.rrt_connect",), time_limit: float = 5.0,
-                        seed: int = 0) -> str:
+                        seed: int = 0, base_dir: str | Path | None = None) -> str:
     """The text of an ``arm_plan`` problem file for one MoveIt (scene, request) pair, e.g. an MBM problem.
 
     Paths are written as given (absolute paths work from anywhere; relative ones are relative
     to wherever the text is saved or loaded with ``load_problem_text(base_dir=...)``).
+    ``base_dir`` is where a relative ``request_file`` is read from now (default: the current
+    directory): for the Panda, the request's ``panda_finger_joint1`` (m) becomes the robot's
+    ``finger_opening``, since the hand's collision shape depends on it (MBM requests say 0.065).
     """
     import yaml
 
+    from ..moveit import load_moveit_request
+
+    robot_spec: str | dict = robot
+    if robot == "panda":
+        req_path = Path(request_file)
+        if not req_path.is_absolute():
+            req_path = Path(base_dir if base_dir is not None else ".") / req_path
+        fingers = load_moveit_request(req_path).start.get("panda_finger_joint1")
+        if fingers is not None:
+            robot_spec = {"name": "panda", "params": {"finger_opening": float(fingers)}}
     data = {
         "format_version": 1,
         "name": name,
         "kind": "arm_plan",
         "description": f"MoveIt scene {Path(scene_file).name} with request {Path(request_file).name}",
-        "robot": robot,
+        "robot": robot_spec,
         "scene": {"moveit": str(scene_file)},
         "planners": [{"id": p} for p in planners],
         "time_limit": float(time_limit),
