@@ -91,6 +91,31 @@ def raw_toppra(gridpoints: int = 100):
     return inst.compute_trajectory(0, 0)
 
 
+def _mstraj_row(W: np.ndarray, V: float, A: float, repeats: int) -> tuple:
+    """roboticstoolbox-python's multi-segment ``mstraj`` on the same case (tacc = v/a, qdmax = v).
+
+    Its output is sampled positions only; rates are measured by finite differences at 1 kHz.
+    """
+    import time as _time
+
+    from roboticstoolbox import mstraj
+
+    dt = 1e-3
+    times = []
+    for _ in range(repeats):
+        t0 = _time.perf_counter()
+        out = mstraj(W[1:], dt=dt, tacc=V / A, qdmax=V, q0=W[0])
+        times.append(_time.perf_counter() - t0)
+    q = np.asarray(out.q)
+    qd = np.diff(q, axis=0) / dt
+    qdd = np.diff(qd, axis=0) / dt
+    dev = max(float(np.min(np.linalg.norm(q - w, axis=1))) for w in W)
+    n_bad = int(((np.abs(qd).max(axis=0) > V * 1.001) | (np.abs(qdd).max(axis=0) > A * 1.001)).sum())
+    rep = (float(np.abs(qd).max() / V), float(np.abs(qdd).max() / A), dev, n_bad)
+    return ("roboticstoolbox-python mstraj (tacc = v/a)", float(len(q) * dt), 1e3 * float(np.median(times)),
+            None, rep, None, "ref 9.14 s, 1.32x v, 6.9x a")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", type=int, default=20)
@@ -202,6 +227,8 @@ def main() -> None:
         ),
     )
 
+    if importlib.util.find_spec("roboticstoolbox") is not None:
+        rows.append(_mstraj_row(W, V, A, R))
     for mod, label in (("roboticstoolbox", "roboticstoolbox-python mstraj"), ("pyroboplan", "pyroboplan")):
         if importlib.util.find_spec(mod) is None:
             rows.append((f"{label}: not installed (bench extra)", None, None, None, None, None, ""))
