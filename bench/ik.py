@@ -29,6 +29,7 @@ import time
 
 import numpy as np
 from motionkit.planners.ik import solve_ik_analytic, solve_ik_analytic_batch, solve_ik_nlp, solve_ik_numeric
+from motionkit.planners.ik.nlp import numeric_starts
 from motionkit.planners.ik.pose import pose_errors
 from motionkit.planners.scene import Obstacle, Scene
 from motionkit.robots.catalog import load_robot
@@ -166,12 +167,11 @@ def nlp_rows(n: int, rng) -> list[Row]:
         times, ok = [], []
         for k in range(len(Q)):
             t0 = time.perf_counter()
-            starts = None
+            starts = free = None
             if seeded:
-                ns = solve_ik_numeric(robot, T[k], q0=mid, seed=k, time_limit=TIMEOUT_S)
-                starts = ns.configurations[:1] if ns.success else None
+                starts, free = numeric_starts(robot, T[k], q0=mid, scene=scene, seed=k, time_limit=TIMEOUT_S)
             s = solve_ik_nlp(robot, T[k], current=mid, scene=scene, weights=w, starts=starts, restarts=0,
-                             solver=solver)
+                             solver=solver, starts_free=free)
             times.append(time.perf_counter() - t0)
             good = False
             if s.success:

@@ -67,6 +67,8 @@ class ClosedFormSolver:
 
     def solve_batch(self, T: np.ndarray, nominal: np.ndarray) -> BatchSolutions:
         """Every branch for robot end-effector poses T (N, 4, 4); one pose takes a scalar path."""
+        if T.shape[0] == 1 and self.kind in ("puma", "ur"):
+            return self._solve_one(T[0], nominal)
         Tc = self.pre @ T @ self.post
         nom = np.asarray(nominal, dtype=float) + self.offset
         if self.kind == "planar2r":
@@ -75,16 +77,23 @@ class ClosedFormSolver:
             out = solve_3r_batch(Tc, (self.params["a1"], self.params["a2"], self.params["a3"]), nom)
         elif self.kind == "puma":
             p = self.params
-            if Tc.shape[0] == 1:
-                out = solve_puma_one(Tc[0].tolist(), p["a2"], p["a3"], p["d23"], p["d4"], float(nom[3]))
-            else:
-                out = solve_puma_batch(Tc, p["a2"], p["a3"], p["d23"], p["d4"], nom)
+            out = solve_puma_batch(Tc, p["a2"], p["a3"], p["d23"], p["d4"], nom)
         else:
             p = self.params
-            if Tc.shape[0] == 1:
-                out = solve_ur_one(Tc[0].tolist(), p["a2"], p["a3"], p["d4"], p["d5"], p["d6"], float(nom[5]))
-            else:
-                out = solve_ur_batch(Tc, p["a2"], p["a3"], p["d4"], p["d5"], p["d6"], nom)
+            out = solve_ur_batch(Tc, p["a2"], p["a3"], p["d4"], p["d5"], p["d6"], nom)
+        if self.has_offset:
+            out.q = wrap_to_pi(out.q - self.offset)
+        return out
+
+    def _solve_one(self, T: np.ndarray, nominal: np.ndarray) -> BatchSolutions:
+        """One pose (4, 4) of a 6R arm through the scalar ``math`` solver (no numpy per branch)."""
+        Tc = (self.pre @ T @ self.post).tolist()
+        p = self.params
+        if self.kind == "puma":
+            out = solve_puma_one(Tc, p["a2"], p["a3"], p["d23"], p["d4"], float(nominal[3]) + float(self.offset[3]))
+        else:
+            out = solve_ur_one(Tc, p["a2"], p["a3"], p["d4"], p["d5"], p["d6"],
+                               float(nominal[5]) + float(self.offset[5]))
         if self.has_offset:
             out.q = wrap_to_pi(out.q - self.offset)
         return out

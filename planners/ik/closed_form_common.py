@@ -88,6 +88,25 @@ def wrap(a):
     return np.where(w == -np.pi, np.pi, w)
 
 
+def wrap_near(a: np.ndarray) -> np.ndarray:
+    """Angles known to lie in (-3π, 3π] wrapped into (-π, π] with one conditional turn each way.
+
+    Cheaper than ``wrap`` (no modulo) for the closed-form intermediates, which are sums of at
+    most two atan2/asin/acos results.
+    """
+    a = np.where(a > np.pi, a - 2 * np.pi, a)
+    return np.where(a <= -np.pi, a + 2 * np.pi, a)
+
+
+def wrap_near1(a: float) -> float:
+    """One angle wrapped into (-π, π]: one conditional turn when it lies in (-3π, 3π], else ``wrap1``."""
+    if a > math.pi:
+        a -= 2.0 * math.pi
+    elif a <= -math.pi:
+        a += 2.0 * math.pi
+    return a if -math.pi < a <= math.pi else wrap1(a)
+
+
 def wrap1(a: float) -> float:
     """One angle (float) wrapped into (-π, π]."""
     w = math.fmod(a + math.pi, 2.0 * math.pi)
@@ -109,3 +128,15 @@ def clamp_cos(c):
     edge = ~out & (1.0 - np.abs(cc) < COS_EDGE_TOL)
     cc = np.where(edge, np.sign(cc), cc)
     return cc, out, edge
+
+
+def one_pose_answer(q: list, reason: list, singular: list, branches: tuple[str, ...]) -> BatchSolutions:
+    """``BatchSolutions`` of one pose from the scalar solvers' flat lists (q: S·dof floats; S codes each).
+
+    The common all-solved, non-singular case skips converting the code lists (zeros directly).
+    """
+    S = len(reason)
+    Q = np.array(q).reshape(1, S, -1)
+    reason_a = np.array([reason]) if any(reason) else np.zeros((1, S), dtype=np.int64)
+    singular_a = np.array([singular]) if any(singular) else np.zeros((1, S), dtype=np.int64)
+    return BatchSolutions(q=Q, valid=reason_a == OK, singular=singular_a, reason=reason_a, branches=branches)

@@ -31,12 +31,16 @@ from .closed_form_common import (
     SINGULAR_TOL,
     WRIST,
     BatchSolutions,
+    one_pose_answer,
     clamp_cos,
     wrap,
+    wrap_near,
 )
 from .closed_form_common import wrap1 as _wrap1
+from .closed_form_common import wrap_near1 as _wrap_near1
 
 _SIGNS = np.array([1.0, -1.0])
+_PI = math.pi
 
 PUMA_BRANCHES = tuple(
     f"shoulder {s}, elbow {e}, wrist {w}"
@@ -77,35 +81,43 @@ def solve_puma_batch(T06: np.ndarray, a2: float, a3: float, d23: float, d4: floa
     q23 = q2 + q3
     c23, s23 = np.cos(q23), np.sin(q23)
     C1, S1 = c1[..., None], s1[..., None]
-    # R03 = Rz(q1) Rx(π/2) Rz(q23) Rx(−π/2) = Rz(q1) Ry(−q23), written out; (N, 2, 2, 3, 3).
-    R03 = np.empty(q23.shape + (3, 3))
-    R03[..., 0, 0] = C1 * c23
-    R03[..., 0, 1] = -S1
-    R03[..., 0, 2] = -C1 * s23
-    R03[..., 1, 0] = S1 * c23
-    R03[..., 1, 1] = C1
-    R03[..., 1, 2] = -S1 * s23
-    R03[..., 2, 0] = s23
-    R03[..., 2, 1] = 0.0
-    R03[..., 2, 2] = c23
-    R36 = np.swapaxes(R03, -1, -2) @ R06[:, None, None]
-    s5 = np.hypot(R36[..., 0, 2], R36[..., 1, 2])[..., None]  # (N, 2, 2, 1)
-    c5 = R36[..., 2, 2][..., None]
+    # R03 = Rz(q1) Rx(π/2) Rz(q23) Rx(−π/2) = Rz(q1) Ry(−q23), columns (C1 c23, S1 c23, s23),
+    # (−S1, C1, 0), (−C1 s23, −S1 s23, c23); only the seven entries of R36 = R03ᵀ R06 that the
+    # wrist needs are formed, each (N, 2, 2) (no 3x3 stacks, no batched matmul).
+    rr = [[R06[:, None, None, i, j] for j in range(3)] for i in range(3)]
+    a0, a1, a2_ = C1 * c23, S1 * c23, s23
+    g0, g1, g2 = -C1 * s23, -S1 * s23, c23
+    m02 = a0 * rr[0][2] + a1 * rr[1][2] + a2_ * rr[2][2]
+    m12 = C1 * rr[1][2] - S1 * rr[0][2]
+    m22 = g0 * rr[0][2] + g1 * rr[1][2] + g2 * rr[2][2]
+    m20 = g0 * rr[0][0] + g1 * rr[1][0] + g2 * rr[2][0]
+    m21 = g0 * rr[0][1] + g1 * rr[1][1] + g2 * rr[2][1]
+    m10 = C1 * rr[1][0] - S1 * rr[0][0]
+    m11 = C1 * rr[1][1] - S1 * rr[0][1]
+    s5 = np.hypot(m02, m12)[..., None]  # (N, 2, 2, 1)
+    c5 = m22[..., None]
     wrist_sing = s5 < SINGULAR_TOL
     w = _SIGNS  # (2,): no flip, flip
     q5 = np.arctan2(w * s5, c5)
-    q4 = np.arctan2(-w * R36[..., 1, 2][..., None], -w * R36[..., 0, 2][..., None])
-    q6 = np.arctan2(-w * R36[..., 2, 1][..., None], w * R36[..., 2, 0][..., None])
+    q4 = np.arctan2(-w * m12[..., None], -w * m02[..., None])
+    q6 = np.arctan2(-w * m21[..., None], w * m20[..., None])
     # Singular wrist: R36 = Rz(q4 ± q6) (sign by c5) up to the flip, so q4 is fixed at nominal.
     q4s = float(nominal[3])
-    ang = np.arctan2(R36[..., 1, 0], R36[..., 1, 1])[..., None]
+    ang = np.arctan2(m10, m11)[..., None]
     q4 = np.where(wrist_sing, q4s, q4)
     q6 = np.where(wrist_sing, np.where(c5 > 0, ang - q4s, ang + q4s), q6)
     q5 = np.where(wrist_sing, np.where(c5 > 0, 0.0, np.pi * w), q5)
+    # Wrap on the small per-level arrays (q1: (N, 2), q2, q3: (N, 2, 2)) rather than on (N, 8, 6):
+    # q1, q2, q3 are sums of two inverse-trig values, q4…q6 plain atan2 except on a singular wrist.
+    q1, q2, q3 = wrap_near(q1), wrap_near(q2), wrap_near(q3)
+    q4 = np.where(q4 == -np.pi, np.pi, q4)
+    q5 = np.where(q5 == -np.pi, np.pi, q5)
+    q6 = np.where(wrist_sing, wrap(q6), np.where(q6 == -np.pi, np.pi, q6))
+    if wrist_sing.any():
+        q4 = wrap(q4)  # the nominal q4 may lie anywhere
     shape = (N, 2, 2, 2)
     q = np.stack([np.broadcast_to(q1[:, :, None, None], shape), np.broadcast_to(q2[..., None], shape),
-                  np.broadcast_to(q3[..., None], shape), q4, q5, q6], axis=-1)
-    q = wrap(q.reshape(N, 8, 6))
+                  np.broadcast_to(q3[..., None], shape), q4, q5, q6], axis=-1).reshape(N, 8, 6)
     out = (sh_out[:, None] | el_out).reshape(N, 2, 1, 1)
     bits = (np.where(sh_edge, SHOULDER, 0)[:, None, None, None] | np.where(el_edge, ELBOW, 0)[:, :, None, None]
             | np.where(wrist_sing, WRIST, 0))
@@ -131,11 +143,13 @@ def solve_puma_one(T06, a2: float, a3: float, d23: float, d4: float, nominal_q4:
     alpha = math.asin(u) if not sh_out else 0.0
     L = math.hypot(a3, d4)
     beta = math.atan2(d4, a3)
-    q = [[math.nan] * 6 for _ in range(8)]
+    q = [math.nan] * 48  # flat (8 branches × 6 joints): one cheap np.array call at the end
     reason = [OK] * 8
     singular = [0] * 8
     for s, q1 in enumerate((psi + alpha, psi + math.pi - alpha)):
         c1, s1 = math.cos(q1), math.sin(q1)
+        # Wrap only what can leave (-π, π]: a sum of angles; a bare atan2 can only give -π.
+        q1w = q1 if -_PI < q1 <= _PI else _wrap_near1(q1)
         x1 = c1 * px + s1 * py
         k = (x1 * x1 + pz * pz - a2 * a2 - a3 * a3 - d4 * d4) / (2.0 * a2 * L)
         el_out = abs(k) > 1.0 + REACH_TOL
@@ -153,6 +167,8 @@ def solve_puma_one(T06, a2: float, a3: float, d23: float, d4: float, nominal_q4:
             q2 = math.atan2(pz, x1) - math.atan2(a3 * s3 + d4 * c3, a2 + a3 * c3 - d4 * s3)
             q23 = q2 + q3
             c23, s23 = math.cos(q23), math.sin(q23)
+            q2w = q2 if -_PI < q2 <= _PI else _wrap_near1(q2)
+            q3w = q3 if -_PI < q3 <= _PI else _wrap_near1(q3)
             # R03 = Rz(q1) Ry(−q23): columns (c1c23, s1c23, s23), (−s1, c1, 0), (−c1s23, −s1s23, c23).
             a0, a1, a2_ = c1 * c23, s1 * c23, s23
             b0, b1 = -s1, c1
@@ -172,14 +188,16 @@ def solve_puma_one(T06, a2: float, a3: float, d23: float, d4: float, nominal_q4:
                     ang = math.atan2(m10, m11)
                     q4, q5 = nominal_q4, (0.0 if m22 > 0 else math.pi * ws)
                     q6 = ang - nominal_q4 if m22 > 0 else ang + nominal_q4
+                    q4, q5, q6 = _wrap1(q4), _wrap1(q5), _wrap1(q6)
                     singular[b] = base_bits | WRIST
                 else:
                     q4 = math.atan2(-ws * m12, -ws * m02)
                     q5 = math.atan2(ws * s5, m22)
                     q6 = math.atan2(-ws * m21, ws * m20)
+                    q4 = _PI if q4 == -_PI else q4
+                    q5 = _PI if q5 == -_PI else q5
+                    q6 = _PI if q6 == -_PI else q6
                     singular[b] = base_bits
-                q[b] = [_wrap1(q1), _wrap1(q2), _wrap1(q3), _wrap1(q4), _wrap1(q5), _wrap1(q6)]
-    valid = np.array([reason]) == OK
-    return BatchSolutions(q=np.array([q]), valid=valid, singular=np.array([singular]), reason=np.array([reason]),
-                          branches=PUMA_BRANCHES)
+                q[6 * b:6 * b + 6] = [q1w, q2w, q3w, q4, q5, q6]
+    return one_pose_answer(q, reason, singular, PUMA_BRANCHES)
 

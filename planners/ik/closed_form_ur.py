@@ -29,12 +29,16 @@ from .closed_form_common import (
     SINGULAR_TOL,
     WRIST,
     BatchSolutions,
+    one_pose_answer,
     clamp_cos,
     wrap,
+    wrap_near,
 )
 from .closed_form_common import wrap1 as _wrap1
+from .closed_form_common import wrap_near1 as _wrap_near1
 
 _SIGNS = np.array([1.0, -1.0])
+_PI = math.pi
 
 UR_BRANCHES = tuple(
     f"shoulder {s}, wrist {w}, elbow {e}"
@@ -79,22 +83,31 @@ def solve_ur_batch(T06: np.ndarray, a2: float, a3: float, d4: float, d5: float, 
     # x axis x4 = R06 (c5 c6, −c5 s6, −s5); seen from frame 1 (A1⁻¹ = Rx(−π/2) Rz(−q1)) a vector v is
     # (c1 vx + s1 vy, vz, ·). Frame 4's origin is d4 along z1 from the 2R tip, so the tip is (px, py).
     c6, s6 = np.cos(q6), np.sin(q6)
-    C5 = np.broadcast_to(c5[..., None], s5.shape)
-    lo = np.stack([d5 * s6, d5 * c6, np.full(s6.shape, -d6)], axis=-1)  # (N, 2, 2, 3)
-    ax = np.stack([C5 * c6, -C5 * s6, -s5], axis=-1)
-    p4 = p6[:, None, None] + np.einsum("nij,nabj->nabi", R, lo)
-    x4 = np.einsum("nij,nabj->nabi", R, ax)
+    C5 = c5[..., None]
     C1, S1 = c1[..., None], s1[..., None]
-    px = C1 * p4[..., 0] + S1 * p4[..., 1]
-    py = p4[..., 2]
+    # Columns of R06 seen from frame 1: horizontal part h_j = c1 R0j + s1 R1j and vertical R2j,
+    # so only the two needed coordinates of p4 and x4 are formed (no 3-vectors, no einsum).
+    h0, h1, h2 = (C1 * R[:, None, None, 0, j] + S1 * R[:, None, None, 1, j] for j in range(3))
+    v0, v1, v2 = (R[:, None, None, 2, j] for j in range(3))
+    px = (C1 * p6[:, None, None, 0] + S1 * p6[:, None, None, 1]) + d5 * (s6 * h0 + c6 * h1) - d6 * h2
+    py = p6[:, None, None, 2] + d5 * (s6 * v0 + c6 * v1) - d6 * v2
+    a6, b6 = C5 * c6, -C5 * s6  # x4 = R06 (c5 c6, −c5 s6, −s5)
+    x4h = a6 * h0 + b6 * h1 - s5 * h2
+    x4v = a6 * v0 + b6 * v1 - s5 * v2
     c3, el_out, el_edge = clamp_cos((px**2 + py**2 - a2**2 - a3**2) / (2.0 * a2 * a3))
     q3 = np.arccos(c3)[..., None] * _SIGNS  # (N, 2, 2, 2)
     q2 = np.arctan2(py, px)[..., None] - np.arctan2(a3 * np.sin(q3), a2 + a3 * np.cos(q3))
-    q4 = np.arctan2(x4[..., 2], C1 * x4[..., 0] + S1 * x4[..., 1])[..., None] - q2 - q3
+    q4 = np.arctan2(x4v, x4h)[..., None] - q2 - q3
+    # Wrap on the per-level arrays, not on (N, 8, 6): q1, q2 are sums of two inverse-trig values,
+    # q3 = ±acos and q5 = atan2 can only hit -π, q4 a sum of three, q6 may be the nominal value.
+    q1, q2 = wrap_near(q1), wrap_near(q2)
+    q3 = np.where(q3 == -np.pi, np.pi, q3)
+    q5 = np.where(q5 == -np.pi, np.pi, q5)
+    q4, q6 = wrap(q4), wrap(q6)
     shape = (N, 2, 2, 2)
     q = np.stack([np.broadcast_to(q1[:, :, None, None], shape), q2, q3, q4,
-                  np.broadcast_to(q5[..., None], shape), np.broadcast_to(q6[..., None], shape)], axis=-1)
-    q = wrap(q.reshape(N, 8, 6))
+                  np.broadcast_to(q5[..., None], shape), np.broadcast_to(q6[..., None], shape)],
+                 axis=-1).reshape(N, 8, 6)
     out = sh_out[:, None, None, None] | el_out[..., None]
     bits = (np.where(sh_edge, SHOULDER, 0)[:, None, None, None] | np.where(el_edge, ELBOW, 0)[..., None]
             | np.where(wrist_sing, WRIST, 0)[..., None])
@@ -116,7 +129,7 @@ def solve_ur_one(T06, a2: float, a3: float, d4: float, d5: float, d6: float, nom
     u = math.copysign(1.0, u) if sh_edge or abs(u) > 1.0 else u
     psi = math.atan2(p5y, p5x)
     alpha = math.asin(u) if not sh_out else 0.0
-    q = [[math.nan] * 6 for _ in range(8)]
+    q = [math.nan] * 48  # flat (8 branches × 6 joints): one cheap np.array call at the end
     reason = [OK] * 8
     singular = [0] * 8
     if sh_out:
@@ -125,6 +138,8 @@ def solve_ur_one(T06, a2: float, a3: float, d4: float, d5: float, d6: float, nom
         if sh_out:
             break
         c1, s1 = math.cos(q1), math.sin(q1)
+        # Wrap only what can leave (-π, π]: sums of angles; a bare atan2 or ±acos can only give -π.
+        q1w = q1 if -_PI < q1 <= _PI else _wrap_near1(q1)
         c5 = r02 * s1 - r12 * c1
         vx = r00 * s1 - r10 * c1
         vy = r01 * s1 - r11 * c1
@@ -136,6 +151,8 @@ def solve_ur_one(T06, a2: float, a3: float, d4: float, d5: float, d6: float, nom
             if wrist and ws < 0 and c5 < 0:
                 q5 = -math.pi
             q6 = nominal_q6 if wrist else math.atan2(-vy / s5, vx / s5)
+            q5w = _PI if q5 == -_PI else q5
+            q6w = q6 if -_PI < q6 <= _PI else _wrap1(q6)
             c6, s6 = math.cos(q6), math.sin(q6)
             lx, ly, lz = d5 * s6, d5 * c6, -d6
             p4x = x6 + r00 * lx + r01 * ly + r02 * lz
@@ -164,8 +181,8 @@ def solve_ur_one(T06, a2: float, a3: float, d4: float, d5: float, d6: float, nom
                 q3 = es * g3
                 q2 = tip - math.atan2(a3 * math.sin(q3), a2 + a3 * math.cos(q3))
                 q4 = a234 - q2 - q3
-                q[b] = [_wrap1(q1), _wrap1(q2), _wrap1(q3), _wrap1(q4), _wrap1(q5), _wrap1(q6)]
+                q2 = q2 if -_PI < q2 <= _PI else _wrap_near1(q2)
+                q4 = q4 if -_PI < q4 <= _PI else _wrap_near1(q4)
+                q[6 * b:6 * b + 6] = [q1w, q2, _PI if q3 == -_PI else q3, q4, q5w, q6w]
                 singular[b] = bits
-    valid = np.array([reason]) == OK
-    return BatchSolutions(q=np.array([q]), valid=valid, singular=np.array([singular]), reason=np.array([reason]),
-                          branches=UR_BRANCHES)
+    return one_pose_answer(q, reason, singular, UR_BRANCHES)

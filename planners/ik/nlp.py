@@ -106,7 +106,8 @@ class NLPIKSolver:
 
     def __init__(self, robot, n_boxes: int, n_spheres: int, *, cost: str = "weighted",
                  pose_constraint: str = "equality", margin: float = 0.01, max_iter: int = 200,
-                 warm_start: bool = False, spheres: LinkSpheres | None = None, solver: str = "ipopt") -> None:
+                 warm_start: bool = False, spheres: LinkSpheres | None = None, solver: str = "ipopt",
+                 options: tuple = ()) -> None:
         import casadi as ca
 
         t0 = time.perf_counter()
@@ -210,14 +211,22 @@ class NLPIKSolver:
                 opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
                              "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9})
         elif solver == "sqpmethod":
-            # SQP with the qrqp active-set QP and a limited-memory Hessian (the exact-Hessian variant
-            # stalled with Search_Direction_Becomes_Too_Small on some targets; see the notes).
-            opts = {"qpsol": "qrqp", "hessian_approximation": "limited-memory", "max_iter": max_iter,
+            # SQP with a limited-memory Hessian (the exact-Hessian variant stalled with
+            # Search_Direction_Becomes_Too_Small on some targets; see the notes) and the DAQP
+            # active-set QP: ~0.1 ms per QP here against ~0.25 ms for qrqp, same iterations.
+            if ca.has_conic("daqp"):
+                qp, qp_opts = "daqp", {"error_on_fail": False}
+            else:
+                qp, qp_opts = "qrqp", {"print_iter": False, "print_header": False, "error_on_fail": False}
+            opts = {"qpsol": qp, "hessian_approximation": "limited-memory", "max_iter": max_iter,
                     "tol_pr": 1e-10, "tol_du": 1e-8, "print_time": False, "print_header": False,
-                    "print_iteration": False, "print_status": False,
-                    "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False}}
+                    "print_iteration": False, "print_status": False, "qpsol_options": qp_opts}
         else:
             raise ValueError(f"unknown NLP solver {solver!r}; known: ipopt, sqpmethod")
+        for key, value in options:
+            if isinstance(value, tuple):
+                value = dict(value)
+            opts[key] = value
         self.solver_name = solver
         x = ca.vertcat(q, slack)
         gg = ca.vertcat(*g)
@@ -299,6 +308,8 @@ _lock = threading.Lock()
 
 def nlp_solver_for(robot, n_boxes: int, n_spheres: int, **kw) -> NLPIKSolver:
     """The NLP solver of ``robot`` for that obstacle count and formulation (built once, cached)."""
+    if not kw.get("options", True):
+        del kw["options"]  # no extra options: the same solver as when ``options`` is not passed
     key = (n_boxes, n_spheres, tuple(sorted(kw.items())))
     with _lock:
         per_robot = _solvers.setdefault(robot, {})
@@ -310,16 +321,55 @@ def nlp_solver_for(robot, n_boxes: int, n_spheres: int, **kw) -> NLPIKSolver:
     return solver
 
 
+def _freeze(options: dict | None) -> tuple:
+    """casadi options as a hashable, sorted tuple of pairs (nested dicts too), for the solver cache."""
+    if not options:
+        return ()
+    return tuple(sorted((k, _freeze(v) if isinstance(v, dict) else v) for k, v in options.items()))
+
+
 def _in_collision(scene, robot, q) -> bool:
     sc = scene if getattr(scene, "robot", None) is not None else scene.with_robot(robot)
     return bool(sc.in_collision(q))
+
+
+def numeric_starts(robot, T, *, q0=None, scene=None, seed: int = 0, time_limit: float = 0.005, count: int = 1,
+                   extra: int = 3, **numeric_kw) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Initial guesses for ``solve_ik_nlp``: numeric IK solutions of pose ``T``, collision-free first.
+
+    Returns (starts (k, dof), free (k,) bool: collision-free by FCL; None without a scene), or
+    (None, None) when the numeric solver found nothing. Pass them as ``starts`` and ``starts_free``.
+
+    One ``solve_ik_numeric`` run for ``count`` solutions (``time_limit`` s, ``seed``); when a
+    ``scene`` is given and none of them is collision-free (FCL), a second run (seed + 1) looks for
+    ``count + extra`` more, because an NLP started inside an obstacle often fails to leave it.
+    """
+    from .numeric import solve_ik_numeric
+
+    ns = solve_ik_numeric(robot, T, q0=q0, seed=seed, time_limit=time_limit, num_solutions=count, **numeric_kw)
+    Q = ns.configurations
+    if not ns.success:
+        return None, None
+    if scene is None:
+        return Q, None
+    free = np.array([not _in_collision(scene, robot, q) for q in Q], dtype=bool)
+    if not free.any():
+        more = solve_ik_numeric(robot, T, q0=None, seed=seed + 1, time_limit=time_limit,
+                                num_solutions=count + extra, **numeric_kw).configurations
+        if more.shape[0]:
+            more_free = np.array([not _in_collision(scene, robot, q) for q in more], dtype=bool)
+            Q = np.concatenate([more[more_free], Q, more[~more_free]])
+            free = np.concatenate([more_free[more_free], free, more_free[~more_free]])
+    order = np.concatenate([np.flatnonzero(free), np.flatnonzero(~free)])
+    return Q[order], free[order]
 
 
 def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=None, cost: str = "weighted",
                  pose_constraint: str = "equality", position_tol: float = 1e-6, orientation_tol: float = 1e-6,
                  collision: bool = True, margin: float = 0.01, starts=None, restarts: int = 4, seed: int = 0,
                  time_limit: float = 1.0, max_iter: int = 200, warm_start: bool = False,
-                 solver: str = "ipopt") -> NLPSolutions:
+                 solver: str = "ipopt", solver_options: dict | None = None,
+                 starts_free=None) -> NLPSolutions:
     """Solve the IK NLP for pose ``T`` (4, 4) from one or more initial guesses.
 
     ``current`` (dof,): the displacement reference (default home); ``starts`` (k, dof): initial
@@ -327,8 +377,11 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
     the limits (``numpy.random.default_rng(seed)``), stopping at the first success or the
     ``time_limit`` (s). ``scene``: obstacles for the collision constraints (``collision``);
     ``margin`` (m) the clearance asked of every link sphere. ``solver``: "ipopt" (interior point)
-    or "sqpmethod" (casadi SQP, qrqp, limited-memory Hessian). A run counts as a success only when
-    the solver says so; callers re-check the pose by FK and collisions by FCL.
+    or "sqpmethod" (casadi SQP, DAQP or qrqp QPs, limited-memory Hessian). A run counts as a success only when
+    the solver says so and, with a ``scene`` and ``collision``, its answer is collision-free by
+    FCL (the link spheres are an approximation); otherwise the next guess is tried. Callers
+    re-check the pose by FK. ``starts_free`` (k,) bool, optional: whether each given start is
+    already known to be collision-free by FCL (saves re-checking it).
     """
     T = check_pose(T)
     n = robot.dof
@@ -338,7 +391,8 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
     boxes, sph, notes = obstacle_primitives(scene if collision else None)
     t0 = time.perf_counter()
     solver = nlp_solver_for(robot, boxes.shape[0], sph.shape[0], cost=cost, pose_constraint=pose_constraint,
-                            margin=margin, max_iter=max_iter, warm_start=warm_start, solver=solver)
+                            margin=margin, max_iter=max_iter, warm_start=warm_start, solver=solver,
+                            options=_freeze(solver_options))
     build = time.perf_counter() - t0 if solver.solves == 0 else 0.0
     P = solver.parameters(T, current, w, nom, position_tol, orientation_tol, boxes, sph)
     rng = np.random.default_rng(seed)
@@ -354,8 +408,15 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
             x0 = robot.limits.sample(rng, 1)[0]
         else:
             break
-        free = scene is not None and collision and robot.limits.within(x0) and not _in_collision(scene, robot, x0)
+        check = scene is not None and collision
+        if check and starts_free is not None and k < len(starts_free) and robot.limits.within(x0):
+            free = bool(starts_free[k])
+        else:
+            free = check and robot.limits.within(x0) and not _in_collision(scene, robot, x0)
         out = solver.solve(x0, P, start_is_free=free)
+        if out.success and check and _in_collision(scene, robot, out.q):
+            out.success = False
+            out.status += " (rejected: in collision by FCL)"
         out.start = k
         runs.append(out)
         k += 1

@@ -49,6 +49,7 @@ class NumericSolutions:
 
 
 LAMBDA_FLOOR = 1e-12
+_kin_lock = threading.Lock()
 
 
 def _log3(R: np.ndarray) -> np.ndarray:
@@ -66,11 +67,36 @@ def _log3(R: np.ndarray) -> np.ndarray:
     return w * (angle / s)
 
 
+@dataclass(frozen=True)
+class _LimitArrays:
+    """Per-robot constants derived from the joint limits (dof,) each; ``finite``: all bounded."""
+
+    source: object
+    lo: np.ndarray
+    hi: np.ndarray
+    span_lo: np.ndarray
+    span_hi: np.ndarray
+    middle: np.ndarray
+    unbounded: np.ndarray
+    finite: bool
+
+    @classmethod
+    def of(cls, robot) -> _LimitArrays:
+        lim = robot.limits
+        lo = np.asarray(lim.lower, dtype=float)
+        hi = np.asarray(lim.upper, dtype=float)
+        fin = np.isfinite(lo) & np.isfinite(hi)
+        revolute = np.asarray(getattr(robot, "revolute", np.ones(robot.dof, bool)), dtype=bool)
+        return cls(lim, lo, hi, np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi),
+                   np.asarray(lim.middle, dtype=float), ~fin & revolute, bool(fin.all()))
+
+
 class _Kinematics:
     """End-effector pose and Jacobian of one robot (pinocchio directly for URDF arms)."""
 
     def __init__(self, robot) -> None:
         self.robot = robot
+        self._limits: _LimitArrays | None = None
         self.pin = None
         if hasattr(robot, "pin_model") and hasattr(robot, "ee_frame_id"):
             import pinocchio as pin
@@ -80,6 +106,13 @@ class _Kinematics:
             self.data = self.model.createData()
             self.fid = int(robot.ee_frame_id)
             self.frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+    def limits(self) -> _LimitArrays:
+        """The limit constants, rebuilt if ``robot.limits`` was replaced."""
+        cur = self._limits
+        if cur is None or cur.source is not self.robot.limits:
+            cur = self._limits = _LimitArrays.of(self.robot)
+        return cur
 
     def pose_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(R (3, 3), p (3,), J (6, dof)) of the end-effector at ``q``; J = [v; ω] in base axes."""
@@ -92,10 +125,55 @@ class _Kinematics:
         return T[:3, :3], T[:3, 3], self.robot.jacobian(q)
 
 
+SEED_TABLE_SIZE = 4096  # configurations in the restart table (scrambled Sobol, fixed seed)
+SEED_TABLE_TRIES = 24  # restarts taken from the table (nearest poses first) before random ones
+# m per rad when ranking table poses: the orientation part weighs like the arm's ~1 m reach.
+SEED_TABLE_ANGLE_WEIGHT = 0.5
+
+
+class _SeedTable:
+    """A fixed, well-spread set of configurations with their end-effector poses.
+
+    Restarts begin at the table entries whose pose is nearest the target (position distance
+    plus ``SEED_TABLE_ANGLE_WEIGHT`` × chordal rotation distance), which converge far more
+    often than uniform random starts for poses near the joint limits. Built once per robot.
+    """
+
+    def __init__(self, robot, lo: np.ndarray, hi: np.ndarray) -> None:
+        from scipy.stats import qmc
+
+        u = qmc.Sobol(d=robot.dof, scramble=True, seed=7).random(SEED_TABLE_SIZE)
+        self.Q = lo + u * (hi - lo)
+        T = robot.fk_batch(self.Q)
+        self.p = np.ascontiguousarray(T[:, :3, 3])
+        self.R = np.ascontiguousarray(T[:, :3, :3]).reshape(-1, 9)
+
+    def nearest(self, Rt: np.ndarray, pt: np.ndarray, k: int, position_only: bool) -> np.ndarray:
+        """(k, dof) table configurations ranked by pose distance to (Rt (3, 3), pt (3,))."""
+        d = self.p - pt
+        score = np.einsum("ij,ij->i", d, d)
+        if not position_only:
+            # ‖R − Rt‖_F² = 6 − 2 tr(Rtᵀ R): the chordal rotation distance.
+            score += SEED_TABLE_ANGLE_WEIGHT**2 * (6.0 - 2.0 * (self.R @ Rt.reshape(9)))
+        k = min(k, score.shape[0])
+        idx = np.argpartition(score, k - 1)[:k]
+        return self.Q[idx[np.argsort(score[idx])]]
+
+
+_table_cache: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _seed_table(robot, lo: np.ndarray, hi: np.ndarray) -> _SeedTable:
+    with _kin_lock:
+        t = _table_cache.get(robot)
+    if t is None:
+        t = _SeedTable(robot, lo, hi)
+        with _kin_lock:
+            _table_cache[robot] = t
+    return t
+
+
 _kin_cache: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_kin_lock = threading.Lock()
-
-
 def _kinematics(robot) -> _Kinematics:
     """The kinematics helper of ``robot``, built once per robot object."""
     with _kin_lock:
@@ -115,7 +193,7 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
                      orientation_tol: float = 1e-6, position_only: bool = False, damping: float = 0.1,
                      max_step: float = 1.0, distinct_tol: float = 1e-3, stall_window: int = 8,
                      stall_factor: float = 0.5, patience: int = 20,
-                     locked: dict[int, float] | None = None) -> NumericSolutions:
+                     locked: dict[int, float] | None = None, seed_table: bool = True) -> NumericSolutions:
     """Find up to ``num_solutions`` distinct configurations reaching pose ``T`` (4, 4).
 
     ``q0`` (dof,): the first start (default: mid-range of the limits); later starts are random.
@@ -125,31 +203,31 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
     value} fixes joints (their Jacobian columns are dropped), e.g. to sweep the redundant joint
     of a 7-DoF arm. Solutions differing by less than ``distinct_tol`` (rad, max over joints)
     count once; the search for more stops after ``patience`` converged runs in a row found
-    nothing new (the arm may have fewer solutions than asked).
+    nothing new (the arm may have fewer solutions than asked). With ``seed_table`` the first
+    restarts start from a fixed, well-spread table of configurations (built once per robot),
+    nearest target pose first; later ones are uniformly random.
     """
     from scipy.linalg.lapack import dposv  # LAPACK Cholesky solve: ~1 µs for 6x6, numpy's solve ~4 µs
 
     T = check_pose(T)
     n = robot.dof
-    lo = np.asarray(robot.limits.lower, dtype=float)
-    hi = np.asarray(robot.limits.upper, dtype=float)
-    span_lo = np.where(np.isfinite(lo), lo, -np.pi)
-    span_hi = np.where(np.isfinite(hi), hi, np.pi)
-    rng = np.random.default_rng(seed)
+    kin = _kinematics(robot)
+    lim = kin.limits()
+    lo, hi, span_lo, span_hi = lim.lo, lim.hi, lim.span_lo, lim.span_hi
+    rng = None  # built at the first random restart (default_rng costs ~10 µs; most solves need none)
     locked = dict(locked or {})
     free = np.ones(n, dtype=bool)
     for j in locked:
         if not 0 <= j < n:
             raise ValueError(f"locked joint index {j} outside 0 … {n - 1}")
         free[j] = False
+    all_free = not locked
     free_idx = np.flatnonzero(free)
-    all_free = bool(free.all())
     lof, hif = lo[free_idx], hi[free_idx]
-    q = robot.limits.middle.copy() if q0 is None else np.asarray(q0, dtype=float).reshape(n).copy()
+    q = lim.middle.copy() if q0 is None else np.asarray(q0, dtype=float).reshape(n).copy()
     for j, v in locked.items():
         q[j] = v
-    q = np.clip(q, lo, hi)
-    kin = _kinematics(robot)
+    q = np.minimum(np.maximum(q, lo), hi)
     pose_and_jacobian = kin.pose_and_jacobian
     log3 = kin.pin.log3 if kin.pin is not None else _log3
     Rt, pt = T[:3, :3].copy(), T[:3, 3].copy()
@@ -159,13 +237,18 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
     found: list[np.ndarray] = []
     iterations = restarts = 0
     best = (np.inf, np.inf)
+    use_table = seed_table and lim.finite
+    if use_table:
+        _seed_table(robot, lo, hi)  # built once per robot, before the clock starts
     clock = time.perf_counter
     deadline = clock() + time_limit
     timed_out = False
     repeats = 0
+    table_seeds = None
     while True:
         history: list[float] = []
         converged = False
+        at_limit = True  # a start may lie on a bound: check for pinned joints at the first step
         for _ in range(max_iterations):
             R, p, Jfull = pose_and_jacobian(q)
             e[:3] = pt - p
@@ -194,8 +277,8 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
             qf = q if all_free else q[free_idx]
             # Joints resting on a limit and pushed further out are clamped: drop their columns and
             # re-solve so the other joints take over (keeps a run from stalling at a stop).
-            pinned = ((qf <= lof) & (dq < 0)) | ((qf >= hif) & (dq > 0))
-            if pinned.any() and not pinned.all():
+            pinned = (((qf <= lof) & (dq < 0)) | ((qf >= hif) & (dq > 0))) if at_limit else None
+            if pinned is not None and pinned.any() and not pinned.all():
                 keep = ~pinned
                 Jk = J[:, keep]
                 A = Jk @ Jk.T
@@ -208,10 +291,15 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
             big = np.abs(dq).max()
             if big > max_step:
                 dq *= max_step / big
+            qn = qf + dq
+            # Clip only when a joint reaches a bound; then the next step checks for pinned joints.
+            at_limit = bool((qn <= lof).any() or (qn >= hif).any())
+            if at_limit:
+                qn = np.minimum(np.maximum(qn, lof), hif)
             if all_free:
-                q = np.minimum(np.maximum(q + dq, lo), hi)
+                q = qn
             else:
-                q[free_idx] = np.minimum(np.maximum(qf + dq, lof), hif)
+                q[free_idx] = qn
             iterations += 1
             history.append(err2)
             if len(history) > stall_window and err2 > stall_factor * history[-1 - stall_window]:
@@ -234,13 +322,19 @@ def solve_ik_numeric(robot, T, *, q0=None, seed: int = 0, time_limit: float = 0.
         if restarts >= max_restarts:
             break
         restarts += 1
-        q = rng.uniform(span_lo, span_hi)
+        if table_seeds is None and use_table:
+            table_seeds = _seed_table(robot, lo, hi).nearest(Rt, pt, SEED_TABLE_TRIES, position_only)
+        if table_seeds is not None and restarts <= table_seeds.shape[0]:
+            q = table_seeds[restarts - 1].copy()
+        else:
+            if rng is None:
+                rng = np.random.default_rng(seed)
+            q = rng.uniform(span_lo, span_hi)
         for j, v in locked.items():
             q[j] = v
     Q = np.array(found).reshape(-1, n)
-    # Free-turning joints may wander off by turns; report them in (-π, π].
-    revolute = np.asarray(getattr(robot, "revolute", np.ones(n, bool)), dtype=bool)
-    unbounded = ~(np.isfinite(lo) & np.isfinite(hi)) & revolute
-    Q = np.where(unbounded, wrap_to_pi(Q), Q)
+    if lim.unbounded.any():
+        # Free-turning joints may wander off by turns; report them in (-π, π].
+        Q = np.where(lim.unbounded, wrap_to_pi(Q), Q)
     return NumericSolutions(configurations=Q, iterations=iterations, restarts=restarts, timed_out=timed_out,
                             best_error=best)

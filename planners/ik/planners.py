@@ -278,24 +278,25 @@ def _numeric_per_pose(problem: IKProblem, num_solutions: int, seed: int, time_li
                   summary="casadi/Ipopt IK: weighted-displacement cost, smooth link-sphere collision constraints")
 def solve_nlp(problem: IKProblem, options: NLPIKOptions, seed: int, time_limit: float) -> Result:
     """NLP IK: starts from the current configuration and a few numeric solutions; FCL-validated."""
-    from .nlp import solve_ik_nlp
+    from .nlp import numeric_starts, solve_ik_nlp
 
     problem = _need_problem(problem)
     robot = problem.robot
     if problem.is_path:
         return Result(status=Status.ERROR, planner="", message="ik.nlp solves one pose; use ik.path for a path")
-    starts = None
+    starts = starts_free = None
     if options.numeric_starts:
-        ns = solve_ik_numeric(robot, problem.target, q0=problem.current, seed=seed,
-                              time_limit=min(0.05, 0.2 * time_limit), num_solutions=options.numeric_starts,
-                              position_tol=problem.position_tol, orientation_tol=problem.orientation_tol)
-        starts = ns.configurations if ns.success else None
+        # Collision-free numeric solutions first (an NLP started inside an obstacle often stays stuck).
+        starts, starts_free = numeric_starts(robot, problem.target, q0=problem.current,
+                                scene=problem.scene if options.collision else None, seed=seed,
+                                time_limit=min(0.05, 0.2 * time_limit), count=options.numeric_starts,
+                                position_tol=problem.position_tol, orientation_tol=problem.orientation_tol)
     s = solve_ik_nlp(robot, problem.target, current=problem.current, scene=problem.scene, weights=problem.weights,
                      nominal=problem.nominal, cost=options.cost, pose_constraint=options.pose_constraint,
                      position_tol=problem.position_tol, orientation_tol=problem.orientation_tol,
                      collision=options.collision, margin=options.margin, starts=starts, restarts=options.restarts,
                      seed=seed, time_limit=time_limit, max_iter=options.max_iter, warm_start=options.warm_start,
-                     solver=options.solver)
+                     solver=options.solver, starts_free=starts_free)
     stats = {"runs": len(s.runs), "ipopt_status": [r.status for r in s.runs],
              "iterations": [r.iterations for r in s.runs], "build_time_s": s.build_time_s,
              "solve_times_s": [r.time_s for r in s.runs]}

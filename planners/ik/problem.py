@@ -22,12 +22,16 @@ def check_pose(T, what: str = "target") -> np.ndarray:
     T = np.asarray(T, dtype=float)
     if T.shape != (4, 4):
         raise IKInputError(f"{what}: expected a 4x4 pose, got shape {T.shape}")
-    if not np.all(np.isfinite(T)):
+    if not np.isfinite(T).all():
         raise IKInputError(f"{what}: pose contains non-finite values")
-    R = T[:3, :3]
-    if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
+    # Scalar arithmetic on 16 floats: several times cheaper than numpy calls on 3x3 arrays.
+    (a, b, c, _), (d, e, f, _), (g, h, i, _), last = T.tolist()
+    gram = (a * a + d * d + g * g - 1.0, b * b + e * e + h * h - 1.0, c * c + f * f + i * i - 1.0,
+            a * b + d * e + g * h, a * c + d * f + g * i, b * c + e * f + h * i)
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    if max(abs(x) for x in gram) > 1e-6 or det < 0:
         raise IKInputError(f"{what}: the rotation part is not a proper rotation matrix")
-    if np.abs(T[3] - [0, 0, 0, 1]).max() > 1e-12:
+    if max(abs(last[0]), abs(last[1]), abs(last[2]), abs(last[3] - 1.0)) > 1e-12:
         raise IKInputError(f"{what}: last row must be [0, 0, 0, 1]")
     return T
 
