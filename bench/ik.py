@@ -16,8 +16,10 @@ Rows:
 - numeric (Panda, UR5): ``solve_ik_numeric`` (LM + joint clamping + random restarts) and the
   baseline: a plain pinocchio damped-least-squares loop from the same seed, no restarts.
 - NLP (Panda, weighted cost F, 4 box obstacles, link-sphere constraints): Ipopt from the
-  mid-range seed, Ipopt and casadi's sqpmethod seeded by one numeric solution (what ``ik.nlp``
-  does; the time includes the numeric seed); success also requires FCL collision-freedom.
+  mid-range seed; Ipopt, casadi's sqpmethod (DAQP QPs) and sqpmethod with an Ipopt fallback
+  seeded by numeric solutions (``nlp.numeric_starts``, as ``ik.nlp`` does: one numeric solution,
+  a few more when it collides, collision-free ones first; the time includes the seeding);
+  success also requires FCL collision-freedom.
 - roboticstoolbox-python ``Puma560().ikine_a`` (8 calls) when it is importable.
 """
 
@@ -162,8 +164,10 @@ def nlp_rows(n: int, rng) -> list[Row]:
     solve_ik_nlp(robot, T[0], current=mid, scene=scene, weights=w, restarts=0, solver="sqpmethod")
     rows = []
     variants = (("NLP Ipopt, mid-range start", False, "ipopt"), ("NLP Ipopt, numeric-seeded (ik.nlp)", True, "ipopt"),
-                ("NLP sqpmethod, numeric-seeded", True, "sqpmethod"))
-    for label, seeded, solver in variants:
+                ("NLP sqpmethod, numeric-seeded", True, "sqpmethod"),
+                ("NLP sqpmethod + Ipopt fallback, seeded", True, "sqpmethod+ipopt"))
+    for label, seeded, solver_spec in variants:
+        solver, _, fallback = solver_spec.partition("+")
         times, ok = [], []
         for k in range(len(Q)):
             t0 = time.perf_counter()
@@ -171,7 +175,7 @@ def nlp_rows(n: int, rng) -> list[Row]:
             if seeded:
                 starts, free = numeric_starts(robot, T[k], q0=mid, scene=scene, seed=k, time_limit=TIMEOUT_S)
             s = solve_ik_nlp(robot, T[k], current=mid, scene=scene, weights=w, starts=starts, restarts=0,
-                             solver=solver, starts_free=free)
+                             solver=solver, starts_free=free, fallback_solver=fallback or None)
             times.append(time.perf_counter() - t0)
             good = False
             if s.success:

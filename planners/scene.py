@@ -477,8 +477,6 @@ class _World:
         return hits
 
 
-_SMALL_BATCH = 4
-
 
 class _RobotGeometry:
     """A robot's collision geometries as FCL objects (built once) and their bounding spheres."""
@@ -514,9 +512,4 @@ class _RobotGeometry:
 
     def poses_batch(self, Q: np.ndarray) -> np.ndarray:
         """(N, G, 4, 4) geometry poses: link pose times the geometry's fixed offset."""
-        if len(Q) <= _SMALL_BATCH:
-            # Batched FK has a fixed numpy overhead; single-configuration FK is cheaper here.
-            L = np.array([self.robot.link_poses(q) for q in Q]).reshape(len(Q), -1, 4, 4)
-        else:
-            L = self.robot.link_poses_batch(Q)
-        return L[:, self.links] @ self.offsets
+        return self.robot.link_poses_batch(Q)[:, self.links] @ self.offsets

@@ -531,8 +531,7 @@ class SphereChecker:
         hit = np.full(N, self._static_hit)
         if self._static_hit:
             return hit
-        # One configuration at a time is cheaper than the batched FK's fixed cost for a few.
-        L = self.robot.link_poses_batch(Q) if N > 6 else np.array([self.robot.link_poses(q) for q in Q])
+        L = self.robot.link_poses_batch(Q)
         Rl, pl = L[..., :3, :3], L[..., :3, 3]  # (N, links, 3, 3), (N, links, 3)
         O = self.obstacles
         if O.count and len(self._mg):

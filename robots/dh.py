@@ -203,7 +203,11 @@ class SerialChain(ArmModel):
                          [0.0, 0.0, 0.0, 1.0]])
 
     def link_poses_batch(self, Q) -> np.ndarray:
-        return self._assemble(self._walk_batch(self._check_batch(Q), keep=True))
+        Q = self._check_batch(Q)
+        if Q.shape[0] <= 2:
+            # The vectorized walk has a fixed cost; one or two configurations are cheaper in floats.
+            return np.array([self.link_poses(q) for q in Q]).reshape(Q.shape[0], -1, 4, 4)
+        return self._assemble(self._walk_batch(Q, keep=True))
 
     def link_poses(self, q) -> np.ndarray:
         return np.array([self._matrix(f) for f in self._walk(self.check_configuration(q))])

@@ -28,6 +28,9 @@ from .geometry import Box, Capsule, CollisionGeometry, Cylinder, Mesh, Shape, Sp
 from .limits import JointLimits
 from .model import ArmModel
 
+# Batches up to this size go through pinocchio one configuration at a time (cheaper).
+_SMALL_BATCH = 6
+
 
 class RobotDataNotFoundError(FileNotFoundError):
     """The example-robot-data files (URDF, SRDF, meshes) are not installed where expected."""
@@ -353,6 +356,10 @@ class UrdfArm(ArmModel):
 
     def link_poses_batch(self, Q) -> np.ndarray:
         Q = self._check_batch(Q)
+        if Q.shape[0] <= _SMALL_BATCH:
+            # The numpy tree walk has a fixed cost of ~80 µs; pinocchio does one configuration
+            # in ~12 µs, so a few configurations are cheaper one by one.
+            return np.array([self.link_poses(q) for q in Q]).reshape(Q.shape[0], -1, 4, 4)
         Rs, ps = self._walk(Q, len(self._chain))
         out = np.zeros((Q.shape[0], len(Rs), 4, 4))
         for j, (R, p) in enumerate(zip(Rs, ps, strict=True)):

@@ -29,8 +29,8 @@ from .closed_form_common import (
     SINGULAR_TOL,
     WRIST,
     BatchSolutions,
-    one_pose_answer,
     clamp_cos,
+    one_pose_answer,
     wrap,
     wrap_near,
 )

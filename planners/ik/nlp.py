@@ -333,6 +333,16 @@ def _in_collision(scene, robot, q) -> bool:
     return bool(sc.in_collision(q))
 
 
+def _run(solver: NLPIKSolver, x0, P, free: bool, scene, robot, k: int) -> NLPOutcome:
+    """One solve from ``x0``; with a ``scene``, a success in collision by FCL is turned into a failure."""
+    out = solver.solve(x0, P, start_is_free=free)
+    if out.success and scene is not None and _in_collision(scene, robot, out.q):
+        out.success = False
+        out.status += " (rejected: in collision by FCL)"
+    out.start = k
+    return out
+
+
 def numeric_starts(robot, T, *, q0=None, scene=None, seed: int = 0, time_limit: float = 0.005, count: int = 1,
                    extra: int = 3, **numeric_kw) -> tuple[np.ndarray | None, np.ndarray | None]:
     """Initial guesses for ``solve_ik_nlp``: numeric IK solutions of pose ``T``, collision-free first.
@@ -369,7 +379,7 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
                  collision: bool = True, margin: float = 0.01, starts=None, restarts: int = 4, seed: int = 0,
                  time_limit: float = 1.0, max_iter: int = 200, warm_start: bool = False,
                  solver: str = "ipopt", solver_options: dict | None = None,
-                 starts_free=None) -> NLPSolutions:
+                 starts_free=None, fallback_solver: str | None = None) -> NLPSolutions:
     """Solve the IK NLP for pose ``T`` (4, 4) from one or more initial guesses.
 
     ``current`` (dof,): the displacement reference (default home); ``starts`` (k, dof): initial
@@ -381,7 +391,9 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
     the solver says so and, with a ``scene`` and ``collision``, its answer is collision-free by
     FCL (the link spheres are an approximation); otherwise the next guess is tried. Callers
     re-check the pose by FK. ``starts_free`` (k,) bool, optional: whether each given start is
-    already known to be collision-free by FCL (saves re-checking it).
+    already known to be collision-free by FCL (saves re-checking it). ``fallback_solver``
+    (e.g. "ipopt" behind a fast "sqpmethod"): when no run succeeded, the same initial guesses
+    are tried again with that solver (its runs are marked in their status), within ``time_limit``.
     """
     T = check_pose(T)
     n = robot.dof
@@ -390,16 +402,19 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
     nom = robot.limits.middle if nominal is None else np.asarray(nominal, dtype=float)
     boxes, sph, notes = obstacle_primitives(scene if collision else None)
     t0 = time.perf_counter()
-    solver = nlp_solver_for(robot, boxes.shape[0], sph.shape[0], cost=cost, pose_constraint=pose_constraint,
-                            margin=margin, max_iter=max_iter, warm_start=warm_start, solver=solver,
-                            options=_freeze(solver_options))
-    build = time.perf_counter() - t0 if solver.solves == 0 else 0.0
+    primary = nlp_solver_for(robot, boxes.shape[0], sph.shape[0], cost=cost, pose_constraint=pose_constraint,
+                             margin=margin, max_iter=max_iter, warm_start=warm_start, solver=solver,
+                             options=_freeze(solver_options))
+    build = time.perf_counter() - t0 if primary.solves == 0 else 0.0
+    solver = primary
     P = solver.parameters(T, current, w, nom, position_tol, orientation_tol, boxes, sph)
     rng = np.random.default_rng(seed)
     # Given starts (e.g. numeric IK solutions, already on the pose) go first; then the current one.
     guesses = ([] if starts is None else list(np.atleast_2d(starts))) + [current]
     runs: list[NLPOutcome] = []
     deadline = time.perf_counter() + time_limit
+    check = scene is not None and collision
+    tried: list[tuple[np.ndarray, bool]] = []  # (initial guess, collision-free by FCL)
     k = 0
     while True:
         if k < len(guesses):
@@ -408,20 +423,25 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
             x0 = robot.limits.sample(rng, 1)[0]
         else:
             break
-        check = scene is not None and collision
         if check and starts_free is not None and k < len(starts_free) and robot.limits.within(x0):
             free = bool(starts_free[k])
         else:
             free = check and robot.limits.within(x0) and not _in_collision(scene, robot, x0)
-        out = solver.solve(x0, P, start_is_free=free)
-        if out.success and check and _in_collision(scene, robot, out.q):
-            out.success = False
-            out.status += " (rejected: in collision by FCL)"
-        out.start = k
+        tried.append((x0, free))
+        out = _run(solver, x0, P, free, scene if check else None, robot, k)
         runs.append(out)
         k += 1
         if out.success or time.perf_counter() > deadline:
             break
+    if fallback_solver and not any(r.success for r in runs) and time.perf_counter() <= deadline:
+        solver = nlp_solver_for(robot, boxes.shape[0], sph.shape[0], cost=cost, pose_constraint=pose_constraint,
+                                margin=margin, max_iter=max_iter, warm_start=warm_start, solver=fallback_solver)
+        for k, (x0, free) in enumerate(tried):
+            out = _run(solver, x0, P, free, scene if check else None, robot, k)
+            out.status = f"{fallback_solver} fallback: {out.status}"
+            runs.append(out)
+            if out.success or time.perf_counter() > deadline:
+                break
     good = [r for r in runs if r.success]
     good.sort(key=lambda r: r.cost)
     Q = np.array([r.q for r in good]).reshape(-1, n)

@@ -66,6 +66,7 @@ class NLPIKOptions(PlannerOptions):
     max_iter: int = Field(200, ge=1)
     warm_start: bool = False
     solver: Literal["ipopt", "sqpmethod"] = "ipopt"
+    fallback_solver: Literal["ipopt", "sqpmethod"] | None = None
 
 
 class PathIKOptions(PlannerOptions):
@@ -296,7 +297,7 @@ def solve_nlp(problem: IKProblem, options: NLPIKOptions, seed: int, time_limit: 
                      position_tol=problem.position_tol, orientation_tol=problem.orientation_tol,
                      collision=options.collision, margin=options.margin, starts=starts, restarts=options.restarts,
                      seed=seed, time_limit=time_limit, max_iter=options.max_iter, warm_start=options.warm_start,
-                     solver=options.solver, starts_free=starts_free)
+                     solver=options.solver, starts_free=starts_free, fallback_solver=options.fallback_solver)
     stats = {"runs": len(s.runs), "ipopt_status": [r.status for r in s.runs],
              "iterations": [r.iterations for r in s.runs], "build_time_s": s.build_time_s,
              "solve_times_s": [r.time_s for r in s.runs]}
