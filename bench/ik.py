@@ -11,7 +11,7 @@ within the limits; numeric timeout 5 ms per pose. Times are wall clock per pose 
 Rows:
 - closed form, PUMA 560 and UR5: one call per pose of the vectorized solver (all 8 branches),
   the full ``solve_ik_analytic`` (2π copies inside the limits, dedupe, reasons), and one batch
-  call for all poses (time per pose). Success = some solution reproduces the pose to 1e-6 and
+  call for all poses (time per pose, median of three calls). Success = some solution reproduces the pose to 1e-6 and
   the set contains the original configuration (mod 2π, to 1e-6 rad).
 - numeric (Panda, UR5): ``solve_ik_numeric`` (LM + joint clamping + random restarts) and the
   baseline: a plain pinocchio damped-least-squares loop from the same seed, no restarts.
@@ -85,9 +85,14 @@ def closed_form_rows(name: str, n: int, rng) -> list[Row]:
         ok.append(bool(s.solved and np.abs(s.configurations - Q[k]).max(axis=1).min() < CONTAINS_TOL))
         sols.append(len(s))
     rows.append(_row("closed form, solve_ik_analytic (2π copies)", name, ok, times, sols))
-    t0 = time.perf_counter()
-    out = solve_ik_analytic_batch(robot, T)
-    per = (time.perf_counter() - t0) / n
+    # One call is one wall-clock sample: take the median of three calls so that a single
+    # scheduler hiccup on the shared machine does not decide the row.
+    calls = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        out = solve_ik_analytic_batch(robot, T)
+        calls.append((time.perf_counter() - t0) / n)
+    per = float(np.median(calls))
     N, S, d = out.q.shape
     Ts = robot.fk_batch(np.where(out.valid[..., None], out.q, 0.0).reshape(-1, d)).reshape(N, S, 4, 4)
     dp, dr = pose_errors(Ts, T[:, None])

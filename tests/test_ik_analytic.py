@@ -300,3 +300,34 @@ def test_bad_pose_raises_input_error():
     bad[0, 0] = 2.0
     with pytest.raises(IKInputError, match="rotation"):
         solve_ik_analytic(robot, bad)
+
+
+def test_bad_pose_reflection_shear_and_last_row_are_rejected():
+    robot = load_robot("puma560")
+    cases = {"reflection": np.diag([1.0, 1.0, -1.0, 1.0]), "shear": np.eye(4), "last row": np.eye(4),
+             "nan": np.eye(4)}
+    cases["shear"][0, 1] = 1e-3
+    cases["last row"][3, 0] = 0.5
+    cases["nan"][0, 3] = np.nan
+    match = {"reflection": "rotation", "shear": "rotation", "last row": "last row", "nan": "non-finite"}
+    for name, T in cases.items():
+        with pytest.raises(IKInputError, match=match[name]):
+            solve_ik_analytic(robot, T)
+    # A rotation off by rounding only (1e-9) is accepted and solved.
+    T = robot.fk(np.array([0.3, -0.4, 0.5, 0.2, 0.7, -0.1]))
+    T[:3, :3] *= 1.0 + 1e-9
+    assert solve_ik_analytic(robot, T, within_limits=False).solved
+
+
+def test_cheap_wraps_equal_modulo_wrap():
+    from motionkit.planners.ik.closed_form_common import wrap1, wrap_near, wrap_near1
+
+    a = np.concatenate([np.linspace(-3 * np.pi + 1e-9, 3 * np.pi, 2001), [np.pi, -np.pi, 3 * np.pi, 0.0]])
+    ref = wrap_to_pi(a)
+    assert np.abs(wrap_near(a) - ref).max() < 1e-12
+    assert np.all((wrap_near(a) > -np.pi) & (wrap_near(a) <= np.pi))
+    # The scalar one also handles angles beyond ±3π (falls back to the modulo).
+    b = np.concatenate([a, [10.0, -10.0, 25.0, -7 * np.pi]])
+    got = np.array([wrap_near1(float(x)) for x in b])
+    assert np.abs(got - wrap_to_pi(b)).max() < 1e-12
+    assert wrap_near1(-np.pi) == np.pi and wrap1(-np.pi) == np.pi

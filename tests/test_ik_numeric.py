@@ -174,3 +174,59 @@ def test_solve_all_panda_is_a_spread_sample():
     assert s.values.max() - s.values.min() > 0.3
     with pytest.raises(ValueError, match="redundant"):
         solve_all(load_robot("ur5"), T)
+
+
+def test_seed_table_ranks_by_pose_distance_brute_force():
+    from motionkit.planners.ik.numeric import SEED_TABLE_ANGLE_WEIGHT, _seed_table
+
+    robot = load_robot("panda")
+    lim = robot.limits
+    table = _seed_table(robot, np.asarray(lim.lower, float), np.asarray(lim.upper, float))
+    assert lim.within(table.Q).all()
+    T = robot.fk(np.array([0.4, 1.5, 2.1, -1.1, 2.7, 1.6, 2.6]))  # near several limits
+    got = table.nearest(T[:3, :3], T[:3, 3], 10, position_only=False)
+    # Independent truth: FK of every table entry, position distance² + w²·‖R − R*‖_F².
+    Tq = robot.fk_batch(table.Q)
+    d = ((Tq[:, :3, 3] - T[:3, 3]) ** 2).sum(axis=1) + SEED_TABLE_ANGLE_WEIGHT**2 * (
+        (Tq[:, :3, :3] - T[:3, :3]) ** 2).sum(axis=(1, 2))
+    order = np.argsort(d)[:10]
+    assert np.allclose(got, table.Q[order])
+
+
+def test_numeric_without_seed_table_still_reaches_tolerance():
+    robot = load_robot("panda")
+    q = np.array([0.2, -0.3, 0.1, -2.0, 0.1, 1.8, 0.6])
+    s = solve_ik_numeric(robot, robot.fk(q), seed=4, time_limit=0.5, seed_table=False)
+    assert s.success
+    dp, dr = pose_errors(robot.fk(s.configurations[0]), robot.fk(q))
+    assert dp <= TOL and dr <= TOL
+
+
+def test_numeric_starts_put_collision_free_first(panda_scene):
+    from motionkit.planners.ik.nlp import numeric_starts
+
+    robot, scene = panda_scene
+    rng = np.random.default_rng(5)
+    Q = robot.limits.sample(rng, 40)
+    Q = Q[~scene.in_collision_batch(Q)][:6]
+    for k, T in enumerate(robot.fk_batch(Q)):
+        starts, free = numeric_starts(robot, T, scene=scene, seed=k, time_limit=0.05, count=2)
+        assert starts is not None and len(starts) == len(free)
+        truth = np.array([not scene.in_collision(q) for q in starts])
+        assert np.array_equal(free, truth)
+        assert not np.any(np.diff(free.astype(int)) > 0)  # free ones first
+        dp, dr = pose_errors(robot.fk_batch(starts), T)
+        assert dp.max() <= TOL and dr.max() <= TOL
+
+
+def test_nlp_fallback_solver_runs_after_a_failed_primary(panda_scene):
+    robot, scene = panda_scene
+    T = robot.fk(np.array([0.2, -0.3, 0.1, -2.0, 0.1, 1.8, 0.6]))
+    # One SQP iteration cannot converge: the Ipopt fallback must take over from the same guesses.
+    s = solve_ik_nlp(robot, T, current=robot.home, scene=scene, restarts=0, solver="sqpmethod",
+                     solver_options={"max_iter": 1}, fallback_solver="ipopt")
+    assert not s.runs[0].success
+    assert s.success and s.runs[-1].status.startswith("ipopt fallback")
+    q = s.configurations[0]
+    dp, dr = pose_errors(robot.fk(q), T)
+    assert dp <= TOL and dr <= TOL and robot.limits.within(q) and not scene.in_collision(q)

@@ -15,7 +15,7 @@ from .analytic import (
 from .angles import copies_within_limits, joint_difference, wrap_to_pi
 from .closed_form_common import BatchSolutions, NoClosedFormError
 from .closed_form_planar import planar2r_geometric
-from .nlp import NLPIKSolver, NLPSolutions, solve_ik_nlp
+from .nlp import NLPIKSolver, NLPSolutions, numeric_starts, solve_ik_nlp
 from .numeric import NumericSolutions, solve_ik_numeric
 from .path import PathChoice, cartesian_line, consistent_path, greedy_path
 from .problem import IKInputError, IKProblem, IKSolutions, default_weights
@@ -46,6 +46,7 @@ __all__ = [
     "greedy_path",
     "has_closed_form",
     "joint_difference",
+    "numeric_starts",
     "planar2r_geometric",
     "planar_workspace",
     "plot_planar_workspace",

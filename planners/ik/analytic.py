@@ -68,7 +68,7 @@ class ClosedFormSolver:
     def solve_batch(self, T: np.ndarray, nominal: np.ndarray) -> BatchSolutions:
         """Every branch for robot end-effector poses T (N, 4, 4); one pose takes a scalar path."""
         if T.shape[0] == 1 and self.kind in ("puma", "ur"):
-            return self._solve_one(T[0], nominal)
+            return self.solve_one(T[0], nominal)
         Tc = self.pre @ T @ self.post
         nom = np.asarray(nominal, dtype=float) + self.offset
         if self.kind == "planar2r":
@@ -85,9 +85,9 @@ class ClosedFormSolver:
             out.q = wrap_to_pi(out.q - self.offset)
         return out
 
-    def _solve_one(self, T: np.ndarray, nominal: np.ndarray) -> BatchSolutions:
+    def solve_one(self, T: np.ndarray, nominal: np.ndarray) -> BatchSolutions:
         """One pose (4, 4) of a 6R arm through the scalar ``math`` solver (no numpy per branch)."""
-        Tc = (self.pre @ T @ self.post).tolist()
+        Tc = self.pre.dot(T).dot(self.post).tolist()  # 2-D dot: ~1 µs, half of the @ on (1, 4, 4)
         p = self.params
         if self.kind == "puma":
             out = solve_puma_one(Tc, p["a2"], p["a3"], p["d23"], p["d4"], float(nominal[3]) + float(self.offset[3]))
@@ -244,12 +244,14 @@ def solve_ik_analytic_batch(robot, T, nominal=None) -> BatchSolutions:
     Poses are not checked for rigidity here (speed); pass proper rotation matrices.
     """
     T = np.asarray(T, dtype=float)
+    solver = closed_form_for(robot)
+    nom = robot.home if nominal is None else np.asarray(nominal, dtype=float)
+    if T.shape == (4, 4) and solver.kind in ("puma", "ur"):
+        return solver.solve_one(T, nom)  # the scalar path, without the (1, 4, 4) detour
     if T.ndim == 2:
         T = T[None]
     if T.ndim != 3 or T.shape[1:] != (4, 4):
         raise ValueError(f"expected poses of shape (N, 4, 4), got {T.shape}")
-    solver = closed_form_for(robot)
-    nom = robot.home if nominal is None else np.asarray(nominal, dtype=float)
     return solver.solve_batch(T, nom)
 
 

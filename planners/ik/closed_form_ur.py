@@ -134,6 +134,7 @@ def solve_ur_one(T06, a2: float, a3: float, d4: float, d5: float, d6: float, nom
     singular = [0] * 8
     if sh_out:
         reason = [OUT_OF_REACH] * 8
+    aa, a23 = a2 * a2 + a3 * a3, 2.0 * a2 * a3
     for s, q1 in enumerate((psi + alpha, psi + math.pi - alpha)):
         if sh_out:
             break
@@ -150,7 +151,8 @@ def solve_ur_one(T06, a2: float, a3: float, d4: float, d5: float, d6: float, nom
             q5 = math.atan2(s5, c5)
             if wrist and ws < 0 and c5 < 0:
                 q5 = -math.pi
-            q6 = nominal_q6 if wrist else math.atan2(-vy / s5, vx / s5)
+            # atan2(−vy / s5, vx / s5) without the divisions: only the sign of s5 matters.
+            q6 = nominal_q6 if wrist else (math.atan2(-vy, vx) if ws > 0 else math.atan2(vy, -vx))
             q5w = _PI if q5 == -_PI else q5
             q6w = q6 if -_PI < q6 <= _PI else _wrap1(q6)
             c6, s6 = math.cos(q6), math.sin(q6)
@@ -163,7 +165,7 @@ def solve_ur_one(T06, a2: float, a3: float, d4: float, d5: float, d6: float, nom
             x4y = r10 * ax + r11 * ay + r12 * az
             x4z = r20 * ax + r21 * ay + r22 * az
             px, py = c1 * p4x + s1 * p4y, p4z
-            c3 = (px * px + py * py - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
+            c3 = (px * px + py * py - aa) / a23
             el_out = abs(c3) > 1.0 + REACH_TOL
             el_edge = not el_out and 1.0 - min(abs(c3), 1.0) < COS_EDGE_TOL
             bits = (SHOULDER if sh_edge else 0) | (ELBOW if el_edge else 0) | (WRIST if wrist else 0)
@@ -176,10 +178,12 @@ def solve_ur_one(T06, a2: float, a3: float, d4: float, d5: float, d6: float, nom
             g3 = math.acos(c3)
             a234 = math.atan2(x4z, c1 * x4x + s1 * x4y)
             tip = math.atan2(py, px)
+            # q3 = ±g3: sin q3 = ±sin g3, cos q3 = cos g3, so two trig calls serve both elbows.
+            as3, ac3 = a3 * math.sin(g3), a2 + a3 * math.cos(g3)
             for e, es in enumerate((1.0, -1.0)):
                 b = 4 * s + 2 * w + e
                 q3 = es * g3
-                q2 = tip - math.atan2(a3 * math.sin(q3), a2 + a3 * math.cos(q3))
+                q2 = tip - math.atan2(es * as3, ac3)
                 q4 = a234 - q2 - q3
                 q2 = q2 if -_PI < q2 <= _PI else _wrap_near1(q2)
                 q4 = q4 if -_PI < q4 <= _PI else _wrap_near1(q4)

@@ -102,7 +102,11 @@ def obstacle_primitives(scene) -> tuple[np.ndarray, np.ndarray, list[str]]:
 
 
 class NLPIKSolver:
-    """The casadi/Ipopt IK program of one robot for a fixed obstacle count and formulation."""
+    """The casadi/Ipopt IK program of one robot for a fixed obstacle count and formulation.
+
+    ``options``: extra casadi ``nlpsol`` options in ``_freeze`` form (``solve_ik_nlp`` takes a
+    plain dict, ``solver_options``), applied over the defaults.
+    """
 
     def __init__(self, robot, n_boxes: int, n_spheres: int, *, cost: str = "weighted",
                  pose_constraint: str = "equality", margin: float = 0.01, max_iter: int = 200,
@@ -223,10 +227,7 @@ class NLPIKSolver:
                     "print_iteration": False, "print_status": False, "qpsol_options": qp_opts}
         else:
             raise ValueError(f"unknown NLP solver {solver!r}; known: ipopt, sqpmethod")
-        for key, value in options:
-            if isinstance(value, tuple):
-                value = dict(value)
-            opts[key] = value
+        opts.update(_thaw(options))
         self.solver_name = solver
         x = ca.vertcat(q, slack)
         gg = ca.vertcat(*g)
@@ -321,11 +322,18 @@ def nlp_solver_for(robot, n_boxes: int, n_spheres: int, **kw) -> NLPIKSolver:
     return solver
 
 
+class _FrozenOptions(tuple):
+    """A dict of casadi options as a hashable, sorted tuple of (key, value) pairs."""
+
+
 def _freeze(options: dict | None) -> tuple:
-    """casadi options as a hashable, sorted tuple of pairs (nested dicts too), for the solver cache."""
-    if not options:
-        return ()
-    return tuple(sorted((k, _freeze(v) if isinstance(v, dict) else v) for k, v in options.items()))
+    """casadi options (nested dicts too) in hashable form, for the solver cache key."""
+    return _FrozenOptions(sorted((k, _freeze(v) if isinstance(v, dict) else v) for k, v in (options or {}).items()))
+
+
+def _thaw(options: tuple) -> dict:
+    """The inverse of ``_freeze``."""
+    return {k: _thaw(v) if isinstance(v, _FrozenOptions) else v for k, v in options}
 
 
 def _in_collision(scene, robot, q) -> bool:

@@ -125,8 +125,8 @@ class _Kinematics:
         return T[:3, :3], T[:3, 3], self.robot.jacobian(q)
 
 
-SEED_TABLE_SIZE = 4096  # configurations in the restart table (scrambled Sobol, fixed seed)
-SEED_TABLE_TRIES = 24  # restarts taken from the table (nearest poses first) before random ones
+SEED_TABLE_SIZE = 8192  # restart table size (scrambled Sobol, fixed seed): ~0.1 ms to rank, ~1 MB
+SEED_TABLE_TRIES = 32  # restarts taken from the table (nearest poses first) before random ones
 # m per rad when ranking table poses: the orientation part weighs like the arm's ~1 m reach.
 SEED_TABLE_ANGLE_WEIGHT = 0.5
 
@@ -142,19 +142,23 @@ class _SeedTable:
     def __init__(self, robot, lo: np.ndarray, hi: np.ndarray) -> None:
         from scipy.stats import qmc
 
+        self.source = robot.limits
         u = qmc.Sobol(d=robot.dof, scramble=True, seed=7).random(SEED_TABLE_SIZE)
         self.Q = lo + u * (hi - lo)
         T = robot.fk_batch(self.Q)
-        self.p = np.ascontiguousarray(T[:, :3, 3])
-        self.R = np.ascontiguousarray(T[:, :3, :3]).reshape(-1, 9)
+        # Features f = (p, w·vec R): ‖f − f*‖² = ‖p − p*‖² + w²‖R − R*‖_F², so a ranking costs one
+        # (K, 12) matrix-vector product with the precomputed ‖f‖² (the constant ‖f*‖² is dropped).
+        self.F = np.concatenate([T[:, :3, 3], SEED_TABLE_ANGLE_WEIGHT * T[:, :3, :3].reshape(-1, 9)], axis=1)
+        self.F_sq = np.einsum("ij,ij->i", self.F, self.F)
+        self.p_sq = np.einsum("ij,ij->i", self.F[:, :3], self.F[:, :3])
 
     def nearest(self, Rt: np.ndarray, pt: np.ndarray, k: int, position_only: bool) -> np.ndarray:
         """(k, dof) table configurations ranked by pose distance to (Rt (3, 3), pt (3,))."""
-        d = self.p - pt
-        score = np.einsum("ij,ij->i", d, d)
-        if not position_only:
-            # ‖R − Rt‖_F² = 6 − 2 tr(Rtᵀ R): the chordal rotation distance.
-            score += SEED_TABLE_ANGLE_WEIGHT**2 * (6.0 - 2.0 * (self.R @ Rt.reshape(9)))
+        if position_only:
+            score = self.p_sq - 2.0 * (self.F[:, :3] @ pt)
+        else:
+            ft = np.concatenate([pt, SEED_TABLE_ANGLE_WEIGHT * Rt.reshape(9)])
+            score = self.F_sq - 2.0 * (self.F @ ft)
         k = min(k, score.shape[0])
         idx = np.argpartition(score, k - 1)[:k]
         return self.Q[idx[np.argsort(score[idx])]]
@@ -164,9 +168,10 @@ _table_cache: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _seed_table(robot, lo: np.ndarray, hi: np.ndarray) -> _SeedTable:
+    """The seed table of ``robot`` (built once; rebuilt if ``robot.limits`` was replaced)."""
     with _kin_lock:
         t = _table_cache.get(robot)
-    if t is None:
+    if t is None or t.source is not robot.limits:
         t = _SeedTable(robot, lo, hi)
         with _kin_lock:
             _table_cache[robot] = t
@@ -174,6 +179,8 @@ def _seed_table(robot, lo: np.ndarray, hi: np.ndarray) -> _SeedTable:
 
 
 _kin_cache: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def _kinematics(robot) -> _Kinematics:
     """The kinematics helper of ``robot``, built once per robot object."""
     with _kin_lock:
