@@ -1,7 +1,7 @@
 """Arm planners on the MotionBenchMaker Panda dev split (../shared/mbm), one table per family.
 
-    /work/venv/bin/python bench/arm_planning.py            # 2 problems per family, ~1-2 min
-    /work/venv/bin/python bench/arm_planning.py --full     # all 280 problems, 5 s limit each
+    python bench/arm_planning.py            # 2 problems per family, ~1-2 min
+    python bench/arm_planning.py --full     # all 280 problems, 5 s limit each
     ... --planners arm.rrt_connect,arm.ompl.bit_star --per-family 5 --checker spheres
     ... --per-family 10                                    # 70 problems, the sample in the issue note
 

@@ -1,7 +1,7 @@
 """Forward-kinematics benchmark: batched and single-configuration FK of the catalog arms.
 
-    /work/venv/bin/python bench/fk.py            # short run (about 10 s)
-    /work/venv/bin/python bench/fk.py --full     # 1,000,000 PUMA configurations, 100,000 for the URDF arms
+    python bench/fk.py            # short run (about 10 s)
+    python bench/fk.py --full     # 1,000,000 PUMA configurations, 100,000 for the URDF arms
 
 Rows: PUMA 560 batch FK (target ≤ 2 µs per configuration) and single-configuration FK;
 Panda / UR5 batched link poses (numpy tree walk) against a Python loop over pinocchio;

@@ -1,7 +1,7 @@
 """IK benchmark, TRAC-IK protocol: closed form, numeric and NLP solvers side by side in one table.
 
-    /work/venv/bin/python bench/ik.py            # reduced counts (about a minute)
-    /work/venv/bin/python bench/ik.py --full     # 10,000 poses per row (NLP: 1,000)
+    python bench/ik.py            # reduced counts (about a minute)
+    python bench/ik.py --full     # 10,000 poses per row (NLP: 1,000)
 
 Protocol (Beeson & Ames, TRAC-IK, 2015): poses from uniformly random configurations within the
 joint limits; numeric solvers start at the middle of the joint limits; success = position error

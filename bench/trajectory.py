@@ -1,7 +1,7 @@
 """Trajectory benchmark (issue 4): 6 joints through 5 waypoints, every method side by side.
 
-    /work/venv/bin/python bench/trajectory.py           # median of 20 runs per row (about 1 min)
-    /work/venv/bin/python bench/trajectory.py --runs 5  # quicker
+    python bench/trajectory.py           # median of 20 runs per row (about 1 min)
+    python bench/trajectory.py --runs 5  # quicker
 
 Case: waypoints ``numpy.random.default_rng(2).uniform(-1.5, 1.5, (5, 6))``, v = 1 rad/s,
 a = 2 rad/s², j = 10 rad/s³ for the jerk-limited rows. Every row of ours is checked by the

@@ -1,6 +1,6 @@
 """Benchmark: FCL validation and the sphere checker on the Panda in MotionBenchMaker scenes.
 
-Run: ``/work/venv/bin/python bench/validation.py`` (about a minute; ``--configs N`` changes the
+Run: ``python bench/validation.py`` (about a minute; ``--configs N`` changes the
 size of the conservativeness check, default 100,000). Needs ``../shared/mbm/mbm_panda_dev.tar.bz2``
 beside the repository. Prints one table: time per path/segment of the validator (discrete at
 the robot-derived resolution, and continuous), µs per configuration of the FCL scene query and
