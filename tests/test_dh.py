@@ -6,6 +6,7 @@ from math import pi
 
 import numpy as np
 import pytest
+from helpers import numeric_jacobian
 from motionkit.robots import DHJoint, JointLimits, SerialChain, load_robot
 from motionkit.robots.spatial import rotz
 
@@ -101,20 +102,6 @@ def test_batch_equals_loop(arm):
         assert np.abs(F[k] - arm.fk(q)).max() < 1e-13
         assert np.abs(L[k] - arm.link_poses(q)).max() < 1e-13
         assert np.abs(L[k, -1] @ arm.tool - F[k]).max() < 1e-13
-
-
-def numeric_jacobian(arm, q, h=1e-6) -> np.ndarray:
-    """Central differences: position rows from p, angular rows from skew(ω) = dR/dq · Rᵀ."""
-    J = np.zeros((6, arm.dof))
-    R = arm.fk(q)[:3, :3]
-    for i in range(arm.dof):
-        dq = np.zeros(arm.dof)
-        dq[i] = h
-        Tp, Tm = arm.fk(q + dq), arm.fk(q - dq)
-        J[:3, i] = (Tp[:3, 3] - Tm[:3, 3]) / (2 * h)
-        W = (Tp[:3, :3] - Tm[:3, :3]) / (2 * h) @ R.T
-        J[3:, i] = [W[2, 1], W[0, 2], W[1, 0]]
-    return J
 
 
 @pytest.mark.parametrize("arm", _all_chains(), ids=lambda a: a.name)

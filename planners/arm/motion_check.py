@@ -109,6 +109,19 @@ class MotionChecker:
                     first_bad = int(before[np.argmin(okb)])
         return 0.0 if first_bad == 0 else float(t[first_bad - 1])
 
+    def _edge_samples(self, A, B):
+        """The sample layout of K edges A[k] -> B[k]: per sample its edge (``owner``), its index
+        on that edge (``local``), its fraction ``t`` along the edge (1/n, 2/n, ..., 1) and whether
+        it belongs to the coarse pass; ``n`` (K,) samples per edge."""
+        A = np.asarray(A, dtype=float)
+        B = np.asarray(B, dtype=float)
+        n = self.sample_counts(B - A)
+        owner = np.repeat(np.arange(len(A)), n)
+        local = np.arange(owner.size) - (np.cumsum(n) - n)[owner]
+        t = (local + 1) / n[owner]
+        coarse = ((local + 1) % self.stride == 0) | (local == n[owner] - 1)
+        return A, B, n, owner, local, t, coarse
+
     def edges_valid_fraction(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
         """(K,) largest t in [0, 1] per edge such that the samples of A[k] -> A[k] + t (B[k] - A[k]) are
         valid (A[k] assumed valid); ``edge_valid_fraction`` for K edges in two batched calls.
@@ -116,14 +129,7 @@ class MotionChecker:
         Coarse samples of every edge first; then, per edge, the fine samples before its first
         coarse failure (all of them when the coarse pass found none).
         """
-        A = np.asarray(A, dtype=float)
-        B = np.asarray(B, dtype=float)
-        n = self.sample_counts(B - A)
-        owner = np.repeat(np.arange(len(A)), n)
-        start = np.cumsum(n) - n
-        local = np.arange(owner.size) - start[owner]
-        t = (local + 1) / n[owner]
-        coarse = ((local + 1) % self.stride == 0) | (local == n[owner] - 1)
+        A, B, n, owner, local, t, coarse = self._edge_samples(A, B)
         first_bad = n.copy()  # per edge: index of its first invalid sample (n = none)
         idx = np.flatnonzero(coarse)
         ok = self.valid_batch(A[owner[idx]] + t[idx, None] * (B[owner[idx]] - A[owner[idx]]))
@@ -140,15 +146,7 @@ class MotionChecker:
         Two batched calls at most: the coarse samples of every edge, then the remaining samples
         of the edges that passed (most colliding edges are rejected by the first call).
         """
-        A = np.asarray(A, dtype=float)
-        B = np.asarray(B, dtype=float)
-        n = self.sample_counts(B - A)
-        owner = np.repeat(np.arange(len(A)), n)
-        start = np.cumsum(n) - n
-        local = np.arange(owner.size) - start[owner]
-        # Per-sample fraction along its own edge: 1/n, 2/n, ..., 1.
-        t = (local + 1) / n[owner]
-        coarse = ((local + 1) % self.stride == 0) | (local == n[owner] - 1)
+        A, B, n, owner, local, t, coarse = self._edge_samples(A, B)
         bad = np.zeros(len(A), dtype=bool)
         idx = np.flatnonzero(coarse)
         ok = self.valid_batch(A[owner[idx]] + t[idx, None] * (B[owner[idx]] - A[owner[idx]]))
