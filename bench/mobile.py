@@ -5,7 +5,12 @@ Run: python bench/mobile.py            (short: best of 3, about a minute)
      python bench/mobile.py --full     (best of 10)
 
 Timings are the planning algorithms alone (graph/field construction + search), like the rtb numbers
-they are compared with; the FCL validation of the returned path is a separate row. The rtb column is
+they are compared with: for the wavefront, the distance transform + the descent from the start, on the
+given grid, as rtb's DistanceTransformPlanner(G, goal).plan() + query(start) (rtb's 8-connected metric
+weighs diagonals by sqrt 2, ours counts moves; both are one sweep over the grid). The FCL validation of
+the returned path is a separate row, and so is the registered ``mobile.wavefront`` end to end
+(rasterizing the grown obstacles + plan + headings + FCL). The wavefront's first call in a process pays
+the numba import and kernel load once (its own row); the timed rows are warm. The rtb column is
 roboticstoolbox-python measured on this machine (bench/_rtb_side.py, run in rtb's interpreter: this one
 if it has rtb, or ``--rtb-python /path/to/venv/bin/python``), otherwise the figures quoted in the issue
 (marked "quoted"). rtb is kept out of motionkit's own venv (pip install roboticstoolbox-python in a
@@ -21,11 +26,13 @@ import time
 
 import numpy as np
 import shapely
+from motionkit.planners.mobile import MobilePlanProblem
 from motionkit.planners.mobile.bug import plan_bug
 from motionkit.planners.mobile.gridcells import plan_grid_cells
 from motionkit.planners.mobile.paths import path_length, with_headings
 from motionkit.planners.mobile.potential import FieldParams, plan_potential
 from motionkit.planners.mobile.quadtree import plan_quadtree
+from motionkit.planners.mobile.registered import mobile_planner as get_planner
 from motionkit.planners.mobile.trapezoidal import plan_trapezoidal
 from motionkit.planners.mobile.validate import validate_se2_path
 from motionkit.planners.mobile.visibility import plan_visibility
@@ -58,6 +65,21 @@ def wavefront_plan(occ: np.ndarray, start_xy, goal_xy, conn: int) -> np.ndarray:
     d = wavefront_distances(occ, (goal_xy[1], goal_xy[0]), conn)
     cells = descend(d, (start_xy[1], start_xy[0]), conn)
     return cells[:, ::-1].astype(float)  # (x, y) cell indices, as rtb reports them
+
+
+def wavefront_cold_start_ms() -> float:
+    """The first wavefront plan on the issue's grid in a fresh interpreter (ms): numba import + loading the
+    compiled kernels from the on-disk cache (compiling them if the cache is missing), paid once per process."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = (f"import sys, time; sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
+            "from mobile import issue_grid, wavefront_plan\n"
+            "G = issue_grid(); t0 = time.perf_counter(); wavefront_plan(G, (10, 10), (90, 90), 8)\n"
+            "print((time.perf_counter() - t0) * 1e3)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True)
+    return float(done.stdout.strip().splitlines()[-1])
 
 
 def rtb_rows(python: str | None, repeats: int) -> dict[str, tuple[float, float]]:
@@ -118,11 +140,32 @@ def main() -> None:
             return f"{rtb[key][0]:.1f} (len {rtb[key][1]:.1f})"
         return f"{RTB_QUOTED_MS[key]} quoted" if key in RTB_QUOTED_MS else "-"
 
+    # Like rtb's DistanceTransformPlanner(G, goal).plan() + query(start): distance transform + descent.
+    # Sub-millisecond, so many more repeats than the other rows: the best of 3 would be timer noise.
     for conn, key in ((8, "wavefront8"), (4, "wavefront4")):
-        t, p = best_of(lambda conn=conn: wavefront_plan(G, s, g, conn), rep)
-        rows.append(("grid 100x100", f"wavefront {conn}-conn", t, path_length(p), ref(key), "≥10x rtb"))
+        t, p = best_of(lambda conn=conn: wavefront_plan(G, s, g, conn), 30 * rep)
+        r = ref(key)
+        if key in rtb:
+            r = f"{rtb[key][0]:.1f} = {rtb[key][0] / t:.0f}x (len {rtb[key][1]:.1f})"
+        rows.append(("grid 100x100", f"wavefront {conn}-conn", t, path_length(p), r, "≥10x rtb"))
+    d8 = wavefront_distances(G, g[::-1], 8)
+    t, _ = best_of(lambda: wavefront_distances(G, g[::-1], 8), 30 * rep)
+    rows.append(("grid 100x100", "  of which distance transform", t, None, "-", "-"))
+    t, _ = best_of(lambda: descend(d8, s[::-1], 8), 30 * rep)
+    rows.append(("grid 100x100", "  of which descent", t, None, "-", "-"))
+    t_cold = wavefront_cold_start_ms()
+    rows.append(("grid 100x100", "wavefront 1st call (numba load)", t_cold, None, "-", "-"))
     t_conv, world = best_of(lambda: world_from_grid(OccupancyGrid(G, 1.0)), rep)
     rows.append(("grid 100x100", "grid -> polygons", t_conv, None, "-", "-"))
+    # The registered planner end to end: rasterize the grown obstacles, plan, headings, FCL validation.
+    foot = np.array([[-0.2, -0.15], [0.2, -0.15], [0.2, 0.15], [-0.2, 0.15]])
+    prob = MobilePlanProblem(world, (10.5, 10.5, 0.0), (90.5, 90.5, 0.0), foot, grid=OccupancyGrid(G, 1.0))
+    wf = get_planner("mobile.wavefront")
+    t, res = best_of(lambda: wf.solve(prob, {"resolution": 1.0, "connectivity": 8}), 1)
+    rows.append(("grid 100x100", "mobile.wavefront (all, 1 m cells)", t, res.stats.get("path_length_m"), "-", "-"))
+    se2 = res.solution["path"]
+    t, v = best_of(lambda: validate_se2_path(prob.world, foot, se2), 1)
+    rows.append(("grid 100x100", f"  of which FCL ({v.details['samples']} poses)", t, None, "-", "-"))
     free = world.free_space(0.0)
     sp, gp = np.array([10.5, 10.5]), np.array([90.5, 90.5])
     planners = {
@@ -177,7 +220,7 @@ def main() -> None:
     G10 = np.kron(G, np.ones((10, 10), bool))
     s10, g10 = (100, 100), (900, 900)
     for conn in (4, 8):
-        t, p = best_of(lambda conn=conn: wavefront_plan(G10, s10, g10, conn), rep)
+        t, p = best_of(lambda conn=conn: wavefront_plan(G10, s10, g10, conn), 3 * rep)
         rows.append(("grid 1000x1000", f"wavefront {conn}-conn", t, path_length(p) / 10, "-", "≤ 100"))
     w10 = world_from_grid(OccupancyGrid(G10, 0.1))
     f10 = w10.free_space(0.0)
@@ -194,7 +237,7 @@ def main() -> None:
     print("-" * len(hdr))
     for case, name, t, length, r, tgt in rows:
         ls = f"{length:8.2f}" if length is not None else "       -"
-        ts = f"{t:9.2f}" if not math.isnan(t) else "        -"
+        ts = "        -" if math.isnan(t) else f"{t:9.3f}" if t < 1 else f"{t:9.2f}"
         print(f"{case:<24} {name:<34} {ts} {ls}  {r:<24} {tgt:<10}")
     print(f"\nlengths in m (grid cases: 1 m cells; rtb lengths in cells). rtb installed: {bool(rtb)}; "
           f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")

@@ -151,6 +151,37 @@ def test_wavefront_distances_equal_bfs(conn):
         wavefront_distances(np.ones((3, 3), bool), (1, 1))
 
 
+@pytest.mark.parametrize("conn", [4, 8])
+def test_wavefront_thin_grids_walled_regions_and_views_equal_bfs(conn):
+    # Degenerate shapes (the goal on the grid edge), a walled-off room, and a transposed (non-contiguous) view.
+    for shape, goal in (((1, 1), (0, 0)), ((1, 9), (0, 8)), ((9, 1), (4, 0))):
+        occ = np.zeros(shape, bool)
+        np.testing.assert_array_equal(wavefront_distances(occ, goal, conn), _bfs(occ, goal, conn))
+    occ = np.zeros((12, 15), bool)
+    occ[3:9, 4] = occ[3:9, 10] = occ[3, 4:11] = occ[8, 4:11] = True  # closed box around rows 4..7, cols 5..9
+    d = wavefront_distances(occ, (0, 0), conn)
+    np.testing.assert_array_equal(d, _bfs(occ, (0, 0), conn))
+    assert np.all(d[4:8, 5:10] == UNREACHED) and descend(d, (5, 6), conn) is None
+    occ_t = np.random.default_rng(7).random((30, 20)) < 0.25
+    occ_t[0, 0] = False
+    np.testing.assert_array_equal(wavefront_distances(occ_t.T, (0, 0), conn), _bfs(occ_t.T.copy(), (0, 0), conn))
+
+
+def test_wavefront_rejects_bad_input():
+    occ = np.zeros((5, 5), bool)
+    d8 = wavefront_distances(occ, (0, 0), 8)
+    with pytest.raises(ValueError, match="not a 4-connected wavefront field"):
+        descend(d8, (4, 4), 4)  # the diagonal field has no 4-connected descent from the far corner
+    with pytest.raises(ValueError, match="connectivity"):
+        wavefront_distances(occ, (0, 0), 6)
+    with pytest.raises(ValueError, match="outside"):
+        wavefront_distances(occ, (5, 0))
+    with pytest.raises(ValueError, match="outside"):
+        descend(d8, (0, -1), 8)
+    with pytest.raises(ValueError, match="2-D"):
+        wavefront_distances(np.zeros(5, bool), (0, 0))
+
+
 # -- potential field -----------------------------------------------------------------------------
 def test_potential_field_reaches_the_goal_among_convex_obstacles():
     # Off the start-goal line: a disc centred on it makes a saddle where the forces cancel exactly.

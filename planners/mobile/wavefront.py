@@ -1,78 +1,125 @@
 """Wavefront planner: breadth-first grid distances from the goal (4- or 8-connected) and descent.
 
-The BFS advances one wave per step over the whole frontier with numpy index arithmetic on a padded,
-flattened grid, so the Python loop runs once per wave (≈ path length in cells), not once per cell.
+Both loops are compiled with numba (``@njit(cache=True)``): the BFS is a plain FIFO queue over the cells,
+O(cells), and the descent walks one cell per step. numba is imported, and the kernels compiled (or loaded
+from the on-disk cache), on the first call, so importing this module stays light.
+
+Distances count moves: every move, straight or diagonal, costs 1 (the 8-connected distance is the
+chessboard metric around obstacles, not the Euclidean one).
 """
 
 from __future__ import annotations
+
+from functools import cache
 
 import numpy as np
 
 UNREACHED = -1
 
+# (drow, dcol) moves; the first four are the 4-connected ones. The order is the descent's tie-break.
+_MOVES = np.array([(0, 1), (0, -1), (1, 0), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1)], np.int64)
 
-def _offsets(width: int, connectivity: int) -> np.ndarray:
-    four = [1, -1, width, -width]
-    if connectivity == 4:
-        return np.array(four, np.int32)
-    if connectivity == 8:
-        return np.array(four + [width + 1, width - 1, -width + 1, -width - 1], np.int32)
-    raise ValueError(f"connectivity must be 4 or 8, got {connectivity}")
+
+def _moves(connectivity: int) -> np.ndarray:
+    if connectivity not in (4, 8):
+        raise ValueError(f"connectivity must be 4 or 8, got {connectivity}")
+    return _MOVES[:connectivity]
+
+
+def _bfs_kernel(open_, goal, offsets, dist):
+    """BFS over a flattened, padded grid: ``open_`` uint8 (1 = free and not yet reached, 0 on the border, so
+    no bounds checks), ``dist`` int32 preset to UNREACHED, filled with move counts from index ``goal``;
+    ``offsets`` are the index steps of the moves. ``open_`` is consumed."""
+    queue = np.empty(open_.size, np.int32)
+    n_moves = offsets.size
+    open_[goal] = 0
+    dist[goal] = 0
+    queue[0] = goal
+    head, tail = 0, 1
+    while head < tail:
+        cur = queue[head]
+        head += 1
+        d = dist[cur] + 1
+        for k in range(n_moves):
+            nb = cur + offsets[k]
+            if open_[nb]:
+                open_[nb] = 0
+                dist[nb] = d
+                queue[tail] = nb
+                tail += 1
+
+
+def _descend_kernel(dist, start_r, start_c, moves, out):
+    """Write into ``out`` (dist[start] + 1, 2) the cells of the steepest descent from (start_r, start_c);
+    return how many rows were written (fewer than ``out`` holds if some cell has no lower neighbour)."""
+    h, w = dist.shape
+    r, c = start_r, start_c
+    out[0, 0], out[0, 1] = r, c
+    for i in range(1, out.shape[0]):
+        want = dist[r, c] - 1
+        for k in range(moves.shape[0]):
+            rr = r + moves[k, 0]
+            cc = c + moves[k, 1]
+            if 0 <= rr < h and 0 <= cc < w and dist[rr, cc] == want:
+                break
+        else:
+            return i
+        r, c = rr, cc
+        out[i, 0], out[i, 1] = r, c
+    return out.shape[0]
+
+
+@cache
+def _kernels():
+    """The compiled (bfs, descend) pair; numba is imported here, on first use."""
+    from numba import njit
+
+    return njit(cache=True, nogil=True)(_bfs_kernel), njit(cache=True, nogil=True)(_descend_kernel)
+
+
+def _check_cell(shape: tuple[int, int], rc, label: str) -> tuple[int, int]:
+    h, w = shape
+    r, c = int(rc[0]), int(rc[1])
+    if not (0 <= r < h and 0 <= c < w):
+        raise ValueError(f"{label} cell {tuple(rc)} is outside the {h}x{w} grid")
+    return r, c
 
 
 def wavefront_distances(occ: np.ndarray, goal_rc: tuple[int, int], connectivity: int = 4) -> np.ndarray:
-    """(H, W) int32 number of moves from every free cell to ``goal_rc``; ``UNREACHED`` (−1) elsewhere."""
-    occ = np.asarray(occ, dtype=bool)
-    h, w = occ.shape
-    r, c = int(goal_rc[0]), int(goal_rc[1])
-    if not (0 <= r < h and 0 <= c < w):
-        raise ValueError(f"goal cell {goal_rc} is outside the {h}x{w} grid")
+    """(H, W) int32 number of moves from every free cell to ``goal_rc`` (row, col); ``UNREACHED`` (−1) on
+    occupied and unreachable cells. ``occ`` is an (H, W) occupancy grid (True = occupied)."""
+    occ = np.ascontiguousarray(occ, dtype=bool)
+    if occ.ndim != 2:
+        raise ValueError(f"occupancy grid must be 2-D, got shape {occ.shape}")
+    moves = _moves(connectivity)
+    r, c = _check_cell(occ.shape, goal_rc, "goal")
     if occ[r, c]:
         raise ValueError(f"goal cell {goal_rc} is occupied")
-    W = w + 2
-    open_ = np.zeros((h + 2, W), bool)
-    open_[1:-1, 1:-1] = ~occ
-    open_ = open_.ravel()
-    dist = np.full(open_.shape, UNREACHED, np.int32)
-    mark = np.empty(open_.shape, np.int32)
-    off = _offsets(W, connectivity)
-    g = (r + 1) * W + (c + 1)
-    frontier = np.array([g], np.int32)
-    dist[g] = 0
-    open_[g] = False
-    d = 0
-    while frontier.size:
-        d += 1
-        nb = (frontier[:, None] + off).ravel()
-        nb = nb[open_[nb]]
-        if nb.size == 0:
-            break
-        # Keep one copy of each cell without sorting: the last writer of ``mark`` wins.
-        k = np.arange(nb.size, dtype=np.int32)
-        mark[nb] = k
-        nb = nb[mark[nb] == k]
-        open_[nb] = False
-        dist[nb] = d
-        frontier = nb
-    return dist.reshape(h + 2, W)[1:-1, 1:-1].copy()
+    h, w = occ.shape
+    pw = w + 2  # a blocked border cell on every side, so the BFS needs no bounds checks
+    open_ = np.zeros((h + 2, pw), np.uint8)
+    np.logical_not(occ, out=open_[1:-1, 1:-1].view(bool))
+    dist = np.full((h + 2, pw), UNREACHED, np.int32)
+    offsets = moves[:, 0] * pw + moves[:, 1]
+    _kernels()[0](open_.ravel(), (r + 1) * pw + (c + 1), offsets, dist.ravel())
+    return dist[1:-1, 1:-1].copy()
 
 
 def descend(dist: np.ndarray, start_rc: tuple[int, int], connectivity: int = 4) -> np.ndarray | None:
-    """Cells (K, 2) (row, col) from ``start_rc`` down the distance field to the goal; None if unreachable."""
-    h, w = dist.shape
-    r, c = int(start_rc[0]), int(start_rc[1])
+    """Cells (K, 2) int64 (row, col) from ``start_rc`` down the distance field ``dist`` (H, W) to the goal,
+    K = dist[start] + 1, one move per step (the first lower neighbour in the order E, W, S, N, then the
+    diagonals); None if the start is unreached. ``connectivity`` must be the one the field was built with."""
+    dist = np.ascontiguousarray(dist, dtype=np.int32)
+    if dist.ndim != 2:
+        raise ValueError(f"distance field must be 2-D, got shape {dist.shape}")
+    moves = _moves(connectivity)
+    r, c = _check_cell(dist.shape, start_rc, "start")
     if dist[r, c] == UNREACHED:
         return None
-    W = w + 2
-    pad = np.full((h + 2, W), UNREACHED, np.int32)
-    pad[1:-1, 1:-1] = dist
-    flat = pad.ravel()
-    off = _offsets(W, connectivity)
-    cur = (r + 1) * W + (c + 1)
-    out = [cur]
-    while flat[cur] > 0:
-        nb = cur + off
-        cur = int(nb[np.argmax(flat[nb] == flat[cur] - 1)])
-        out.append(cur)
-    out = np.array(out)
-    return np.column_stack([out // W - 1, out % W - 1])
+    out = np.empty((int(dist[r, c]) + 1, 2), np.int64)
+    n = _kernels()[1](dist, r, c, moves, out)
+    if n < len(out):
+        stuck = (int(out[n - 1, 0]), int(out[n - 1, 1]))
+        raise ValueError(f"not a {connectivity}-connected wavefront field: cell {stuck} at distance {dist[stuck]} "
+                         f"has no neighbour at distance {dist[stuck] - 1}")
+    return out
