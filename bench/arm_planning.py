@@ -12,13 +12,14 @@ validation (discrete + continuous) when re-checked here (must be 100 %). Every P
 its request's finger opening (``panda_finger_joint1``, 0.065 m in MBM). Problems our Panda model
 calls infeasible (start or goal in collision or outside the URDF limits) are counted and named.
 The naive baseline is OMPL RRTConnect with a per-state FCL Python callback (``arm.ompl.rrt_connect_naive``).
-pyroboplan runs only when importable (it is not a dependency).
+pyroboplan (not a dependency) runs in its own venv, given by ``--pyroboplan-python`` or
+$PYROBOPLAN_PYTHON, on its own example scene (bench/pyroboplan_scene.py), in the same run.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
+import os
 import sys
 import tempfile
 import time
@@ -128,12 +129,6 @@ def print_tables(rows, planners, time_limit: float) -> None:
         console.print(f"  {r['planner']} {r['problem']}: {r['status']}: {r['message'][:140]}")
 
 
-def pyroboplan_note() -> str:
-    if importlib.util.find_spec("pyroboplan") is None:
-        return "pyroboplan is not installed in this environment: its comparison was skipped."
-    return "pyroboplan is importable, but its example-scene run is not part of this script."
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true", help="all 280 problems (default: --per-family of each family)")
@@ -144,6 +139,8 @@ def main(argv=None) -> int:
     ap.add_argument("--checker", choices=("fcl", "spheres", "spheres_fcl"), default=None,
                     help="search checker for our planners (default: the planners' own default)")
     ap.add_argument("--revalidate", action="store_true", help="re-run the FCL validator on every solved path")
+    ap.add_argument("--pyroboplan-python", default=os.environ.get("PYROBOPLAN_PYTHON", ""),
+                    help="interpreter of a venv with pyroboplan (its example-scene comparison runs when given)")
     ap.add_argument("--edge-resolution", type=float, default=None,
                     help="edge_resolution_m of our planners (m; default: the planners' own)")
     args = ap.parse_args(argv)
@@ -163,7 +160,10 @@ def main(argv=None) -> int:
             opts = {} if pid.endswith("_naive") else options
             rows += run(problems, [pid], args.time_limit, args.seed, opts, args.revalidate)
         print_tables(rows, planners, args.time_limit)
-        print(pyroboplan_note())
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        import pyroboplan_scene
+
+        pyroboplan_scene.print_table(pyroboplan_scene.run_comparison(args.pyroboplan_python, 20, args.seed, 5.0))
         print(f"wall time {time.perf_counter() - t0:.1f} s")
     return 0
 
