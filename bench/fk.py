@@ -7,17 +7,30 @@ Rows: PUMA 560 batch FK (target ≤ 2 µs per configuration) and single-configur
 Panda / UR5 batched link poses (numpy tree walk) against a Python loop over pinocchio;
 roboticstoolbox-python's Puma560 ``fkine`` beside ours when it is importable. Times are the
 best of ``--repeat`` runs, wall clock, in µs per configuration.
+
+Collision rows (target ≤ 50 µs per configuration): the Panda (fingers at the MBM requests'
+0.065 m) in the MotionBenchMaker scene ``bookshelf_small_panda/scene0001`` from
+``../shared/mbm/mbm_panda_dev.tar.bz2``, ``Scene.in_collision`` one configuration at a time
+and ``Scene.in_collision_batch`` on batches of 1,000, the same random configurations; these
+rows give the median of ``max(5, --repeat)`` runs (the machine is shared). Skipped when the
+MBM data is absent.
 """
 
 from __future__ import annotations
 
 import argparse
+import tarfile
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from motionkit.robots import load_robot
 
 PUMA_TARGET_US = 2.0
+COLLISION_TARGET_US = 50.0
+MBM_TARBALL = Path(__file__).resolve().parents[1].parent / "shared" / "mbm" / "mbm_panda_dev.tar.bz2"
+MBM_SCENE = "problems/bookshelf_small_panda/scene0001.yaml"
 
 
 def best_time(fn, repeat: int) -> float:
@@ -39,7 +52,52 @@ def per_call(fn, args, repeat: int) -> float:
     return best_time(loop, repeat) / len(args) * 1e6
 
 
+def median_time(fn, repeat: int) -> float:
+    """Median wall-clock time of ``repeat`` calls of ``fn()``, in s."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
 Row = tuple[str, int, float, str]
+
+
+def collision_rows(n_single: int, n_batch: int, repeat: int, seed: int) -> list[Row]:
+    """Panda FCL collision queries in an MBM scene, µs per configuration (median of ``repeat`` runs)."""
+    if not MBM_TARBALL.exists():
+        return [("panda FCL in_collision (MBM scene)", 0, float("nan"), f"skipped: {MBM_TARBALL} absent")]
+    from motionkit.planners.scene import Scene
+    from motionkit.problems.moveit import load_moveit_scene
+
+    with tempfile.TemporaryDirectory() as tmp:
+        with tarfile.open(MBM_TARBALL, "r:bz2") as tar:
+            tar.extractall(tmp, members=[tar.getmember(MBM_SCENE)], filter="data")
+        obstacles = load_moveit_scene(Path(tmp) / MBM_SCENE)
+    panda = load_robot("panda", finger_opening=0.065)
+    scene = Scene(obstacles, panda)
+    Q = panda.limits.sample(np.random.default_rng(seed), n_batch)
+    scene.in_collision_batch(Q[:10])  # compile (or load) the kernels, warm the caches
+    scene.in_collision(Q[0])
+    colliding = scene.in_collision_batch(Q).mean()
+    where = f"{len(obstacles)} obstacles, {colliding:.0%} of configurations collide"
+
+    def one_by_one():
+        for q in Q[:n_single]:
+            scene.in_collision(q)
+
+    out = []
+    us = median_time(one_by_one, repeat) / n_single * 1e6
+    verdict = "meets" if us <= COLLISION_TARGET_US else "MISSES"
+    out.append(("panda FCL in_collision (one configuration)", n_single, us,
+                f"target <= {COLLISION_TARGET_US:g} us: {verdict}; {where}"))
+    us = median_time(lambda: scene.in_collision_batch(Q), repeat) / n_batch * 1e6
+    verdict = "meets" if us <= COLLISION_TARGET_US else "MISSES"
+    out.append(("panda FCL in_collision_batch (1,000)", n_batch, us,
+                f"target <= {COLLISION_TARGET_US:g} us: {verdict}"))
+    return out
 
 
 def rows(n_puma: int, n_urdf: int, n_single: int, repeat: int, seed: int) -> list[Row]:
@@ -119,6 +177,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     n_puma, n_urdf = (1_000_000, 100_000) if args.full else (100_000, 10_000)
     table = rows(n_puma, n_urdf, n_single=5000, repeat=args.repeat, seed=args.seed)
+    table += collision_rows(n_single=1000, n_batch=1000, repeat=max(5, args.repeat), seed=args.seed)
     width = max(len(r[0]) for r in table)
     print(f"{'case':<{width}}  {'N':>9}  {'us/config':>10}  note")
     print("-" * (width + 40))

@@ -5,19 +5,23 @@ frame, in metres. Shapes follow ``motionkit.robots.geometry`` (python-fcl conven
 boxes by full side lengths, cylinders and capsules along local z, centred on the origin).
 
 How a query runs. FCL geometry objects are built once per scene (meshes become one
-``fcl.BVHModel`` each); a query only moves the robot's objects. A cheap, exact-cover
-broad phase in numpy comes first: every robot geometry has a bounding sphere and every
-obstacle a world-axis-aligned box, so for a whole batch of configurations the candidate
-(geometry, world) contacts and candidate self-collision pairs are found with a few array
-operations. Only the geometries that may touch something get their FCL transform set;
-each is then tested against the world through FCL's ``DynamicAABBTreeCollisionManager``
-and against its candidate self-collision partners (pairs excluded by the robot's
-allowed-collision matrix are never tested). The prefilter only removes pairs whose
-bounding volumes are disjoint, so it never changes an answer.
+``fcl.BVHModel`` each); a query only moves the robot's objects. A compiled (numba) broad
+phase comes first: every robot geometry and every obstacle has a bounding box in its own
+frame (exact for boxes, the local AABB for meshes) and a bounding sphere about the box
+centre. For each configuration one kernel call places the geometries (link pose times fixed
+offset; for URDF arms the link poses come from a compiled walk of the same joint tree
+pinocchio uses) and tests every (geometry, obstacle) pair and every self-collision pair
+not excluded by the robot's allowed-collision matrix: sphere against sphere, then box
+against box by the separating-axis test. Only the pairs whose bounding volumes may touch
+reach FCL's narrow phase (``fcl.collide`` on the two placed objects), and only their
+geometries get an FCL transform. A pair is dropped only when its bounding volumes are
+provably disjoint, so the prefilter never changes an answer. The obstacles also sit in an
+``fcl.DynamicAABBTreeCollisionManager`` for free-floating shape queries.
 """
 
 from __future__ import annotations
 
+import functools
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -94,6 +98,28 @@ def shape_bounding_sphere(shape: Shape) -> tuple[np.ndarray, float]:
         V = np.asarray(shape.vertices, dtype=float)
         c = 0.5 * (V.min(axis=0) + V.max(axis=0))
         return c, float(np.linalg.norm(V - c, axis=1).max())
+    raise SceneError(f"unsupported shape {type(shape).__name__}")
+
+
+def shape_local_box(shape: Shape) -> tuple[np.ndarray, np.ndarray]:
+    """Centre (3,) and half extents (3,) of a box in the shape frame enclosing ``shape``.
+
+    Exact for boxes; spheres, cylinders and capsules get their tight axis-aligned box; meshes
+    the axis-aligned box of their vertices (its centre is also ``shape_bounding_sphere``'s).
+    """
+    if isinstance(shape, Box):
+        return np.zeros(3), 0.5 * np.asarray(shape.size, dtype=float)
+    if isinstance(shape, Sphere):
+        return np.zeros(3), np.full(3, float(shape.radius))
+    if isinstance(shape, Cylinder):
+        return np.zeros(3), np.array([shape.radius, shape.radius, 0.5 * shape.length], dtype=float)
+    if isinstance(shape, Capsule):
+        r = float(shape.radius)
+        return np.zeros(3), np.array([r, r, 0.5 * shape.length + r])
+    if isinstance(shape, Mesh):
+        V = np.asarray(shape.vertices, dtype=float)
+        lo, hi = V.min(axis=0), V.max(axis=0)
+        return 0.5 * (lo + hi), 0.5 * (hi - lo)
     raise SceneError(f"unsupported shape {type(shape).__name__}")
 
 
@@ -189,6 +215,7 @@ class Scene:
         self._world = _world
         self.robot = robot
         self._robot = _RobotGeometry(robot) if robot is not None else None
+        self._broad = _BroadPhase(self._robot, self._world) if robot is not None else None
 
     # ---- construction -------------------------------------------------------------------
     def with_robot(self, robot: ArmModel) -> Scene:
@@ -251,34 +278,29 @@ class Scene:
     def in_collision(self, q) -> bool:
         """True when ``q`` (dof,) touches an obstacle or self-collides (allowed pairs excluded)."""
         q = self._check_q(q)
-        return bool(self._collide_batch(q[None], first_only=True)[0])
+        bp = self._broad
+        GR, Gp, hit = bp.place_one(q)
+        cols = np.flatnonzero(hit[0]).tolist()
+        return bool(bp.first_hits(GR, Gp, [0] * len(cols), cols, 1)[0])
 
     def in_collision_batch(self, Q) -> np.ndarray:
-        """(N,) bool: collision of each configuration of ``Q`` (N, dof); FK is run once for the batch."""
+        """(N,) bool: collision of each configuration of ``Q`` (N, dof); one kernel call for the batch."""
         Q = self._check_Q(Q)
-        return self._collide_batch(Q, first_only=True)
+        bp = self._broad
+        GR, Gp, hit = bp.place(Q)
+        rows, cols = np.nonzero(hit)
+        return bp.first_hits(GR, Gp, rows.tolist(), cols.tolist(), len(Q))
 
     def contacts(self, q) -> list[tuple[str, str]]:
         """Every colliding pair at ``q``: (geometry, obstacle) for the world, (geometry, geometry) for self.
 
         Self-collision pairs allowed by the robot's allowed-collision matrix are never listed.
+        World pairs come first, by geometry then obstacle order, then self pairs.
         """
         q = self._check_q(q)
-        rg = self._robot
-        poses = rg.poses_batch(q[None])[0]
-        wcand, scand = self._candidates(poses[None])
-        pairs: list[tuple[str, str]] = []
-        for g in np.flatnonzero(wcand[0]):
-            _set_pose(rg.objects[g], poses[g])
-            for o in self._world.colliding_with(rg.objects[g]):
-                pairs.append((rg.names[g], self.obstacles[o].name))
-        for k in np.flatnonzero(scand[0]):
-            a, b = rg.pairs[k]
-            _set_pose(rg.objects[a], poses[a])
-            _set_pose(rg.objects[b], poses[b])
-            if fcl.collide(rg.objects[a], rg.objects[b], fcl.CollisionRequest(), fcl.CollisionResult()):
-                pairs.append((rg.names[a], rg.names[b]))
-        return pairs
+        bp = self._broad
+        GR, Gp, hit = bp.place_one(q)
+        return [bp.pair_names[c] for c in bp.colliding(GR, Gp, np.flatnonzero(hit[0]).tolist())]
 
     def min_distance(self, q) -> tuple[float, tuple[str, str]]:
         """Smallest signed distance (m) over robot–world and non-allowed self pairs, and that pair.
@@ -288,28 +310,26 @@ class Scene:
         (no obstacles and no self pairs) returns (inf, ("", "")).
         """
         q = self._check_q(q)
-        rg = self._robot
-        poses = rg.poses_batch(q[None])[0]
-        for g in range(rg.count):
-            _set_pose(rg.objects[g], poses[g])
+        bp = self._broad
+        GR, Gp, _, lower = bp.place_one(q, gaps=True)
+        objects, first, second, other = self._robot.objects, bp.first, bp.second, bp.other
+        placed = [False] * len(objects)
         best, pair = np.inf, ("", "")
-        # Bounding-sphere lower bounds order the exact computations and prune the hopeless ones.
-        lower_w = self._world_lower_bounds(poses)  # (G, O)
-        lower_s = self._self_lower_bounds(poses)  # (P,)
-        jobs = [(lower_w[g, o], 0, g, o) for g, o in zip(*np.nonzero(np.isfinite(lower_w)), strict=True)]
-        jobs += [(lower_s[k], 1, *rg.pairs[k]) for k in range(len(rg.pairs))]
-        jobs.sort(key=lambda j: j[0])
-        for lb, kind, a, b in jobs:
+        # Bounding-volume lower bounds order the exact computations and prune the hopeless ones.
+        for c in np.argsort(lower, kind="stable").tolist():
+            lb = lower[c]
             if lb >= best:
                 break
-            if kind == 0:
-                d = _signed_distance(rg.objects[a], self._world.objects[b])
-                names = (rg.names[a], self.obstacles[b].name)
-            else:
-                d = _signed_distance(rg.objects[a], rg.objects[b])
-                names = (rg.names[a], rg.names[b])
+            a, b = first[c], second[c]
+            for g in (a, b) if b >= 0 else (a,):
+                if not placed[g]:
+                    objects[g].setRotation(GR[0, g])
+                    objects[g].setTranslation(Gp[0, g])
+                    placed[g] = True
+            # Bounding volumes apart: the pair cannot penetrate, so its distance is FCL's unsigned one.
+            d = _distance(objects[a], other[c]) if lb > _APART else _signed_distance(objects[a], other[c])
             if d < best:
-                best, pair = d, names
+                best, pair = d, bp.pair_names[c]
         return float(best), pair
 
     def shape_in_collision(self, shape: Shape, pose) -> bool:
@@ -335,79 +355,6 @@ class Scene:
                 best, name = d, self.obstacles[o].name
         return float(best), name
 
-    # ---- broad phase ---------------------------------------------------------------------
-    def _centres(self, poses: np.ndarray) -> np.ndarray:
-        """Bounding-sphere centres (..., G, 3) of the robot geometries for geometry poses (..., G, 4, 4)."""
-        c = self._robot.sphere_centres
-        return np.einsum("...gij,gj->...gi", poses[..., :3, :3], c) + poses[..., :3, 3]
-
-    def _candidates(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Candidate world contacts (N, G) bool and candidate self pairs (N, P) bool."""
-        rg = self._robot
-        C = self._centres(poses)
-        r = rg.sphere_radii
-        W = self._world
-        if W.count:
-            # Distance from each sphere centre to each obstacle AABB, compared with the radius.
-            gap = np.maximum(np.abs(C[:, :, None, :] - W.aabb_centre) - W.aabb_half, 0.0)
-            wcand = (np.einsum("ngok,ngok->ngo", gap, gap) <= (r[None, :, None] + 1e-9) ** 2).any(axis=2)
-        else:
-            wcand = np.zeros(C.shape[:2], dtype=bool)
-        if len(rg.pairs):
-            a, b = rg.pair_index
-            d = C[:, a] - C[:, b]
-            scand = np.einsum("npk,npk->np", d, d) <= (r[a] + r[b] + 1e-9) ** 2
-        else:
-            scand = np.zeros((C.shape[0], 0), dtype=bool)
-        return wcand, scand
-
-    def _world_lower_bounds(self, poses: np.ndarray) -> np.ndarray:
-        """(G, O) lower bounds on geometry–obstacle distance (bounding sphere to obstacle AABB)."""
-        rg, W = self._robot, self._world
-        if not W.count:
-            return np.full((rg.count, 0), np.inf)
-        C = self._centres(poses)
-        gap = np.maximum(np.abs(C[:, None, :] - W.aabb_centre) - W.aabb_half, 0.0)
-        return np.linalg.norm(gap, axis=2) - rg.sphere_radii[:, None]
-
-    def _self_lower_bounds(self, poses: np.ndarray) -> np.ndarray:
-        rg = self._robot
-        if not len(rg.pairs):
-            return np.zeros(0)
-        C = self._centres(poses)
-        a, b = rg.pair_index
-        return np.linalg.norm(C[a] - C[b], axis=1) - rg.sphere_radii[a] - rg.sphere_radii[b]
-
-    def _collide_batch(self, Q: np.ndarray, first_only: bool) -> np.ndarray:
-        rg = self._robot
-        poses = rg.poses_batch(Q)
-        wcand, scand = self._candidates(poses)
-        out = np.zeros(len(Q), dtype=bool)
-        objects, pairs, world = rg.objects, rg.pairs, self._world
-        req = fcl.CollisionRequest()
-        for n in np.flatnonzero(wcand.any(axis=1) | scand.any(axis=1)):
-            P = poses[n]
-            placed = set()
-            hit = False
-            for g in np.flatnonzero(wcand[n]):
-                _set_pose(objects[g], P[g])
-                placed.add(g)
-                if world.colliding_with(objects[g], first_only=True):
-                    hit = True
-                    break
-            if not hit:
-                for k in np.flatnonzero(scand[n]):
-                    a, b = pairs[k]
-                    for g in (a, b):
-                        if g not in placed:
-                            _set_pose(objects[g], P[g])
-                            placed.add(g)
-                    if fcl.collide(objects[a], objects[b], req, fcl.CollisionResult()):
-                        hit = True
-                        break
-            out[n] = hit
-        return out
-
 
 def _signed_distance(o1: fcl.CollisionObject, o2: fcl.CollisionObject) -> float:
     """Signed distance (m) between two placed FCL objects; negative = penetration.
@@ -423,17 +370,27 @@ def _signed_distance(o1: fcl.CollisionObject, o2: fcl.CollisionObject) -> float:
     res = fcl.CollisionResult()
     if fcl.collide(o1, o2, _CONTACTS, res):
         return -max(_penetration(res), 1e-9)
+    return _distance(o1, o2)
+
+
+def _distance(o1: fcl.CollisionObject, o2: fcl.CollisionObject) -> float:
+    """FCL's unsigned distance (m) between two placed, separated objects."""
     return float(fcl.distance(o1, o2, fcl.DistanceRequest(), fcl.DistanceResult()))
+
+
+# Bounding volumes at least this far apart (m) are certainly disjoint: no collision test needed.
+_APART = 1e-6
 
 
 _CONTACTS = fcl.CollisionRequest(num_max_contacts=16, enable_contact=True)
 
 
 class _World:
-    """The static obstacles as FCL objects in a broad-phase manager, plus their world AABBs."""
+    """The static obstacles as FCL objects in a broad-phase manager, plus their bounding boxes."""
 
     def __init__(self, obstacles: tuple[Obstacle, ...]) -> None:
         self.objects = []
+        self.names = tuple(o.name for o in obstacles)
         self._index: dict[int, int] = {}
         for i, o in enumerate(obstacles):
             geom = fcl_geometry(o.shape)
@@ -446,10 +403,13 @@ class _World:
         if self.objects:
             self.manager.registerObjects(self.objects)
             self.manager.setup()
-        lo = np.array([shape_world_aabb(o.shape, o.pose)[0] for o in obstacles]).reshape(-1, 3)
-        hi = np.array([shape_world_aabb(o.shape, o.pose)[1] for o in obstacles]).reshape(-1, 3)
-        self.aabb_centre = 0.5 * (lo + hi)
-        self.aabb_half = 0.5 * (hi - lo)
+        # Bounding boxes for the compiled broad phase: world rotation (row-major), centre, half extents.
+        self.box = np.zeros((self.count, 15))
+        for i, o in enumerate(obstacles):
+            c, h = shape_local_box(o.shape)
+            R = o.pose[:3, :3]
+            self.box[i] = np.concatenate([R.reshape(-1), R @ c + o.pose[:3, 3], h])
+        self.box_radius = np.linalg.norm(self.box[:, 12:15], axis=1)
 
     def colliding_with(self, obj: fcl.CollisionObject, first_only: bool = False) -> list[int]:
         """Indices of the obstacles that ``obj`` (already placed) collides with."""
@@ -479,7 +439,7 @@ class _World:
 
 
 class _RobotGeometry:
-    """A robot's collision geometries as FCL objects (built once) and their bounding spheres."""
+    """A robot's collision geometries as FCL objects (built once) and their bounding volumes."""
 
     def __init__(self, robot: ArmModel) -> None:
         if not isinstance(robot, ArmModel):
@@ -495,21 +455,317 @@ class _RobotGeometry:
         self.links = np.array([g.link for g in geoms], dtype=int)
         self.offsets = np.array([np.asarray(g.offset, dtype=float) for g in geoms]).reshape(-1, 4, 4)
         self.objects = [fcl.CollisionObject(fcl_geometry(g.shape)) for g in geoms]
-        spheres = [shape_bounding_sphere(g.shape) for g in geoms]
-        # Centres in the geometry frame; the geometry pose already includes the link offset.
-        self.sphere_centres = np.array([c for c, _ in spheres]).reshape(-1, 3)
-        self.sphere_radii = np.array([r for _, r in spheres])
+        # Bounding-sphere radii; their centres (geometry frame) are the local box centres below.
+        self.sphere_radii = np.array([shape_bounding_sphere(g.shape)[1] for g in geoms])
         self.pairs = [
             (a, b)
             for a in range(self.count)
             for b in range(a + 1, self.count)
             if not robot.allowed(self.names[a], self.names[b])
         ]
-        self.pair_index = (
-            np.array([p[0] for p in self.pairs], dtype=int),
-            np.array([p[1] for p in self.pairs], dtype=int),
+        # Tables of the compiled broad phase (see _broad_phase_kernel).
+        self.link_count = len(robot.link_names)
+        self.offset_table = np.ascontiguousarray(self.offsets[:, :3, :])
+        boxes = [shape_local_box(g.shape) for g in geoms]
+        self.box = np.array([np.concatenate(b) for b in boxes]).reshape(-1, 6)
+        # Bounding spheres about the box centre (the mesh sphere centre is its box centre too).
+        self.box_radius = np.array(
+            [min(float(np.linalg.norm(h)), r) for (_, h), r in zip(boxes, self.sphere_radii, strict=True)]
         )
+        self.tree = _joint_tree(robot)
+
+    def link_frames(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Link rotations (N, L, 3, 3) and positions (N, L, 3) for ``Q`` (N, dof), C-contiguous."""
+        if self.tree is not None:
+            parent, place, axis, prismatic = self.tree
+            N = len(Q)
+            LR = np.empty((N, self.link_count, 3, 3))
+            Lp = np.empty((N, self.link_count, 3))
+            _kernels()[0](np.ascontiguousarray(Q), parent, place, axis, prismatic, LR, Lp)
+            return LR, Lp
+        L = self.robot.link_poses_batch(Q)
+        return np.ascontiguousarray(L[..., :3, :3]), np.ascontiguousarray(L[..., :3, 3])
 
     def poses_batch(self, Q: np.ndarray) -> np.ndarray:
         """(N, G, 4, 4) geometry poses: link pose times the geometry's fixed offset."""
         return self.robot.link_poses_batch(Q)[:, self.links] @ self.offsets
+
+
+def _joint_tree(robot: ArmModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """(parent (J,), placement (J, 3, 4), axis (J, 3), prismatic (J,)) of a URDF arm, else None.
+
+    The joint tree ``UrdfArm`` itself walks in its batch FK (read from pinocchio's model):
+    link j + 1 = link parent[j] · placement[j] · motion of joint j. Other arms (DH chains) go
+    through their own ``link_poses_batch``.
+    """
+    from motionkit.robots.urdf import UrdfArm
+
+    if not isinstance(robot, UrdfArm):
+        return None
+    chain = robot._chain
+    return (
+        np.array([cj.parent for cj in chain], dtype=np.int64),
+        np.ascontiguousarray(np.array([cj.placement[:3, :] for cj in chain], dtype=float).reshape(-1, 3, 4)),
+        np.array([cj.axis for cj in chain], dtype=float).reshape(-1, 3),
+        np.array([cj.prismatic for cj in chain], dtype=np.bool_),
+    )
+
+
+class _BroadPhase:
+    """The candidate-pair tables of one (robot, world) pairing and the FCL narrow phase over them.
+
+    Pair c < G·O is (geometry c // O, obstacle c % O); pair G·O + k is the k-th non-allowed
+    self pair of the robot. ``place`` runs the compiled kernel; ``first_hits`` and
+    ``colliding`` run ``fcl.collide`` on the candidate pairs only, setting each geometry's
+    FCL transform once per configuration.
+    """
+
+    def __init__(self, robot: _RobotGeometry, world: _World) -> None:
+        G, O = robot.count, world.count
+        self.robot, self.world = robot, world
+        world_pairs = [(g, G + o) for g in range(G) for o in range(O)]
+        self.pair = np.array(world_pairs + list(robot.pairs), dtype=np.int64).reshape(-1, 2)
+        self.first = [a for a, _ in self.pair.tolist()]
+        # The second geometry of a self pair (-1 for an obstacle), and the FCL object on that side.
+        self.second = [-1] * len(world_pairs) + [b for _, b in robot.pairs]
+        self.other = [world.objects[o] for _ in range(G) for o in range(O)]
+        self.other += [robot.objects[b] for _, b in robot.pairs]
+        self.pair_names = [(robot.names[g], world.names[o]) for g in range(G) for o in range(O)]
+        self.pair_names += [(robot.names[a], robot.names[b]) for a, b in robot.pairs]
+        self.request = fcl.CollisionRequest()
+        # Buffers of the single-configuration query (a scene is not meant to be queried from two threads).
+        self._one = (
+            np.empty((1, robot.link_count, 3, 3)),
+            np.empty((1, robot.link_count, 3)),
+            np.empty((1, G, 3, 3)),
+            np.empty((1, G, 3)),
+            np.empty((1, len(self.pair)), dtype=np.bool_),
+            np.zeros((1, G)),
+            np.empty((1, len(self.pair))),
+        )
+
+    def place(self, Q: np.ndarray, grow: np.ndarray | None = None):
+        """Geometry rotations (N, G, 3, 3), positions (N, G, 3) and candidate pairs (N, C) bool for ``Q`` (N, dof).
+
+        ``grow`` (N, G) m enlarges every geometry's bounding volumes (None: 0).
+        """
+        rg = self.robot
+        LR, Lp = rg.link_frames(Q)
+        return self.place_links(LR, Lp, grow)
+
+    def place_links(self, LR: np.ndarray, Lp: np.ndarray, grow: np.ndarray | None = None):
+        """``place`` from link rotations (N, L, 3, 3) and positions (N, L, 3)."""
+        rg, W = self.robot, self.world
+        N = len(LR)
+        GR = np.empty((N, rg.count, 3, 3))
+        Gp = np.empty((N, rg.count, 3))
+        hit = np.empty((N, len(self.pair)), dtype=np.bool_)
+        if grow is None:
+            grow = np.zeros((N, rg.count))
+        _kernels()[1](LR, Lp, rg.links, rg.offset_table, rg.box, rg.box_radius, grow, W.box, W.box_radius,
+                      self.pair, _TOLERANCE, GR, Gp, hit, _NO_GAPS)
+        return GR, Gp, hit
+
+    def place_one(self, q: np.ndarray, gaps: bool = False):
+        """``place`` for one configuration (dof,), into reused buffers (valid until the next call).
+
+        With ``gaps``, also every pair's lower bound on its distance (C,) m (see the kernel).
+        """
+        rg, W = self.robot, self.world
+        LR, Lp, GR, Gp, hit, grow, gap = self._one
+        tree_kernel, broad_kernel = _kernels()
+        if rg.tree is not None:
+            parent, place, axis, prismatic = rg.tree
+            tree_kernel(np.ascontiguousarray(q)[None], parent, place, axis, prismatic, LR, Lp)
+        else:
+            LR, Lp = rg.link_frames(q[None])
+        broad_kernel(LR, Lp, rg.links, rg.offset_table, rg.box, rg.box_radius, grow, W.box, W.box_radius,
+                     self.pair, _TOLERANCE, GR, Gp, hit, gap if gaps else _NO_GAPS)
+        return (GR, Gp, hit, gap[0]) if gaps else (GR, Gp, hit)
+
+    def first_hits(self, GR: np.ndarray, Gp: np.ndarray, rows: list[int], cols: list[int], N: int) -> np.ndarray:
+        """(N,) bool: whether any candidate pair ``cols`` of configuration ``rows`` (sorted) collides."""
+        out = np.zeros(N, dtype=bool)
+        objects, first, second, other, req = self.robot.objects, self.first, self.second, self.other, self.request
+        placed = [-1] * len(objects)
+        done = -1
+        for n, c in zip(rows, cols, strict=True):
+            if n == done:
+                continue
+            a, b = first[c], second[c]
+            if placed[a] != n:
+                objects[a].setRotation(GR[n, a])
+                objects[a].setTranslation(Gp[n, a])
+                placed[a] = n
+            if b >= 0 and placed[b] != n:
+                objects[b].setRotation(GR[n, b])
+                objects[b].setTranslation(Gp[n, b])
+                placed[b] = n
+            if fcl.collide(objects[a], other[c], req, fcl.CollisionResult()):
+                out[n] = True
+                done = n
+        return out
+
+    def colliding(self, GR: np.ndarray, Gp: np.ndarray, cols: list[int]) -> list[int]:
+        """The candidate pairs ``cols`` of one configuration (row 0) that collide."""
+        objects, first, second, other, req = self.robot.objects, self.first, self.second, self.other, self.request
+        for g in {first[c] for c in cols} | {second[c] for c in cols if second[c] >= 0}:
+            objects[g].setRotation(GR[0, g])
+            objects[g].setTranslation(Gp[0, g])
+        return [c for c in cols if fcl.collide(objects[first[c]], other[c], req, fcl.CollisionResult())]
+
+
+# Broad-phase slack (m): bounding volumes closer than this are kept as candidates.
+_TOLERANCE = 1e-9
+# The kernel's "no gaps wanted" output.
+_NO_GAPS = np.empty((0, 0))
+
+
+@functools.cache
+def _kernels():
+    """The compiled (tree poses, broad phase) kernels; numba is imported on first use only."""
+    from numba import njit
+
+    return njit(cache=True)(_tree_poses_kernel), njit(cache=True)(_broad_phase_kernel)
+
+
+# ---- compiled kernels (numba; compiled, or loaded from numba's on-disk cache, on first use) ----------
+
+
+def _tree_poses_kernel(Q, parent, place, axis, prismatic, LR, Lp):
+    """Link rotations ``LR`` (N, J+1, 3, 3) and positions ``Lp`` (N, J+1, 3) of a joint tree at ``Q`` (N, J).
+
+    Link 0 is the base (identity); link j + 1 = link ``parent[j]`` · ``place[j]`` (3, 4) · motion
+    of joint j: a rotation by q_j about the unit ``axis[j]`` (Rodrigues) or, when ``prismatic[j]``,
+    a translation by q_j along it. This is pinocchio's ``oMi[i] = oMi[parent] · jointPlacement · M(q)``.
+    """
+    N, J = Q.shape
+    A = np.empty((3, 3))
+    M = np.empty((3, 3))
+    for n in range(N):
+        for r in range(3):
+            for c in range(3):
+                LR[n, 0, r, c] = 1.0 if r == c else 0.0
+            Lp[n, 0, r] = 0.0
+        for j in range(J):
+            k = parent[j]
+            for r in range(3):
+                p = Lp[n, k, r]
+                for c in range(3):
+                    v = LR[n, k, r, 0] * place[j, 0, c] + LR[n, k, r, 1] * place[j, 1, c]
+                    A[r, c] = v + LR[n, k, r, 2] * place[j, 2, c]
+                    p += LR[n, k, r, c] * place[j, c, 3]
+                Lp[n, j + 1, r] = p
+            q = Q[n, j]
+            ux, uy, uz = axis[j, 0], axis[j, 1], axis[j, 2]
+            if prismatic[j]:
+                for r in range(3):
+                    Lp[n, j + 1, r] += (A[r, 0] * ux + A[r, 1] * uy + A[r, 2] * uz) * q
+                    for c in range(3):
+                        LR[n, j + 1, r, c] = A[r, c]
+            else:
+                s, v = np.sin(q), 1.0 - np.cos(q)
+                # Rodrigues: I + s K + v K², K the cross-product matrix of u (unit).
+                M[0, 0] = 1.0 - v * (uy * uy + uz * uz)
+                M[1, 1] = 1.0 - v * (ux * ux + uz * uz)
+                M[2, 2] = 1.0 - v * (ux * ux + uy * uy)
+                M[0, 1] = -s * uz + v * ux * uy
+                M[1, 0] = s * uz + v * ux * uy
+                M[0, 2] = s * uy + v * ux * uz
+                M[2, 0] = -s * uy + v * ux * uz
+                M[1, 2] = -s * ux + v * uy * uz
+                M[2, 1] = s * ux + v * uy * uz
+                for r in range(3):
+                    for c in range(3):
+                        LR[n, j + 1, r, c] = A[r, 0] * M[0, c] + A[r, 1] * M[1, c] + A[r, 2] * M[2, c]
+
+
+def _broad_phase_kernel(LR, Lp, g_link, g_off, g_box, g_rad, grow, o_box, o_rad, pair, tol, GR, Gp, hit, gap):
+    """Geometry poses and the candidate pairs of every configuration (exact-cover tests only).
+
+    Inputs: link poses ``LR`` (N, L, 3, 3), ``Lp`` (N, L, 3); per robot geometry g its link
+    ``g_link`` (G,), fixed offset ``g_off`` (G, 3, 4) in the link frame, local bounding box
+    ``g_box`` (G, 6) (centre, half extents) and bounding-sphere radius ``g_rad`` (G,) about that
+    centre; ``grow`` (N, G) m added to both (0 for a static query, a motion bound for a sweep);
+    obstacles ``o_box`` (O, 15) (world rotation row-major, centre, half extents) and ``o_rad``
+    (O,). ``pair`` (C, 2) indexes boxes: 0 … G-1 the robot geometries, G … G+O-1 the obstacles.
+    Outputs: geometry rotations ``GR`` (N, G, 3, 3), positions ``Gp`` (N, G, 3), and ``hit``
+    (N, C), false only when the two bounding volumes are more than ``tol`` apart. The gap of a
+    pair is the larger of the sphere gap and the box gap of the separating-axis test (15 axes;
+    on each unit axis the projections' gap, rotations padded by 1e-9 against round-off): both
+    are lower bounds on the distance between the boxes, hence between the shapes inside. When
+    ``gap`` has N rows it receives every pair's gap (m, ≤ 0 when the volumes overlap); otherwise
+    a pair's tests stop at the first that exceeds ``tol``.
+    """
+    N = LR.shape[0]
+    G = g_link.shape[0]
+    O = o_box.shape[0]
+    C = pair.shape[0]
+    BR = np.empty((G + O, 3, 3))
+    BC = np.empty((G + O, 3))
+    BH = np.empty((G + O, 3))
+    BS = np.empty(G + O)
+    for o in range(O):
+        for r in range(3):
+            for c in range(3):
+                BR[G + o, r, c] = o_box[o, 3 * r + c]
+            BC[G + o, r] = o_box[o, 9 + r]
+            BH[G + o, r] = o_box[o, 12 + r]
+        BS[G + o] = o_rad[o]
+    Rm = np.empty((3, 3))
+    AR = np.empty((3, 3))
+    t = np.empty(3)
+    full = gap.shape[0] == N
+    for n in range(N):
+        for g in range(G):
+            k = g_link[g]
+            for r in range(3):
+                p = Lp[n, k, r]
+                for c in range(3):
+                    v = LR[n, k, r, 0] * g_off[g, 0, c] + LR[n, k, r, 1] * g_off[g, 1, c]
+                    v += LR[n, k, r, 2] * g_off[g, 2, c]
+                    GR[n, g, r, c] = v
+                    BR[g, r, c] = v
+                    p += LR[n, k, r, c] * g_off[g, c, 3]
+                Gp[n, g, r] = p
+            for r in range(3):
+                BC[g, r] = Gp[n, g, r] + GR[n, g, r, 0] * g_box[g, 0] + GR[n, g, r, 1] * g_box[g, 1]
+                BC[g, r] += GR[n, g, r, 2] * g_box[g, 2]
+                BH[g, r] = g_box[g, 3 + r] + grow[n, g]
+            BS[g] = g_rad[g] + grow[n, g]
+        for c in range(C):
+            i, k = pair[c, 0], pair[c, 1]
+            d0, d1, d2 = BC[k, 0] - BC[i, 0], BC[k, 1] - BC[i, 1], BC[k, 2] - BC[i, 2]
+            best = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - BS[i] - BS[k]
+            if best > tol and not full:
+                hit[n, c] = False
+                continue
+            # Box k in the frame of box i: Rm = Ri^T Rk, t = Ri^T (ck - ci).
+            for a in range(3):
+                for b in range(3):
+                    s = BR[i, 0, a] * BR[k, 0, b] + BR[i, 1, a] * BR[k, 1, b] + BR[i, 2, a] * BR[k, 2, b]
+                    Rm[a, b] = s
+                    AR[a, b] = abs(s) + 1e-9
+                t[a] = BR[i, 0, a] * d0 + BR[i, 1, a] * d1 + BR[i, 2, a] * d2
+            for a in range(3):
+                rb = BH[k, 0] * AR[a, 0] + BH[k, 1] * AR[a, 1] + BH[k, 2] * AR[a, 2]
+                best = max(best, abs(t[a]) - BH[i, a] - rb)
+            if best <= tol or full:
+                for b in range(3):
+                    ra = BH[i, 0] * AR[0, b] + BH[i, 1] * AR[1, b] + BH[i, 2] * AR[2, b]
+                    best = max(best, abs(t[0] * Rm[0, b] + t[1] * Rm[1, b] + t[2] * Rm[2, b]) - ra - BH[k, b])
+            if best <= tol or full:
+                for a in range(3):
+                    a1, a2 = (a + 1) % 3, (a + 2) % 3
+                    for b in range(3):
+                        # |A_a x B_b| = sin of their angle; near-parallel edges are covered by the face axes.
+                        length = np.sqrt(max(1.0 - Rm[a, b] * Rm[a, b], 0.0))
+                        if length < 1e-6:
+                            continue
+                        b1, b2 = (b + 1) % 3, (b + 2) % 3
+                        ra = BH[i, a1] * AR[a2, b] + BH[i, a2] * AR[a1, b]
+                        rb = BH[k, b1] * AR[a, b2] + BH[k, b2] * AR[a, b1]
+                        best = max(best, (abs(t[a2] * Rm[a1, b] - t[a1] * Rm[a2, b]) - ra - rb) / length)
+            hit[n, c] = best <= tol
+            if full:
+                gap[n, c] = best

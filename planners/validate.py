@@ -17,8 +17,12 @@ between two samples (two links approach each other by at most 2·eps).
 **Continuous check.** Each segment is cut into sub-segments over which no point moves more
 than ``ccd_step_m`` (default 0.02 m); on each, every robot geometry is swept with
 ``fcl.continuousCollide`` (screw motion between its two poses, conservative advancement)
-against the obstacles and the non-allowed robot geometries its swept bounding sphere can
-reach (moving pairs are swept together). FCL is approximate in two places, handled so:
+against the obstacles and the non-allowed robot geometries it may reach (moving pairs are
+swept together). Which pairs may touch is decided by the scene's compiled broad phase with
+every geometry's bounding box and sphere grown by ``geometry_weights · |Δq|``, the bound on
+how far any of its points moves over the sub-segment: a pair is swept only when the grown
+volumes overlap at both ends of the sub-segment (the true motion stays inside both). FCL
+is approximate in two places, handled so:
 (1) the true motion of a link between two configurations is not a screw motion, but over a
 sub-segment both the true and the screw trajectory of every point stay within
 ``ccd_step_m`` of its start, and the dense discrete samples (spacing ``eps``) cover the rest;
@@ -513,13 +517,19 @@ def _sweeper(scene: Scene) -> _Sweeper:
 
 
 class _Sweeper:
-    """Continuous-collision objects of one scene, built once (hulls for meshes)."""
+    """Continuous-collision objects of one scene, built once (hulls for meshes).
+
+    The broad phase is the scene's compiled one (``scene._broad``) with every geometry's
+    bounding box and sphere grown by its motion bound over the sub-segment: the true motion
+    keeps every point of geometry g within that bound of both its start and its end position,
+    so a pair is swept only when the grown volumes overlap at both ends. The hulls lie inside
+    the same bounding boxes as the meshes they replace.
+    """
 
     def __init__(self, scene: Scene) -> None:
         robot = scene.robot
-        self.scene = scene
+        # No reference back to the scene: it keys the weak cache of sweepers.
         self.bound = motion_bound(robot)
-        self.names = scene.geometry_names
         self.robot_objects = [fcl.CollisionObject(_ccd_geometry(g.shape)) for g in robot.geometries]
         self.world_objects = []
         self.world_end = []
@@ -529,32 +539,23 @@ class _Sweeper:
             obj.setTranslation(o.pose[:3, 3])
             self.world_objects.append(obj)
             self.world_end.append(_transform(o.pose))
-        rg = scene._robot
-        self.sphere_c = rg.sphere_centres
-        self.sphere_r = rg.sphere_radii
-        self.pairs = rg.pairs
-        self.pair_a, self.pair_b = rg.pair_index
-        W = scene._world
-        self.aabb_c, self.aabb_h = W.aabb_centre, W.aabb_half
+        broad = scene._broad
+        self.broad = broad
+        G, O = len(self.robot_objects), len(self.world_objects)
+        # Per candidate pair c (the scene's pair table): the moving object, and the other side
+        # (a static obstacle with its fixed end transform, or a second moving geometry).
+        self.first = broad.first
+        self.second = broad.second
+        self.other = [self.world_objects[o] for _ in range(G) for o in range(O)]
+        self.other += [self.robot_objects[b] for b in broad.second[G * O :]]
+        self.other_end = [self.world_end[o] for _ in range(G) for o in range(O)] + [None] * (len(broad.second) - G * O)
         self.request = fcl.ContinuousCollisionRequest(
             ccd_motion_type=fcl.CCDMotionType.CCDM_SCREW,
             ccd_solver_type=fcl.CCDSolverType.CCDC_CONSERVATIVE_ADVANCEMENT,
         )
 
-    def _sweep(self, a, Ta: np.ndarray, Ta_end: np.ndarray, b, Tb: np.ndarray | None, Tb_end) -> float | None:
-        """Time of contact in [0, 1] of object ``a`` moving Ta→Ta_end against ``b`` (None = free)."""
-        a.setRotation(Ta[:3, :3])
-        a.setTranslation(Ta[:3, 3])
-        if Tb is not None:
-            b.setRotation(Tb[:3, :3])
-            b.setTranslation(Tb[:3, 3])
-        res = fcl.ContinuousCollisionResult()
-        fcl.continuousCollide(a, _transform(Ta_end), b, Tb_end, self.request, res)
-        return float(res.time_of_contact) if res.is_collide else None
-
     def first_collision(self, P: np.ndarray, step_m: float) -> dict | None:
         """The first contact along path ``P`` (M, dof), or None when every sub-segment sweeps free."""
-        scene = self.scene
         gw = self.bound.geometry_weights  # (G, dof)
         dq = np.diff(P, axis=0)
         n_sub = np.maximum(1, np.ceil((np.abs(dq) @ self.bound.weights) / step_m).astype(int))
@@ -562,44 +563,30 @@ class _Sweeper:
         start = np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
         f0 = (np.arange(n_sub.sum()) - start) / n_sub[seg]
         f1 = f0 + 1.0 / n_sub[seg]
-        Q0 = P[seg] + f0[:, None] * dq[seg]
-        Q1 = P[seg] + f1[:, None] * dq[seg]
-        T0 = scene.geometry_poses_batch(Q0)  # (S, G, 4, 4)
-        T1 = scene.geometry_poses_batch(Q1)
-        delta = np.abs(Q1 - Q0) @ gw.T  # (S, G): no point of geometry g moves farther on sub-segment s
-        C0 = np.einsum("sgij,gj->sgi", T0[..., :3, :3], self.sphere_c) + T0[..., :3, 3]
-        reach = self.sphere_r[None] + delta  # (S, G)
-        S = len(Q0)
-        if len(self.world_objects):
-            gap = np.maximum(np.abs(C0[:, :, None, :] - self.aabb_c) - self.aabb_h, 0.0)
-            wcand = np.einsum("sgok,sgok->sgo", gap, gap) <= (reach[:, :, None] + 1e-9) ** 2
-        else:
-            wcand = np.zeros((S, len(self.names), 0), dtype=bool)
-        if len(self.pairs):
-            a, b = self.pair_a, self.pair_b
-            d = C0[:, a] - C0[:, b]
-            scand = np.einsum("spk,spk->sp", d, d) <= (reach[:, a] + reach[:, b] + 1e-9) ** 2
-        else:
-            scand = np.zeros((S, 0), dtype=bool)
-        for s in np.flatnonzero(wcand.any(axis=(1, 2)) | scand.any(axis=1)):
-            for g, o in np.argwhere(wcand[s]):
-                toc = self._sweep(
-                    self.robot_objects[g], T0[s, g], T1[s, g], self.world_objects[o], None, self.world_end[o]
-                )
-                if toc is not None:
-                    return self._report(P, seg[s], f0[s], f1[s], toc, (self.names[g], scene.obstacles[o].name))
-            for k in np.flatnonzero(scand[s]):
-                ga, gb = self.pairs[k]
-                toc = self._sweep(
-                    self.robot_objects[ga],
-                    T0[s, ga],
-                    T1[s, ga],
-                    self.robot_objects[gb],
-                    T0[s, gb],
-                    _transform(T1[s, gb]),
-                )
-                if toc is not None:
-                    return self._report(P, seg[s], f0[s], f1[s], toc, (self.names[ga], self.names[gb]))
+        # Sub-segment s runs from boundary s to boundary s + 1: FK once per boundary.
+        Qb = np.vstack([P[seg] + f0[:, None] * dq[seg], P[-1]])
+        delta = np.abs(np.diff(Qb, axis=0)) @ gw.T  # (S, G): no point of geometry g moves farther on s
+        LR, Lp = self.broad.robot.link_frames(Qb)
+        R0, p0, hit0 = self.broad.place_links(LR[:-1], Lp[:-1], delta)
+        R1, p1, hit1 = self.broad.place_links(LR[1:], Lp[1:], delta)
+        rows, cols = np.nonzero(hit0 & hit1)
+        objects, first, second = self.robot_objects, self.first, self.second
+        other, other_end, request = self.other, self.other_end, self.request
+        placed = [-1] * len(objects)
+        ends: list = [None] * len(objects)
+        for s, c in zip(rows.tolist(), cols.tolist(), strict=True):
+            a, b = first[c], second[c]
+            for g in (a, b) if b >= 0 else (a,):
+                if placed[g] != s:
+                    objects[g].setRotation(R0[s, g])
+                    objects[g].setTranslation(p0[s, g])
+                    ends[g] = fcl.Transform(R1[s, g], p1[s, g])
+                    placed[g] = s
+            res = fcl.ContinuousCollisionResult()
+            fcl.continuousCollide(objects[a], ends[a], other[c], ends[b] if b >= 0 else other_end[c], request, res)
+            if res.is_collide:
+                pair = self.broad.pair_names[c]
+                return self._report(P, seg[s], f0[s], f1[s], float(res.time_of_contact), pair)
         return None
 
     @staticmethod

@@ -6,10 +6,11 @@ import struct
 import tarfile
 from pathlib import Path
 
+import fcl
 import numpy as np
 import pytest
 import yaml
-from motionkit.planners.scene import Obstacle, Scene, SceneError, load_stl
+from motionkit.planners.scene import Obstacle, Scene, SceneError, fcl_geometry, load_stl
 from motionkit.robots.catalog import load_robot
 from motionkit.robots.dh import DHJoint, SerialChain
 from motionkit.robots.geometry import Box, Capsule, CollisionGeometry, Cylinder, Mesh, Sphere
@@ -352,3 +353,178 @@ def test_mbm_cage_goals_are_free_with_the_mbm_finger_opening(mbm_dir):
         _, goal = mbm_request(scene_path.with_name(f"request{i:04d}.yaml"))
         q = np.array([goal[n] for n in wide.joint_names])
         assert not Scene(mbm_obstacles(scene_path), wide).in_collision(q), i
+
+
+# ---- the compiled broad phase against brute force ------------------------------------------------
+
+
+class BruteForce:
+    """Every (geometry, obstacle) pair and every non-allowed self pair through FCL, no broad phase.
+
+    Robot geometries are placed from the robot's own ``link_poses`` (pinocchio for URDF arms);
+    the FCL objects are built once, their transforms set for every pair at every query.
+    """
+
+    def __init__(self, robot, obstacles) -> None:
+        self.robot = robot
+        self.names = [g.name for g in robot.geometries]
+        self.objects = [fcl.CollisionObject(fcl_geometry(g.shape)) for g in robot.geometries]
+        self.world = []
+        for o in obstacles:
+            obj = fcl.CollisionObject(fcl_geometry(o.shape))
+            obj.setTransform(fcl.Transform(o.pose[:3, :3], o.pose[:3, 3]))
+            self.world.append((o.name, obj))
+
+    def contacts(self, q) -> set[tuple[str, str]]:
+        L = self.robot.link_poses(q)
+        for g, obj in zip(self.robot.geometries, self.objects, strict=True):
+            T = L[g.link] @ g.offset
+            obj.setTransform(fcl.Transform(T[:3, :3], T[:3, 3]))
+        out = set()
+        for a, oa in zip(self.names, self.objects, strict=True):
+            for name, ob in self.world:
+                if fcl.collide(oa, ob, fcl.CollisionRequest(), fcl.CollisionResult()):
+                    out.add((a, name))
+        for i, (a, oa) in enumerate(zip(self.names, self.objects, strict=True)):
+            for b, ob in zip(self.names[i + 1 :], self.objects[i + 1 :], strict=True):
+                if not self.robot.allowed(a, b) and fcl.collide(oa, ob, fcl.CollisionRequest(), fcl.CollisionResult()):
+                    out.add((a, b))
+        return out
+
+
+def assert_scene_matches_brute_force(scene: Scene, obstacles, Q) -> tuple[int, int]:
+    """Single, batch, contacts and brute force agree on every row of Q; returns (#world hits, #self hits)."""
+    brute = BruteForce(scene.robot, obstacles)
+    truth = [brute.contacts(q) for q in Q]
+    expected = np.array([len(t) > 0 for t in truth])
+    np.testing.assert_array_equal(scene.in_collision_batch(Q), expected)
+    np.testing.assert_array_equal([scene.in_collision(q) for q in Q], expected)
+    obstacle_names = {o.name for o in obstacles}
+    for q, t in zip(Q, truth, strict=True):
+        assert set(scene.contacts(q)) == t
+    world = sum(any(b in obstacle_names for _, b in t) for t in truth)
+    self_hits = sum(any(b not in obstacle_names for _, b in t) for t in truth)
+    return world, self_hits
+
+
+def test_panda_queries_equal_brute_force_all_pairs_in_a_small_scene(panda):
+    obstacles = [
+        Obstacle("table", Box((0.6, 1.0, 0.05)), transform(p=[0.75, 0.0, 0.25])),
+        Obstacle("post", Cylinder(0.06, 0.8), transform(rotx(0.4), [0.35, 0.35, 0.6])),
+        Obstacle("ball", Sphere(0.1), transform(p=[0.2, -0.4, 0.8])),
+        Obstacle("bar", Capsule(0.03, 0.6), transform(rotz(0.7) @ rotx(np.pi / 2), [0.5, -0.1, 0.9])),
+    ]
+    scene = Scene(obstacles, panda)
+    Q = panda.limits.sample(np.random.default_rng(11), 250)
+    world, self_hits = assert_scene_matches_brute_force(scene, obstacles, Q)
+    free = len(Q) - scene.in_collision_batch(Q).sum()
+    assert world >= 20 and self_hits >= 3 and free >= 20, (world, self_hits, free)  # every outcome exercised
+
+
+def test_panda_queries_equal_brute_force_all_pairs_in_mbm_scenes(mbm_dir, panda):
+    totals = np.zeros(2, dtype=int)
+    rng = np.random.default_rng(12)
+    for scene_path in (mbm_dir / "bookshelf_small_panda/scene0001.yaml", mbm_dir / "cage_panda/scene0002.yaml"):
+        obstacles = mbm_obstacles(scene_path)
+        scene = Scene(obstacles, panda)
+        # Random configurations, and configurations near the request's start (closer to the shelves).
+        start, _ = mbm_request(scene_path.with_name(scene_path.name.replace("scene", "request")))
+        q0 = np.array([start[n] for n in panda.joint_names])
+        near = np.clip(q0 + rng.normal(scale=0.4, size=(100, 7)), panda.limits.lower, panda.limits.upper)
+        Q = np.vstack([panda.limits.sample(rng, 150), near])
+        totals += assert_scene_matches_brute_force(scene, obstacles, Q)
+    assert totals[0] >= 20 and totals[1] >= 3, totals
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5"])
+def test_compiled_link_frames_equal_the_robots_link_poses(name):
+    robot = load_robot(name)
+    scene = Scene((), robot)
+    Q = robot.limits.sample(np.random.default_rng(4), 20)
+    LR, Lp = scene._robot.link_frames(Q)
+    for q, R, p in zip(Q, LR, Lp, strict=True):
+        L = robot.link_poses(q)  # pinocchio
+        np.testing.assert_allclose(R, L[:, :3, :3], atol=1e-12)
+        np.testing.assert_allclose(p, L[:, :3, 3], atol=1e-12)
+    G = scene.geometry_poses_batch(Q)
+    GR, Gp, _ = scene._broad.place(Q)
+    np.testing.assert_allclose(GR, G[..., :3, :3], atol=1e-12)
+    np.testing.assert_allclose(Gp, G[..., :3, 3], atol=1e-12)
+
+
+def test_box_broad_phase_never_drops_a_colliding_pair_and_its_gaps_are_lower_bounds():
+    # A box probe swept around random obstacles of every primitive type, at random poses.
+    rng = np.random.default_rng(8)
+    probe = one_joint_robot(Box((0.3, 0.05, 0.12)), transform(rotx(0.3), [0.5, 0.0, 0.1]))
+    shapes = [Box((0.4, 0.02, 0.3)), Cylinder(0.05, 0.4), Sphere(0.08), Capsule(0.04, 0.3), Box((0.1, 0.1, 0.1))]
+    obstacles = []
+    for k in range(40):
+        R = rotz(rng.uniform(-np.pi, np.pi)) @ rotx(rng.uniform(-np.pi, np.pi)) @ rotz(rng.uniform(-np.pi, np.pi))
+        p = rng.uniform([-0.8, -0.8, -0.2], [0.8, 0.8, 0.4])
+        obstacles.append(Obstacle(f"o{k}", shapes[k % len(shapes)], transform(R, p)))
+    scene = Scene(obstacles, probe)
+    brute = BruteForce(probe, obstacles)
+    probe_radius = 0.5 * np.linalg.norm([0.3, 0.05, 0.12])
+    kept = dropped_with_overlapping_spheres = tighter_than_spheres = 0
+    for q in np.linspace(-np.pi, np.pi, 181):
+        _, _, hit, gap = scene._broad.place_one(np.array([q]), gaps=True)
+        hit, gap = hit[0].copy(), gap.copy()
+        truth = brute.contacts([q])
+        T = scene.geometry_poses([q])[0]
+        for o, obstacle in enumerate(obstacles):
+            if ("probe", obstacle.name) in truth:
+                assert hit[o], (q, obstacle.name)  # a colliding pair is never dropped
+            kept += bool(hit[o])
+            sphere_gap = np.linalg.norm(T[:3, 3] - obstacle.pose[:3, 3]) - probe_radius - scene._world.box_radius[o]
+            dropped_with_overlapping_spheres += bool(not hit[o] and sphere_gap < 0)
+            tighter_than_spheres += bool(gap[o] > sphere_gap + 1e-3)
+            if isinstance(obstacle.shape, Box | Sphere):
+                # FCL's box–box and box–sphere distances are exact: the gap never exceeds them.
+                exact = _pair_distance(probe.geometries[0].shape, T, obstacle)
+                assert gap[o] <= max(exact, 0.0) + 1e-9, (q, obstacle.name, gap[o], exact)
+    # Collisions happen, and the box test prunes pairs whose bounding spheres overlap.
+    assert kept > 50 and dropped_with_overlapping_spheres > 50 and tighter_than_spheres > 500
+
+
+def _pair_distance(shape, pose, obstacle: Obstacle) -> float:
+    """FCL distance (m) between ``shape`` at ``pose`` and one obstacle (0 when they touch)."""
+    a = fcl.CollisionObject(fcl_geometry(shape), fcl.Transform(pose[:3, :3], pose[:3, 3]))
+    b = fcl.CollisionObject(fcl_geometry(obstacle.shape), fcl.Transform(obstacle.pose[:3, :3], obstacle.pose[:3, 3]))
+    if fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()):
+        return 0.0
+    return float(fcl.distance(a, b, fcl.DistanceRequest(), fcl.DistanceResult()))
+
+
+def test_panda_min_distance_equals_the_minimum_over_every_pair(panda):
+    obstacles = [
+        Obstacle("table", Box((0.6, 1.0, 0.05)), transform(p=[0.75, 0.0, 0.25])),
+        Obstacle("post", Cylinder(0.06, 0.8), transform(rotx(0.4), [0.35, 0.35, 0.6])),
+        Obstacle("ball", Sphere(0.1), transform(p=[0.2, -0.4, 0.8])),
+    ]
+    scene = Scene(obstacles, panda)
+    brute = BruteForce(panda, obstacles)
+    contacts = fcl.CollisionRequest(num_max_contacts=16, enable_contact=True)
+
+    def signed(oa, ob) -> float:
+        res = fcl.CollisionResult()
+        if fcl.collide(oa, ob, contacts, res):
+            return -max(max(c.penetration_depth for c in res.contacts), 1e-9)
+        return float(fcl.distance(oa, ob, fcl.DistanceRequest(), fcl.DistanceResult()))
+
+    signs = set()
+    for q in panda.limits.sample(np.random.default_rng(13), 30):
+        brute.contacts(q)  # places brute's objects at q
+        values = {}
+        for a, oa in zip(brute.names, brute.objects, strict=True):
+            for name, ob in brute.world:
+                values[(a, name)] = signed(oa, ob)
+        for i, (a, oa) in enumerate(zip(brute.names, brute.objects, strict=True)):
+            for b, ob in zip(brute.names[i + 1 :], brute.objects[i + 1 :], strict=True):
+                if not panda.allowed(a, b):
+                    values[(a, b)] = signed(oa, ob)
+        d, pair = scene.min_distance(q)
+        best = min(values.values())
+        assert d == pytest.approx(best, abs=1e-9)
+        assert values[pair] == pytest.approx(best, abs=1e-9)
+        signs.add(d < 0)
+    assert signs == {True, False}

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import fcl
 import numpy as np
 import pytest
 from motionkit.planners.scene import Obstacle, Scene
 from motionkit.planners.validate import (
     ValidationInputError,
+    _ccd_geometry,
     clearance_profile,
     densify_path,
     joint_step_for,
@@ -277,3 +279,98 @@ def test_zero_thickness_mesh_wall_is_caught_by_each_check(arm2r):
     for kwargs in ({"continuous": False}, {"discrete": False}):
         v = validate_path(scene, [[0.3, 0.0], [0.4, 0.0]], **kwargs)
         assert not v.valid and ("link2_a", "sheet") in v.details["collision"]["pairs"], kwargs
+
+
+# ---- the continuous check's broad phase against sweeping every pair ------------------------------
+
+
+def all_pairs_first_contact(scene, path, step_m: float = 0.02):
+    """(segment, pair) of the first contact when every pair is swept on every sub-segment, or None.
+
+    The same sub-segments and FCL objects (hulls for meshes) as the validator, poses from the
+    robot's own ``link_poses`` (pinocchio), world pairs before self pairs: no broad phase at all.
+    """
+    robot = scene.robot
+    w = motion_bound(robot).weights
+    request = fcl.ContinuousCollisionRequest(
+        ccd_motion_type=fcl.CCDMotionType.CCDM_SCREW,
+        ccd_solver_type=fcl.CCDSolverType.CCDC_CONSERVATIVE_ADVANCEMENT,
+    )
+    names = [g.name for g in robot.geometries]
+    objects = [fcl.CollisionObject(_ccd_geometry(g.shape)) for g in robot.geometries]
+    world = []
+    for o in scene.obstacles:
+        T = fcl.Transform(o.pose[:3, :3], o.pose[:3, 3])
+        world.append((o.name, fcl.CollisionObject(_ccd_geometry(o.shape), T), T))
+    pairs = [(a, b) for a in range(len(names)) for b in range(a + 1, len(names))]
+    pairs = [(a, b) for a, b in pairs if not robot.allowed(names[a], names[b])]
+
+    def poses(q):
+        L = robot.link_poses(q)
+        return [L[g.link] @ g.offset for g in robot.geometries]
+
+    def sweep(obj, T0, T1, other, end) -> bool:
+        obj.setTransform(fcl.Transform(T0[:3, :3], T0[:3, 3]))
+        res = fcl.ContinuousCollisionResult()
+        fcl.continuousCollide(obj, fcl.Transform(T1[:3, :3], T1[:3, 3]), other, end, request, res)
+        return res.is_collide
+
+    P = np.asarray(path, dtype=float)
+    for i in range(len(P) - 1):
+        n = max(1, int(np.ceil(np.abs(P[i + 1] - P[i]) @ w / step_m)))
+        for k in range(n):
+            T0 = poses(P[i] + k / n * (P[i + 1] - P[i]))
+            T1 = poses(P[i] + (k + 1) / n * (P[i + 1] - P[i]))
+            for g, obj in enumerate(objects):
+                for name, other, end in world:
+                    if sweep(obj, T0[g], T1[g], other, end):
+                        return i, (names[g], name)
+            for a, b in pairs:
+                objects[b].setTransform(fcl.Transform(T0[b][:3, :3], T0[b][:3, 3]))
+                if sweep(objects[a], T0[a], T1[a], objects[b], fcl.Transform(T1[b][:3, :3], T1[b][:3, 3])):
+                    return i, (names[a], names[b])
+    return None
+
+
+def test_continuous_broad_phase_matches_sweeping_every_pair():
+    panda = load_robot("panda")
+    obstacles = [
+        Obstacle("shelf", Box((0.4, 0.8, 0.02)), transform(p=[0.55, 0.0, 0.45])),
+        Obstacle("post", Box((0.04, 0.04, 0.9)), transform(rotz(0.3), [0.3, 0.35, 0.45])),
+    ]
+    scene = Scene(obstacles, panda)
+    rng = np.random.default_rng(21)
+    cases = []
+    for _ in range(8):
+        q0 = np.clip(panda.home + rng.normal(scale=0.5, size=7), panda.limits.lower, panda.limits.upper)
+        steps = rng.normal(scale=0.12, size=(3, 7))
+        cases.append((scene, np.clip(q0 + np.vstack([np.zeros(7), np.cumsum(steps, axis=0)]),
+                                     panda.limits.lower, panda.limits.upper)))
+    # The robot alone, from home towards self-colliding configurations.
+    alone = Scene((), panda)
+    Q = panda.limits.sample(rng, 400)
+    for q in Q[alone.in_collision_batch(Q)][:2]:
+        cases.append((alone, np.linspace(panda.home, q, 3)))
+    # A 1 mm plate crossed by the hand between the two ends of a long (1 m step) sub-segment.
+    q1 = panda.home.copy()
+    q1[0] += 1.5
+    hand = alone.geometry_names.index("panda_hand_0")
+    f = 0.5 / np.ceil(motion_bound(panda).displacement(q1 - panda.home) / 1.0)  # mid first sub-segment
+    h0, hm, h1 = (alone.geometry_poses(panda.home + t * (q1 - panda.home))[hand][:3, 3] for t in (0, f, 2 * f))
+    n = (h1 - h0) / np.linalg.norm(h1 - h0)
+    R = np.column_stack([n, np.cross([0, 0, 1.0], n), [0, 0, 1.0]])
+    plate = Scene([Obstacle("plate", Box((0.001, 0.04, 0.04)), transform(R, hm))], panda)
+    cases = [(sc, path, 0.02) for sc, path in cases] + [(plate, np.array([panda.home, q1]), 1.0)]
+    assert not plate.in_collision(panda.home) and not plate.in_collision(panda.home + 2 * f * (q1 - panda.home))
+    outcomes = set()
+    for sc, path, step in cases:
+        v = validate_path(sc, path, discrete=False, clearance=False, ccd_step_m=step)
+        truth = all_pairs_first_contact(sc, path, step)
+        c = v.details.get("collision")
+        assert (c is None) == (truth is None), (c, truth)
+        if c is not None:
+            assert (c["segment"], c["pair"]) == truth
+            outcomes.add("world" if c["pair"][1] in {"shelf", "post", "plate"} else "self")
+        else:
+            outcomes.add("free")
+    assert outcomes == {"free", "world", "self"}, outcomes
