@@ -2,18 +2,23 @@
 
     python bench/ik.py            # reduced counts (about a minute)
     python bench/ik.py --full     # 10,000 poses per row (NLP: 1,000)
+    python bench/ik.py --full --rows numeric   # only the numeric rows (closed, numeric, nlp, all)
 
 Protocol (Beeson & Ames, TRAC-IK, 2015): poses from uniformly random configurations within the
 joint limits; numeric solvers start at the middle of the joint limits; success = position error
 ≤ 1e-6 m and orientation error ≤ 1e-6 rad, re-checked here by the robot's own FK, and the answer
 within the limits; numeric timeout 5 ms per pose. Times are wall clock per pose from Python.
+The ``timeouts`` column counts the poses whose search the 5 ms wall-clock limit ended: on a
+loaded machine a descheduled process loses its budget while it waits, so it shows the load too.
 
 Rows:
 - closed form, PUMA 560 and UR5: one call per pose of the vectorized solver (all 8 branches),
   the full ``solve_ik_analytic`` (2π copies inside the limits, dedupe, reasons), and one batch
   call for all poses (time per pose, median of three calls). Success = some solution reproduces the pose to 1e-6 and
   the set contains the original configuration (mod 2π, to 1e-6 rad).
-- numeric (Panda, UR5): ``solve_ik_numeric`` (LM + joint clamping + random restarts) and the
+- numeric (Panda, UR5): ``solve_ik_numeric`` (LM + joint clamping + seed-table and random
+  restarts) with the 5 ms limit on the wall clock (the protocol) and on the thread's CPU time
+  (``clock="cpu"``: the same search, blind to the time the process waits descheduled), and the
   baseline: a plain pinocchio damped-least-squares loop from the same seed, no restarts.
 - NLP (Panda, weighted cost F, 4 box obstacles, link-sphere constraints): Ipopt from the
   mid-range seed; Ipopt, casadi's sqpmethod (DAQP QPs) and sqpmethod with an Ipopt fallback
@@ -48,11 +53,12 @@ RTB_CONFIGS = ("lun", "luf", "ldn", "ldf", "run", "ruf", "rdn", "rdf")
 Row = dict
 
 
-def _row(solver, robot, ok, times, sols, target="") -> Row:
+def _row(solver, robot, ok, times, sols, target="", timeouts=None) -> Row:
+    """One table row; ``timeouts``: poses whose search the time limit ended (None: no time limit)."""
     times = np.asarray(times, dtype=float)
     return {"solver": solver, "robot": robot, "n": len(ok), "success": 100.0 * np.mean(ok),
             "median_us": 1e6 * float(np.median(times)), "p95_us": 1e6 * float(np.percentile(times, 95)),
-            "solutions": float(np.mean(sols)), "target": target}
+            "solutions": float(np.mean(sols)), "target": target, "timeouts": timeouts}
 
 
 def _reaches(robot, Q, T) -> np.ndarray:
@@ -102,7 +108,9 @@ def closed_form_rows(name: str, n: int, rng) -> list[Row]:
 
 
 def pinocchio_dls(robot, T, q0, timeout: float, damping: float = 1e-6, max_iter: int = 1000):
-    """The plain baseline: pinocchio FK + frame Jacobian, damped least squares, no restarts."""
+    """The plain baseline: pinocchio FK + frame Jacobian, damped least squares, no restarts.
+
+    Returns (q (dof,), timed_out: the time limit ended the loop)."""
     import pinocchio as pin
 
     model, data, fid = robot.pin_model, robot.pin_model.createData(), robot.ee_frame_id
@@ -119,8 +127,8 @@ def pinocchio_dls(robot, T, q0, timeout: float, damping: float = 1e-6, max_iter:
         v = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(6), err)
         q = np.clip(pin.integrate(model, q, v), model.lowerPositionLimit, model.upperPositionLimit)
         if time.perf_counter() > deadline:
-            break
-    return q
+            return q, True
+    return q, False
 
 
 def numeric_rows(name: str, n: int, rng) -> list[Row]:
@@ -129,21 +137,26 @@ def numeric_rows(name: str, n: int, rng) -> list[Row]:
     T = robot.fk_batch(Q)
     mid = robot.limits.middle
     solve_ik_numeric(robot, T[0], q0=mid)
-    times, ok = [], []
+    rows = []
+    for label, clock in (("numeric LM + restarts (5 ms wall)", "wall"),
+                         ("numeric LM + restarts (5 ms thread CPU)", "cpu")):
+        times, ok, timeouts = [], [], 0
+        for k in range(n):
+            t0 = time.perf_counter()
+            s = solve_ik_numeric(robot, T[k], q0=mid, seed=k, time_limit=TIMEOUT_S, clock=clock)
+            times.append(time.perf_counter() - t0)
+            ok.append(bool(s.success and _reaches(robot, s.configurations[0], T[k]).all()
+                           and robot.limits.within(s.configurations[0])))
+            timeouts += s.timed_out
+        rows.append(_row(label, name, ok, times, np.array(ok, float), "≥ 99.9 %, median ≤ 300 µs", timeouts))
+    times, ok, timeouts = [], [], 0
     for k in range(n):
         t0 = time.perf_counter()
-        s = solve_ik_numeric(robot, T[k], q0=mid, seed=k, time_limit=TIMEOUT_S)
-        times.append(time.perf_counter() - t0)
-        ok.append(bool(s.success and _reaches(robot, s.configurations[0], T[k]).all()
-                       and robot.limits.within(s.configurations[0])))
-    rows = [_row("numeric LM + restarts (5 ms)", name, ok, times, np.array(ok, float), "≥ 99.9 %, median ≤ 300 µs")]
-    times, ok = [], []
-    for k in range(n):
-        t0 = time.perf_counter()
-        q = pinocchio_dls(robot, T[k], mid, TIMEOUT_S)
+        q, timed_out = pinocchio_dls(robot, T[k], mid, TIMEOUT_S)
         times.append(time.perf_counter() - t0)
         ok.append(bool(_reaches(robot, q, T[k]).all() and robot.limits.within(q)))
-    rows.append(_row("baseline: pinocchio DLS loop", name, ok, times, np.array(ok, float)))
+        timeouts += timed_out
+    rows.append(_row("baseline: pinocchio DLS loop", name, ok, times, np.array(ok, float), timeouts=timeouts))
     return rows
 
 
@@ -212,28 +225,35 @@ def rtb_rows(n: int, rng) -> list[Row]:
 
 def print_table(rows: list[Row]) -> None:
     head = f"{'solver':44s} {'robot':14s} {'poses':>6s} {'success %':>9s} {'median µs':>10s} {'p95 µs':>9s} " \
-           f"{'sol/pose':>8s}  target"
+           f"{'sol/pose':>8s} {'timeouts':>8s}  target"
     print(head)
     print("-" * len(head))
     for r in rows:
+        timeouts = "" if r.get("timeouts") is None else str(r["timeouts"])
         print(f"{r['solver']:44s} {r['robot']:14s} {r['n']:6d} {r['success']:9.2f} {r['median_us']:10.1f} "
-              f"{r['p95_us']:9.1f} {r['solutions']:8.2f}  {r['target']}")
+              f"{r['p95_us']:9.1f} {r['solutions']:8.2f} {timeouts:>8s}  {r['target']}")
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true", help="10,000 poses per row (NLP 1,000)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--rows", choices=("all", "closed", "numeric", "nlp"), default="all",
+                    help="which solver family to run (the poses of a family do not depend on this)")
     args = ap.parse_args(argv)
     n_cf, n_num, n_nlp = (10_000, 10_000, 1_000) if args.full else (2_000, 500, 40)
-    rng = np.random.default_rng(args.seed)
+    # One generator per family, so that a family run alone sees the same poses as in the full table.
+    rng_cf, rng_num, rng_nlp = (np.random.default_rng([args.seed, k]) for k in range(3))
     rows: list[Row] = []
-    for name in ("puma560", "ur5"):
-        rows += closed_form_rows(name, n_cf, rng)
-    rows += rtb_rows(min(n_cf, 200), rng)
-    for name in ("panda", "ur5"):
-        rows += numeric_rows(name, n_num, rng)
-    rows += nlp_rows(n_nlp, rng)
+    if args.rows in ("all", "closed"):
+        for name in ("puma560", "ur5"):
+            rows += closed_form_rows(name, n_cf, rng_cf)
+        rows += rtb_rows(min(n_cf, 200), rng_cf)
+    if args.rows in ("all", "numeric"):
+        for name in ("panda", "ur5"):
+            rows += numeric_rows(name, n_num, rng_num)
+    if args.rows in ("all", "nlp"):
+        rows += nlp_rows(n_nlp, rng_nlp)
     print_table(rows)
     # Times are wall clock: on a shared machine they scale with the load, so print it.
     load = os.getloadavg()

@@ -63,9 +63,11 @@ def test_numeric_unreachable_reports_failure_with_best_error():
     robot = load_robot("panda")
     T = np.eye(4)
     T[:3, 3] = [2.0, 0.0, 0.5]
-    s = solve_ik_numeric(robot, T, time_limit=0.05)
+    s = solve_ik_numeric(robot, T, time_limit=0.05, max_restarts=10**6)
     assert not s.success and s.timed_out
     assert s.best_error[0] > 0.8
+    capped = solve_ik_numeric(robot, T, time_limit=5.0, max_restarts=5)
+    assert not capped.success and not capped.timed_out and capped.restarts == 5
 
 
 def test_numeric_locked_joint_stays_fixed():
@@ -230,3 +232,197 @@ def test_nlp_fallback_solver_runs_after_a_failed_primary(panda_scene):
     q = s.configurations[0]
     dp, dr = pose_errors(robot.fk(q), T)
     assert dp <= TOL and dr <= TOL and robot.limits.within(q) and not scene.in_collision(q)
+
+
+def _chain_of(robot):
+    from motionkit.planners.ik.numeric import _kinematics
+
+    kin = _kinematics(robot)
+    assert kin.chain is not None  # URDF arms with 1-DoF joints take the compiled path
+    return kin.chain
+
+
+def _chain_fk_jacobian(chain, q):
+    from motionkit.planners.ik.numeric import _chain_pose_jacobian, _kernels
+
+    _kernels()
+    chain_f, chain_i = chain
+    Rw, pw, J = np.empty((len(chain_f), 3, 3)), np.empty((len(chain_f), 3)), np.empty((6, len(q)))
+    _chain_pose_jacobian(np.asarray(q, dtype=float), chain_f, chain_i, Rw, pw, J)
+    return Rw[-1], pw[-1], J
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5"])
+def test_compiled_chain_matches_pinocchio_fk_and_jacobian(name):
+    robot = load_robot(name)
+    chain = _chain_of(robot)
+    for q in robot.limits.sample(np.random.default_rng(3), 20):
+        R, p, J = _chain_fk_jacobian(chain, q)
+        T = robot.fk(q)  # pinocchio forwardKinematics + updateFramePlacement
+        assert np.allclose(R, T[:3, :3], atol=1e-12) and np.allclose(p, T[:3, 3], atol=1e-12)
+        assert np.allclose(J, robot.jacobian(q), atol=1e-12)  # pinocchio LOCAL_WORLD_ALIGNED
+
+
+def test_compiled_chain_handles_unaligned_and_prismatic_joints():
+    import pinocchio as pin
+    from motionkit.planners.ik.numeric import _pin_chain
+
+    # A hand-built tree: an unaligned revolute, a prismatic, a branch off the path, an aligned revolute.
+    model = pin.Model()
+    axis = np.array([1.0, 2.0, -0.5]) / np.linalg.norm([1.0, 2.0, -0.5])
+    rot = pin.rpy.rpyToMatrix(0.3, -0.2, 0.7)
+    j1 = model.addJoint(0, pin.JointModelRevoluteUnaligned(axis), pin.SE3(rot, np.array([0.1, 0.0, 0.3])), "j1")
+    j2 = model.addJoint(j1, pin.JointModelPY(), pin.SE3(rot.T, np.array([0.0, 0.2, 0.1])), "j2")
+    model.addJoint(j1, pin.JointModelRX(), pin.SE3(np.eye(3), np.array([0.5, 0.0, 0.0])), "branch")
+    j4 = model.addJoint(j2, pin.JointModelRZ(), pin.SE3(rot, np.array([0.3, -0.1, 0.0])), "j4")
+    fid = model.addFrame(pin.Frame("tip", j4, 0, pin.SE3(rot.T, np.array([0.0, 0.0, 0.15])), pin.FrameType.OP_FRAME))
+    data = model.createData()
+    chain = _pin_chain(model, fid, model.nq)
+    assert chain is not None
+    for q in np.random.default_rng(4).uniform(-2.0, 2.0, size=(10, model.nq)):
+        R, p, J = _chain_fk_jacobian(chain, q)
+        pin.framesForwardKinematics(model, data, q)
+        Jp = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        assert np.allclose(R, data.oMf[fid].rotation, atol=1e-12)
+        assert np.allclose(p, data.oMf[fid].translation, atol=1e-12)
+        assert np.allclose(J, Jp, atol=1e-12)
+        assert np.all(J[:, 2] == 0.0)  # the branch joint does not move the tip
+
+
+def test_compiled_log3_matches_scipy_rotation_vectors():
+    from motionkit.planners.ik.numeric import _kernels
+    from scipy.spatial.transform import Rotation
+
+    _kernels()
+    from motionkit.planners.ik.numeric import _log3_kernel
+
+    rng = np.random.default_rng(6)
+    axes = rng.normal(size=(40, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = np.concatenate([rng.uniform(0.0, np.pi, 30), [0.0, 1e-9, 1e-4, 2.9, 3.0, np.pi - 1e-3, np.pi - 1e-7,
+                                                         np.pi - 1e-10, 3.1, np.pi]])
+    out = np.empty(3)
+    for a, th in zip(axes, angles, strict=True):
+        R = Rotation.from_rotvec(th * a).as_matrix()
+        _log3_kernel(R, out)
+        if th < np.pi - 1e-6:
+            assert np.allclose(out, th * a, atol=1e-9)
+        else:  # at π the sign of the axis is not defined by R: check exp(log R) = R
+            assert abs(np.linalg.norm(out) - th) < 1e-6
+            assert np.allclose(Rotation.from_rotvec(out).as_matrix(), R, atol=1e-6)
+
+
+def test_compiled_cholesky_solve_matches_numpy():
+    from motionkit.planners.ik.numeric import _kernels
+
+    _kernels()
+    from motionkit.planners.ik.numeric import _cholesky_solve
+
+    rng = np.random.default_rng(7)
+    for m in (3, 6):
+        B = rng.normal(size=(m, 7))
+        A = B @ B.T + 1e-3 * np.eye(m)
+        b = rng.normal(size=m)
+        work, x = np.zeros((6, 6)), np.zeros(6)
+        work[:m, :m] = A
+        assert _cholesky_solve(work, b, m, x)
+        assert np.allclose(x[:m], np.linalg.solve(A, b), rtol=1e-9, atol=1e-12)
+    work = np.zeros((6, 6))
+    work[:3, :3] = np.diag([1.0, -1.0, 1.0])
+    assert not _cholesky_solve(work, np.ones(3), 3, np.zeros(6))
+
+
+class _PlainArm:
+    """The same arm without ``pin_model``: the solver takes its pure-Python pose/Jacobian path."""
+
+    def __init__(self, robot) -> None:
+        self.robot, self.dof, self.limits = robot, robot.dof, robot.limits
+
+    def fk(self, q):
+        return self.robot.fk(q)
+
+    def fk_batch(self, Q):
+        return self.robot.fk_batch(Q)
+
+    def jacobian(self, q):
+        return self.robot.jacobian(q)
+
+
+def test_compiled_and_python_paths_give_the_same_solutions():
+    robot = load_robot("panda")
+    plain = _PlainArm(robot)
+    Q = robot.limits.sample(np.random.default_rng(8), 12)
+    same = 0
+    for k, T in enumerate(robot.fk_batch(Q)):
+        a = solve_ik_numeric(robot, T, seed=k, time_limit=2.0)
+        b = solve_ik_numeric(plain, T, seed=k, time_limit=2.0)
+        assert a.success and b.success
+        for q in (a.configurations[0], b.configurations[0]):
+            dp, dr = pose_errors(robot.fk(q), T)
+            assert dp <= TOL and dr <= TOL and robot.limits.within(q)
+        # Same iteration on kinematics equal to ~1e-16: the same answer but for rare chaotic runs.
+        same += a.restarts == b.restarts and np.abs(a.configurations[0] - b.configurations[0]).max() < 1e-6
+    assert same >= 10
+
+
+def test_numeric_cpu_clock_bounds_the_search_and_bad_clock_raises():
+    robot = load_robot("panda")
+    T = np.eye(4)
+    T[:3, 3] = [2.0, 0.0, 0.5]  # out of reach: only the time limit ends the search
+    s = solve_ik_numeric(robot, T, time_limit=0.02, max_restarts=10**6, clock="cpu")
+    assert not s.success and s.timed_out and s.restarts > 0
+    q = np.array([0.2, -0.3, 0.1, -2.0, 0.1, 1.8, 0.6])
+    a = solve_ik_numeric(robot, robot.fk(q), seed=2, clock="cpu")
+    b = solve_ik_numeric(robot, robot.fk(q), seed=2, clock="wall")
+    assert a.success and np.array_equal(a.configurations, b.configurations)
+    with pytest.raises(ValueError, match="clock"):
+        solve_ik_numeric(robot, robot.fk(q), clock="sundial")
+
+
+def _dh_arm_with_prismatic_joint():
+    from motionkit.robots.dh import DHJoint, SerialChain
+    from motionkit.robots.limits import JointLimits
+
+    joints = (DHJoint(a=0.1, alpha=np.pi / 2, d=0.3, offset=0.2), DHJoint(a=0.4, alpha=0.3, theta=0.5, offset=0.1,
+                                                                          prismatic=True),
+              DHJoint(a=0.2, alpha=-np.pi / 2, d=0.05), DHJoint(alpha=np.pi / 2, d=0.25, offset=-0.4))
+    base, tool = np.eye(4), np.eye(4)
+    base[:3, :3] = _rotation(0.3, -0.1, 0.2)
+    base[:3, 3] = [0.1, -0.2, 0.3]
+    tool[:3, :3] = _rotation(-0.2, 0.4, 0.1)
+    tool[:3, 3] = [0.0, 0.05, 0.1]
+    limits = JointLimits.make([-2.5, 0.0, -2.5, -2.5], [2.5, 0.5, 2.5, 2.5])
+    return SerialChain(name="dh4", joints=joints, limits=limits, home=np.zeros(4), base=base, tool=tool)
+
+
+def _rotation(r: float, p: float, y: float) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_euler("xyz", [r, p, y]).as_matrix()
+
+
+@pytest.mark.parametrize("name", ["puma560", "planar3r", "dh4"])
+def test_compiled_chain_matches_dh_fk_and_jacobian(name):
+    robot = _dh_arm_with_prismatic_joint() if name == "dh4" else load_robot(name)
+    chain = _chain_of(robot)
+    for q in robot.limits.sample(np.random.default_rng(9), 20):
+        R, p, J = _chain_fk_jacobian(chain, q)
+        T = robot.fk(q)  # the chain's own DH walk
+        assert np.allclose(R, T[:3, :3], atol=1e-12) and np.allclose(p, T[:3, 3], atol=1e-12)
+        assert np.allclose(J, robot.jacobian(q), atol=1e-12)
+
+
+def test_dh_chain_table_follows_a_replaced_tool():
+    robot = _dh_arm_with_prismatic_joint()
+    q = np.array([0.4, 0.2, -0.7, 1.1])
+    s = solve_ik_numeric(robot, robot.fk(q), seed=0, time_limit=0.5, position_only=True)
+    assert s.success
+    tool = robot.tool.copy()
+    tool[:3, 3] += [0.1, 0.0, 0.2]
+    robot.tool = tool
+    T = robot.fk(q)
+    s = solve_ik_numeric(robot, T, seed=0, time_limit=0.5, position_only=True)
+    assert s.success
+    dp, _ = pose_errors(robot.fk(s.configurations[0]), T)
+    assert dp <= TOL and robot.limits.within(s.configurations[0])
+    assert np.allclose(_chain_fk_jacobian(_chain_of(robot), q)[1], T[:3, 3], atol=1e-12)
