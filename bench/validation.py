@@ -62,6 +62,54 @@ def timed(fn, repeat: int = 1) -> tuple[float, object]:
     return (time.perf_counter() - t0) / repeat, out
 
 
+def median_us(fn, per: int, repeat: int) -> float:
+    """Median over ``repeat`` runs of ``fn``'s time in µs, divided by ``per`` items."""
+    times = [timed(fn)[0] for _ in range(repeat)]
+    return float(np.median(times)) / per * 1e6
+
+
+def rrt_edges(robot, rng, count: int, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` edges of max-norm ``length`` from uniform starts in random directions (ends kept in limits)."""
+    lim = robot.limits
+    A = lim.sample(rng, count)
+    d = rng.uniform(-1.0, 1.0, A.shape)
+    d *= length / np.abs(d).max(axis=1, keepdims=True)
+    B = np.where((A + d > lim.upper) | (A + d < lim.lower), A - d, A + d)  # reflect off a limit
+    return A, B
+
+
+_COMPILE_PROBE = """
+import time
+t0 = time.perf_counter()
+from motionkit.planners.scene import Obstacle, Scene
+from motionkit.planners.spheres import SphereChecker
+from motionkit.robots.catalog import load_robot
+from motionkit.robots.geometry import Box
+robot = load_robot("planar2r")
+scene = Scene([Obstacle("b", Box((0.2, 0.2, 0.2)))], robot)
+t1 = time.perf_counter()
+c = SphereChecker(scene)
+c.in_collision_batch(robot.limits.sample(__import__("numpy").random.default_rng(0), 3))
+c.edges_free(robot.limits.sample(__import__("numpy").random.default_rng(0), 3), robot.limits.sample(
+    __import__("numpy").random.default_rng(1), 3), 0.05)
+print(time.perf_counter() - t1)
+"""
+
+
+def compile_times() -> tuple[float, float]:
+    """Seconds to build a first checker and query it in a fresh process: with an empty numba cache
+    (a private NUMBA_CACHE_DIR, so the compile really happens) and again with that cache filled."""
+    import os
+    import subprocess
+    import sys
+
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        out = [float(subprocess.run([sys.executable, "-c", _COMPILE_PROBE], env=env, check=True, capture_output=True,
+                                    text=True).stdout) for _ in range(2)]
+    return out[0], out[1]
+
+
 def free_path(scene: Scene, q0: np.ndarray, q1: np.ndarray, m: int = 100) -> np.ndarray:
     """m waypoints on the straight joint line from q0 towards q1, shortened until the path is valid."""
     for alpha in (1.0, 0.7, 0.5, 0.35, 0.25, 0.15, 0.1, 0.05):
@@ -130,21 +178,39 @@ def main() -> None:
         checker = SphereChecker(scene)
         scene.in_collision_batch(Q[:50])
         checker.in_collision_batch(Q[:50])
-        t_f1, _ = timed(lambda: [scene.in_collision(q) for q in Q[:300]])
-        t_fb, _ = timed(lambda: scene.in_collision_batch(Q), 2)
-        t_s1, _ = timed(lambda: [checker.in_collision(q) for q in Q[:300]])
-        t_sb, _ = timed(lambda: checker.in_collision_batch(Q), 5)
-        t_fk, _ = timed(lambda: panda.link_poses_batch(Q), 5)
-        f1, fb, s1, sb = t_f1 / 300 * 1e6, t_fb / 1000 * 1e6, t_s1 / 300 * 1e6, t_sb / 1000 * 1e6
+        f1 = median_us(lambda: [scene.in_collision(q) for q in Q[:300]], 300, 3)
+        fb = median_us(lambda: scene.in_collision_batch(Q), 1000, 3)
+        s1 = median_us(lambda: [checker.in_collision(q) for q in Q[:1000]], 1000, 5)
+        sb = median_us(lambda: checker.in_collision_batch(Q), 1000, 9)
+        fk = median_us(lambda: panda.link_poses_batch(Q), 1000, 5)
         rows.append(("FCL in_collision, batch of 1", f"{f1:.1f} µs/config", "target ≤ 50 µs"))
         rows.append(("FCL in_collision_batch, 1000", f"{fb:.1f} µs/config", "target ≤ 50 µs"))
-        rows.append(("sphere checker, batch of 1", f"{s1:.1f} µs/config", f"{f1 / s1:.1f}× FCL"))
+        rows.append(("sphere checker, batch of 1", f"{s1:.2f} µs/config", f"{f1 / s1:.1f}× FCL; aim ≤ 20 µs"))
         rows.append(
             ("sphere checker, batch of 1000", f"{sb:.2f} µs/config", f"{fb / sb:.1f}× FCL; target ≤ 3 µs, ≥ 10×")
         )
-        rows.append(("  of which batched FK (robots/)", f"{t_fk / 1000 * 1e6:.2f} µs/config", ""))
+        rows.append(("  numpy batched FK, for scale", f"{fk:.2f} µs/config", "the kernel does its own FK"))
         model = SphereModel.for_robot(panda)
         rows.append(("sphere model", f"{model.count} spheres", f"{len(panda.geometries)} geometries"))
+
+        # ---- edges: typical RRT edges, 0.3 rad max-norm, samples 0.05 rad apart ---------------
+        A, B = rrt_edges(panda, rng, 1000, 0.3)
+        n_samples = len(A) * (int(np.ceil(0.3 / 0.05 - 1e-9)) + 1)
+        free = checker.edges_free(A, B, 0.05)
+        e_b = median_us(lambda: checker.edges_free(A, B, 0.05), len(A), 9)
+        e_1 = median_us(lambda: [checker.edge_free(a, b, 0.05) for a, b in zip(A, B, strict=True)], len(A), 5)
+        e_s = median_us(lambda: checker.edges_free(A, B, 0.05, swept=True), len(A), 9)
+        free_s = checker.edges_free(A, B, 0.05, swept=True)
+        S = A[:, None] + np.linspace(0.0, 1.0, 7)[None, :, None] * (B - A)[:, None]  # the same 7 samples
+        e_f = median_us(lambda: scene.in_collision_batch(S.reshape(-1, panda.dof)), len(A), 3)
+        rows.append(("edges_free, 1000 edges of 0.3 rad, step 0.05", f"{e_b:.2f} µs/edge",
+                     f"{free.mean():.0%} free; {n_samples // len(A)} samples/edge"))
+        rows.append(("  edge_free, one edge per call", f"{e_1:.2f} µs/edge", ""))
+        rows.append(("  edges_free swept=True", f"{e_s:.2f} µs/edge", f"{free_s.mean():.0%} free (conservative)"))
+        rows.append(("  FCL on the same samples (all 7)", f"{e_f:.1f} µs/edge", f"{e_f / e_b:.0f}× edges_free"))
+        cold, warm = compile_times()
+        rows.append(("numba compile: first checker, cold / cached", f"{cold:.1f} s / {warm:.2f} s",
+                     "build + first query, fresh process"))
 
         # ---- conservativeness on the MBM scenes ------------------------------------------
         scenes = sorted(root.glob("*/scene*.yaml"))

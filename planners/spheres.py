@@ -1,4 +1,4 @@
-"""A sphere model of a robot and a fast, conservative, vectorized collision checker for planners.
+"""A sphere model of a robot and a fast, conservative, compiled collision checker for planners.
 
 **Covering (conservative by construction).** Every collision geometry of the robot is
 replaced by spheres whose union contains it:
@@ -22,17 +22,19 @@ used for meshes: h = 8 mm (margin h/√3 = 4.6 mm), slack 15 mm, 15 mm grid of i
 centres; primitives: slack 5 mm on capsules/cylinders, box cells of at least 1 cm. On the
 Panda this gives 270 spheres and about 5 % false collisions on random MBM configurations.
 
-**Checking.** A three-level hierarchy, vectorized over the whole batch with no Python loop over
-links, obstacles or pairs: the geometries of one body form a group (one bounding sphere), each
-group is cut into clusters of at most 8 spheres (one bounding sphere each). Groups no joint
-moves (the base) are tested against the world once, when the checker is built. World: every
-moving group's bounding sphere against every obstacle with one exact point–solid distance
-formula (boxes, spheres, capsules, cylinders; meshes as their box); the clusters of the
-candidate (configuration, group, obstacle) triples; the spheres of the surviving clusters, all
-flattened into single arrays. Self-collision: group pairs with a non-allowed geometry pair,
-then their cluster pairs, then each side's spheres against the other cluster's bounding sphere,
-then the surviving sphere pairs. Every level tests an enclosing sphere exactly, so no level can
-drop a contact of the level below: the answer is as conservative as the covering.
+**Checking.** A compiled kernel (numba, ``_sphere_kernel``, imported when the first checker is
+built) walks a sphere tree per configuration: bodies (the spheres one rigid frame carries) →
+groups (the geometries of one link part) → clusters of at most 8 spheres → spheres, each node
+a sphere enclosing its children (bodies and groups also a capsule). Bodies no joint moves (the
+base) are tested against the world once, when the checker is built. Per configuration: the
+body poses (the robot's kinematics as a product of exponentials, read off its own
+``link_poses`` and checked against them), then every moving body's tree against every
+obstacle (bounding-ball broad phase, then one exact point–core distance formula for boxes,
+spheres, capsules and cylinders; meshes as their box), then the non-allowed body pairs →
+group pairs → cluster and sphere pairs, stopping at the first contact. A subtree is entered
+only when its enclosing volume touches, tested exactly, so the answer is that of testing every
+sphere against every obstacle and every non-allowed sphere pair: as conservative as the
+covering. ``edges_free`` samples each edge in bisection order and stops it at its first hit.
 
 Units: m, rad; frames: the robot base frame. This is a planner's fast check, never a
 substitute for the final FCL validation in ``planners/validate.py``.
@@ -40,6 +42,7 @@ substitute for the final FCL validation in ``planners/validate.py``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -244,7 +247,7 @@ def _fit_robot(robot: ArmModel) -> SphereModel:
 
 
 class _Obstacles:
-    """Scene obstacles as flat arrays with one exact point–solid distance formula for all types.
+    """Scene obstacles as one flat table read by the compiled test (layout in ``_sphere_kernel``).
 
     Every obstacle is a core, a point set grown by a rounding radius ``rr``: a box is its own
     core (half extents ``half``, ``rr`` = 0); a sphere is a point grown by its radius; a capsule a
@@ -253,10 +256,13 @@ class _Obstacles:
     ``ex² + ey² + ez²`` with ``e = max(|p| - half, 0)``, the x-y part replaced for cylinders by
     ``max(ρ - rc, 0)²``. A ball of radius r touches the obstacle iff that is ≤ (r + rr)².
     Meshes are replaced by their bounding box in the mesh frame (conservative).
+
+    ``table`` (O, 18): R row-major (9), centre (3), half (3), rc, rr, bounding radius;
+    ``cyl`` (O,) int 1 for cylinders.
     """
 
     def __init__(self, scene: Scene) -> None:
-        R, p, half, rc, rr, cyl = [], [], [], [], [], []
+        rows, cyl = [], []
         for o in scene.obstacles:
             s, pose = o.shape, np.asarray(o.pose, dtype=float)
             if isinstance(s, Mesh):
@@ -265,71 +271,131 @@ class _Obstacles:
                 pose = pose.copy()
                 pose[:3, 3] = pose[:3, :3] @ (0.5 * (lo + hi)) + pose[:3, 3]
                 s = Box(tuple(hi - lo))
-            R.append(pose[:3, :3])
-            p.append(pose[:3, 3])
             if isinstance(s, Box):
-                half.append(0.5 * np.asarray(s.size, dtype=float))
-                rc.append(0.0), rr.append(0.0), cyl.append(False)
+                half, rc, rr = 0.5 * np.asarray(s.size, dtype=float), 0.0, 0.0
             elif isinstance(s, Sphere):
-                half.append(np.zeros(3))
-                rc.append(0.0), rr.append(float(s.radius)), cyl.append(False)
+                half, rc, rr = np.zeros(3), 0.0, float(s.radius)
             elif isinstance(s, Cylinder):
-                half.append(np.array([0.0, 0.0, 0.5 * s.length]))
-                rc.append(float(s.radius)), rr.append(0.0), cyl.append(True)
+                half, rc, rr = np.array([0.0, 0.0, 0.5 * s.length]), float(s.radius), 0.0
             elif isinstance(s, Capsule):
-                half.append(np.array([0.0, 0.0, 0.5 * s.length]))
-                rc.append(0.0), rr.append(float(s.radius)), cyl.append(False)
+                half, rc, rr = np.array([0.0, 0.0, 0.5 * s.length]), 0.0, float(s.radius)
             else:
                 raise SceneError(f"obstacle {o.name!r}: the sphere checker cannot test a {type(s).__name__}")
-        self.count = len(R)
-        # Cylinders last, so that the whole-scene distance splits into two contiguous slices.
-        order = np.argsort(np.array(cyl, dtype=bool), kind="stable")
-        self.R = np.array(R, dtype=float).reshape(-1, 3, 3)[order]
-        self.p = np.array(p, dtype=float).reshape(-1, 3)[order]
-        self.half = np.array(half, dtype=float).reshape(-1, 3)[order]
-        self.rc = np.array(rc, dtype=float)[order]
-        self.rr = np.array(rr, dtype=float)[order]
-        self.cyl = np.array(cyl, dtype=bool)[order]
-        self.any_cyl = bool(self.cyl.any())
-        self._n_plain = int((~self.cyl).sum())
-        # local = x R_o - p_o R_o for every obstacle at once: x (M, 3) against (3, 3·O) and (3·O,).
-        self._Rcat = np.concatenate(list(self.R), axis=1) if self.count else np.zeros((3, 0))
-        self._bcat = -np.einsum("oi,oij->oj", self.p, self.R).reshape(-1)
-        self._half_flat = self.half.reshape(-1)
+            # The core lies within sqrt(|half|² + rc²) of the centre (box corner, cylinder rim).
+            bound = float(np.sqrt(half @ half + rc * rc)) + rr
+            rows.append(np.concatenate([pose[:3, :3].reshape(-1), pose[:3, 3], half, [rc, rr, bound]]))
+            cyl.append(isinstance(s, Cylinder))
+        self.count = len(rows)
+        self.table = np.array(rows, dtype=float).reshape(-1, 18)
+        self.cyl = np.array(cyl, dtype=np.int64)
 
-    def core_gap2(self, local: np.ndarray, o) -> np.ndarray:
-        """Squared distance (...,) from points ``local`` (..., 3), each in the frame of obstacle ``o``
-        (index array broadcasting against ``local[..., 0]``, or a slice), to that obstacle's core."""
-        e = np.maximum(np.abs(local) - self.half[o], 0.0)
-        g = e[..., 2] * e[..., 2]
-        exy = e[..., 0] * e[..., 0] + e[..., 1] * e[..., 1]
-        if self.any_cyl:
-            rho = np.sqrt(local[..., 0] ** 2 + local[..., 1] ** 2)
-            ec = np.maximum(rho - self.rc[o], 0.0)
-            exy = np.where(self.cyl[o], ec * ec, exy)
-        return g + exy
 
-    def gap2_all(self, X: np.ndarray) -> np.ndarray:
-        """Squared distance (..., O) from points ``X`` (..., 3) to every obstacle's core."""
-        shape = X.shape[:-1]
-        X = X.reshape(-1, 3)
-        R = self._Rcat
-        # Written out: contiguous (M, 3·O) rows, no BLAS start-up on tiny products.
-        local = X[:, 0:1] * R[0] + X[:, 1:2] * R[1] + X[:, 2:3] * R[2] + self._bcat
-        e = np.abs(local)
-        e -= self._half_flat
-        np.maximum(e, 0.0, out=e)
-        e *= e
-        e = e.reshape(len(X), self.count, 3)
-        out = e[..., 2].copy()
-        k = self._n_plain
-        out[:, :k] += e[:, :k, 0] + e[:, :k, 1]
-        if k < self.count:
-            L = local.reshape(len(X), self.count, 3)[:, k:]
-            rho = np.sqrt(L[..., 0] ** 2 + L[..., 1] ** 2)
-            ec = np.maximum(rho - self.rc[k:], 0.0)
-            out[:, k:] += ec * ec
-        return out.reshape(*shape, self.count)
+# ---- the robot's kinematics as screws --------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Screws:
+    """A robot's forward kinematics as joint frames, read off its own ``link_poses``.
+
+    ``j_f`` (dof, 13), ``j_i`` (dof, 2): the kernel's joint table (``_sphere_kernel``);
+    ``link_body`` (L,) the frame of each link (0 = base, j + 1 = moved last by joint j);
+    ``to_frame`` (dof + 1, 4, 4) maps base coordinates at q = 0 to frame coordinates (a point
+    fixed to frame f at x0 when q = 0 is at ``to_frame[f] @ x0`` in that frame); ``home``
+    (L, 4, 4) the link poses at q = 0.
+    """
+
+    j_f: np.ndarray
+    j_i: np.ndarray
+    link_body: np.ndarray
+    to_frame: np.ndarray
+    home: np.ndarray
+
+    def link_poses(self, q) -> np.ndarray:
+        """Link poses (L, 4, 4) at ``q`` (dof,) from the kernel's frames (to check them)."""
+        from ._sphere_kernel import body_poses
+
+        n = len(self.j_i) + 1
+        FR, Fp = np.tile(np.eye(3), (n, 1, 1)), np.zeros((n, 3))
+        body_poses(np.asarray(q, dtype=float), self.j_f, self.j_i, FR, Fp)
+        F = np.tile(np.eye(4), (n, 1, 1))
+        F[:, :3, :3], F[:, :3, 3] = FR, Fp
+        b = self.link_body
+        return F[b] @ self.to_frame[b] @ self.home
+
+
+_POSE_TOL = 1e-9
+
+
+def _axis_frame(origin: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """A right-handed frame (4, 4) at ``origin`` with its z axis along the unit vector ``z``."""
+    helper = np.eye(3)[int(np.argmin(np.abs(z)))]
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    G = np.eye(4)
+    G[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    G[:3, 3] = origin
+    return G
+
+
+def _read_screws(robot: ArmModel) -> _Screws:
+    """Identify each joint's motion from the link poses at q = 0 and at q = e_j (1 rad or 1 m).
+
+    At q = t e_j every joint but j is at zero, so a link moved by j is at exp(S_j t) · home: the
+    displacement is exactly that joint's motion (a rotation about an axis through a point, or a
+    translation). Joint j gets a frame G_j with z along its axis; the frame of joint j at q is then
+    frame(parent) · G_parent⁻¹ G_j · Rz(q_j) (or · Tz), the form the kernel evaluates. The result
+    is checked against ``link_poses`` at random configurations.
+    """
+    dof = robot.dof
+    home = np.asarray(robot.link_poses(np.zeros(dof)), dtype=float)
+    inv_home = np.linalg.inv(home)
+    moved = np.zeros((len(home), dof), dtype=bool)
+    G = np.tile(np.eye(4), (dof + 1, 1, 1))  # G[j + 1]: joint j's axis frame at q = 0
+    rate = np.ones(dof)
+    j_i = np.zeros((dof, 2), dtype=np.int64)
+    for j in range(dof):
+        q = np.zeros(dof)
+        q[j] = 1.0
+        T = np.asarray(robot.link_poses(q), dtype=float)
+        moved[:, j] = np.abs(T - home).max(axis=(1, 2)) > _POSE_TOL
+        links = np.flatnonzero(moved[:, j])
+        if not len(links):
+            raise SceneError(f"{robot.name}: joint {j} moves no link; the sphere checker needs a kinematic chain")
+        E = T[links[0]] @ inv_home[links[0]]
+        R, t = E[:3, :3], E[:3, 3]
+        if np.abs(R - np.eye(3)).max() < _POSE_TOL:
+            rate[j], j_i[j, 0] = np.linalg.norm(t), 1
+            G[j + 1] = _axis_frame(np.zeros(3), t / rate[j])
+            continue
+        w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2.0 * np.sin(1.0))
+        a = np.linalg.lstsq(np.eye(3) - R, t, rcond=None)[0]
+        if abs(np.linalg.norm(w) - 1.0) > 1e-7 or np.abs((np.eye(3) - R) @ a - t).max() > 1e-9:
+            raise SceneError(f"{robot.name}: joint {j} is neither a unit-rate revolute nor a prismatic joint")
+        G[j + 1] = _axis_frame(a, w / np.linalg.norm(w))
+    for j in range(dof):
+        # The ancestors of joint j are the joints moving the link right after it (fewest movers).
+        links = np.flatnonzero(moved[:, j])
+        anc = np.flatnonzero(moved[links[np.argmin(moved[links].sum(axis=1))]])
+        before = anc[anc != j]
+        if len(before) and before.max() > j:
+            raise SceneError(f"{robot.name}: joints are not numbered from the base outwards")
+        j_i[j, 1] = before.max() if len(before) else -1
+    C = np.linalg.inv(G[j_i[:, 1] + 1]) @ G[1:]  # (dof, 4, 4): parent joint frame → joint frame
+    j_f = np.column_stack([C[:, :3, :3].reshape(dof, 9), C[:, :3, 3], rate])
+    link_body = np.array([int(np.flatnonzero(m).max()) + 1 if m.any() else 0 for m in moved], dtype=np.int64)
+    screws = _Screws(j_f=j_f, j_i=j_i, link_body=link_body, to_frame=np.linalg.inv(G), home=home)
+    _verify_screws(robot, screws)
+    return screws
+
+
+def _verify_screws(robot: ArmModel, screws: _Screws) -> None:
+    rng = np.random.default_rng(0)
+    lo = np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -np.pi)
+    hi = np.where(np.isfinite(robot.limits.upper), robot.limits.upper, np.pi)
+    for q in lo + rng.random((8, robot.dof)) * (hi - lo):
+        err = np.abs(screws.link_poses(q) - np.asarray(robot.link_poses(q), dtype=float))[:, :3].max()
+        if err > _POSE_TOL:
+            raise SceneError(f"{robot.name}: its link poses are not a product of joint screws (error {err:.1e})")
 
 
 # ---- the checker ------------------------------------------------------------------------------
@@ -341,14 +407,7 @@ def _group_key(name: str, link: int) -> tuple[int, str]:
     return (link, stem if stem and tail.isdigit() else name)
 
 
-def _expand(counts: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For items with ``counts`` (C,) and ``starts`` (C,) into a flat table: (owner (P,), index (P,))."""
-    owner = np.repeat(np.arange(len(counts)), counts)
-    first = np.cumsum(counts) - counts
-    return owner, np.arange(owner.size) - first[owner] + starts[owner]
-
-
-def _bisect(C: np.ndarray, r: np.ndarray, idx: np.ndarray, size: int) -> list[np.ndarray]:
+def _bisect(C: np.ndarray, idx: np.ndarray, size: int) -> list[np.ndarray]:
     """Split sphere indices ``idx`` by recursive halving along the longest extent into chunks ≤ ``size``."""
     if len(idx) <= size:
         return [idx]
@@ -356,266 +415,236 @@ def _bisect(C: np.ndarray, r: np.ndarray, idx: np.ndarray, size: int) -> list[np
     axis = int(np.argmax(X.max(axis=0) - X.min(axis=0)))
     order = idx[np.argsort(X[:, axis], kind="stable")]
     half = len(order) // 2
-    return _bisect(C, r, order[:half], size) + _bisect(C, r, order[half:], size)
+    return _bisect(C, order[:half], size) + _bisect(C, order[half:], size)
 
 
-def _enclosing(C: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, float]:
-    """A sphere (centre (3,), radius) containing the spheres (C (K, 3), r (K,))."""
+def _enclosing(C: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """A sphere (x, y, z, radius) containing the spheres (C (K, 3), r (K,))."""
     c = 0.5 * (C.min(axis=0) + C.max(axis=0))
-    return c, float((np.linalg.norm(C - c, axis=1) + r).max())
+    return np.append(c, (np.linalg.norm(C - c, axis=1) + r).max())
+
+
+def _enclosing_capsule(C: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """A capsule (end a (3), end b (3), radius) containing the spheres (C (K, 3), r (K,)).
+
+    The axis is the principal direction of the centres; of a few trimmed lengths the one with
+    the smallest volume is kept. The radius reaches every sphere (distance from its centre to the
+    segment plus its radius) plus 1e-9 m, which covers the kernel's rounding of that distance.
+    """
+    m = C.mean(axis=0)
+    u = np.linalg.svd(C - m)[2][0] if len(C) > 1 else np.array([0.0, 0.0, 1.0])
+    s = (C - m) @ u
+    best = None
+    for trim in np.linspace(0.0, 0.45, 10):
+        lo, hi = s.min() + trim * (s.max() - s.min()), s.max() - trim * (s.max() - s.min())
+        a, b = m + lo * u, m + hi * u
+        t = np.clip((C - a) @ (b - a) / max(float((b - a) @ (b - a)), 1e-300), 0.0, 1.0)
+        R = float((np.linalg.norm(C - (a + t[:, None] * (b - a)), axis=1) + r).max()) + 1e-9
+        volume = R * R * (np.linalg.norm(b - a) + 4.0 / 3.0 * R)
+        if best is None or volume < best[0]:
+            best = (volume, np.concatenate([a, b, [R]]))
+    return best[1]
+
+
+def _sphere_tree(centre: np.ndarray, radius: np.ndarray, sphere_group: np.ndarray, g_frame: np.ndarray,
+                 cluster_size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The node tables of ``_sphere_kernel``: bodies | groups | clusters | spheres.
+
+    Spheres: centres (S, 3) in their frame's coordinates, radii (S,), group (S,); groups: frame (G,) (sorted, so
+    the groups of one body are contiguous). Returns ``n_f`` (Nn, 4), ``n_i`` (Nn, 3), the
+    capsules ``c_f`` (NB + G, 7) of bodies and groups, and the frame of each body (NB,).
+    """
+    G = len(g_frame)
+    chunks, k_group = [], []
+    for g in range(G):
+        for chunk in _bisect(centre, np.flatnonzero(sphere_group == g), cluster_size):
+            chunks.append(chunk)
+            k_group.append(g)
+    order = np.concatenate(chunks)
+    k_group = np.array(k_group, dtype=np.int64)
+    k_count = np.array([len(c) for c in chunks], dtype=np.int64)
+    g_kcount = np.bincount(k_group, minlength=G)
+    frames, b_gstart, b_gcount = np.unique(g_frame, return_index=True, return_counts=True)
+    body_of_sphere = np.searchsorted(frames, g_frame[sphere_group])
+    members = ([body_of_sphere == b for b in range(len(frames))] + [sphere_group == g for g in range(G)])
+    NB, K = len(frames), len(chunks)
+    n_f = np.vstack([
+        np.array([_enclosing(centre[w], radius[w]) for w in members]).reshape(-1, 4),  # bodies, groups
+        np.array([_enclosing(centre[c], radius[c]) for c in chunks]).reshape(-1, 4),
+        np.column_stack([centre[order], radius[order]]),
+    ])
+    n_i = np.vstack([
+        np.column_stack([frames, NB + b_gstart, b_gcount]),
+        np.column_stack([g_frame, NB + G + np.cumsum(g_kcount) - g_kcount, g_kcount]),
+        np.column_stack([g_frame[k_group], NB + G + K + np.cumsum(k_count) - k_count, k_count]),
+        np.column_stack([g_frame[k_group].repeat(k_count), np.zeros((len(order), 2), dtype=int)]),
+    ])
+    c_f = np.array([_enclosing_capsule(centre[w], radius[w]) for w in members]).reshape(-1, 7)
+    return n_f, n_i, c_f, frames
 
 
 class SphereChecker:
-    """Conservative batch collision checks of a robot's sphere model against a scene.
+    """Conservative collision checks of a robot's sphere model against a scene (compiled, numba).
 
     ``scene`` must have a robot. Obstacles: boxes, spheres, cylinders, capsules exactly;
     meshes as their bounding box. Self-collision: spheres of non-allowed geometry pairs.
     ``inflate_m`` grows every robot sphere (m; 0 by default).
 
-    A three-level sphere hierarchy with no Python loop over links, obstacles or pairs in the
-    hot path: the geometries of a body form a *group* (one bounding sphere), each group is split
-    into *clusters* of at most ``cluster_size`` spheres (one bounding sphere each), clusters hold
-    the spheres. Groups no joint moves (the base) are tested against the world once, here. Per
-    batch: the moving groups' bounding spheres against every obstacle (exact distance, all
-    configurations at once); the (configuration, cluster, obstacle) triples of the candidates;
-    the spheres of the surviving triples, all flattened into single arrays. Self-collision the
-    same way over the non-allowed group pairs, cluster pairs and sphere pairs. Every level tests
-    an enclosing sphere exactly, so no level can drop a contact of the level below.
+    A sphere tree: the spheres of one rigid *body* (one bounding sphere) come in *groups*, the
+    geometries of one link part (``panda_leftfinger_0`` … ``_3`` are one group; one bounding
+    sphere and capsule each), each group is split into *clusters* of at most ``cluster_size``
+    spheres (one bounding sphere each), clusters hold the spheres. Bodies no joint moves (the
+    base) are tested against the world once, here. Per configuration the compiled kernel
+    (``_sphere_kernel``) computes the body poses (product of exponentials, identified from the
+    robot's ``link_poses`` and checked against them), walks each moving body's tree against
+    every obstacle (bounding-ball broad phase, then the exact point–core distance), then the
+    non-allowed body pairs → group pairs → cluster and sphere pairs, and stops at the first
+    contact. Every test is of an enclosing volume, exactly, so no level can drop a contact of
+    the level below: the answer is the one of testing every sphere against every obstacle and
+    every non-allowed sphere pair (the tests check this against brute force).
     """
 
     def __init__(self, scene: Scene, *, inflate_m: float = 0.0, cluster_size: int = 8) -> None:
         if scene.robot is None:
             raise SceneError("SphereChecker needs a scene with a robot")
-        if inflate_m < 0:
+        if not inflate_m >= 0:
             raise SceneError(f"inflate_m must be >= 0, got {inflate_m}")
         if cluster_size < 1:
             raise SceneError(f"cluster_size must be >= 1, got {cluster_size}")
+        from . import _sphere_kernel
+        from .validate import motion_bound
+
+        self._configs_hit, self._edges_free = _sphere_kernel.configs_hit, _sphere_kernel.edges_free
         self.scene = scene
         self.robot = robot = scene.robot
         self.model = m = SphereModel.for_robot(robot)
         self.inflate_m = float(inflate_m)
         self.obstacles = O = _Obstacles(scene)
-        from .validate import motion_bound
-
+        screws = _read_screws(robot)
         geoms = robot.geometries
-        moving_geo = motion_bound(robot).geometry_weights.sum(axis=1) > 0
         keys: dict[tuple[int, str], int] = {}
-        geo_group = np.array([keys.setdefault(_group_key(g.name, g.link), len(keys)) for g in geoms], dtype=int)
-        G = len(keys)
-        g_link = np.array([geoms[int(np.flatnonzero(geo_group == k)[0])].link for k in range(G)], dtype=int)
-        g_moving = np.array([bool(moving_geo[geo_group == k].any()) for k in range(G)])
-        # Spheres ordered by group, then cluster: cluster j owns s_*[k_start[j] : k_start[j] + k_count[j]].
-        radius = m.radius + self.inflate_m
-        sphere_group = geo_group[m.geometry]
-        order, k_group = [], []
-        for g in range(G):
-            for chunk in _bisect(m.centre, radius, np.flatnonzero(sphere_group == g), cluster_size):
-                order.append(chunk)
-                k_group.append(g)
-        self._s_c = m.centre[np.concatenate(order)]
-        self._s_r = radius[np.concatenate(order)]
-        self._s_geo = m.geometry[np.concatenate(order)]
-        K = len(order)
-        self._k_group = np.array(k_group, dtype=int)
-        self._k_count = np.array([len(c) for c in order], dtype=int)
-        self._k_start = np.cumsum(self._k_count) - self._k_count
-        self._k_link = g_link[self._k_group]
-        self._k_c, self._k_r = np.zeros((K, 3)), np.zeros(K)
-        for j in range(K):
-            sl = slice(self._k_start[j], self._k_start[j] + self._k_count[j])
-            self._k_c[j], self._k_r[j] = _enclosing(self._s_c[sl], self._s_r[sl])
-        self._s_link = np.repeat(self._k_link, self._k_count)
-        # Groups: bounding sphere over their spheres, cluster range.
-        self._g_link = g_link
-        self._g_kcount = np.bincount(self._k_group, minlength=G)
-        self._g_kstart = np.cumsum(self._g_kcount) - self._g_kcount
-        self._g_c, self._g_r = np.zeros((G, 3)), np.zeros(G)
-        for g in range(G):
-            sl = slice(self._k_start[self._g_kstart[g]], self._k_start[self._g_kstart[g]] + self._k_count[
-                self._g_kstart[g]: self._g_kstart[g] + self._g_kcount[g]].sum())
-            self._g_c[g], self._g_r[g] = _enclosing(self._s_c[sl], self._s_r[sl])
-        self._mg = np.flatnonzero(g_moving)
-        self._mg_link = g_link[self._mg]
-        self._mg_c, self._mg_r = self._g_c[self._mg], self._g_r[self._mg]
-        # Static groups against the world, once (their pose is the same in every configuration).
-        L0 = np.asarray(robot.link_poses(robot.home), dtype=float)
-        self._static_hit = False
-        static = np.flatnonzero(~g_moving[self._k_group[np.repeat(np.arange(K), self._k_count)]])
-        if len(static) and O.count:
-            T = L0[self._s_link[static]]
-            X = np.einsum("sij,sj->si", T[:, :3, :3], self._s_c[static]) + T[:, :3, 3]
-            self._static_hit = bool((O.gap2_all(X) <= (self._s_r[static][:, None] + O.rr) ** 2).any())
-        self._build_self_tables(geo_group, g_moving)
+        key_of = np.array([keys.setdefault(_group_key(g.name, g.link), len(keys)) for g in geoms], dtype=int)
+        key_frame = np.array([screws.link_body[geoms[int(np.flatnonzero(key_of == k)[0])].link]
+                              for k in range(len(keys))], dtype=np.int64)
+        # Groups numbered by frame, so that the groups of one body are contiguous.
+        rank = np.empty(len(keys), dtype=int)
+        rank[np.argsort(key_frame, kind="stable")] = np.arange(len(keys))
+        geo_group = rank[key_of]
+        g_frame = np.sort(key_frame, kind="stable")
+        # Sphere centres in their frame's coordinates (the tree is fitted there: each node is rigid).
+        H = screws.to_frame[screws.link_body[m.link]] @ screws.home[m.link]
+        centre = np.einsum("sij,sj->si", H[:, :3, :3], m.centre) + H[:, :3, 3]
+        n_f, n_i, c_f, frames = _sphere_tree(centre, m.radius + self.inflate_m, geo_group[m.geometry], g_frame,
+                                             cluster_size)
+        NB = len(frames)
+        bp_i, gp = self._self_tables(geo_group, g_frame, np.searchsorted(frames, g_frame))
+        gp = gp + NB  # group nodes follow the body nodes
+        # A depth-first stack holds the pairs still to open: a body pair's group pairs, then per
+        # open (at most group, cluster on each side of a pair) at most max-children nodes.
+        self._stack_size = int(max(1, bp_i[:, 3].max(initial=0)) + 6 * n_i[:, 2].max())
+        # One dtype and memory layout per argument, so that numba compiles (and caches) one signature.
+        as_f = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+        as_i = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
+        o_ball = np.vstack([O.table[:, 9:12].T, O.table[:, 17]])  # (4, O): centres and bounding radii
+        self._tables = (as_f(screws.j_f), as_i(screws.j_i), as_f(n_f), as_i(n_i), as_f(c_f), as_f(O.table),
+                        as_i(O.cyl), as_f(o_ball), as_i(bp_i), as_i(gp))
+        moving = as_i(np.flatnonzero(frames > 0) if O.count else [])
+        # The kernels' trailing arguments, bound once (a call re-validates nothing of them).
+        self._dof = robot.dof
+        self._config_args = (moving, True, NB, self._stack_size, *self._tables)
+        self._edge_args = (as_f(motion_bound(robot).weights), moving, NB, self._stack_size, *self._tables)
+        # Fixed bodies against the world, once (their pose is the same in every configuration).
+        static = as_i(np.flatnonzero(frames == 0))
+        self._static_hit = bool(
+            len(static) and O.count
+            and _sphere_kernel.configs_hit(np.zeros((1, robot.dof)), static, False, NB, self._stack_size,
+                                           *self._tables)[0]
+        )
 
-    def _build_self_tables(self, geo_group: np.ndarray, g_moving: np.ndarray) -> None:
-        """Non-allowed pairs as three flat tables: group pairs → cluster pairs → sphere pairs."""
+    def _self_tables(self, geo_group, g_frame, g_body) -> tuple[np.ndarray, np.ndarray]:
+        """Non-allowed pairs as two flat tables: body pairs (BP, 4) → group pairs (P, 2)."""
         robot, names = self.robot, self.model.geometry_names
         n_geo = len(names)
         bad = np.zeros((n_geo, n_geo), dtype=bool)
         for i in range(n_geo):
             for j in range(i + 1, n_geo):
                 gi, gj = int(geo_group[i]), int(geo_group[j])
-                if robot.allowed(names[i], names[j]) or not (g_moving[gi] or g_moving[gj]):
-                    continue
+                if robot.allowed(names[i], names[j]) or not (g_frame[gi] or g_frame[gj]):
+                    continue  # allowed, or both on the fixed base (the same in every configuration)
                 if gi == gj:
                     raise SceneError(f"{robot.name}: {names[i]} and {names[j]} share a rigid body but may collide")
                 bad[i, j] = bad[j, i] = True
         self.self_pairs = int(bad.sum() // 2)
-        G = len(self._g_link)
-        # Group pairs → cluster pairs; a cluster pair's spheres are all tested against each other,
-        # so the allowed matrix must be uniform over a pair of groups (true when a group is a body).
+        G = len(g_frame)
+        # All spheres of a group pair are tested against each other, so the allowed matrix must
+        # be uniform over a pair of groups (true when a group is a body).
         first_geo = [int(np.flatnonzero(geo_group == g)[0]) for g in range(G)]
-        pa, pb, p_kstart, p_kcount, ka, kb = [], [], [], [], [], []
+        by_body: dict[tuple[int, int], list[tuple[int, int]]] = {}
         for a in range(G):
             for b in range(a + 1, G):
                 block = bad[np.ix_(geo_group == a, geo_group == b)]
                 if block.any() != block.all():
                     raise SceneError(f"{robot.name}: the allowed-collision matrix splits the bodies of "
                                      f"{names[first_geo[a]]} and {names[first_geo[b]]}")
-                if not block.any():
-                    continue
-                ks_a = np.arange(self._g_kstart[a], self._g_kstart[a] + self._g_kcount[a])
-                ks_b = np.arange(self._g_kstart[b], self._g_kstart[b] + self._g_kcount[b])
-                pa.append(a), pb.append(b), p_kstart.append(len(ka)), p_kcount.append(len(ks_a) * len(ks_b))
-                ka.extend(np.repeat(ks_a, len(ks_b))), kb.extend(np.tile(ks_b, len(ks_a)))
-        as_int = lambda v: np.array(v, dtype=int)  # noqa: E731
-        self._pa, self._pb, self._p_kstart, self._p_kcount = map(as_int, (pa, pb, p_kstart, p_kcount))
-        self._ka, self._kb = as_int(ka), as_int(kb)
+                if block.any():
+                    by_body.setdefault((int(g_body[a]), int(g_body[b])), []).append((a, b))
+        bp_i, gp = [], []
+        for (ba, bb), pairs in by_body.items():
+            bp_i.append((ba, bb, len(gp), len(pairs)))
+            gp.extend(pairs)
+        return np.array(bp_i, dtype=np.int64).reshape(-1, 4), np.array(gp, dtype=np.int64).reshape(-1, 2)
 
     # ---- queries ------------------------------------------------------------------------
     def in_collision(self, q) -> bool:
         """Conservative collision test of one configuration (dof,)."""
-        q = np.asarray(q, dtype=float)
-        if q.shape != (self.robot.dof,):
-            raise SceneError(f"{self.robot.name}: expected a configuration of {self.robot.dof} joints, got {q.shape}")
-        return bool(self._check(q[None], 0.0)[0])
+        return bool(self._hits(self._check_batch(np.asarray(q, dtype=float).reshape(1, -1), "a configuration"))[0])
 
     def in_collision_batch(self, Q) -> np.ndarray:
         """(N,) bool for configurations ``Q`` (N, dof): True = possibly colliding, False = surely free."""
-        Q = np.asarray(Q, dtype=float)
-        if Q.ndim != 2 or Q.shape[1] != self.robot.dof:
-            raise SceneError(
-                f"{self.robot.name}: expected configurations of shape (N, {self.robot.dof}), got {Q.shape}"
-            )
-        if not np.all(np.isfinite(Q)):
-            raise SceneError(f"{self.robot.name}: configurations contain non-finite values")
-        return self._check(Q, 0.0)
+        return self._hits(self._check_batch(Q, "configurations"))
 
     def edge_free(self, q0, q1, step: float, *, swept: bool = False) -> bool:
-        """True when the straight edge q0 → q1 is free at samples ``step`` apart (max-norm, rad or m).
+        """True when the straight edge q0 → q1 (each (dof,)) is free at samples ``step`` apart.
 
-        One vectorized call for the whole edge (both ends included). With ``swept=True`` every
-        sphere is grown by half the largest point motion between two samples (bound from
-        ``validate.motion_bound``), which makes the answer conservative for the continuous
-        motion too: any point between two samples is within that distance of one of them.
+        The one-edge case of ``edges_free`` (see there for the samples and ``swept``).
         """
         q0 = np.asarray(q0, dtype=float)
         q1 = np.asarray(q1, dtype=float)
-        if q0.shape != (self.robot.dof,) or q1.shape != (self.robot.dof,):
-            raise SceneError(f"{self.robot.name}: edge ends must have shape ({self.robot.dof},)")
-        if not step > 0:
-            raise SceneError(f"edge step must be positive, got {step}")
-        n = max(1, int(np.ceil(np.abs(q1 - q0).max() / step - 1e-9)))  # 1e-9: 0.4 - 0.3 is not 0.1
-        t = np.linspace(0.0, 1.0, n + 1)[:, None]
-        Q = q0 + t * (q1 - q0)
-        grow = 0.0
-        if swept:
-            from .validate import motion_bound
+        if q0.shape != (self._dof,) or q1.shape != (self._dof,):
+            raise SceneError(f"{self.robot.name}: edge ends must have shape ({self._dof},)")
+        return bool(self.edges_free(q0.reshape(1, -1), q1.reshape(1, -1), step, swept=swept)[0])
 
-            grow = 0.5 * motion_bound(self.robot).displacement((q1 - q0) / n)
-        return not bool(self._check(Q, grow).any())
+    def edges_free(self, A, B, step: float, *, swept: bool = False) -> np.ndarray:
+        """(E,) bool: True when the straight edge A[e] → B[e] (each (E, dof)) is free.
 
-    # ---- the hierarchical test ----------------------------------------------------------
-    def _check(self, Q: np.ndarray, grow: float) -> np.ndarray:
-        N = len(Q)
-        hit = np.full(N, self._static_hit)
+        An edge is sampled at n + 1 configurations ``A + (k / n)(B − A)``, k = 0 … n, both ends
+        included, with n = max(1, ceil(‖B − A‖_∞ / step)) so samples are at most ``step`` (rad or
+        m, max-norm) apart. Samples are tested far end first, then the start, then midpoints in
+        bisection order, and an edge stops at its first colliding sample. With ``swept=True``
+        every sphere is grown by half the largest point motion between two samples
+        (``validate.motion_bound(robot).displacement((B − A) / n)``), which makes the answer
+        conservative for the continuous motion too: any point between two samples is within
+        that distance of one of them.
+        """
+        A = self._check_batch(A, "edge starts")
+        B = self._check_batch(B, "edge ends")
+        if A.shape != B.shape:
+            raise SceneError(f"edge starts {A.shape} and ends {B.shape} differ in shape")
+        if not (step > 0 and math.isfinite(step)):
+            raise SceneError(f"edge step must be positive and finite, got {step}")
         if self._static_hit:
-            return hit
-        L = self.robot.link_poses_batch(Q)
-        Rl, pl = L[..., :3, :3], L[..., :3, 3]  # (N, links, 3, 3), (N, links, 3)
-        O = self.obstacles
-        if O.count and len(self._mg):
-            self._world_check(Rl, pl, grow, hit)
-        if len(self._pa):
-            self._self_check(Rl, pl, grow, hit)
-        return hit
+            return np.zeros(len(A), dtype=bool)
+        return self._edges_free(A, B, float(step), bool(swept), *self._edge_args)
 
-    def _world_check(self, Rl: np.ndarray, pl: np.ndarray, grow: float, hit: np.ndarray) -> None:
-        O = self.obstacles
-        # Level 1: bounding sphere of every moving group against every obstacle, exactly.
-        c = _rotate(Rl[:, self._mg_link], self._mg_c) + pl[:, self._mg_link]  # (N, Gm, 3)
-        n_i, g_i, o_i = np.nonzero(O.gap2_all(c) <= (self._mg_r[:, None] + grow + O.rr) ** 2)
-        if not n_i.size:
-            return
-        # Level 2: the clusters of the candidate groups; the transform into the obstacle frame
-        # is per (configuration, link, obstacle): local = M x + t, M = R_oᵀ R_l, t = R_oᵀ (p_l - p_o).
-        g = self._mg[g_i]
-        lk = self._g_link[g]
-        Ro_t = np.swapaxes(O.R[o_i], 1, 2)
-        M = Ro_t @ Rl[n_i, lk]
-        t = np.einsum("cij,cj->ci", Ro_t, pl[n_i, lk] - O.p[o_i])
-        own, k = _expand(self._g_kcount[g], self._g_kstart[g])
-        oo = o_i[own]
-        keep = O.core_gap2(_rotate(M[own], self._k_c[k]) + t[own], oo) <= (self._k_r[k] + grow + O.rr[oo]) ** 2
-        own, k = own[keep], k[keep]
-        if not own.size:
-            return
-        # Level 3: the spheres of the surviving clusters.
-        own2, s = _expand(self._k_count[k], self._k_start[k])
-        c_of = own[own2]
-        oo = o_i[c_of]
-        close = O.core_gap2(_rotate(M[c_of], self._s_c[s]) + t[c_of], oo) <= (self._s_r[s] + grow + O.rr[oo]) ** 2
-        hit[n_i[c_of[close]]] = True
+    def _check_batch(self, Q, what: str) -> np.ndarray:
+        Q = np.ascontiguousarray(Q, dtype=float)
+        if Q.ndim != 2 or Q.shape[1] != self._dof:
+            raise SceneError(f"{self.robot.name}: expected {what} of shape (N, {self._dof}), got {Q.shape}")
+        if not np.isfinite(Q).all():
+            raise SceneError(f"{self.robot.name}: {what} contain non-finite values")
+        return Q
 
-    def _self_check(self, Rl: np.ndarray, pl: np.ndarray, grow: float, hit: np.ndarray) -> None:
-        """Mark configurations whose non-allowed sphere pairs overlap (in place on ``hit``)."""
-        ga, gb = self._pa, self._pb
-        d = (_rotate(Rl[:, self._g_link[ga]], self._g_c[ga]) + pl[:, self._g_link[ga]]
-             - _rotate(Rl[:, self._g_link[gb]], self._g_c[gb]) - pl[:, self._g_link[gb]])  # (N, P, 3)
-        reach = self._g_r[ga] + self._g_r[gb] + 2.0 * grow
-        n_i, p_i = np.nonzero((np.einsum("npk,npk->np", d, d) <= reach**2) & ~hit[:, None])
-        if not n_i.size:
-            return
-        # Cluster pairs of the candidate group pairs (cluster centres only of those configurations).
-        states, n_u = np.unique(n_i, return_inverse=True)
-        R, p = Rl[states], pl[states]
-        Kc = _rotate(R[:, self._k_link], self._k_c) + p[:, self._k_link]  # (U, K, 3)
-        own, kp = _expand(self._p_kcount[p_i], self._p_kstart[p_i])
-        u = n_u[own]
-        ka, kb = self._ka[kp], self._kb[kp]
-        d = Kc[u, ka] - Kc[u, kb]
-        reach = self._k_r[ka] + self._k_r[kb] + 2.0 * grow
-        keep = np.einsum("ik,ik->i", d, d) <= reach**2
-        u, ka, kb = u[keep], ka[keep], kb[keep]
-        if not u.size:
-            return
-        # Each side's spheres against the other cluster's bounding sphere …
-        Xa, ra, own_a = self._survivors(R, p, u, ka, Kc[u, kb], self._k_r[kb] + 2.0 * grow)
-        Xb, rb, own_b = self._survivors(R, p, u, kb, Kc[u, ka], self._k_r[ka] + 2.0 * grow)
-        C = len(u)
-        na = np.bincount(own_a, minlength=C)
-        nb = np.bincount(own_b, minlength=C)
-        # … then every pair of survivors of a cluster pair (the pair's blocks are all non-allowed).
-        own, j = _expand(na * nb, np.zeros(C, dtype=int))
-        first_a = np.cumsum(na) - na
-        first_b = np.cumsum(nb) - nb
-        ia = first_a[own] + j // nb[own]
-        ib = first_b[own] + j % nb[own]
-        d = Xa[ia] - Xb[ib]
-        reach = ra[ia] + rb[ib] + 2.0 * grow
-        hit[states[u[own[np.einsum("ik,ik->i", d, d) <= reach**2]]]] = True
-
-    def _survivors(self, R, p, u, k, centre, radius):
-        """World centres (M, 3), radii (M,) and owner (M,) of the spheres of clusters ``k`` (C,) at
-        configurations ``u`` (C,) that touch a sphere (``centre`` (C, 3), ``radius`` (C,)), by owner."""
-        own, s = _expand(self._k_count[k], self._k_start[k])
-        lk = self._s_link[s]
-        X = _rotate(R[u[own], lk], self._s_c[s]) + p[u[own], lk]
-        d = X - centre[own]
-        keep = np.einsum("ik,ik->i", d, d) <= (self._s_r[s] + radius[own]) ** 2
-        return X[keep], self._s_r[s][keep], own[keep]
-
-
-def _rotate(R: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """R @ x for stacks: R (..., 3, 3), x (..., 3) broadcast; written out to avoid BLAS on tiny matrices."""
-    return x[..., 0:1] * R[..., :, 0] + x[..., 1:2] * R[..., :, 1] + x[..., 2:3] * R[..., :, 2]
+    def _hits(self, Q: np.ndarray) -> np.ndarray:
+        if self._static_hit:
+            return np.ones(len(Q), dtype=bool)
+        return self._configs_hit(Q, *self._config_args)

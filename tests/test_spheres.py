@@ -11,7 +11,7 @@ import yaml
 from motionkit.planners.scene import Obstacle, Scene, SceneError
 from motionkit.planners.spheres import SphereChecker, SphereModel, cover_box, cover_mesh, cover_segment
 from motionkit.robots.catalog import load_robot
-from motionkit.robots.geometry import Box, Capsule, Cylinder, Sphere
+from motionkit.robots.geometry import Box, Capsule, Cylinder, Mesh, Sphere
 from motionkit.robots.spatial import quat_to_matrix, rotx, rotz, transform
 
 MBM_TARBALL = Path(__file__).parents[1].parent / "shared" / "mbm" / "mbm_panda_dev.tar.bz2"
@@ -140,6 +140,237 @@ def test_checker_agrees_with_batch_single_and_edges():
         checker.in_collision_batch([[0.0, 0.0, 0.0]])
 
 
+# ---- the compiled kernel against a brute-force oracle ---------------------------------------------
+
+
+def core_distance(shape, pose: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """Closed-form distance (...,) from points X (..., 3) to a solid primitive (0 inside); a mesh
+    counts as its bounding box in the mesh frame, as the checker documents."""
+    if isinstance(shape, Mesh):
+        lo, hi = shape.vertices.min(axis=0), shape.vertices.max(axis=0)
+        pose = pose @ transform(p=0.5 * (lo + hi))
+        shape = Box(tuple(hi - lo))
+    L = (X - pose[:3, 3]) @ pose[:3, :3]
+    if isinstance(shape, Box):
+        return np.linalg.norm(np.maximum(np.abs(L) - 0.5 * np.asarray(shape.size), 0.0), axis=-1)
+    if isinstance(shape, Sphere):
+        return np.maximum(np.linalg.norm(L, axis=-1) - shape.radius, 0.0)
+    h = 0.5 * shape.length
+    axial = np.maximum(np.abs(L[..., 2]) - h, 0.0)
+    rho = np.hypot(L[..., 0], L[..., 1])
+    if isinstance(shape, Capsule):  # distance to the axis segment, minus the radius
+        return np.maximum(np.hypot(rho, axial) - shape.radius, 0.0)
+    return np.hypot(np.maximum(rho - shape.radius, 0.0), axial)  # cylinder
+
+
+def brute_force_hits(scene: Scene, Q: np.ndarray, *, inflate: float = 0.0, grow: float = 0.0) -> np.ndarray:
+    """(N,) bool: some sphere of the robot's model (radius + inflate + grow) touches an obstacle, or
+    the spheres of two geometries the robot does not allow to collide overlap. No hierarchy."""
+    robot = scene.robot
+    model = SphereModel.for_robot(robot)
+    X = model.centres_world(robot.link_poses_batch(Q))  # (N, S, 3), the robot's own FK
+    r = model.radius + inflate + grow
+    hit = np.zeros(len(Q), dtype=bool)
+    for o in scene.obstacles:
+        hit |= (core_distance(o.shape, np.asarray(o.pose), X) <= r).any(axis=1)
+    names = model.geometry_names
+    bad = np.array([[not robot.allowed(a, b) for b in names] for a in names])
+    i, j = np.triu_indices(model.count, 1)
+    keep = bad[model.geometry[i], model.geometry[j]]
+    i, j = i[keep], j[keep]
+    reach2 = (r[i] + r[j]) ** 2
+    for s in range(0, len(Q), 64):
+        D = X[s : s + 64, i] - X[s : s + 64, j]  # (≤64, pairs, 3)
+        hit[s : s + 64] |= (np.einsum("npk,npk->np", D, D) <= reach2).any(axis=1)
+    return hit
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return load_robot("panda", finger_opening=0.065)  # the MBM requests' finger state
+
+
+def mixed_scene(robot, seed: int) -> Scene:
+    """Every obstacle type (box, sphere, cylinder, capsule, mesh) at random poses around the arm."""
+    rng = np.random.default_rng(seed)
+    cube = load_robot("panda").geometries[3].shape  # any mesh will do: the checker uses its box
+    shapes = [Box((0.4, 0.05, 0.5)), Box((0.2, 0.3, 0.02)), Sphere(0.08), Cylinder(0.05, 0.4), Capsule(0.04, 0.3),
+              cube]
+    obstacles = []
+    for k, s in enumerate(shapes):
+        quat = rng.normal(size=4)
+        rho, phi = rng.uniform(0.35, 0.7), rng.uniform(-np.pi, np.pi)  # clear of the fixed base
+        p = [rho * np.cos(phi), rho * np.sin(phi), rng.uniform(0.0, 0.9)]
+        obstacles.append(Obstacle(f"o{k}", s, transform(quat_to_matrix(quat / np.linalg.norm(quat)), p)))
+    return Scene(obstacles, robot)
+
+
+def sample_near(scene: Scene, rng, n: int) -> np.ndarray:
+    """n configurations: half uniform, half small moves from colliding ones (borderline contacts)."""
+    lim = scene.robot.limits
+    Q = lim.sample(rng, n // 2)
+    hit = Q[brute_force_hits(scene, Q)]
+    near = hit[rng.integers(0, len(hit), n - len(Q))] + rng.normal(scale=0.04, size=(n - len(Q), scene.robot.dof))
+    return np.vstack([Q, np.clip(near, lim.lower, lim.upper)])
+
+
+def test_kernel_kinematics_reproduce_every_robots_link_poses():
+    from motionkit.planners.spheres import _read_screws
+
+    rng = np.random.default_rng(3)
+    for name in ("planar3r", "puma560", "ur5", "panda"):
+        robot = load_robot(name)
+        screws = _read_screws(robot)
+        Q = robot.limits.sample(rng, 20)
+        for q, T in zip(Q, robot.link_poses_batch(Q), strict=True):
+            np.testing.assert_allclose(screws.link_poses(q), T, atol=1e-12)
+
+
+def rpr_robot():
+    """Revolute–prismatic–revolute DH arm with capsule links (exercises the prismatic screw)."""
+    from motionkit.robots.dh import DHJoint, SerialChain
+    from motionkit.robots.geometry import CollisionGeometry
+    from motionkit.robots.limits import JointLimits
+
+    joints = (DHJoint(a=0.3, alpha=np.pi / 2), DHJoint(theta=0.4, offset=0.2, prismatic=True), DHJoint(a=0.4))
+    geoms = tuple(CollisionGeometry(f"l{i}", i, Capsule(0.05, 0.3), transform(rotx(np.pi / 2), [-0.15, 0.0, 0.0]))
+                  for i in (1, 2, 3))
+    return SerialChain(name="rpr", joints=joints, limits=JointLimits.make([-3.0, 0.0, -3.0], [3.0, 0.5, 3.0]),
+                       home=[0.0, 0.2, 0.0], geometries=geoms)
+
+
+def test_kernel_kinematics_reproduce_a_prismatic_chain_and_its_collisions():
+    from motionkit.planners.spheres import _read_screws
+
+    robot = rpr_robot()
+    screws = _read_screws(robot)  # raises if the screws do not reproduce link_poses
+    assert screws.j_i[:, 0].tolist() == [0, 1, 0]
+    scene = Scene([Obstacle("post", Cylinder(0.1, 1.0), transform(p=[0.5, 0.3, 0.0])),
+                   Obstacle("ball", Sphere(0.15), transform(p=[-0.2, 0.4, 0.5]))], robot)
+    Q = robot.limits.sample(np.random.default_rng(27), 2000)
+    truth = brute_force_hits(scene, Q)
+    assert 0.1 < truth.mean() < 0.9
+    np.testing.assert_array_equal(SphereChecker(scene).in_collision_batch(Q), truth)
+
+
+@pytest.mark.parametrize("inflate", [0.0, 0.03])
+def test_checker_equals_brute_force_on_every_obstacle_type(panda, inflate):
+    rng = np.random.default_rng(21)
+    for seed in (1, 2):
+        scene = mixed_scene(panda, seed)
+        Q = sample_near(scene, rng, 1500)
+        truth = brute_force_hits(scene, Q, inflate=inflate)
+        assert 0.2 < truth.mean() < 0.95
+        for size in (1, 8, 40):  # the hierarchy's shape never changes an answer
+            got = SphereChecker(scene, inflate_m=inflate, cluster_size=size).in_collision_batch(Q)
+            np.testing.assert_array_equal(got, truth)
+
+
+def test_self_collision_alone_equals_brute_force(panda):
+    scene = Scene([], panda)  # no obstacles: only the non-allowed sphere pairs can collide
+    Q = panda.limits.sample(np.random.default_rng(22), 3000)
+    truth = brute_force_hits(scene, Q)
+    assert 0.02 < truth.mean() < 0.5
+    np.testing.assert_array_equal(SphereChecker(scene).in_collision_batch(Q), truth)
+
+
+def test_obstacle_on_the_fixed_base_makes_every_configuration_collide(panda):
+    scene = Scene([Obstacle("block", Box((0.1, 0.1, 0.1)), transform(p=[0.0, 0.0, 0.05]))], panda)
+    checker = SphereChecker(scene)
+    Q = panda.limits.sample(np.random.default_rng(23), 50)
+    assert brute_force_hits(scene, Q).all() and checker.in_collision_batch(Q).all()
+    assert not checker.edges_free(Q[:10], Q[10:20], 0.05).any()
+
+
+def edge_samples(q0: np.ndarray, q1: np.ndarray, step: float) -> np.ndarray:
+    """The samples the edge contract promises: n + 1 evenly spaced, n = max(1, ceil(max|Δq| / step))."""
+    n = max(1, int(np.ceil(np.abs(q1 - q0).max() / step - 1e-9)))
+    return q0 + np.linspace(0.0, 1.0, n + 1)[:, None] * (q1 - q0)
+
+
+def random_edges(robot, rng, count: int, length: float) -> tuple[np.ndarray, np.ndarray]:
+    A = robot.limits.sample(rng, count)
+    d = rng.uniform(-1.0, 1.0, A.shape)
+    d *= rng.uniform(0.2, 1.0, (count, 1)) * length / np.abs(d).max(axis=1, keepdims=True)
+    return A, np.clip(A + d, robot.limits.lower, robot.limits.upper)
+
+
+@pytest.mark.parametrize("swept", [False, True])
+def test_edges_free_equals_single_edges_and_a_dense_sample_check(panda, swept):
+    from motionkit.planners.validate import motion_bound
+
+    scene = mixed_scene(panda, 1)
+    checker = SphereChecker(scene, inflate_m=0.01)
+    rng = np.random.default_rng(24)
+    A, B = random_edges(panda, rng, 250, 0.4)
+    step = 0.01 if swept else 0.05  # swept spheres grow with the step (~2 cm at 0.01 rad on the Panda)
+    got = checker.edges_free(A, B, step, swept=swept)
+    assert 0.1 < got.mean() < 0.9
+    np.testing.assert_array_equal(got, [checker.edge_free(a, b, step, swept=swept) for a, b in zip(A, B, strict=True)])
+    dense = []
+    for a, b in zip(A, B, strict=True):
+        S = edge_samples(a, b, step)
+        grow = 0.5 * motion_bound(panda).displacement((b - a) / (len(S) - 1)) if swept else 0.0
+        dense.append(not brute_force_hits(scene, S, inflate=0.01, grow=grow).any())
+        if not swept:
+            assert dense[-1] == (not checker.in_collision_batch(S).any())
+    np.testing.assert_array_equal(got, dense)
+    # Deterministic and independent of the batch: same answers twice and for a reversed batch.
+    np.testing.assert_array_equal(checker.edges_free(A, B, step, swept=swept), got)
+    np.testing.assert_array_equal(checker.edges_free(A[::-1], B[::-1], step, swept=swept), got[::-1])
+    assert checker.edges_free(A[:0], B[:0], step).shape == (0,)
+
+
+def test_configuration_batches_are_deterministic_and_order_free(panda):
+    scene = mixed_scene(panda, 2)
+    Q = panda.limits.sample(np.random.default_rng(25), 500)
+    from motionkit.planners.spheres import _Obstacles
+
+    for world in (scene, Scene(scene.obstacles[:1], panda)):
+        one = SphereChecker(world)
+        tables = [t.copy() for t in one._tables]
+        one.in_collision_batch(Q)
+        one.edges_free(Q[:100], Q[100:200], 0.05, swept=True)
+        for before, after in zip(tables, one._tables, strict=True):  # queries never write the model
+            np.testing.assert_array_equal(before, after)
+        np.testing.assert_array_equal(one.obstacles.table, _Obstacles(world).table)
+    checker = SphereChecker(scene)
+    first = checker.in_collision_batch(Q)
+    perm = np.random.default_rng(26).permutation(len(Q))
+    np.testing.assert_array_equal(checker.in_collision_batch(Q[perm]), first[perm])
+    np.testing.assert_array_equal(SphereChecker(mixed_scene(panda, 2)).in_collision_batch(Q), first)
+    np.testing.assert_array_equal([checker.in_collision(q) for q in Q[:50]], first[:50])
+
+
+def test_swept_edges_catch_a_thin_wall_between_samples():
+    from test_validate import wall_across
+
+    robot = load_robot("planar2r")
+    wall = SphereChecker(Scene([wall_across(0.35, 1.5, 2.2, 0.001)], robot))
+    A = np.array([[0.3, 0.0], [0.4, 0.0], [-0.5, 0.0], [0.3, 0.0]])
+    B = np.array([[0.4, 0.0], [0.3, 0.0], [-0.4, 0.0], [0.4, 0.0]])
+    # Samples 0.1 rad apart straddle the 1 mm wall at 0.35 rad: every sample is free …
+    assert not wall.in_collision_batch(np.vstack([A, B])).any()
+    np.testing.assert_array_equal(wall.edges_free(A, B, 0.1), [True, True, True, True])
+    # … but the swept spheres cover the motion in between, in both directions.
+    np.testing.assert_array_equal(wall.edges_free(A, B, 0.1, swept=True), [False, False, True, False])
+    np.testing.assert_array_equal(wall.edges_free(A, B, 0.005), [False, False, True, False])
+
+
+def test_bad_queries_raise_typed_errors(panda):
+    checker = SphereChecker(Scene([], load_robot("planar2r")))
+    with pytest.raises(SceneError, match="positive"):
+        checker.edges_free(np.zeros((1, 2)), np.ones((1, 2)), -0.1)
+    with pytest.raises(SceneError, match="differ"):
+        checker.edges_free(np.zeros((2, 2)), np.ones((1, 2)), 0.1)
+    with pytest.raises(SceneError, match="non-finite"):
+        checker.in_collision_batch([[np.nan, 0.0]])
+    with pytest.raises(SceneError, match="shape"):
+        checker.edges_free(np.zeros((2, 3)), np.ones((2, 3)), 0.1)
+    with pytest.raises(SceneError, match="inflate_m"):
+        SphereChecker(Scene([], panda), inflate_m=-0.01)
+
+
 # ---- conservative against FCL on the MBM scenes ------------------------------------------------------
 
 
@@ -159,14 +390,13 @@ def _scene_obstacles(path: Path) -> list[Obstacle]:
     return out
 
 
-def test_never_free_where_fcl_collides_on_mbm_scenes(tmp_path):
+def test_never_free_where_fcl_collides_on_mbm_scenes(tmp_path, panda):
     if not MBM_TARBALL.exists():
         pytest.skip(f"MBM data absent: {MBM_TARBALL} (../shared is not mounted)")
     families = ["bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage", "table_pick", "table_under_pick"]
     wanted = [f"problems/{f}_panda/scene{i:04d}.yaml" for f in families for i in (1, 2)]
     with tarfile.open(MBM_TARBALL, "r:bz2") as tar:
         tar.extractall(tmp_path, members=[tar.getmember(w) for w in wanted], filter="data")
-    panda = load_robot("panda", finger_opening=0.065)  # the MBM requests' finger state
     rng = np.random.default_rng(11)
     false_free = false_coll = n_coll = total = 0
     for w in wanted:
@@ -181,6 +411,7 @@ def test_never_free_where_fcl_collides_on_mbm_scenes(tmp_path):
             Q = np.vstack([Q, np.clip(extra, panda.limits.lower, panda.limits.upper)])
         truth = scene.in_collision_batch(Q)
         mine = checker.in_collision_batch(Q)
+        np.testing.assert_array_equal(mine, brute_force_hits(scene, Q))  # the hierarchy drops nothing
         false_free += int(np.sum(truth & ~mine))
         false_coll += int(np.sum(mine & ~truth))
         n_coll += int(truth.sum())
