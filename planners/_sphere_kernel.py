@@ -262,11 +262,12 @@ def configs_hit(Q, world_bodies, check_self, n_bodies, stack_size, j_f, j_i, n_f
 
 
 @njit(cache=True)
-def edges_free(A, B, step, swept, weights, world_bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f, o_f,
+def edges_free(A, B, step, counts, swept, weights, world_bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f, o_f,
                o_cyl, o_ball, bp_i, gp):
     """(E,) bool: every sample of the edge A[e] → B[e] (E, J) is free.
 
-    An edge of max-norm length d gets n = max(1, ceil(d / step − 1e-9)) steps, samples
+    An edge of max-norm length d gets n = max(1, ceil(d / step − 1e-9)) steps (or ``counts[e]``
+    when ``counts`` holds one count per edge), samples
     t_k = k / n for k = 0 … n, tested end first, then start, then midpoints breadth-first
     (bisection order), stopping at the first hit. With ``swept`` every sphere grows by half
     ``weights · |B[e] − A[e]| / n``, the bound on any point's motion between two samples.
@@ -282,7 +283,10 @@ def edges_free(A, B, step, swept, weights, world_bodies, n_bodies, stack_size, j
         d = 0.0
         for j in range(J):
             d = max(d, abs(B[e, j] - A[e, j]))
-        steps[e] = max(1, int(math.ceil(d / step - 1e-9)))  # 1e-9: 0.4 - 0.3 is not 0.1
+        if counts.shape[0] == A.shape[0]:
+            steps[e] = max(1, counts[e])
+        else:
+            steps[e] = max(1, int(math.ceil(d / step - 1e-9)))  # 1e-9: 0.4 - 0.3 is not 0.1
         n_max = max(n_max, steps[e])
     lo = np.empty(2 * n_max + 1, dtype=np.int64)  # every interval is queued once: at most 2n − 1
     hi = np.empty(2 * n_max + 1, dtype=np.int64)
@@ -324,5 +328,32 @@ def edges_free(A, B, step, swept, weights, world_bodies, n_bodies, stack_size, j
                 grow, FR, Fp, Wb, n_f, n_i, c_f, bp_i, gp, stack_a, stack_b
             ):
                 out[e] = False
+                break
+    return out
+
+
+@njit(cache=True)
+def edges_first_hit(A, B, counts, world_bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f, o_f, o_cyl, o_ball,
+                    bp_i, gp):
+    """(E,) int64: for the edge A[e] → B[e] (E, J) cut into n = ``counts[e]`` steps, the first k in
+    0 … n − 1 whose sample A + ((k + 1) / n)(B − A) has a contact, or n when none has (the start
+    itself is not tested). Samples in order from the start, so the valid prefix is exact."""
+    J = A.shape[1]
+    FR, Fp, Wb, near, stack, stack_a, stack_b = _scratch(J + 1, n_bodies, o_f.shape[0], stack_size)
+    out = np.empty(A.shape[0], dtype=np.int64)
+    q = np.empty(J)
+    for e in range(A.shape[0]):
+        n = counts[e]
+        out[e] = n
+        for k in range(n):
+            t = 1.0 if k == n - 1 else (k + 1) / n
+            for j in range(J):
+                q[j] = A[e, j] + t * (B[e, j] - A[e, j])
+            body_poses(q, j_f, j_i, FR, Fp)
+            _body_centres(FR, Fp, n_f, n_i, Wb)
+            if _world_hit(world_bodies, 0.0, FR, Fp, Wb, n_f, n_i, o_f, o_cyl, o_ball, near, stack) or _self_hit(
+                0.0, FR, Fp, Wb, n_f, n_i, c_f, bp_i, gp, stack_a, stack_b
+            ):
+                out[e] = k
                 break
     return out

@@ -177,7 +177,9 @@ def cover_shape(
     if isinstance(shape, Box):
         return cover_box(shape.size)
     if isinstance(shape, Mesh):
-        return cover_mesh(shape.vertices, shape.faces)
+        from ._cover_cache import cached_cover
+
+        return cached_cover(cover_mesh, shape.vertices, shape.faces)
     raise SceneError(f"cannot cover a {type(shape).__name__} with spheres")
 
 
@@ -494,7 +496,7 @@ class SphereChecker:
     geometries of one link part (``panda_leftfinger_0`` … ``_3`` are one group; one bounding
     sphere and capsule each), each group is split into *clusters* of at most ``cluster_size``
     spheres (one bounding sphere each), clusters hold the spheres. Bodies no joint moves (the
-    base) are tested against the world once, here. Per configuration the compiled kernel
+    base) are tested against the world once, here, exactly (FCL). Per configuration the compiled kernel
     (``_sphere_kernel``) computes the body poses (product of exponentials, identified from the
     robot's ``link_poses`` and checked against them), walks each moving body's tree against
     every obstacle (bounding-ball broad phase, then the exact point–core distance), then the
@@ -515,6 +517,7 @@ class SphereChecker:
         from .validate import motion_bound
 
         self._configs_hit, self._edges_free = _sphere_kernel.configs_hit, _sphere_kernel.edges_free
+        self._edges_first_hit = _sphere_kernel.edges_first_hit
         self.scene = scene
         self.robot = robot = scene.robot
         self.model = m = SphereModel.for_robot(robot)
@@ -553,13 +556,13 @@ class SphereChecker:
         self._dof = robot.dof
         self._config_args = (moving, True, NB, self._stack_size, *self._tables)
         self._edge_args = (as_f(motion_bound(robot).weights), moving, NB, self._stack_size, *self._tables)
-        # Fixed bodies against the world, once (their pose is the same in every configuration).
-        static = as_i(np.flatnonzero(frames == 0))
-        self._static_hit = bool(
-            len(static) and O.count
-            and _sphere_kernel.configs_hit(np.zeros((1, robot.dof)), static, False, NB, self._stack_size,
-                                           *self._tables)[0]
-        )
+        # Fixed bodies against the world, once and exactly (FCL): their pose is the same in every
+        # configuration, and their spheres would flag every configuration of a robot standing on
+        # a floor flush with its base. FCL free: the kernel leaves them out of the world test.
+        static = {g.name for g in geoms if screws.link_body[g.link] == 0}
+        obstacle_names = {o.name for o in scene.obstacles}
+        self._static_hit = bool(static and O.count and any(
+            a in static and b in obstacle_names for a, b in scene.contacts(robot.home)))
 
     def _self_tables(self, geo_group, g_frame, g_body) -> tuple[np.ndarray, np.ndarray]:
         """Non-allowed pairs as two flat tables: body pairs (BP, 4) → group pairs (P, 2)."""
@@ -614,7 +617,8 @@ class SphereChecker:
             raise SceneError(f"{self.robot.name}: edge ends must have shape ({self._dof},)")
         return bool(self.edges_free(q0.reshape(1, -1), q1.reshape(1, -1), step, swept=swept)[0])
 
-    def edges_free(self, A, B, step: float, *, swept: bool = False) -> np.ndarray:
+    def edges_free(self, A, B, step: float | None = None, *, swept: bool = False,
+                   counts: np.ndarray | None = None) -> np.ndarray:
         """(E,) bool: True when the straight edge A[e] → B[e] (each (E, dof)) is free.
 
         An edge is sampled at n + 1 configurations ``A + (k / n)(B − A)``, k = 0 … n, both ends
@@ -624,17 +628,42 @@ class SphereChecker:
         every sphere is grown by half the largest point motion between two samples
         (``validate.motion_bound(robot).displacement((B − A) / n)``), which makes the answer
         conservative for the continuous motion too: any point between two samples is within
-        that distance of one of them.
+        that distance of one of them. ``counts`` (E,) int >= 1 instead of ``step``: the number of
+        steps n of each edge, for callers that space samples by another measure.
         """
         A = self._check_batch(A, "edge starts")
         B = self._check_batch(B, "edge ends")
         if A.shape != B.shape:
             raise SceneError(f"edge starts {A.shape} and ends {B.shape} differ in shape")
-        if not (step > 0 and math.isfinite(step)):
-            raise SceneError(f"edge step must be positive and finite, got {step}")
+        if counts is None:
+            if step is None or not (step > 0 and math.isfinite(step)):
+                raise SceneError(f"edge step must be positive and finite, got {step}")
+            counts = np.zeros(0, dtype=np.int64)
+        else:
+            counts = np.ascontiguousarray(counts, dtype=np.int64)
+            if counts.shape != (len(A),) or (counts < 1).any():
+                raise SceneError(f"counts must be {len(A)} integers >= 1, got shape {counts.shape}")
+            step = 1.0
         if self._static_hit:
             return np.zeros(len(A), dtype=bool)
-        return self._edges_free(A, B, float(step), bool(swept), *self._edge_args)
+        return self._edges_free(A, B, float(step), counts, bool(swept), *self._edge_args)
+
+    def edges_first_hit(self, A, B, counts) -> np.ndarray:
+        """(E,) int: per edge A[e] → B[e] (each (E, dof)) cut into ``counts[e]`` steps, the first k
+        whose sample ``A + ((k + 1) / n)(B − A)`` may collide, or n when none may (A not tested).
+
+        Samples in order from the start, stopping at the first contact: the valid prefix of a
+        greedy connect, exactly as sampling the edge and testing ``in_collision_batch`` would.
+        """
+        A = self._check_batch(A, "edge starts")
+        B = self._check_batch(B, "edge ends")
+        counts = np.ascontiguousarray(counts, dtype=np.int64)
+        if A.shape != B.shape or counts.shape != (len(A),) or (counts < 1).any():
+            raise SceneError(f"edges {A.shape} -> {B.shape} need as many step counts >= 1, got {counts.shape}")
+        if self._static_hit:
+            return np.zeros(len(A), dtype=np.int64)
+        moving, _, NB, stack = self._config_args[:4]
+        return self._edges_first_hit(A, B, counts, moving, NB, stack, *self._tables)
 
     def _check_batch(self, Q, what: str) -> np.ndarray:
         Q = np.ascontiguousarray(Q, dtype=float)

@@ -1,12 +1,14 @@
 """Batched state and straight-edge checks in joint space for the planners.
 
-A ``MotionChecker`` wraps any vectorized configuration checker
-``in_collision_batch(Q (N, dof)) -> (N,) bool`` (the sphere checker in practice) together with
-the joint bounds. An edge ``q0 -> q1`` is checked by sampling it at a fixed spacing and testing
-every sample in ONE batched call; several edges can go in one call too. The spacing is measured
-either as the L2 joint distance (rad) or, given per-joint ``weights`` (m/rad, e.g. the
-validator's ``motion_bound(robot).weights``), as the bound ``Σ_j w_j |Δq_j|`` (m) on how far any
-point of the robot moves. It counts calls and states so planners can report where time went.
+A ``MotionChecker`` wraps a vectorized configuration test ``in_collision_batch(Q (N, dof)) ->
+(N,) bool`` (the sphere checker in practice) together with the joint bounds, and optionally an
+exact test ``confirm`` (FCL) that decides the states the first one flags: the first test is then
+a screen that must never call free what ``confirm`` calls colliding. An edge ``q0 -> q1`` is
+checked by sampling it at a fixed spacing and testing the samples in batched calls; several
+edges go in one call. The spacing is measured either as the L2 joint distance (rad) or, given
+per-joint ``weights`` (m/rad, e.g. the validator's ``motion_bound(robot).weights``), as the bound
+``Σ_j w_j |Δq_j|`` (m) on how far any point of the robot moves. It counts calls and states so
+planners can report where time went.
 """
 
 from __future__ import annotations
@@ -25,13 +27,33 @@ class MotionChecker:
     (rad) when ``weights`` is None, else the point-displacement bound ``|Δq| · weights`` (m).
     A state is valid when within bounds and not in collision. Edges are checked coarse to fine:
     every ``stride``-th sample first, so a colliding edge usually costs a fraction of its samples.
+
+    ``confirm``: optional exact test (N, dof) -> (N,) bool for the states ``in_collision_batch``
+    flags. Along an edge only the first flagged sample is confirmed, then the next one if it
+    was free, and so on (a few samples per edge and round, all edges in one call), so an edge
+    that truly collides costs one exact check, not one per flagged sample.
+
+    ``edges_free``: optional whole-edge screen ``(A (E, dof), B (E, dof), counts (E,)) -> (E,)
+    bool`` that is True only for edges whose ``counts[e]`` steps are all free by
+    ``in_collision_batch`` (the sphere kernel's ``edges_free``; swept or not). Edges it clears
+    are valid at once; only the others are sampled here. ``first_hit``: optional ``(A, B, counts)
+    -> (E,) int``, the index of each edge's first sample ``in_collision_batch`` flags (n when none),
+    tested in order from the start (the sphere kernel's ``edges_first_hit``); with it, edges are
+    never sampled in numpy, and with ``confirm`` each round confirms every edge's next flagged
+    sample and resumes the edges whose flag FCL clears just after it.
     """
 
     def __init__(self, in_collision_batch: Callable[[np.ndarray], np.ndarray], lower: np.ndarray,
-                 upper: np.ndarray, step: float, weights: np.ndarray | None = None, stride: int = 8) -> None:
+                 upper: np.ndarray, step: float, weights: np.ndarray | None = None, stride: int = 8,
+                 confirm: Callable[[np.ndarray], np.ndarray] | None = None,
+                 edges_free: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
+                 first_hit: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None) -> None:
         if not step > 0:
             raise ValueError(f"edge check step must be positive, got {step}")
         self._collide = in_collision_batch
+        self._confirm = confirm
+        self._edges_free = edges_free
+        self._first_hit = first_hit
         self.weights = None if weights is None else np.asarray(weights, dtype=float)
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)
@@ -42,6 +64,7 @@ class MotionChecker:
         self.calls = 0
         self.states = 0
         self.time_s = 0.0
+        self.confirmed_states = 0
 
     def valid_batch(self, Q: np.ndarray) -> np.ndarray:
         """(N,) bool: within bounds and collision-free, for configurations Q (N, dof)."""
@@ -50,7 +73,12 @@ class MotionChecker:
         ok = np.all((Q >= self.lower - 1e-12) & (Q <= self.upper + 1e-12), axis=1)
         if ok.any():
             idx = np.flatnonzero(ok)
-            ok[idx] = ~np.asarray(self._collide(Q[idx]), dtype=bool)
+            hit = np.asarray(self._collide(Q[idx]), dtype=bool)
+            if self._confirm is not None and hit.any():
+                flagged = np.flatnonzero(hit)
+                hit[flagged] = np.asarray(self._confirm(Q[idx[flagged]]), dtype=bool)
+                self.confirmed_states += len(flagged)
+            ok[idx] = ~hit
         self.calls += 1
         self.states += Q.shape[0]
         self.time_s += time.perf_counter() - t0
@@ -85,29 +113,8 @@ class MotionChecker:
         return bool(self.edges_valid(np.asarray(q0, dtype=float)[None], np.asarray(q1, dtype=float)[None])[0])
 
     def edge_valid_fraction(self, q0: np.ndarray, q1: np.ndarray) -> float:
-        """Largest t in [0, 1] such that the samples of q0 -> q0 + t (q1 - q0) are valid (q0 assumed valid).
-
-        Coarse pass first; on a coarse failure only the fine samples before it are checked.
-        """
-        n = int(self.sample_counts((q1 - q0)[None])[0])
-        t = np.arange(1, n + 1) / n
-        Q = q0 + t[:, None] * (q1 - q0)
-        coarse = np.flatnonzero(self._coarse_mask(n))
-        okc = self.valid_batch(Q[coarse])
-        if okc.all():
-            rest = np.setdiff1d(np.arange(n), coarse, assume_unique=True)
-            okr = self.valid_batch(Q[rest]) if rest.size else np.ones(0, dtype=bool)
-            if okr.all():
-                return 1.0
-            first_bad = int(rest[np.argmin(okr)])
-        else:
-            first_bad = int(coarse[np.argmin(okc)])
-            before = np.setdiff1d(np.arange(first_bad), coarse, assume_unique=True)
-            if before.size:
-                okb = self.valid_batch(Q[before])
-                if not okb.all():
-                    first_bad = int(before[np.argmin(okb)])
-        return 0.0 if first_bad == 0 else float(t[first_bad - 1])
+        """Largest t in [0, 1] such that the samples of q0 -> q0 + t (q1 - q0) are valid (q0 assumed valid)."""
+        return float(self.edges_valid_fraction(np.asarray(q0, dtype=float)[None], np.asarray(q1, dtype=float)[None])[0])
 
     def _edge_samples(self, A, B):
         """The sample layout of K edges A[k] -> B[k]: per sample its edge (``owner``), its index
@@ -124,38 +131,133 @@ class MotionChecker:
 
     def edges_valid_fraction(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
         """(K,) largest t in [0, 1] per edge such that the samples of A[k] -> A[k] + t (B[k] - A[k]) are
-        valid (A[k] assumed valid); ``edge_valid_fraction`` for K edges in two batched calls.
-
-        Coarse samples of every edge first; then, per edge, the fine samples before its first
-        coarse failure (all of them when the coarse pass found none).
-        """
-        A, B, n, owner, local, t, coarse = self._edge_samples(A, B)
-        first_bad = n.copy()  # per edge: index of its first invalid sample (n = none)
-        idx = np.flatnonzero(coarse)
-        ok = self.valid_batch(A[owner[idx]] + t[idx, None] * (B[owner[idx]] - A[owner[idx]]))
-        np.minimum.at(first_bad, owner[idx[~ok]], local[idx[~ok]])
-        idx = np.flatnonzero(~coarse & (local < first_bad[owner]))
-        if idx.size:
-            ok = self.valid_batch(A[owner[idx]] + t[idx, None] * (B[owner[idx]] - A[owner[idx]]))
-            np.minimum.at(first_bad, owner[idx[~ok]], local[idx[~ok]])
+        valid (A[k] assumed valid); the samples are 1/n, 2/n, ..., 1 of each edge."""
+        n, first_bad = self._first_invalid(A, B, need_index=True)
         return first_bad / n
 
     def edges_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-        """(K,) bool for K edges A[k] -> B[k] (A, B: (K, dof)).
+        """(K,) bool for K edges A[k] -> B[k] (A, B: (K, dof)); A[k] itself is not checked."""
+        n, first_bad = self._first_invalid(A, B, need_index=False)
+        return first_bad == n
 
-        Two batched calls at most: the coarse samples of every edge, then the remaining samples
-        of the edges that passed (most colliding edges are rejected by the first call).
+    def _first_invalid(self, A, B, need_index: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Samples per edge n (K,) and the index of each edge's first invalid sample (n when none).
+
+        Without ``need_index`` an invalid edge may get any index below n. The whole-edge screen
+        settles the edges it clears; the rest are sampled (``_sampled_first_invalid``).
+        """
+        A = np.asarray(A, dtype=float)
+        B = np.asarray(B, dtype=float)
+        n = self.sample_counts(B - A)
+        if self._edges_free is None:
+            return n, self._sampled_first_invalid(A, B)[1]
+        t0 = time.perf_counter()
+        # The bounds are a box, so an edge is inside when both of its ends are.
+        inside = (np.all((A >= self.lower - 1e-12) & (A <= self.upper + 1e-12), axis=1)
+                  & np.all((B >= self.lower - 1e-12) & (B <= self.upper + 1e-12), axis=1))
+        free = np.zeros(len(A), dtype=bool)
+        if inside.any():
+            free[inside] = self._edges_free(A[inside], B[inside], n[inside])
+        self.calls += 1
+        self.states += int(n[inside].sum())
+        self.time_s += time.perf_counter() - t0
+        first_bad = np.where(free, n, 0)
+        rest = np.flatnonzero(~free & inside)
+        if rest.size and (need_index or self._confirm is not None):
+            if self._first_hit is None:
+                first_bad[rest] = self._sampled_first_invalid(A[rest], B[rest])[1]
+            else:
+                first_bad[rest] = self._first_confirmed_hit(A[rest], B[rest], n[rest])
+        return n, first_bad
+
+    def _first_confirmed_hit(self, A: np.ndarray, B: np.ndarray, n: np.ndarray) -> np.ndarray:
+        """First invalid sample per edge (n when none) with the in-order screen ``first_hit``
+        and, when given, ``confirm`` deciding each flagged sample (edges in bounds)."""
+        t0 = time.perf_counter()
+        if self._confirm is None:
+            out = np.asarray(self._first_hit(A, B, n), dtype=int)
+            self.calls += 1
+            self.states += int(np.minimum(out + 1, n).sum())
+            self.time_s += time.perf_counter() - t0
+            return out
+        out = n.copy()
+        base = np.zeros(len(A), dtype=int)  # samples before ``base`` are decided free
+        live = np.arange(len(A))
+        D = B - A
+        while live.size:
+            # The rest of edge e, from sample base[e] on, as an edge of its own with the same samples.
+            b, m = base[live], n[live]
+            start = A[live] + (b / m)[:, None] * D[live] if b.any() else A[live]
+            k = b + np.asarray(self._first_hit(start, B[live], m - b), dtype=int)
+            self.calls += 1
+            self.states += int(np.minimum(k + 1, m).sum() - b.sum())
+            flagged = k < m
+            live, k = live[flagged], k[flagged]
+            if not live.size:
+                break
+            hit = np.asarray(self._confirm(A[live] + ((k + 1) / n[live])[:, None] * D[live]), dtype=bool)
+            self.confirmed_states += len(live)
+            out[live[hit]] = k[hit]
+            base[live[~hit]] = k[~hit] + 1
+            live = live[~hit]
+            live = live[base[live] < n[live]]
+        self.time_s += time.perf_counter() - t0
+        return out
+
+    def _sampled_first_invalid(self, A, B):
+        """Per edge the index of its first invalid sample (n when none): (n, first_bad).
+
+        Coarse samples of every edge in one screening call, then the fine samples before each
+        edge's first coarse failure in a second one (most colliding edges are settled by the
+        first). With ``confirm``, flagged samples are decided in order along their edge.
         """
         A, B, n, owner, local, t, coarse = self._edge_samples(A, B)
-        bad = np.zeros(len(A), dtype=bool)
-        idx = np.flatnonzero(coarse)
-        ok = self.valid_batch(A[owner[idx]] + t[idx, None] * (B[owner[idx]] - A[owner[idx]]))
-        np.logical_or.at(bad, owner[idx], ~ok)
-        idx = np.flatnonzero(~coarse & ~bad[owner])
-        if idx.size:
-            ok = self.valid_batch(A[owner[idx]] + t[idx, None] * (B[owner[idx]] - A[owner[idx]]))
-            np.logical_or.at(bad, owner[idx], ~ok)
-        return ~bad
+        first_bad = n.copy()
+        for idx in (np.flatnonzero(coarse), None):
+            if idx is None:
+                idx = np.flatnonzero(~coarse & (local < first_bad[owner]))
+                if not idx.size:
+                    break
+            Q = A[owner[idx]] + t[idx, None] * (B[owner[idx]] - A[owner[idx]])
+            t0 = time.perf_counter()
+            inside = np.all((Q >= self.lower - 1e-12) & (Q <= self.upper + 1e-12), axis=1)
+            flagged = ~inside
+            if inside.any():
+                k = np.flatnonzero(inside)
+                flagged[k] = np.asarray(self._collide(Q[k]), dtype=bool)
+            self.calls += 1
+            self.states += len(Q)
+            if self._confirm is None:
+                np.minimum.at(first_bad, owner[idx[flagged]], local[idx[flagged]])
+            else:
+                # Out of bounds is invalid for sure; the screen's flags still need the exact test.
+                sure = ~inside
+                np.minimum.at(first_bad, owner[idx[sure]], local[idx[sure]])
+                self._confirm_in_order(Q, idx[flagged & inside], np.flatnonzero(flagged & inside), owner, local,
+                                       first_bad)
+            self.time_s += time.perf_counter() - t0
+        return n, first_bad
+
+    def _confirm_in_order(self, Q, cand, rows, owner, local, first_bad) -> None:
+        """Lower ``first_bad`` (in place) with the flagged samples ``cand`` (global sample ids, sorted
+        by edge then position; ``rows`` their rows in Q) that the exact test confirms, trying per
+        edge the earliest undecided ones first (1, 2, 4, … per edge and round)."""
+        per_round = 1
+        while cand.size:
+            live = local[cand] < first_bad[owner[cand]]
+            cand, rows = cand[live], rows[live]
+            if not cand.size:
+                return
+            e = owner[cand]
+            # Rank of each candidate among its edge's remaining candidates (cand is sorted by edge).
+            start = np.flatnonzero(np.r_[True, e[1:] != e[:-1]])
+            rank = np.arange(len(cand)) - np.repeat(start, np.diff(np.r_[start, len(cand)]))
+            now = rank < per_round
+            hit = np.asarray(self._confirm(Q[rows[now]]), dtype=bool)
+            self.confirmed_states += int(now.sum())
+            np.minimum.at(first_bad, e[now][hit], local[cand[now][hit]])
+            cand, rows = cand[~now], rows[~now]
+            per_round *= 2
 
     def path_valid(self, path: np.ndarray) -> bool:
         """True when every waypoint and every segment of ``path`` (M, dof) is valid (one call)."""

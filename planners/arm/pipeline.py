@@ -46,7 +46,10 @@ class ArmPlannerOptions(PlannerOptions):
     state they flag: FCL's answers) or "fcl" (exact, python-fcl ``Scene``). ``inflate_m``: grow the robot's spheres by
     this much (m; "spheres" only) to plan with a clearance. ``edge_resolution_m``: edges are
     sampled so that no point of the robot moves more than this between checked samples (m; the
-    validator's motion bound; halved after a path fails final validation). ``simplify``:
+    validator's motion bound; halved after a path fails final validation). ``swept_edges``: the
+    sphere model's whole-edge screen grows the spheres by half the motion between samples, so
+    the edges it clears are free for the continuous motion (fewer paths fail final validation).
+    ``simplify``:
     "shortcut" (our batched shortcutter) or "none". ``shortcut_rounds``: rounds of
     ``shortcut_candidates`` random shortcuts; ``simplify_time_s``: optional time cap of the
     shortcutting (s; None = only the run's time limit; a cap makes the result depend on the
@@ -59,12 +62,15 @@ class ArmPlannerOptions(PlannerOptions):
     checker: Literal["spheres", "spheres_fcl", "fcl"] = "spheres_fcl"
     inflate_m: float = 0.0
     edge_resolution_m: float = 0.05
+    swept_edges: bool = True
     simplify: Literal["shortcut", "none"] = "shortcut"
     shortcut_rounds: int = 12
     shortcut_candidates: int = 8
     simplify_time_s: float | None = None
     validation_eps_m: float = 0.005
-    max_attempts: int = 8
+    sphere_first_iterations: int = 64
+    restart_iterations: int = 200
+    max_attempts: int = 16
     time_parameterize: bool = True
     trajectory_period_s: float = 0.01
 
@@ -82,6 +88,7 @@ class SearchContext:
     deadline: float
     stats: dict = field(default_factory=dict)
     repair: bool = False  # re-planning a segment whose straight edge the validator rejected
+    max_iterations: int | None = None  # a search budget in iterations (searches that have one honour it)
 
 
 SearchFn = Callable[[SearchContext], np.ndarray | None]
@@ -112,27 +119,51 @@ def batch_collision_function(problem: ArmPlanProblem, kind: str,
             return hit
 
         return filtered
-    per_scene = _SPHERE_CHECKERS.setdefault(scene, {})
+    return sphere_checker(problem, inflate_m).in_collision_batch
+
+
+def sphere_checker(problem: ArmPlanProblem, inflate_m: float = 0.0):
+    """The problem scene's ``SphereChecker`` (built once per scene and inflation, then reused)."""
+    per_scene = _SPHERE_CHECKERS.setdefault(problem.scene, {})
     checker = per_scene.get(inflate_m)
     if checker is None:
         from ..spheres import SphereChecker
 
-        checker = SphereChecker(scene, inflate_m=inflate_m)
+        checker = SphereChecker(problem.scene, inflate_m=inflate_m)
         per_scene[inflate_m] = checker
-    return checker.in_collision_batch
+    return checker
 
 
-def make_motion_checker(problem: ArmPlanProblem, collide: Callable[[np.ndarray], np.ndarray],
-                        resolution_m: float) -> MotionChecker:
-    """Edges sampled so that no point of the robot moves more than ``resolution_m`` (m) between samples.
+def make_motion_checker(problem: ArmPlanProblem, kind: str, resolution_m: float, inflate_m: float = 0.0,
+                        swept: bool = True) -> MotionChecker:
+    """The search's checker of kind "spheres", "spheres_fcl" or "fcl" (see ``ArmPlannerOptions``).
 
-    Uses the validator's per-joint motion bound (``validate.motion_bound``), the same one the final
-    FCL validation densifies with.
+    Edges are sampled so that no point of the robot moves more than ``resolution_m`` (m) between
+    samples, by the validator's per-joint motion bound (``validate.motion_bound``), the same one
+    the final FCL validation densifies with. With the sphere model, whole edges are screened
+    first by the compiled ``SphereChecker.edges_free`` (``swept``: spheres grown by half the
+    motion between samples, so an edge it clears is free for the continuous motion too);
+    "spheres_fcl" then lets FCL decide only the states the spheres flag, along an edge in order
+    (see ``MotionChecker``).
     """
     from ..validate import motion_bound
 
     lim = problem.robot.limits
-    return MotionChecker(collide, lim.lower, lim.upper, resolution_m, weights=motion_bound(problem.robot).weights)
+    weights = motion_bound(problem.robot).weights
+    if kind == "fcl":
+        if inflate_m:
+            raise ValueError("inflate_m needs checker='spheres' (the FCL scene cannot inflate the robot)")
+        return MotionChecker(problem.scene.in_collision_batch, lim.lower, lim.upper, resolution_m, weights=weights)
+    if kind == "spheres_fcl" and inflate_m:
+        raise ValueError("inflate_m needs checker='spheres' (FCL confirms contacts of the uninflated robot)")
+    spheres = sphere_checker(problem, inflate_m)
+
+    def edges_free(A: np.ndarray, B: np.ndarray, counts: np.ndarray) -> np.ndarray:
+        return spheres.edges_free(A, B, counts=counts, swept=swept)
+
+    confirm = problem.scene.in_collision_batch if kind == "spheres_fcl" else None
+    return MotionChecker(spheres.in_collision_batch, lim.lower, lim.upper, resolution_m, weights=weights,
+                         confirm=confirm, edges_free=edges_free, first_hit=spheres.edges_first_hit)
 
 
 def _limit_problems(robot, q: np.ndarray) -> str:
@@ -177,10 +208,22 @@ def _infeasible(message: str, where: str, contacts=()) -> Result:
 
 
 def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOptions, seed: int,
-               time_limit: float, name: str) -> Result:
-    """Run the shared flow with ``search`` as the path finder; ``name`` goes into messages."""
+               time_limit: float, name: str, iteration_budgets: bool = False) -> Result:
+    """Run the shared flow with ``search`` as the path finder; ``name`` goes into messages.
+
+    ``iteration_budgets``: ``search`` honours ``SearchContext.max_iterations`` (then the first
+    search may run on the sphere model alone, see ``sphere_first_iterations``).
+    """
     from ..validate import validate_path
 
+    # Set-up before the clock starts, as OMPL's setup() is: the checker is built once per scene
+    # (the sphere tree, and numba's start-up or, on a fresh install, its one-time compilation).
+    ts = time.perf_counter()
+    checker = make_motion_checker(problem, options.checker, options.edge_resolution_m, options.inflate_m,
+                                  options.swept_edges)
+    checker.edges_valid(problem.start[None], problem.start[None])
+    problem.scene.in_collision(problem.start)
+    setup_s = time.perf_counter() - ts
     t0 = time.perf_counter()
     deadline = t0 + float(time_limit)
     goals = goal_configurations(problem, seed=seed, deadline=deadline)
@@ -190,19 +233,25 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
     if early is not None:
         early.problem = problem.name
         return early
-    collide = batch_collision_function(problem, options.checker, options.inflate_m)
-    checker = make_motion_checker(problem, collide, options.edge_resolution_m)
-    stats: dict = {"attempts": 0, "search_time_s": 0.0, "simplify_time_s": 0.0, "validation_time_s": 0.0}
+    stats: dict = {"attempts": 0, "setup_time_s": setup_s, "search_time_s": 0.0, "simplify_time_s": 0.0,
+                   "validation_time_s": 0.0}
     if options.checker == "spheres" and (not checker.valid(problem.start) or not checker.valid_batch(goals).any()):
         # The sphere model is conservative: an FCL-free start or goal can still touch its spheres
         # (grasps do). Plan then with the spheres as a filter and FCL confirming what they flag,
         # whose answers are FCL's, rather than fail.
-        checker = make_motion_checker(problem, batch_collision_function(problem, "spheres_fcl"),
-                                      options.edge_resolution_m)
+        checker = make_motion_checker(problem, "spheres_fcl", options.edge_resolution_m, swept=options.swept_edges)
         stats["checker"] = "spheres_fcl (start or goal touches the sphere model)"
     else:
         stats["checker"] = options.checker
     goals = goals[checker.valid_batch(goals)]
+    # The sphere model alone is several times faster than spheres + FCL; where it leaves a way
+    # through (most problems), a short budget on it finds the path. Iterations, not seconds,
+    # so the answer does not depend on the machine's speed.
+    quick = None
+    if (iteration_budgets and options.sphere_first_iterations > 0 and stats["checker"] == "spheres_fcl"):
+        quick = make_motion_checker(problem, "spheres", options.edge_resolution_m, swept=options.swept_edges)
+        if not (quick.valid(problem.start) and quick.valid_batch(goals).any()):
+            quick = None
     last_failure: Validation | None = None
     rng_root = np.random.SeedSequence(seed)
     streams = rng_root.spawn(options.max_attempts)
@@ -237,17 +286,26 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
             stats["segment_repairs"] = stats.get("segment_repairs", 0) + 1
         else:
             spliced = None
-            ctx = SearchContext(problem, problem.start, goals, checker, seed_k, attempt, deadline, stats)
+            first = quick is not None and attempt == 0
+            use = quick if first else checker
+            budget = options.sphere_first_iterations if first else (options.restart_iterations or None)
+            if iteration_budgets and attempt == options.max_attempts - 1:
+                budget = None  # the last attempt searches until the deadline
+            ctx = SearchContext(problem, problem.start, goals[quick.valid_batch(goals)] if first else goals, use,
+                                seed_k, attempt, deadline, stats, max_iterations=budget)
             ts = time.perf_counter()
             raw = search(ctx)
             stats["search_time_s"] += time.perf_counter() - ts
+            if first:
+                stats["sphere_first"] = "found" if raw is not None else "not found"
             if raw is None:
+                stats["restarts"] = stats.get("restarts", 0) + 1
                 continue
-            raw = _snap_endpoints(raw, problem.start, goals)
+            raw = _snap_endpoints(raw, problem.start, ctx.goals)
             ts = time.perf_counter()
             path = raw
             if options.simplify == "shortcut":
-                path = shortcut_path(raw, checker, np.random.default_rng(streams[attempt]),
+                path = shortcut_path(raw, use, np.random.default_rng(streams[attempt]),
                                      rounds=options.shortcut_rounds, candidates=options.shortcut_candidates,
                                      deadline=deadline if options.simplify_time_s is None
                                      else min(deadline, time.perf_counter() + options.simplify_time_s))
@@ -275,6 +333,8 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
                 checker_calls=checker.calls,
                 checker_states=checker.states,
                 checker_time_s=checker.time_s,
+                checker_confirmed_states=checker.confirmed_states,
+                sphere_first_states=quick.states if quick is not None else 0,
             )
             goal_index = int(np.argmin(np.linalg.norm(goals - path[-1], axis=1)))
             solution = {"path": path, "joint_names": list(problem.robot.joint_names), "goal": goals[goal_index],

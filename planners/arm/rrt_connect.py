@@ -52,6 +52,12 @@ class _Tree:
         d = self.nodes[: self.n] - q
         return int(np.einsum("ij,ij->i", d, d).argmin())
 
+    def nearest_many(self, Q: np.ndarray) -> np.ndarray:
+        """Index of the nearest node (K,) for each of the points Q (K, dof), in one product."""
+        X = self.nodes[: self.n]
+        d = np.einsum("ij,ij->i", X, X)[None, :] - 2.0 * (Q @ X.T)
+        return d.argmin(axis=1)
+
     def add(self, q: np.ndarray, parent: int) -> int:
         if self.n == len(self.nodes):
             grow = len(self.nodes)
@@ -160,7 +166,7 @@ def _plan_batched(start: np.ndarray, goals: np.ndarray, checker: MotionChecker, 
     while stats.iterations < max_iterations and time.perf_counter() < deadline:
         stats.iterations += 1
         targets = rng.uniform(lo, hi, size=(k, len(lo)))
-        near = np.array([ta.nearest(q) for q in targets])
+        near = ta.nearest_many(targets)
         delta = targets - ta.nodes[near]
         dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
         scale = np.minimum(1.0, step_range / np.maximum(dist, 1e-12))
@@ -169,7 +175,7 @@ def _plan_batched(start: np.ndarray, goals: np.ndarray, checker: MotionChecker, 
         if ok.any():
             new_ids = [ta.add(q, int(i)) for q, i in zip(q_new[ok], near[ok], strict=True)]
             targets_b = ta.nodes[new_ids]
-            near_b = np.array([tb.nearest(q) for q in targets_b])
+            near_b = tb.nearest_many(targets_b)
             q_from = tb.nodes[near_b].copy()
             frac = checker.edges_valid_fraction(q_from, targets_b)
             for e in np.flatnonzero(frac > 0.0):

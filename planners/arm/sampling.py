@@ -45,13 +45,14 @@ def solve_rrt_connect(problem: ArmPlanProblem, options: RRTConnectOptions, seed:
         path, st = plan_rrt_connect(ctx.start, ctx.goals, ctx.checker, np.random.default_rng(ctx.seed),
                                     ctx.deadline, step_range=options.range,
                                     try_direct=options.try_direct and not ctx.repair,
-                                    batch=options.batch)
+                                    batch=options.batch,
+                                    max_iterations=ctx.max_iterations or 1_000_000)
         ctx.stats["iterations"] = ctx.stats.get("iterations", 0) + st.iterations
         ctx.stats["tree_nodes"] = st.nodes_start_tree + st.nodes_goal_tree
         ctx.stats["direct"] = st.direct
         return path
 
-    return solve_with(search, problem, options, seed, time_limit, "arm.rrt_connect")
+    return solve_with(search, problem, options, seed, time_limit, "arm.rrt_connect", iteration_budgets=True)
 
 
 # ---- OMPL -------------------------------------------------------------------------------------
