@@ -13,6 +13,7 @@ from .validate import (
     validate_path,
     validate_trajectory,
 )
+from .warmup import warm_up
 
 __all__ = [
     "Obstacle",
@@ -28,6 +29,7 @@ __all__ = [
     "validate_configurations",
     "validate_path",
     "validate_trajectory",
+    "warm_up",
     "PlannerOptions",
     "PlannerSpec",
     "Result",

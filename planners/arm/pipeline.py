@@ -267,8 +267,9 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
             # splice it in; the rest of the path is kept as it was.
             old, s = repair
             repair = None
+            # A repair that does not come quickly is abandoned for a fresh search (next attempt).
             ctx = SearchContext(problem, old[s], old[s + 1][None], checker, seed_k, attempt, deadline, stats,
-                                repair=True)
+                                repair=True, max_iterations=options.restart_iterations or None)
             ts = time.perf_counter()
             sub = search(ctx)
             stats["search_time_s"] += time.perf_counter() - ts
@@ -288,7 +289,11 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
             spliced = None
             first = quick is not None and attempt == 0
             use = quick if first else checker
-            budget = options.sphere_first_iterations if first else (options.restart_iterations or None)
+            # Budgets double with every restart (200, 400, 800, ...): easy problems restart soon,
+            # hard ones still get long searches.
+            budget = (options.sphere_first_iterations if first else
+                      options.restart_iterations * 2 ** stats.get("restarts", 0) if options.restart_iterations
+                      else None)
             if iteration_budgets and attempt == options.max_attempts - 1:
                 budget = None  # the last attempt searches until the deadline
             ctx = SearchContext(problem, problem.start, goals[quick.valid_batch(goals)] if first else goals, use,

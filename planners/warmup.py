@@ -1,0 +1,50 @@
+"""Compile every numba kernel once, before anything is timed.
+
+The hot loops (sphere checker, the scene's broad phase and URDF link poses, the continuous
+validator, numeric IK, the wavefront) are numba functions compiled on their first call and
+cached on disk (``__pycache__`` beside each module). On a fresh install the first call of each
+compiles for seconds, and inside a planner's time limit that would turn a solvable problem into
+a time-out; later processes load the cache in well under a second. ``warm_up`` makes those
+first calls on a tiny Panda problem. The comparison runner calls it in the parent before it
+forks its workers (which then inherit the compiled code), the test suite once per session.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+
+def warm_up() -> float:
+    """Compile (or load from the cache) every compiled kernel; returns the seconds it took."""
+    t0 = time.perf_counter()
+    from motionkit.robots.catalog import load_robot
+    from motionkit.robots.geometry import Box
+
+    from .ik.numeric import solve_ik_numeric
+    from .mobile.wavefront import descend, wavefront_distances
+    from .scene import Obstacle, Scene
+    from .spheres import SphereChecker
+    from .validate import validate_path
+
+    robot = load_robot("panda")
+    pose = np.eye(4)
+    pose[:3, 3] = (0.6, 0.0, 0.4)
+    scene = Scene([Obstacle("warm_up_box", Box((0.1, 0.1, 0.1)), pose)], robot)
+    q0 = np.asarray(robot.home, dtype=float)
+    q1 = q0 + 0.05
+    scene.in_collision(q0)
+    scene.in_collision_batch(np.vstack([q0, q1]))
+    scene.min_distance(q0)
+    validate_path(scene, np.vstack([q0, q1]), continuous=True)
+    spheres = SphereChecker(scene)
+    spheres.in_collision_batch(q0[None])
+    spheres.edges_free(q0[None], q1[None], 0.05, swept=True)
+    spheres.edges_free(q0[None], q1[None], counts=np.array([2]))
+    spheres.edges_first_hit(q0[None], q1[None], np.array([2]))
+    solve_ik_numeric(robot, robot.fk(q1), time_limit=5.0)
+    free = np.zeros((3, 3), dtype=bool)
+    for connectivity in (4, 8):
+        descend(wavefront_distances(free, (0, 0), connectivity), (2, 2), connectivity)
+    return time.perf_counter() - t0
