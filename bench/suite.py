@@ -1,24 +1,31 @@
 """Wall time of the built-in suite: 1 vs 2 local workers and a 2-worker dask LocalCluster.
 
-    python bench/suite.py               # the whole built-in suite, 2 rounds (about 1-2 min)
+    python bench/suite.py               # the whole built-in suite, 2 rounds (about 1 min)
     python bench/suite.py --rounds 3    # more rounds
     python bench/suite.py --max-runs 30 # a subset (the first runs of the plan), for quick checks
     python bench/suite.py --full        # also: motionkit compare builtin --workers 2, end to end
 
 Each round runs the same runs (problems already loaded, no output files, longest first as
 ``compare`` orders them) with 1 local worker, 2 local workers and a 2-worker LocalCluster back
-to back, so that the three see about the same machine; the table shows every round and the
-median. Columns:
+to back, so that the three see about the same machine; the table shows every round. Columns:
 
-- ``wall (s)``: time to execute every run; ``speed-up``: 1-worker wall / this wall.
+- ``wall s (other cores)``: time to execute every run, per round; in parentheses the CPU time
+  used meanwhile by processes that are not this benchmark's, divided by the wall time
+  (``/proc/stat`` busy time minus this process tree's; approximate, clipped at 0). On a
+  2-core machine every core another process takes is one the 2 workers lack, so a round's
+  speed-up is only meaningful next to a small number there.
+- ``median``: median wall over the rounds.
+- ``speed-up (median)``: median over the rounds of that round's 1-worker wall / this wall;
+  ``(best)``: best 1-worker wall / best wall of this configuration (the least disturbed runs).
 - ``isolation/run (ms)``: fork to reap of a run minus its solve call (the child's start,
   result transfer, exit), averaged over the runs.
 - ``idle/run (ms)``: worker time spent on no run (``wall × workers − Σ run wall``) per run:
   dispatch, the parent's own work, load imbalance at the end.
-- ``other cores``: CPU time used by processes that are not this benchmark's, divided by the
-  wall time (``/proc/stat`` busy time minus this process tree's). The machine has
-  ``os.cpu_count()`` cores; every core another process takes is one the 2 workers lack, so a
-  speed-up is only meaningful next to a small number here.
+
+Each round then starts its own LocalCluster (2 single-threaded workers) and closes it before
+the next round; its start, when the workers import the planners, is not timed. The cluster
+runs the runs twice: ``cold`` (each worker also loads the problem files, as in every
+``motionkit compare --dask local``) and ``warm`` (problems already loaded in the workers).
 
 Then the scheduling overhead alone: the suite's cheapest run repeated 40 times, per-run wall
 minus solve call (local and warm dask). Targets (issue 8): speed-up >= 1.8 from 1 to 2
@@ -121,7 +128,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--full", action="store_true", help="also time motionkit compare end to end")
     parser.add_argument("--suite", default="builtin")
-    parser.add_argument("--rounds", type=int, default=2, help="back-to-back rounds of the three configurations")
+    parser.add_argument("--rounds", type=int, default=2, help="back-to-back rounds of the configurations")
     parser.add_argument("--max-runs", type=int, default=0, help="only the first N runs of the plan (0: all)")
     args = parser.parse_args()
 
@@ -141,16 +148,20 @@ def main() -> None:
               + ", ".join(Path(f.path).name for f in plan.load_failures) + ")")
     print(f"load average before (1/5/15 min): {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
-    rows = [Row("local, 1 worker"), Row("local, 2 workers"), Row("LocalCluster, 2 workers")]
-    t_start = time.perf_counter()
-    with DaskExecutor("local", workers=2) as dask_ex:
-        cluster_s = time.perf_counter() - t_start
-        _execute(dask_ex, tasks[:4], 2)  # each worker imports and loads once, outside the timing
-        for k in range(args.rounds):
-            rows[0].passes.append(_execute(LocalExecutor(workers=1), tasks, 1))
-            rows[1].passes.append(_execute(LocalExecutor(workers=2), tasks, 2))
+    rows = [Row("local, 1 worker"), Row("local, 2 workers"), Row("LocalCluster 2, cold"),
+            Row("LocalCluster 2, warm")]
+    cluster_s = []
+    for k in range(args.rounds):
+        rows[0].passes.append(_execute(LocalExecutor(workers=1), tasks, 1))
+        rows[1].passes.append(_execute(LocalExecutor(workers=2), tasks, 2))
+        # A cluster per round, closed before the next local passes, so that those never share
+        # the machine with a cluster's processes (heartbeats, memory monitor).
+        t_start = time.perf_counter()
+        with DaskExecutor("local", workers=2) as dask_ex:
+            cluster_s.append(time.perf_counter() - t_start)  # includes the workers' prepare_to_fork
             rows[2].passes.append(_execute(dask_ex, tasks, 2))
-            print(f"  round {k + 1}: " + ", ".join(f"{r.name} {r.passes[-1].wall_s:.2f} s" for r in rows), flush=True)
+            rows[3].passes.append(_execute(dask_ex, tasks, 2))
+        print(f"  round {k + 1}: " + ", ".join(f"{r.name} {r.passes[-1].wall_s:.2f} s" for r in rows), flush=True)
 
     base = [p.wall_s for p in rows[0].passes]
     best1 = min(base)
@@ -166,7 +177,7 @@ def main() -> None:
               f"{best1 / min(p.wall_s for p in row.passes):>6.2f} {row.median(Pass.isolation_ms):>14.1f} "
               f"{row.median(Pass.idle_ms):>9.1f} {solved:>3}/{len(tasks)}")
     print(f"(speed-up (median): median over rounds of that round's 1-worker wall / this wall; (best): best "
-          f"1-worker wall / best wall here; LocalCluster start {cluster_s:.1f} s not included)")
+          f"1-worker wall / best wall here; LocalCluster start {statistics.median(cluster_s):.1f} s not included)")
     reference = _statuses(rows[0].passes[0])
     differ = sorted({key for row in rows for p in row.passes for key, st in _statuses(p).items()
                      if st != reference.get(key)})
@@ -203,14 +214,22 @@ def main() -> None:
     if args.full:
         from motionkit.problems.compare import run_comparison
 
-        out = Path(tempfile.mkdtemp(prefix="motionkit-bench-"))
-        try:
-            t0 = time.perf_counter()
-            comp = run_comparison(suite, out, workers=2, progress=False)
-            print(f"end to end: motionkit compare {args.suite} --workers 2: {time.perf_counter() - t0:.1f} s "
-                  f"for {len(comp.records)} runs (target < 600 s)")
-        finally:
-            shutil.rmtree(out, ignore_errors=True)
+        print(f"\nend to end, motionkit compare {args.suite} (plan + runs, then CSV/benchmark logs/HTML report "
+              "written by this process after the runs):")
+        ends = {}
+        for workers in (1, 2):
+            out = Path(tempfile.mkdtemp(prefix="motionkit-bench-"))
+            try:
+                t0 = time.perf_counter()
+                comp = run_comparison(suite, out, workers=workers, progress=False)
+                total = time.perf_counter() - t0
+            finally:
+                shutil.rmtree(out, ignore_errors=True)
+            ends[workers] = comp.wall_time_s
+            print(f"  --workers {workers}: {total:.1f} s = plan + runs {comp.wall_time_s:.1f} s + outputs "
+                  f"{total - comp.wall_time_s:.1f} s, {len(comp.records)} runs (target < 600 s)")
+        print(f"  plan + runs speed-up: {ends[1] / ends[2]:.2f} (includes loading the problems once, "
+              "which does not parallelize)")
 
 
 if __name__ == "__main__":

@@ -5,7 +5,9 @@ the local scheduler in this process or a dask worker — loads the problem itsel
 process), then forks a fresh child that only solves it. The parent kills the child's process
 group at ``time_limit + grace_s``; a child that raises, calls ``os._exit``, dies of a signal or
 exceeds its memory limit becomes a Result with status ``error`` (or ``timeout``) carrying the
-reason, and the batch goes on.
+reason, and the batch goes on. Every run is single-threaded (its BLAS/OpenMP pools set to one
+thread), so parallel runs do not oversubscribe the cores and answers do not depend on the
+number of workers.
 
 Both executors share one interface (``Executor.run(tasks)`` yields ``(task, record)`` as runs
 finish); ``record`` is the JSON form of the ``Result`` (``Result.to_dict()``) plus a ``"run"``
@@ -26,6 +28,7 @@ import atexit
 import contextlib
 import errno
 import functools
+import logging
 import os
 import pickle
 import select
@@ -36,6 +39,7 @@ import tempfile
 import time
 import traceback
 import uuid
+from collections import deque
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from importlib import import_module
@@ -150,13 +154,128 @@ def import_plugins(modules: Iterable[str]) -> None:
         _PLUGINS_DONE.add(entry)
 
 
+PRELOAD_MODULES: tuple[str, ...] = (
+    "numba", "scipy.linalg", "scipy.sparse", "scipy.spatial", "scipy.optimize", "scipy.interpolate",
+    "scipy.ndimage", "scipy.stats", "toppra", "ompl.base", "ompl.geometric", "ompl.control", "casadi",
+    "ruckig", "osqp",
+)
+"""Libraries the planners import lazily (inside functions) that ``preload_planners`` imports
+up front. Importing them once in the process that forks the runs saves each run its own
+imports (0.01-0.3 s per library; 49 of the 73 built-in runs import scipy.linalg, 36 numba, 6
+toppra). None of them starts a thread on import apart from scipy's OpenBLAS pool."""
+
+_PRELOADED = False
+
+
 def preload_planners() -> None:
-    """Import every planner module now, so forked children start with them in memory."""
+    """Import every planner module and ``PRELOAD_MODULES`` and compile the planners' numba
+    kernels (``planners.warmup.warm_up``) once per process, so forked children start with all
+    of it in memory. A module that fails to import is skipped: the runs that need it report
+    the error themselves."""
+    global _PRELOADED
+    if _PRELOADED:
+        return
+    _PRELOADED = True
     from motionkit.planners.registry import list_planners
 
     with contextlib.suppress(Exception):
-        # A broken planner module shows up as the error of the runs that need it.
         list_planners()
+    for name in PRELOAD_MODULES:
+        with contextlib.suppress(Exception):
+            import_module(name)
+    with contextlib.suppress(Exception):
+        _warm_numba()
+    with contextlib.suppress(Exception):
+        # Compiles (or loads from numba's disk cache) every planner kernel here, once: the
+        # children inherit the machine code instead of each loading it again in its time limit.
+        from motionkit.planners.warmup import warm_up
+
+        warm_up()
+
+
+def _warm_numba() -> None:
+    """Compile and call a trivial numba function: the first compilation in a process builds
+    numba's typing and target contexts (about 0.5 s), which every forked run then inherits
+    instead of paying again before loading its own cached kernels."""
+    from numba import njit
+
+    def increment(x: int) -> int:
+        return x + 1
+
+    njit(increment)(1)
+
+
+THREAD_ENV_VARS: tuple[str, ...] = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                                    "BLIS_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
+"""Thread-count variables set to 1 in every run's process (read by the libraries it loads itself)."""
+
+_THREAD_POOL_SYMBOLS = {  # library file name contains -> (getter, setter) pairs to try
+    "openblas": (("openblas_get_num_threads", "openblas_set_num_threads"),
+                 ("scipy_openblas_get_num_threads64_", "scipy_openblas_set_num_threads64_"),
+                 ("scipy_openblas_get_num_threads", "scipy_openblas_set_num_threads")),
+    "gomp": (("omp_get_max_threads", "omp_set_num_threads"),),
+    "mkl_rt": (("MKL_Get_Max_Threads", "MKL_Set_Num_Threads"),),
+}
+
+
+@functools.cache
+def _native_thread_pools() -> tuple[tuple[Any, str, str], ...]:
+    """(library, getter, setter) of every BLAS/OpenMP library loaded in this process (read from
+    ``/proc/self/maps`` once per process, ~5 ms: after ``prepare_to_fork`` and the problem loads
+    the set is complete; what a child loads itself obeys ``THREAD_ENV_VARS``)."""
+    import ctypes
+
+    try:
+        fields = [line.split() for line in Path("/proc/self/maps").read_text().splitlines()]
+    except OSError:
+        return ()
+    out = []
+    for path in sorted({f[-1] for f in fields if len(f) >= 6 and ".so" in Path(f[-1]).name}):
+        for tag, pairs in _THREAD_POOL_SYMBOLS.items():
+            if tag not in Path(path).name:
+                continue
+            with contextlib.suppress(OSError):
+                lib = ctypes.CDLL(path)
+                pair = next(((g, s) for g, s in pairs if hasattr(lib, g) and hasattr(lib, s)), None)
+                if pair is not None:
+                    out.append((lib, *pair))
+    return tuple(out)
+
+
+@contextlib.contextmanager
+def single_threaded_runs() -> Iterator[None]:
+    """While open, children forked from this process are single-threaded.
+
+    The thread pools of the BLAS/OpenMP libraries loaded here are set to one thread (and put
+    back on exit), so every child inherits that setting at no cost; the children set
+    ``THREAD_ENV_VARS`` themselves for the libraries they load later (``_child_main``). Every
+    run gets this, whatever the number of workers: runs never fight over the cores with their
+    libraries' extra threads, and a run's answer and solve time do not depend on ``--workers``.
+    (Setting a pool in the child instead re-creates the pool that fork shut down: about 40 ms
+    of CPU per run with OpenBLAS.)
+    """
+    import ctypes
+
+    changed = []
+    for lib, getter, setter in _native_thread_pools():
+        with contextlib.suppress(Exception):
+            n = int(getattr(lib, getter)())
+            if n > 1:
+                getattr(lib, setter)(ctypes.c_int(1))
+                changed.append((lib, setter, n))
+    try:
+        yield
+    finally:
+        for lib, setter, n in changed:
+            with contextlib.suppress(Exception):
+                getattr(lib, setter)(ctypes.c_int(n))
+
+
+def prepare_to_fork() -> None:
+    """What the forking process does once before its first run: ``preload_planners``, then the
+    look-up of the thread pools ``single_threaded_runs`` sets."""
+    preload_planners()
+    _native_thread_pools()
 
 
 def load_cached(ref: str) -> Any:
@@ -259,6 +378,8 @@ def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str, parent
         os.setpgid(0, 0)  # own process group, so a kill also ends anything the planner spawned
         signal.signal(signal.SIGINT, signal.SIG_DFL)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        for var in THREAD_ENV_VARS:
+            os.environ[var] = "1"
         log_fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
         os.dup2(log_fd, 1)
         os.dup2(log_fd, 2)
@@ -522,7 +643,9 @@ def execute_task(task: RunTask) -> dict[str, Any]:
     loaded, record = _prepare(task)
     if record is not None:
         return record
-    run = _ChildRun(task, loaded)
+    prepare_to_fork()
+    with single_threaded_runs():
+        run = _ChildRun(task, loaded)
     while True:
         run.read_available()
         if run.eof:
@@ -560,8 +683,10 @@ class Executor:
 class LocalExecutor(Executor):
     """Up to ``workers`` forked children at once, scheduled from this process.
 
-    This process loads each problem once (cache) and imports every planner module before the
-    first fork, so a child starts with everything in memory: the cost per run is one fork.
+    This process loads each problem once (cache) and imports every planner module and the
+    heavy libraries they use (``PRELOAD_MODULES``) before the first fork, so a child starts
+    with everything in memory: the cost per run is one fork (about 5 ms of this process's
+    CPU, most of it copying page tables). Each child is single-threaded (``single_threaded_runs``).
     """
 
     workers: int = 1
@@ -572,21 +697,32 @@ class LocalExecutor(Executor):
             raise ValueError(f"workers must be >= 1, got {self.workers}")
 
     def run(self, tasks: Sequence[RunTask]) -> Iterator[tuple[RunTask, dict[str, Any]]]:
-        pending = list(tasks)[::-1]
-        preloaded = False
+        """Runs start in the given order; records are yielded as runs finish.
+
+        Free slots are refilled before a finished record is handed to the caller, so the
+        caller's work per record (writing files, a progress bar) never keeps a core idle.
+        """
+        pending = deque(tasks)
+        finished: deque[tuple[RunTask, dict[str, Any]]] = deque()
+        forked = False
+        threads = contextlib.ExitStack()
         try:
-            while pending or self._running:
+            while pending or self._running or finished:
                 while pending and len(self._running) < self.workers:
-                    task = pending.pop()
+                    task = pending.popleft()
                     loaded, record = _prepare(task)
                     if record is not None:
-                        yield task, record
+                        finished.append((task, record))
                         continue
-                    if not preloaded:
-                        preload_planners()
-                        preloaded = True
+                    if not forked:
+                        prepare_to_fork()
+                        threads.enter_context(single_threaded_runs())
+                        forked = True
                     child = _ChildRun(task, loaded)
                     self._running[child.fd] = child
+                if finished:
+                    yield finished.popleft()
+                    continue
                 if not self._running:
                     continue
                 now = time.perf_counter()
@@ -600,15 +736,16 @@ class LocalExecutor(Executor):
                     child.read_available()
                     if child.eof:
                         del self._running[fd]
-                        yield child.task, child.finish(timed_out=False)
+                        finished.append((child.task, child.finish(timed_out=False)))
                 now = time.perf_counter()
                 for fd, child in list(self._running.items()):
                     if now >= child.deadline:
                         child.read_available()  # a result may have arrived while we were busy
                         del self._running[fd]
-                        yield child.task, child.finish(timed_out=not child.eof)
+                        finished.append((child.task, child.finish(timed_out=not child.eof)))
         finally:
             self.close()
+            threads.close()
 
     def close(self) -> None:
         for child in self._running.values():
@@ -641,7 +778,7 @@ class DaskExecutor(Executor):
         self._cluster = None
         if address == "local":
             self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                         dashboard_address=None, silence_logs=40)
+                                         dashboard_address=None, silence_logs=logging.CRITICAL)
             self._client = Client(self._cluster)
         else:
             try:
@@ -651,14 +788,19 @@ class DaskExecutor(Executor):
                                            f"{' '.join(str(exc).split())}") from None
         self.workers = max(1, sum(w.get("nthreads", 1) for w in
                                   self._client.scheduler_info().get("workers", {}).values()))
+        with contextlib.suppress(Exception):
+            # Every worker imports the planners and their libraries now, all at once, rather
+            # than in its first task (a worker that cannot is told so by its runs' errors).
+            self._client.run(prepare_to_fork)
 
     def run(self, tasks: Sequence[RunTask]) -> Iterator[tuple[RunTask, dict[str, Any]]]:
         from dask.distributed import as_completed
 
         futures = {}
-        for task in tasks:
+        for i, task in enumerate(tasks):
+            # Decreasing priority keeps the given order (longest first) when workers pick tasks.
             fut = self._client.submit(execute_task, task, key=f"motionkit-run-{task.key}-{uuid.uuid4().hex[:12]}",
-                                      pure=False, retries=0)
+                                      pure=False, retries=0, priority=len(tasks) - i)
             futures[fut] = task
         try:
             for fut in as_completed(list(futures)):

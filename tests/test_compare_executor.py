@@ -118,3 +118,83 @@ def test_a_hung_run_dies_with_its_supervisor(tmp_path):
     alive = [c for c in children if Path(f"/proc/{c}").exists()
              and Path(f"/proc/{c}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]
     assert not alive
+
+
+def test_the_next_run_starts_while_the_caller_still_handles_a_finished_one(tmp_path):
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.ok"}])
+    tasks = [_task(path, "probe.ok", seed=s, time_limit=5.0) for s in (1, 2)]
+    runs = LocalExecutor(workers=1).run(tasks)
+    _, first = next(runs)
+    handed_over = time.time()
+    time.sleep(0.6)  # a slow caller: writing the record, drawing the progress bar
+    _, second = next(runs)
+    runs.close()
+    assert first["status"] == second["status"] == "solved"
+    # forked before the first record was handed over, not after the caller's 0.6 s
+    assert second["run"]["started_at"] < handed_over + 0.3
+
+
+def _numpy_openblas() -> str | None:
+    import glob
+    import os
+
+    import numpy
+
+    libs = glob.glob(os.path.join(os.path.dirname(numpy.__file__) + ".libs", "*openblas*.so*"))
+    return libs[0] if libs else None
+
+
+def _openblas_threads() -> int:
+    """numpy's OpenBLAS thread count, from OpenBLAS's own getter."""
+    import ctypes
+
+    lib = ctypes.CDLL(_numpy_openblas())
+    getter = next(getattr(lib, s) for s in ("scipy_openblas_get_num_threads64_", "openblas_get_num_threads")
+                  if hasattr(lib, s))
+    return int(getter())
+
+
+def solve_report_threads(problem, options, seed, time_limit):
+    """Test planner: what the run's process sees of its thread pools."""
+    import os
+
+    from motionkit.planners.result import Result, Status, Validation
+
+    return Result(status=Status.SOLVED, planner="probe.threads", validation=Validation(valid=True, checked_at="t"),
+                  stats={"openblas_threads": _openblas_threads(), "omp_env": os.environ.get("OMP_NUM_THREADS"),
+                         "openblas_env": os.environ.get("OPENBLAS_NUM_THREADS")})
+
+
+@pytest.fixture
+def thread_probe():
+    from motionkit.planners import registry
+
+    registry.register_planner("probe.threads", kinds=("probe",), options=probe.NoOptions,
+                              summary="test: report thread pools")(solve_report_threads)
+    yield
+    registry._REGISTRY.pop("probe.threads", None)
+
+
+@pytest.mark.skipif(_numpy_openblas() is None, reason="numpy is not linked to a bundled OpenBLAS here")
+@pytest.mark.parametrize("workers", [1, 2])
+def test_every_run_is_single_threaded_whatever_the_worker_count(tmp_path, thread_probe, workers):
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.threads"}])
+    before = _openblas_threads()
+    tasks = [_task(path, "probe.threads", seed=s, time_limit=5.0) for s in range(2)]
+    recs = [rec for _, rec in LocalExecutor(workers=workers).run(tasks)]
+    recs.append(execute_task(_task(path, "probe.threads", seed=9, time_limit=5.0)))
+    for rec in recs:
+        assert rec["status"] == "solved", rec["message"]
+        assert rec["stats"]["openblas_threads"] == 1
+        assert rec["stats"]["omp_env"] == "1" and rec["stats"]["openblas_env"] == "1"
+    assert _openblas_threads() == before  # this process gets its own pool back after the batch
+
+
+def test_preload_imports_the_heavy_libraries_once_for_every_fork():
+    import sys
+
+    from motionkit.problems.executor import PRELOAD_MODULES, preload_planners
+
+    preload_planners()
+    missing = [m for m in PRELOAD_MODULES if m not in sys.modules]
+    assert not missing, f"PRELOAD_MODULES names modules that did not import: {missing}"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import signal
 import sqlite3
@@ -248,3 +249,97 @@ def test_two_problem_files_with_one_name_are_bad_input(tmp_path, capsys):
     pb = probe.write_problem(tmp_path / "b", "same", [{"id": "probe.ok"}])
     assert cli_main([pa, pb, "--out", str(tmp_path / "out"), "--quiet"]) == 2
     assert "two problem files are named 'same'" in capsys.readouterr().err
+
+
+def _run_task(name: str, planner: str, time_limit: float = 10.0, seed: int = 0):
+    from motionkit.problems.executor import RunTask
+
+    return RunTask(problem=f"/nowhere/{name}.yaml", planner_id=planner, seed=seed, time_limit=time_limit,
+                   problem_name=name)
+
+
+def test_estimates_come_from_previous_runs_then_the_planners_mean_then_the_time_limit():
+    tasks = [_run_task("a", "p.a"), _run_task("b", "p.a"), _run_task("c", "p.a"),
+             _run_task("d", "p.b", time_limit=4.0), _run_task("e", "p.c", time_limit=0.2)]
+    previous = {tasks[0].key: 0.5, tasks[1].key: 2.5}
+    estimates = compare.estimate_run_times(tasks, "no-such-suite-baseline", previous)
+    assert estimates == pytest.approx([0.5, 2.5, 1.5, 4.0, 0.2])
+    ordered = compare.longest_first(tasks, "no-such-suite-baseline", previous)
+    assert [t.problem_name for t in ordered] == ["d", "b", "c", "a", "e"]
+
+
+def test_estimates_read_the_suite_baseline_and_a_previous_run_overrides_it():
+    from motionkit.problems.regress import baselines_root
+
+    doc = json.loads((baselines_root() / "builtin.json").read_text())
+    entries = sorted(doc["runs"].values(), key=lambda e: -e["time_ratio"])[:2]
+    tasks = [_run_task(e["problem"], e["planner"], seed=e["seed"]) for e in entries]
+    expected = [e["time_ratio"] * doc["reference_operation_s"] for e in entries]
+    assert compare.estimate_run_times(tasks, "builtin") == pytest.approx(expected)
+    assert compare.estimate_run_times(tasks, "builtin", {tasks[0].key: 0.001})[0] == pytest.approx(0.001)
+
+
+def _makespan(durations: list[float], workers: int = 2) -> float:
+    """Finish time of list scheduling: each run goes, in order, to the worker that frees up first."""
+    free = [0.0] * workers
+    for d in durations:
+        free[free.index(min(free))] += d
+    return max(free)
+
+
+def test_longest_first_on_two_workers_is_within_7_6_of_the_best_split():
+    import itertools
+
+    import numpy as np
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        times = list(rng.exponential(1.0, size=9))
+        tasks = [_run_task(f"r{i}", f"p{i}") for i in range(len(times))]
+        previous = {t.key: s for t, s in zip(tasks, times, strict=True)}
+        order = compare.longest_first(tasks, "no-such-suite-baseline", previous)
+        lpt = _makespan([previous[t.key] for t in order])
+        best = min(max(sum(x for x, side in zip(times, sides, strict=True) if side),
+                       sum(x for x, side in zip(times, sides, strict=True) if not side))
+                   for sides in itertools.product((0, 1), repeat=len(times)))
+        assert lpt <= 7 / 6 * best + 1e-12  # Graham's bound for m = 2: 4/3 - 1/(3m)
+    # the case it is for: one long run last in plan order keeps one worker busy alone at the end
+    plan = [1.0] * 6 + [6.0]
+    assert _makespan(plan) == 9.0 and _makespan(sorted(plan, reverse=True)) == 6.0
+
+
+def test_a_resumed_comparison_orders_changed_runs_by_their_previous_wall_time(tmp_path, monkeypatch):
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.ok", "options": {"points": 4}}])
+    out = tmp_path / "out"
+    run_comparison(resolve_inputs([path]), out, progress=False, report=False)
+    record_path = out / "runs" / "p__probe.ok__s0__r0.json"
+    rec = json.loads(record_path.read_text())
+    rec["run"]["wall_time_s"] = 42.0
+    record_path.write_text(json.dumps(rec))
+    probe.write_problem(tmp_path, "p", [{"id": "probe.ok", "options": {"points": 6}}])  # changed: stale
+    seen = []
+    real = compare.longest_first
+
+    def spy(tasks, suite_name, previous_s=None):
+        seen.append(dict(previous_s or {}))
+        return real(tasks, suite_name, previous_s)
+
+    monkeypatch.setattr(compare, "longest_first", spy)
+    again = run_comparison(resolve_inputs([path]), out, progress=False, report=False)
+    assert again.stale == 1 and again.computed == 1
+    assert seen == [{"p__probe.ok__s0__r0": 42.0}]
+
+
+def test_a_run_record_file_reads_back_equal_with_one_top_level_key_per_line(tmp_path):
+    record = {"status": "solved", "solution": {"path": [[0.1, 1e-300, -2.5], [3.0, 4.0, 5.0]]},
+              "stats": {"nan": float("nan"), "big": 1e308, "text": "a \"quoted\"\nline é"},
+              "run": {"key": "p__q__s0__r0", "wall_time_s": 0.25, "options": None}}
+    path = tmp_path / "runs" / "p__q__s0__r0.json"
+    compare.write_record_atomic(path, record)
+    back = json.loads(path.read_text())
+    assert math.isnan(back["stats"].pop("nan"))
+    record["stats"].pop("nan")
+    assert back == record
+    lines = path.read_text().splitlines()
+    assert lines[0] == "{" and lines[-1] == "}" and len(lines) == len(record) + 2
+    assert [p.name for p in path.parent.iterdir()] == [path.name]  # no temporary file left behind

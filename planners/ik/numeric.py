@@ -336,6 +336,8 @@ _compile_lock = threading.Lock()
 def _kernels() -> None:
     """Compile the kernels (or load them from numba's on-disk cache) once, in call order."""
     global _compiled
+    if _compiled:  # without the lock: a process forked while another thread held it would hang
+        return
     with _compile_lock:
         if _compiled:
             return
