@@ -182,3 +182,45 @@ def test_reduce_vertices_all_pairs_call_equals_the_per_vertex_loop(checker):
     loop = reduce_vertices(path, checker, all_pairs_max=0)
     assert np.array_equal(one, loop) and len(one) < len(path)
     assert checker.path_valid(one)
+
+
+def _screen(Q: np.ndarray) -> np.ndarray:
+    """A conservative screen of ``in_collision``: the disc grown by 0.15 (flags a superset)."""
+    Q = np.atleast_2d(Q)
+    elbow = np.stack([L1 * np.cos(Q[:, 0]), L1 * np.sin(Q[:, 0])], axis=1)
+    tip = elbow + np.stack([L2 * np.cos(Q.sum(1)), L2 * np.sin(Q.sum(1))], axis=1)
+    base = np.zeros_like(elbow)
+    return (_segment_disc_gap(base, elbow) < 0.15) | (_segment_disc_gap(elbow, tip) < 0.15)
+
+
+def _screen_first_hit(A, B, counts):
+    """In-order first flagged sample of each edge (samples (k + 1) / n), like ``edges_first_hit``."""
+    out = np.asarray(counts, dtype=int).copy()
+    for e, (a, b, n) in enumerate(zip(A, B, counts, strict=True)):
+        hit = _screen(a + ((np.arange(n) + 1) / n)[:, None] * (b - a))
+        if hit.any():
+            out[e] = int(np.argmax(hit))
+    return out
+
+
+def _screen_edges_free(A, B, counts):
+    return _screen_first_hit(A, B, counts) == np.asarray(counts)
+
+
+@pytest.mark.parametrize("with_edges_free", [False, True])
+def test_screen_with_in_order_confirmation_gives_the_exact_answers(with_edges_free):
+    # Truth: the plain checker on the exact test. The screened checker confirms only flagged
+    # samples with the exact test, in order along each edge; its answers must be the same.
+    exact = MotionChecker(in_collision, LOW, HIGH, step=0.02, stride=1)
+    screened = MotionChecker(_screen, LOW, HIGH, step=0.02, confirm=in_collision, first_hit=_screen_first_hit,
+                             edges_free=_screen_edges_free if with_edges_free else None)
+    rng = np.random.default_rng(21)
+    A = rng.uniform(LOW, HIGH, (300, 2))
+    A = A[~in_collision(A)]
+    B = np.clip(A + rng.normal(0, 0.7, A.shape), LOW, HIGH)
+    assert np.array_equal(screened.edges_valid(A, B), exact.edges_valid(A, B))
+    np.testing.assert_allclose(screened.edges_valid_fraction(A, B), exact.edges_valid_fraction(A, B))
+    np.testing.assert_array_equal(screened.valid_batch(B), exact.valid_batch(B))
+    # The screen flagged states FCL-style confirmation cleared, and edges with near-misses exist.
+    assert 0 < screened.confirmed_states < screened.states
+    assert (_screen(B) & ~in_collision(B)).any()

@@ -420,3 +420,58 @@ def test_never_free_where_fcl_collides_on_mbm_scenes(tmp_path, panda):
     assert n_coll > 200  # the sample really contains collisions
     assert false_free == 0
     assert false_coll / total < 0.15  # conservative, but still useful to a planner
+
+
+def test_a_floor_flush_with_the_base_flags_only_what_fcl_flags_on_the_base(panda):
+    # pyroboplan's scene: a ground box ending 1 mm below panda_link0. The base's spheres reach
+    # below it, but FCL says the base is clear, so the fixed base must not flag every configuration.
+    floor = Obstacle("ground", Box((2.0, 2.0, 0.3)), transform(p=[0.0, 0.0, -0.151]))
+    scene = Scene([floor], panda)
+    assert not any("link0" in a for a, _ in scene.contacts(panda.home))
+    checker = SphereChecker(scene)
+    Q = panda.limits.sample(np.random.default_rng(31), 400)
+    hits = checker.in_collision_batch(Q)
+    assert 0.0 < hits.mean() < 1.0
+    assert not (scene.in_collision_batch(Q) & ~hits).any()  # still never free where FCL collides
+
+
+def test_edges_first_hit_is_the_first_flagged_sample_in_order(panda):
+    scene = mixed_scene(panda, 2)
+    checker = SphereChecker(scene)
+    rng = np.random.default_rng(32)
+    A, B = random_edges(panda, rng, 200, 0.6)
+    counts = rng.integers(1, 25, len(A))
+    got = checker.edges_first_hit(A, B, counts)
+    expect = []
+    for a, b, n in zip(A, B, counts, strict=True):
+        hit = brute_force_hits(scene, a + ((np.arange(n) + 1) / n)[:, None] * (b - a))
+        expect.append(int(np.argmax(hit)) if hit.any() else int(n))
+    np.testing.assert_array_equal(got, expect)
+    assert 0.1 < (got < counts).mean() < 0.9
+    # With per-edge counts, edges_free agrees (it also tests the start, free here or not).
+    start_free = ~checker.in_collision_batch(A)
+    np.testing.assert_array_equal(checker.edges_free(A, B, counts=counts)[start_free], (got == counts)[start_free])
+    with pytest.raises(SceneError):
+        checker.edges_first_hit(A, B, counts[:-1])
+
+
+def test_mesh_covers_are_cached_on_disk_and_equal_to_a_fresh_fit(tmp_path, monkeypatch):
+    from motionkit.planners._cover_cache import cached_cover
+
+    monkeypatch.setenv("MOTIONKIT_CACHE_DIR", str(tmp_path / "cache"))
+    mesh = load_robot("panda").geometries[3].shape
+    fresh = cover_mesh(mesh.vertices, mesh.faces, slack_m=0.02)
+    first = cached_cover(cover_mesh, mesh.vertices, mesh.faces, slack_m=0.02)
+    files = list((tmp_path / "cache" / "sphere_covers").glob("*.npz"))
+    assert len(files) == 1
+    again = cached_cover(cover_mesh, mesh.vertices, mesh.faces, slack_m=0.02)
+    for got in (first, again):
+        np.testing.assert_array_equal(got[0], fresh[0])
+        np.testing.assert_array_equal(got[1], fresh[1])
+    # Other parameters are another entry, never the stale one; an unwritable cache still answers.
+    other = cached_cover(cover_mesh, mesh.vertices, mesh.faces, slack_m=0.03)
+    assert len(list((tmp_path / "cache" / "sphere_covers").glob("*.npz"))) == 2
+    assert not np.array_equal(other[1], fresh[1])
+    (tmp_path / "ro").write_text("a file where the cache directory should be")
+    monkeypatch.setenv("MOTIONKIT_CACHE_DIR", str(tmp_path / "ro"))
+    np.testing.assert_array_equal(cached_cover(cover_mesh, mesh.vertices, mesh.faces, slack_m=0.02)[1], fresh[1])
