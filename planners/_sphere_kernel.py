@@ -6,9 +6,11 @@ not pay for numba. Layout (float64 / int64, C order):
 
 - kinematics ``j_f`` (J, 13): the constant transform C_j from the parent joint's frame to joint
   j's frame (z along the joint axis): rotation row-major (9), translation (3), prismatic rate
-  (m per unit q); ``j_i`` (J, 2): prismatic flag, parent joint (-1 = base). Rigid *frames*:
-  frame 0 is the fixed base, frame j + 1 the frame of joint j, moved last by it (see
-  ``body_poses``). A point stored in frame f's coordinates is at ``R_f x + p_f`` in the world.
+  (m per unit q); ``j_i`` (J, 5): prismatic flag, parent joint (-1 = base), and when C_j's
+  rotation is a signed permutation (entries exactly 0 / ±1) the row of each column's ±1 (3),
+  else -1. Rigid *frames*: frame 0 is the fixed base, frame j + 1 the frame of joint j, moved
+  last by it (see ``body_poses``; the joints' sines and cosines come from ``fill_sincos``). A
+  point stored in frame f's coordinates is at ``R_f x + p_f`` in the world.
 - obstacles ``o_f`` (O, 18): rotation R row-major (9), centre p (3), core half extents (3),
   cylinder core radius rc, rounding radius rr, bounding radius of the whole obstacle about p;
   ``o_cyl`` (O,) 1 for cylinders; ``o_ball`` (4, O) the bounding balls again, by column (centre,
@@ -42,31 +44,81 @@ from numba import njit
 # Fused multiply-add only (no reassociation, no finite-math assumptions): one rounding instead of
 # two, ~10 % faster. Not used where the edge samples are formed, so they equal numpy's bit for bit.
 _FMA = {"contract"}
+# |angle| (rad) up to which ``_sincos`` is accurate to ~1 ulp (its reduction is exact to 2^20 · π/2).
+_SINCOS_RANGE = 1.0e5
+
+
+@njit(cache=True, inline="always", fastmath=_FMA)
+def _sincos(x):
+    """(sin x, cos x) to within about 1 ulp for |x| ≤ ``_SINCOS_RANGE``, branch free, so that a
+    loop of them vectorizes.
+
+    Reduced by the nearest multiple k of π/2 (π/2 in two parts, Cody–Waite: k · (first 33 bits)
+    is exact while k < 2^20), then the fdlibm minimax polynomials on |r| ≤ π/4, then the quadrant
+    k mod 4. Measured here: under 2 ns a pair in a vector loop against 16 ns for libm's sin and
+    cos, and within 2.3e-16 of them.
+    """
+    k = math.floor(x * 0.63661977236758134308 + 0.5)
+    r = (x - k * 1.57079632673412561417e+00) - k * 6.07710050650619224932e-11
+    z = r * r
+    sn = r + r * z * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03 + z * (
+        -1.98412698298579493134e-04 + z * (2.75573137070700676789e-06 + z * (
+            -2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))))
+    cs = 1.0 - 0.5 * z + z * z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * (
+        2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07 + z * (
+            2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))))
+    quad = k - 4.0 * math.floor(k * 0.25)
+    odd = quad == 1.0 or quad == 3.0
+    s, c = (cs, sn) if odd else (sn, cs)
+    if quad >= 2.0:
+        s = -s
+    if quad == 1.0 or quad == 2.0:
+        c = -c
+    return s, c
 
 
 @njit(cache=True, fastmath=_FMA)
-def body_poses(q, j_f, j_i, FR, Fp):
-    """Fill ``FR`` (J+1, 3, 3), ``Fp`` (J+1, 3) with the frame poses at ``q`` (J,).
+def fill_sincos(Q, S, C):
+    """S, C = sin, cos of every entry of Q (all C-contiguous, one shape): one vector loop, then
+    libm for the (rare) entries beyond ``_SINCOS_RANGE``, where the reduction would lose bits."""
+    X, Xs, Xc = Q.reshape(Q.size), S.reshape(S.size), C.reshape(C.size)
+    for i in range(X.shape[0]):
+        Xs[i], Xc[i] = _sincos(X[i])
+    for i in range(X.shape[0]):
+        if abs(X[i]) > _SINCOS_RANGE:
+            Xs[i], Xc[i] = math.sin(X[i]), math.cos(X[i])
 
-    Frame j + 1 = frame(parent) · C_j · Rz(q_j) (revolute) or · Tz(rate_j q_j) (prismatic), with
-    C_j (``j_f[j]``: rotation row-major (9), translation (3), rate) constant. Frame 0 (the base,
-    identity) is set by the caller and left untouched.
+
+@njit(cache=True, fastmath=_FMA)
+def body_poses(Q, n, S, C, j_f, j_i, FR, Fp):
+    """Fill ``FR`` (J+1, 3, 3), ``Fp`` (J+1, 3) with the frame poses at ``Q[n]`` (Q (N, J)).
+
+    ``S``, ``C`` (N, J): sin and cos of ``Q`` (``fill_sincos``). Frame j + 1 = frame(parent) ·
+    C_j · Rz(q_j) (revolute) or · Tz(rate_j q_j) (prismatic), with C_j (``j_f[j]``: rotation
+    row-major (9), translation (3), rate) constant. Frame 0 (the base, identity) is set by the
+    caller and left untouched.
     """
     for j in range(j_i.shape[0]):
         par = j_i[j, 1] + 1
         f = j + 1
-        x = q[j]
+        x = Q[n, j]
         prismatic = j_i[j, 0] != 0
         s, c, lift = 0.0, 1.0, 0.0
         if prismatic:
             lift = j_f[j, 12] * x
         else:
-            s, c = math.sin(x), math.cos(x)
+            s, c = S[n, j], C[n, j]
+        k0, k1, k2 = j_i[j, 2], j_i[j, 3], j_i[j, 4]
+        if k0 >= 0:  # C_j's rotation is a signed permutation: column c is ±1 in row k_c
+            s0, s1, s2 = j_f[j, 3 * k0], j_f[j, 3 * k1 + 1], j_f[j, 3 * k2 + 2]
         for a in range(3):
             A0, A1, A2 = FR[par, a, 0], FR[par, a, 1], FR[par, a, 2]
-            m0 = A0 * j_f[j, 0] + A1 * j_f[j, 3] + A2 * j_f[j, 6]
-            m1 = A0 * j_f[j, 1] + A1 * j_f[j, 4] + A2 * j_f[j, 7]
-            m2 = A0 * j_f[j, 2] + A1 * j_f[j, 5] + A2 * j_f[j, 8]
+            if k0 >= 0:
+                m0, m1, m2 = FR[par, a, k0] * s0, FR[par, a, k1] * s1, FR[par, a, k2] * s2
+            else:
+                m0 = A0 * j_f[j, 0] + A1 * j_f[j, 3] + A2 * j_f[j, 6]
+                m1 = A0 * j_f[j, 1] + A1 * j_f[j, 4] + A2 * j_f[j, 7]
+                m2 = A0 * j_f[j, 2] + A1 * j_f[j, 5] + A2 * j_f[j, 8]
             FR[f, a, 0] = c * m0 + s * m1
             FR[f, a, 1] = c * m1 - s * m0
             FR[f, a, 2] = m2
@@ -251,12 +303,15 @@ def configs_hit(Q, world_bodies, check_self, n_bodies, stack_size, j_f, j_i, n_f
     are the bodies; ``stack_size`` bounds the traversal stacks (see ``spheres.SphereChecker``)."""
     FR, Fp, Wb, near, stack, stack_a, stack_b = _scratch(j_i.shape[0] + 1, n_bodies, o_f.shape[0], stack_size)
     out = np.zeros(Q.shape[0], dtype=np.bool_)
+    S, C = np.empty_like(Q), np.empty_like(Q)
+    fill_sincos(Q, S, C)  # all at once: a vector loop
     for n in range(Q.shape[0]):
-        body_poses(Q[n], j_f, j_i, FR, Fp)
+        body_poses(Q, n, S, C, j_f, j_i, FR, Fp)
         _body_centres(FR, Fp, n_f, n_i, Wb)
-        hit = _world_hit(world_bodies, 0.0, FR, Fp, Wb, n_f, n_i, o_f, o_cyl, o_ball, near, stack)
-        if not hit and check_self:
-            hit = _self_hit(0.0, FR, Fp, Wb, n_f, n_i, c_f, bp_i, gp, stack_a, stack_b)
+        # Self first: on random configurations it flags more of them per unit time than the world test.
+        hit = check_self and _self_hit(0.0, FR, Fp, Wb, n_f, n_i, c_f, bp_i, gp, stack_a, stack_b)
+        if not hit:
+            hit = _world_hit(world_bodies, 0.0, FR, Fp, Wb, n_f, n_i, o_f, o_cyl, o_ball, near, stack)
         out[n] = hit
     return out
 
@@ -275,7 +330,7 @@ def edges_free(A, B, step, counts, swept, weights, world_bodies, n_bodies, stack
     J = A.shape[1]
     FR, Fp, Wb, near, stack, stack_a, stack_b = _scratch(J + 1, n_bodies, o_f.shape[0], stack_size)
     out = np.ones(A.shape[0], dtype=np.bool_)
-    q = np.empty(J)
+    q, S, C = np.empty((1, J)), np.empty((1, J)), np.empty((1, J))
     dq = np.empty(J)
     steps = np.empty(A.shape[0], dtype=np.int64)
     n_max = 1
@@ -321,8 +376,9 @@ def edges_free(A, B, step, counts, swept, weights, world_bodies, n_bodies, stack
                 tail += 2
             t = 1.0 if k == n else k * inv  # the samples of np.linspace(0, 1, n + 1)
             for j in range(J):
-                q[j] = A[e, j] + t * dq[j]
-            body_poses(q, j_f, j_i, FR, Fp)
+                q[0, j] = A[e, j] + t * dq[j]
+            fill_sincos(q, S, C)
+            body_poses(q, 0, S, C, j_f, j_i, FR, Fp)
             _body_centres(FR, Fp, n_f, n_i, Wb)
             if _world_hit(world_bodies, grow, FR, Fp, Wb, n_f, n_i, o_f, o_cyl, o_ball, near, stack) or _self_hit(
                 grow, FR, Fp, Wb, n_f, n_i, c_f, bp_i, gp, stack_a, stack_b
@@ -341,15 +397,16 @@ def edges_first_hit(A, B, counts, world_bodies, n_bodies, stack_size, j_f, j_i, 
     J = A.shape[1]
     FR, Fp, Wb, near, stack, stack_a, stack_b = _scratch(J + 1, n_bodies, o_f.shape[0], stack_size)
     out = np.empty(A.shape[0], dtype=np.int64)
-    q = np.empty(J)
+    q, S, C = np.empty((1, J)), np.empty((1, J)), np.empty((1, J))
     for e in range(A.shape[0]):
         n = counts[e]
         out[e] = n
         for k in range(n):
             t = 1.0 if k == n - 1 else (k + 1) / n
             for j in range(J):
-                q[j] = A[e, j] + t * (B[e, j] - A[e, j])
-            body_poses(q, j_f, j_i, FR, Fp)
+                q[0, j] = A[e, j] + t * (B[e, j] - A[e, j])
+            fill_sincos(q, S, C)
+            body_poses(q, 0, S, C, j_f, j_i, FR, Fp)
             _body_centres(FR, Fp, n_f, n_i, Wb)
             if _world_hit(world_bodies, 0.0, FR, Fp, Wb, n_f, n_i, o_f, o_cyl, o_ball, near, stack) or _self_hit(
                 0.0, FR, Fp, Wb, n_f, n_i, c_f, bp_i, gp, stack_a, stack_b

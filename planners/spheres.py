@@ -28,10 +28,13 @@ groups (the geometries of one link part) → clusters of at most 8 spheres → s
 a sphere enclosing its children (bodies and groups also a capsule). Bodies no joint moves (the
 base) are tested against the world once, when the checker is built. Per configuration: the
 body poses (the robot's kinematics as a product of exponentials, read off its own
-``link_poses`` and checked against them), then every moving body's tree against every
-obstacle (bounding-ball broad phase, then one exact point–core distance formula for boxes,
-spheres, capsules and cylinders; meshes as their box), then the non-allowed body pairs →
-group pairs → cluster and sphere pairs, stopping at the first contact. A subtree is entered
+``link_poses`` and checked against them; the joints' sines and cosines for a whole batch in
+one vector loop), then the non-allowed body pairs → group pairs → cluster and sphere pairs
+(the pairs most often in contact first), then every moving body's tree against every obstacle
+(bounding-ball broad phase, then one exact point–core distance formula for boxes, spheres,
+capsules and cylinders; meshes as their box), stopping at the first contact. Bodies that
+provably cannot reach any obstacle (a distance bound along the chain) skip the world test,
+except on swept edges, whose spheres grow. A subtree is entered
 only when its enclosing volume touches, tested exactly, so the answer is that of testing every
 sphere against every obstacle and every non-allowed sphere pair: as conservative as the
 covering. ``edges_free`` samples each edge in bisection order and stops it at its first hit.
@@ -299,7 +302,7 @@ class _Obstacles:
 class _Screws:
     """A robot's forward kinematics as joint frames, read off its own ``link_poses``.
 
-    ``j_f`` (dof, 13), ``j_i`` (dof, 2): the kernel's joint table (``_sphere_kernel``);
+    ``j_f`` (dof, 13), ``j_i`` (dof, 5): the kernel's joint table (``_sphere_kernel``);
     ``link_body`` (L,) the frame of each link (0 = base, j + 1 = moved last by joint j);
     ``to_frame`` (dof + 1, 4, 4) maps base coordinates at q = 0 to frame coordinates (a point
     fixed to frame f at x0 when q = 0 is at ``to_frame[f] @ x0`` in that frame); ``home``
@@ -314,11 +317,14 @@ class _Screws:
 
     def link_poses(self, q) -> np.ndarray:
         """Link poses (L, 4, 4) at ``q`` (dof,) from the kernel's frames (to check them)."""
-        from ._sphere_kernel import body_poses
+        from ._sphere_kernel import body_poses, fill_sincos
 
         n = len(self.j_i) + 1
         FR, Fp = np.tile(np.eye(3), (n, 1, 1)), np.zeros((n, 3))
-        body_poses(np.asarray(q, dtype=float), self.j_f, self.j_i, FR, Fp)
+        Q = np.asarray(q, dtype=float).reshape(1, -1).copy()
+        S, C = np.empty_like(Q), np.empty_like(Q)
+        fill_sincos(Q, S, C)
+        body_poses(Q, 0, S, C, self.j_f, self.j_i, FR, Fp)
         F = np.tile(np.eye(4), (n, 1, 1))
         F[:, :3, :3], F[:, :3, 3] = FR, Fp
         b = self.link_body
@@ -326,6 +332,7 @@ class _Screws:
 
 
 _POSE_TOL = 1e-9
+_SNAP_TOL = 1e-12  # how close to 0 / ±1 a joint frame's rotation entry must be to be snapped
 
 
 def _axis_frame(origin: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -383,6 +390,16 @@ def _read_screws(robot: ArmModel) -> _Screws:
             raise SceneError(f"{robot.name}: joints are not numbered from the base outwards")
         j_i[j, 1] = before.max() if len(before) else -1
     C = np.linalg.inv(G[j_i[:, 1] + 1]) @ G[1:]  # (dof, 4, 4): parent joint frame → joint frame
+    # Joint frames at right angles (most arms' conventions) come out as signed permutations up to
+    # rounding: snapped to exact 0 / ±1 (a change of ~1e-16), the kernel composes them by picking
+    # and negating entries, which gives bit for bit what the full product would.
+    Rc = C[:, :3, :3]
+    snap = np.round(Rc)
+    perm = (np.abs(Rc - snap).max(axis=(1, 2)) < _SNAP_TOL) & (np.abs(snap).sum(axis=1) == 1).all(axis=1)
+    perm &= (np.abs(snap).sum(axis=2) == 1).all(axis=1)
+    C[perm, :3, :3] = snap[perm]
+    j_perm = np.where(perm[:, None], np.argmax(np.abs(snap), axis=1), -1)  # (dof, 3): row of column c's ±1
+    j_i = np.column_stack([j_i, j_perm])
     j_f = np.column_stack([C[:, :3, :3].reshape(dof, 9), C[:, :3, 3], rate])
     link_body = np.array([int(np.flatnonzero(m).max()) + 1 if m.any() else 0 for m in moved], dtype=np.int64)
     screws = _Screws(j_f=j_f, j_i=j_i, link_body=link_body, to_frame=np.linalg.inv(G), home=home)
@@ -485,6 +502,52 @@ def _sphere_tree(centre: np.ndarray, radius: np.ndarray, sphere_group: np.ndarra
     return n_f, n_i, c_f, frames
 
 
+def _frame_anchors(screws: _Screws, robot: ArmModel) -> tuple[np.ndarray, np.ndarray]:
+    """Per kernel frame f (dof + 1): a fixed point ``P[f]`` (3,) and a distance ``L[f]`` that the
+    frame's origin never leaves, in any configuration within the limits (m, base frame).
+
+    A proof by the chain, not a sample: the base frame is fixed (P = 0, L = 0); a revolute joint
+    on the base turns its frame about its fixed origin (P = that origin, L = 0); any other joint
+    adds its constant offset |t_j| (and a prismatic joint its largest travel, infinite without
+    limits) to its parent's L, as the kernel's origin moves by R_parent t_j + travel · axis.
+    """
+    dof = len(screws.j_i)
+    P, L = np.zeros((dof + 1, 3)), np.zeros(dof + 1)
+    bound = np.maximum(np.abs(robot.limits.lower), np.abs(robot.limits.upper))
+    for j in range(dof):
+        par, f = int(screws.j_i[j, 1]) + 1, j + 1
+        t = screws.j_f[j, 9:12]
+        prismatic = bool(screws.j_i[j, 0])
+        if par == 0 and not prismatic:
+            P[f], L[f] = t, 0.0
+        else:
+            travel = screws.j_f[j, 12] * bound[j] if prismatic else 0.0
+            P[f], L[f] = P[par], L[par] + float(np.linalg.norm(t)) + travel
+    return P, L
+
+
+def _can_reach(screws: _Screws, robot: ArmModel, body: np.ndarray, frame: np.ndarray, O: _Obstacles) -> np.ndarray:
+    """(B,) bool: some configuration may bring the body sphere ``body`` (B, 4) (centre in the
+    coordinates of its ``frame`` (B,), radius) into contact with an obstacle of ``O``.
+
+    The sphere's centre stays within L_f + |c| of P_f (``_frame_anchors``), so it cannot touch an
+    obstacle whose core is farther than L_f + |c| + radius + the obstacle's rounding radius from
+    P_f (1e-6 m kept for rounding). Without growth only; swept edges grow the spheres.
+    """
+    if not O.count:
+        return np.zeros(len(body), dtype=bool)
+    P, L = _frame_anchors(screws, robot)
+    T = O.table
+    Pb = P[frame]  # (B, 3)
+    local = np.einsum("oji,boj->boi", T[:, :9].reshape(-1, 3, 3), Pb[:, None, :] - T[None, :, 9:12])
+    e = np.maximum(np.abs(local) - T[None, :, 12:15], 0.0)
+    rho = np.maximum(np.hypot(local[..., 0], local[..., 1]) - T[None, :, 15], 0.0)
+    e_xy2 = np.where(O.cyl[None, :] != 0, rho**2, e[..., 0] ** 2 + e[..., 1] ** 2)
+    gap = np.sqrt(e_xy2 + e[..., 2] ** 2)  # (B, O): anchor to core
+    reach = L[frame] + np.linalg.norm(body[:, :3], axis=1) + body[:, 3]
+    return (gap <= reach[:, None] + T[None, :, 16] + 1e-6).any(axis=1)
+
+
 class SphereChecker:
     """Conservative collision checks of a robot's sphere model against a scene (compiled, numba).
 
@@ -498,12 +561,13 @@ class SphereChecker:
     spheres (one bounding sphere each), clusters hold the spheres. Bodies no joint moves (the
     base) are tested against the world once, here, exactly (FCL). Per configuration the compiled kernel
     (``_sphere_kernel``) computes the body poses (product of exponentials, identified from the
-    robot's ``link_poses`` and checked against them), walks each moving body's tree against
-    every obstacle (bounding-ball broad phase, then the exact point–core distance), then the
-    non-allowed body pairs → group pairs → cluster and sphere pairs, and stops at the first
-    contact. Every test is of an enclosing volume, exactly, so no level can drop a contact of
-    the level below: the answer is the one of testing every sphere against every obstacle and
-    every non-allowed sphere pair (the tests check this against brute force).
+    robot's ``link_poses`` and checked against them), walks the non-allowed body pairs → group
+    pairs → cluster and sphere pairs (in the order of ``_order_body_pairs``), then each moving
+    body's tree against every obstacle (bounding-ball broad phase, then the exact point–core
+    distance; bodies ``_can_reach`` rules out skip it), and stops at the first contact. Every
+    test is of an enclosing volume, exactly, so no level can drop a contact of the level below:
+    the answer is the one of testing every sphere against every obstacle and every non-allowed
+    sphere pair (the tests check this against brute force).
     """
 
     def __init__(self, scene: Scene, *, inflate_m: float = 0.0, cluster_size: int = 8) -> None:
@@ -551,11 +615,17 @@ class SphereChecker:
         o_ball = np.vstack([O.table[:, 9:12].T, O.table[:, 17]])  # (4, O): centres and bounding radii
         self._tables = (as_f(screws.j_f), as_i(screws.j_i), as_f(n_f), as_i(n_i), as_f(c_f), as_f(O.table),
                         as_i(O.cyl), as_f(o_ball), as_i(bp_i), as_i(gp))
+        bp_i = self._order_body_pairs(bp_i, NB)
+        self._tables = (*self._tables[:8], as_i(bp_i), self._tables[9])
         moving = as_i(np.flatnonzero(frames > 0) if O.count else [])
+        # Without growth (every query but swept edges) only bodies that can reach an obstacle at all.
+        reaching = as_i(moving[_can_reach(screws, robot, n_f[moving], n_i[moving, 0], O)])
         # The kernels' trailing arguments, bound once (a call re-validates nothing of them).
         self._dof = robot.dof
-        self._config_args = (moving, True, NB, self._stack_size, *self._tables)
-        self._edge_args = (as_f(motion_bound(robot).weights), moving, NB, self._stack_size, *self._tables)
+        self._config_args = (reaching, True, NB, self._stack_size, *self._tables)
+        weights = as_f(motion_bound(robot).weights)
+        self._edge_args = (weights, reaching, NB, self._stack_size, *self._tables)
+        self._swept_edge_args = (weights, moving, NB, self._stack_size, *self._tables)
         # Fixed bodies against the world, once and exactly (FCL): their pose is the same in every
         # configuration, and their spheres would flag every configuration of a robot standing on
         # a floor flush with its base. FCL free: the kernel leaves them out of the world test.
@@ -563,6 +633,26 @@ class SphereChecker:
         obstacle_names = {o.name for o in scene.obstacles}
         self._static_hit = bool(static and O.count and any(
             a in static and b in obstacle_names for a, b in scene.contacts(robot.home)))
+
+    def _order_body_pairs(self, bp_i: np.ndarray, n_bodies: int, samples: int = 256) -> np.ndarray:
+        """``bp_i`` reordered so that the body pairs most often in contact come first.
+
+        The self test stops at its first contact, so testing likely contacts first shortens the
+        colliding configurations' tests; the answer (an OR over the pairs) does not depend on the
+        order. The rates come from ``samples`` configurations drawn with a fixed seed within the
+        limits (±π where a joint is unbounded), so the order is the same on every build.
+        """
+        if len(bp_i) < 2:
+            return bp_i
+        lim = self.robot.limits
+        lo = np.where(np.isfinite(lim.lower), lim.lower, -np.pi)
+        hi = np.where(np.isfinite(lim.upper), lim.upper, np.pi)
+        Q = lo + np.random.default_rng(0).random((samples, self.robot.dof)) * (hi - lo)
+        none = np.zeros(0, dtype=np.int64)
+        rate = [self._configs_hit(Q, none, True, n_bodies, self._stack_size, *self._tables[:8],
+                                  np.ascontiguousarray(bp_i[p : p + 1]), self._tables[9]).mean()
+                for p in range(len(bp_i))]
+        return bp_i[np.argsort(-np.array(rate), kind="stable")]
 
     def _self_tables(self, geo_group, g_frame, g_body) -> tuple[np.ndarray, np.ndarray]:
         """Non-allowed pairs as two flat tables: body pairs (BP, 4) → group pairs (P, 2)."""
@@ -646,7 +736,8 @@ class SphereChecker:
             step = 1.0
         if self._static_hit:
             return np.zeros(len(A), dtype=bool)
-        return self._edges_free(A, B, float(step), counts, bool(swept), *self._edge_args)
+        args = self._swept_edge_args if swept else self._edge_args
+        return self._edges_free(A, B, float(step), counts, bool(swept), *args)
 
     def edges_first_hit(self, A, B, counts) -> np.ndarray:
         """(E,) int: per edge A[e] → B[e] (each (E, dof)) cut into ``counts[e]`` steps, the first k

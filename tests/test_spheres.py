@@ -253,6 +253,88 @@ def test_kernel_kinematics_reproduce_a_prismatic_chain_and_its_collisions():
     np.testing.assert_array_equal(SphereChecker(scene).in_collision_batch(Q), truth)
 
 
+def test_kernel_sines_and_cosines_match_libm_and_every_batch_shape():
+    from motionkit.planners._sphere_kernel import fill_sincos
+
+    rng = np.random.default_rng(31)
+    quarter = np.arange(-40, 41) * (np.pi / 4)  # quadrant and octant boundaries, both sides
+    X = np.concatenate([rng.uniform(-7.0, 7.0, 200_000), rng.uniform(-1e-8, 1e-8, 1000), [0.0, -0.0, 1e-300],
+                        quarter, np.nextafter(quarter, np.inf), np.nextafter(quarter, -np.inf),
+                        rng.uniform(-1e5, 1e5, 20_000), [1e6, -3e7, 1e15, 1e300]])  # the last past the range
+    Q = np.ascontiguousarray(X[: len(X) // 7 * 7].reshape(-1, 7))
+    S, C = np.empty_like(Q), np.empty_like(Q)
+    fill_sincos(Q, S, C)
+    # Within about 1 ulp of libm (|sin|, |cos| <= 1, so 1 ulp <= 2.2e-16).
+    assert np.abs(S - np.sin(Q)).max() <= 2.3e-16 and np.abs(C - np.cos(Q)).max() <= 2.3e-16
+    tail = X[-4:].reshape(1, -1)  # past the range: libm itself
+    St, Ct = np.empty_like(tail), np.empty_like(tail)
+    fill_sincos(tail, St, Ct)
+    np.testing.assert_array_equal(St, np.sin(tail))
+    np.testing.assert_array_equal(Ct, np.cos(tail))
+    # The batch kernel fills all rows in one vector loop, an edge sample one row: same bits.
+    for i in rng.integers(0, len(Q), 200):
+        s1, c1 = np.empty((1, 7)), np.empty((1, 7))
+        fill_sincos(np.ascontiguousarray(Q[i : i + 1]), s1, c1)
+        assert np.array_equal(s1[0], S[i]) and np.array_equal(c1[0], C[i])
+
+
+def test_joint_frames_at_right_angles_take_the_permutation_path_and_others_the_full_product():
+    from motionkit.planners.spheres import _read_screws
+
+    panda, ur5 = _read_screws(load_robot("panda")), _read_screws(load_robot("ur5"))
+    assert (panda.j_i[:, 2] >= 0).all()  # every Panda joint frame is a signed permutation
+    assert (ur5.j_i[:, 2] < 0).any() and (ur5.j_i[:, 2] >= 0).any()  # both paths (the link poses test checks both)
+    for screws in (panda, ur5):
+        Rc = screws.j_f[:, :9].reshape(-1, 3, 3)
+        perm = screws.j_i[:, 2] >= 0
+        assert np.isin(Rc[perm], [-1.0, 0.0, 1.0]).all()  # snapped exactly, so picking entries is exact
+        for j in np.flatnonzero(perm):
+            for c in range(3):
+                assert abs(Rc[j, screws.j_i[j, 2 + c], c]) == 1.0
+
+
+def test_frame_anchors_bound_every_frame_origin_in_every_configuration():
+    from motionkit.planners._sphere_kernel import body_poses, fill_sincos
+    from motionkit.planners.spheres import _frame_anchors, _read_screws
+
+    rng = np.random.default_rng(32)
+    for robot in (load_robot("panda"), load_robot("ur5"), rpr_robot()):
+        screws = _read_screws(robot)
+        P, L = _frame_anchors(screws, robot)
+        lim = robot.limits
+        corners = np.where(rng.random((200, robot.dof)) < 0.5, lim.lower, lim.upper)  # the extremes too
+        Q = np.ascontiguousarray(np.vstack([lim.sample(rng, 800), corners]))
+        S, C = np.empty_like(Q), np.empty_like(Q)
+        fill_sincos(Q, S, C)
+        FR, Fp = np.tile(np.eye(3), (robot.dof + 1, 1, 1)), np.zeros((robot.dof + 1, 3))
+        worst = np.zeros(robot.dof + 1)
+        for n in range(len(Q)):
+            body_poses(Q, n, S, C, screws.j_f, screws.j_i, FR, Fp)
+            worst = np.maximum(worst, np.linalg.norm(Fp - P, axis=1) - L)
+        assert (worst <= 1e-12).all(), (robot.name, worst)
+        assert np.isfinite(L).all() and L[1] == 0.0  # bounded limits; the base joint's frame is fixed
+
+
+def test_bodies_that_cannot_reach_any_obstacle_are_skipped_and_answers_unchanged(panda):
+    # Obstacles around the arm but out of reach of the links next to the base.
+    scene = Scene([Obstacle("shelf", Box((0.3, 0.8, 0.03)), transform(p=[0.6, 0.0, 0.4])),
+                   Obstacle("ball", Sphere(0.1), transform(p=[-0.2, 0.5, 0.7])),
+                   Obstacle("post", Cylinder(0.05, 0.8), transform(p=[0.0, -0.6, 0.4]))], panda)
+    checker = SphereChecker(scene)
+    reaching, moving = checker._config_args[0], checker._swept_edge_args[1]
+    assert set(reaching) < set(moving)  # the skip is real here (not a vacuous test)
+    rng = np.random.default_rng(33)
+    Q = sample_near(scene, rng, 2000)
+    truth = brute_force_hits(scene, Q)
+    assert 0.2 < truth.mean() < 0.95
+    np.testing.assert_array_equal(checker.in_collision_batch(Q), truth)
+    A, B = random_edges(panda, rng, 200, 0.4)
+    counts = rng.integers(1, 8, len(A))
+    expect = [next((k for k in range(n) if brute_force_hits(scene, (a + ((k + 1) / n) * (b - a))[None])[0]), n)
+              for a, b, n in zip(A, B, counts, strict=True)]
+    np.testing.assert_array_equal(checker.edges_first_hit(A, B, counts), expect)
+
+
 @pytest.mark.parametrize("inflate", [0.0, 0.03])
 def test_checker_equals_brute_force_on_every_obstacle_type(panda, inflate):
     rng = np.random.default_rng(21)
