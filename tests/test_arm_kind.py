@@ -158,7 +158,7 @@ def test_enclosed_goal_fails_at_the_time_limit_and_really_has_no_path():
 
 def test_sphere_filter_with_fcl_confirmation_gives_fcls_answers():
     from motionkit.planners.arm import ArmPlanProblem
-    from motionkit.planners.arm.pipeline import batch_collision_function
+    from motionkit.planners.arm.pipeline import make_motion_checker, sphere_checker
     from motionkit.planners.scene import Obstacle, Scene
     from motionkit.robots.catalog import load_robot
     from motionkit.robots.geometry import Box
@@ -169,9 +169,11 @@ def test_sphere_filter_with_fcl_confirmation_gives_fcls_answers():
     problem = ArmPlanProblem(robot, scene, [0.0, 0.0], JointGoal(np.array([[1.0, 0.0]])))
     Q = robot.limits.sample(np.random.default_rng(3), 2000)
     truth = scene.in_collision_batch(Q)
-    spheres = batch_collision_function(problem, "spheres")(Q)
+    spheres = sphere_checker(problem).in_collision_batch(Q)
     assert not np.any(truth & ~spheres) and np.any(spheres & ~truth)  # conservative, not exact
-    np.testing.assert_array_equal(batch_collision_function(problem, "spheres_fcl")(Q), truth)
+    checker = make_motion_checker(problem, "spheres_fcl", 0.05)
+    np.testing.assert_array_equal(checker.valid_batch(Q), ~truth)
+    assert 0 < checker.confirmed_states == spheres.sum()  # FCL saw only what the spheres flagged
 
 
 def test_a_segment_the_validator_rejects_is_replanned_and_the_result_is_fcl_valid():

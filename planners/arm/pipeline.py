@@ -39,11 +39,11 @@ from .shortcut import path_length, shortcut_path
 class ArmPlannerOptions(PlannerOptions):
     """Options shared by every arm planner.
 
-    ``checker``: the collision test the search and the shortcutting use: "spheres" (the
-    conservative ``SphereChecker``; the default, the fastest at the batch sizes of the batched
-    searches, see bench/arm_planning.py; when the start or every goal touches the sphere model
-    the run switches to "spheres_fcl"), "spheres_fcl" (spheres as a filter, FCL confirming every
-    state they flag: FCL's answers) or "fcl" (exact, python-fcl ``Scene``). ``inflate_m``: grow the robot's spheres by
+    ``checker``: the collision test the search and the shortcutting use: "spheres_fcl" (the
+    default: the sphere model screens, FCL decides the samples it flags, in order along each
+    edge, so the answers are FCL's), "spheres" (the conservative ``SphereChecker`` alone; when
+    the start or every goal touches the sphere model the run switches to "spheres_fcl") or
+    "fcl" (exact, the FCL ``Scene`` on every sample). ``inflate_m``: grow the robot's spheres by
     this much (m; "spheres" only) to plan with a clearance. ``edge_resolution_m``: edges are
     sampled so that no point of the robot moves more than this between checked samples (m; the
     validator's motion bound; halved after a path fails final validation). ``swept_edges``: the
@@ -94,32 +94,6 @@ class SearchContext:
 SearchFn = Callable[[SearchContext], np.ndarray | None]
 
 _SPHERE_CHECKERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def batch_collision_function(problem: ArmPlanProblem, kind: str,
-                             inflate_m: float = 0.0) -> Callable[[np.ndarray], np.ndarray]:
-    """(N, dof) -> (N,) bool collision test for the problem's scene: sphere model or exact FCL."""
-    scene = problem.scene
-    if kind == "fcl":
-        if inflate_m:
-            raise ValueError("inflate_m needs checker='spheres' (the FCL scene cannot inflate the robot)")
-        return scene.in_collision_batch
-    if kind == "spheres_fcl":
-        if inflate_m:
-            raise ValueError("inflate_m needs checker='spheres' (FCL confirms contacts of the uninflated robot)")
-        spheres = batch_collision_function(problem, "spheres")
-
-        def filtered(Q: np.ndarray) -> np.ndarray:
-            # The sphere model never calls free what FCL calls colliding, so only the states it
-            # flags need FCL: the answer is FCL's, at the spheres' price for free states.
-            hit = spheres(Q)
-            if hit.any():
-                idx = np.flatnonzero(hit)
-                hit[idx] = scene.in_collision_batch(Q[idx])
-            return hit
-
-        return filtered
-    return sphere_checker(problem, inflate_m).in_collision_batch
 
 
 def sphere_checker(problem: ArmPlanProblem, inflate_m: float = 0.0):
