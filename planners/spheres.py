@@ -26,7 +26,8 @@ Panda this gives 270 spheres and about 5 % false collisions on random MBM config
 built) walks a sphere tree per configuration: bodies (the spheres one rigid frame carries) →
 groups (the geometries of one link part) → clusters of at most 8 spheres → spheres, each node
 a sphere enclosing its children (bodies and groups also a capsule). Bodies no joint moves (the
-base) are tested against the world once, when the checker is built. Per configuration: the
+base) are tested against the world once, exactly by FCL, when the checker is built. Mesh
+covers are fitted once and cached on disk (``_cover_cache``). Per configuration: the
 body poses (the robot's kinematics as a product of exponentials, read off its own
 ``link_poses`` and checked against them; the joints' sines and cosines for a whole batch in
 one vector loop), then the non-allowed body pairs → group pairs → cluster and sphere pairs
