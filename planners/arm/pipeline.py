@@ -263,13 +263,14 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
             spliced = None
             first = quick is not None and attempt == 0
             use = quick if first else checker
-            # Budgets double with every restart (200, 400, 800, ...): easy problems restart soon,
-            # hard ones still get long searches.
-            budget = (options.sphere_first_iterations if first else
-                      options.restart_iterations * 2 ** stats.get("restarts", 0) if options.restart_iterations
-                      else None)
-            if iteration_budgets and attempt == options.max_attempts - 1:
-                budget = None  # the last attempt searches until the deadline
+            budget = None  # searches without iteration budgets, and the last attempt: until the deadline
+            if iteration_budgets and attempt < options.max_attempts - 1:
+                if first:
+                    budget = options.sphere_first_iterations
+                elif options.restart_iterations:
+                    # Doubling with every restart (200, 400, 800, ...): easy problems restart
+                    # soon, hard ones still get long searches.
+                    budget = options.restart_iterations * 2 ** stats.get("restarts", 0)
             ctx = SearchContext(problem, problem.start, goals[quick.valid_batch(goals)] if first else goals, use,
                                 seed_k, attempt, deadline, stats, max_iterations=budget)
             ts = time.perf_counter()
