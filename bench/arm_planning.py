@@ -9,8 +9,10 @@ Columns: success % (solved / problems), median and p95 of the planning time (sea
 shortcutting, s) and of the whole run (planning + final FCL validation), median path length
 (rad, L2 in joint space), median validation time, and the share of solved paths that pass FCL
 validation (discrete + continuous) when re-checked here (must be 100 %). Every Panda is built with
-its request's finger opening (``panda_finger_joint1``, 0.065 m in MBM). Problems our Panda model
-calls infeasible (start or goal in collision or outside the URDF limits) are counted and named.
+its request's finger opening (``panda_finger_joint1``, 0.065 m in MBM), and its goals are read as
+MoveIt reads them (``MoveItRequest.joint_goals``: a goal value beyond a joint bound is the bound;
+two MBM goals, listed under the table). Problems our Panda model calls infeasible (start or goal
+in collision or outside the URDF limits) are counted and named.
 The naive baseline is OMPL RRTConnect with a per-state FCL Python callback (``arm.ompl.rrt_connect_naive``).
 pyroboplan (not a dependency) runs in its own venv, given by ``--pyroboplan-python`` or
 $PYROBOPLAN_PYTHON, on its own example scene (bench/pyroboplan_scene.py), in the same run.
@@ -51,10 +53,12 @@ def load_problems(per_family: int | None, extract_to: Path):
             continue
         req = load_moveit_request(request_file)
         robot = panda_for_request(req)
+        # As MoveIt reads the request: a goal value beyond a joint bound is the bound (two MBM goals).
+        goals, notes = req.joint_goals(robot.joint_names, robot.limits.lower, robot.limits.upper)
         out.append((family, ArmPlanProblem(robot, Scene(load_moveit_scene(scene_file)),
-                                           req.start_vector(robot.joint_names),
-                                           JointGoal(req.goal_vectors(robot.joint_names)),
-                                           name=f"{family}{i:04d}")))
+                                           req.start_vector(robot.joint_names), JointGoal(goals),
+                                           name=f"{family}{i:04d}",
+                                           metadata={"moveit_goal_adjustments": notes} if notes else {})))
     return out
 
 
@@ -160,6 +164,9 @@ def main(argv=None) -> int:
             opts = {} if pid.endswith("_naive") else options
             rows += run(problems, [pid], args.time_limit, args.seed, opts, args.revalidate)
         print_tables(rows, planners, args.time_limit)
+        for _, problem in problems:
+            for note in problem.metadata.get("moveit_goal_adjustments", []):
+                print(f"  {problem.name}: {note}")
         sys.path.insert(0, str(Path(__file__).resolve().parent))
         import pyroboplan_scene
 

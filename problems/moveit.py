@@ -70,7 +70,8 @@ class MoveItRequest:
         return _ordered(self.start, joint_names, "start_state.joint_state", self.file, allow_extra=True)
 
     def goal_vectors(self, joint_names) -> np.ndarray:
-        """Joint goals (G, n) in the order of ``joint_names``; every goal must name exactly those joints."""
+        """Joint goals (G, n) in the order of ``joint_names``, as written in the file; every goal
+        must name exactly those joints."""
         return np.array(
             [
                 _ordered(
@@ -79,6 +80,32 @@ class MoveItRequest:
                 for i, g in enumerate(self.goals)
             ]
         ).reshape(len(self.goals), len(tuple(joint_names)))
+
+    def joint_goals(self, joint_names, lower, upper) -> tuple[np.ndarray, list[str]]:
+        """Joint goals (G, n) as MoveIt reads them for a robot with joint bounds ``lower``/``upper`` (n,),
+        and one note per goal value that reading changed.
+
+        MoveIt's ``JointConstraint::configure`` (moveit_core, kinematic_constraints) replaces a
+        bounded joint's constraint position that lies outside the joint's bounds by more than its
+        tolerance with the bound itself ("Assuming maximum bounds instead"); within the tolerance
+        the position is kept and the bound side of the tolerance band is still acceptable. Both
+        come to the value clipped into the bounds, which satisfies the request as MoveIt plans
+        it. Infinite bounds (continuous joints) leave a value as it is.
+        """
+        names = tuple(joint_names)
+        G = self.goal_vectors(names)
+        lo = np.asarray(lower, dtype=float).reshape(-1)
+        hi = np.asarray(upper, dtype=float).reshape(-1)
+        if lo.shape != (len(names),) or hi.shape != (len(names),):
+            raise ValueError(f"joint bounds must have {len(names)} values, got {lo.shape} and {hi.shape}")
+        clipped = np.clip(G, lo, hi)
+        notes = []
+        for i, j in zip(*np.nonzero(clipped != G), strict=True):
+            side = "maximum" if G[i, j] > hi[j] else "minimum"
+            notes.append(f"goal_constraints[{i}]: {names[j]} = {G[i, j]:.6g} is beyond its {side} bound "
+                         f"{clipped[i, j]:.6g} by {abs(G[i, j] - clipped[i, j]):.3g}; the bound is used, "
+                         f"as MoveIt does")
+        return clipped, notes
 
 
 def _ordered(values: dict[str, float], joint_names, where: str, file: str, allow_extra: bool) -> np.ndarray:

@@ -21,8 +21,9 @@ from motionkit.robots.catalog import load_robot
 MBM_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "mbm"
 ARCHIVE = MBM_DIR / "mbm_panda_dev.tar.bz2"
 
-# 30 problems, all seven families (table_under_pick 3: a goal beyond joint 4's URDF limit; the cage goals
-# are grasps that clear the cube only with the request's finger opening of 0.065 m).
+# 30 problems, all seven families (table_under_pick 3: a goal beyond joint 4's URDF limit, read as the
+# bound, as MoveIt does; the cage goals are grasps that clear the cube only with the request's finger
+# opening of 0.065 m).
 FIXED_SET = [
     ("table_pick", (1, 2, 3, 4, 6, 8)),
     ("table_under_pick", (1, 2, 3, 5, 6)),
@@ -43,13 +44,18 @@ def mbm(tmp_path_factory):
 
     root = tmp_path_factory.mktemp("mbm")
     index = {(fam, i): (scene, req) for fam, i, scene, req in mbm_problems(ARCHIVE, extract_to=root)}
-    def problem(family: str, i: int) -> ArmPlanProblem:
+    def problem(family: str, i: int, as_written: bool = False) -> ArmPlanProblem:
+        """The problem as MoveIt reads it (goal values beyond a bound become the bound), or with
+        ``as_written`` the goals exactly as the request file has them."""
         scene_file, request_file = index[(family, i)]
         req = load_moveit_request(request_file)
         # The request's finger state (0.065 m in MBM) shapes the hand: build the Panda with it.
         robot = load_robot("panda", finger_opening=req.start["panda_finger_joint1"])
+        lim = robot.limits
+        goals = (req.goal_vectors(robot.joint_names) if as_written
+                 else req.joint_goals(robot.joint_names, lim.lower, lim.upper)[0])
         return ArmPlanProblem(robot, Scene(load_moveit_scene(scene_file)), req.start_vector(robot.joint_names),
-                              JointGoal(req.goal_vectors(robot.joint_names)), name=f"{family}{i:04d}")
+                              JointGoal(goals), name=f"{family}{i:04d}")
 
     return problem
 
@@ -150,10 +156,24 @@ def test_cage_goals_are_feasible_with_the_requests_finger_opening(mbm):
 
 
 def test_infeasible_goal_names_the_joint_without_searching(mbm):
-    problem = mbm("table_under_pick", 3)
+    problem = mbm("table_under_pick", 3, as_written=True)
     bad = problem.robot.limits.violations(problem.goal.configurations[0])
     assert bad, "table_under_pick 3's goal is expected beyond a joint limit"
     result = get_planner("arm.rrt_connect").solve(problem, seed=0, time_limit=TIME_LIMIT)
     assert result.status == Status.INFEASIBLE
     assert "search_time_s" not in result.stats
     assert problem.robot.joint_names[bad[0][0]] in result.message
+
+
+def test_goal_beyond_a_bound_is_read_as_the_bound_and_solves(mbm):
+    # table_under_pick 3 asks for panda_joint4 = -0.0428, above its URDF bound -0.0698; MoveIt's
+    # JointConstraint plans to the bound instead, and so does our reading of the request.
+    raw = mbm("table_under_pick", 3, as_written=True).goal.configurations[0]
+    problem = mbm("table_under_pick", 3)
+    goal = problem.goal.configurations[0]
+    upper = problem.robot.limits.upper
+    assert goal[3] == upper[3] and raw[3] > upper[3]
+    assert np.array_equal(np.delete(goal, 3), np.delete(raw, 3))
+    result = get_planner("arm.rrt_connect").solve(problem, seed=0, time_limit=TIME_LIMIT)
+    check_result(problem, result)
+    assert result.status == Status.SOLVED

@@ -143,6 +143,24 @@ def test_small_request():
     assert (req.planning_time, req.group, req.planner_id) == (5.0, "panda_arm", "RRTConnectkConfigDefault")
 
 
+def test_goal_values_beyond_a_bound_are_read_as_the_bound():
+    # MoveIt's JointConstraint::configure: a position outside a bounded joint's range becomes the
+    # bound; inside the range nothing changes; infinite bounds (continuous joints) change nothing.
+    req = load_moveit_request(DATA / "small_request.yaml")  # goal [0.5, -0.3, 0.1, -2.0, 2.8973, 1.8, 0.3]
+    lower = np.array([-2.0, -1.0, -2.0, -1.9, -3.0, -np.inf, -2.0])
+    upper = np.array([0.4, 1.0, 2.0, 0.0, 3.0, np.inf, 0.25])
+    goals, notes = req.joint_goals(PANDA_JOINTS, lower, upper)
+    np.testing.assert_array_equal(goals, [[0.4, -0.3, 0.1, -1.9, 2.8973, 1.8, 0.25]])
+    assert len(notes) == 3
+    assert "panda_joint1 = 0.5 is beyond its maximum bound 0.4" in notes[0]
+    assert "panda_joint4 = -2 is beyond its minimum bound -1.9" in notes[1]
+    assert "panda_joint7" in notes[2]
+    wide = np.full(7, 10.0)
+    goals, notes = req.joint_goals(PANDA_JOINTS, -wide, wide)
+    np.testing.assert_array_equal(goals, req.goal_vectors(PANDA_JOINTS))
+    assert notes == []
+
+
 def _request(**changes):
     req = yaml.safe_load((DATA / "small_request.yaml").read_text())
     for key, value in changes.items():

@@ -11,7 +11,9 @@ Schema (all angles in rad, poses in the robot's base frame)::
                   position_tolerance: 0.001, orientation_tolerance: 0.01, max_solutions: 8}
       moveit_request: request0001.yaml     # a MoveIt MotionPlanRequest, relative to this file:
                                            # its start state (unless start is given) and its
-                                           # joint goal constraints (each one a goal)
+                                           # joint goal constraints (each one a goal; a value
+                                           # beyond a joint bound is read as the bound, as
+                                           # MoveIt does, noted in the problem's metadata)
 
 The scene comes from the file's shared ``scene:`` part (``moveit: scene0001.yaml`` included).
 """
@@ -105,9 +107,12 @@ def build(section: ArmPlanSection, ctx: BuildContext):
         if not req.goals:
             raise ProblemValidationError("the MoveIt request has no joint goal constraints",
                                          field="arm_plan.moveit_request", file=ctx.file)
-        goal = JointGoal(np.array([_from_names(g, robot, "arm_plan.moveit_request.goal_constraints", ctx.file)
-                                   for g in req.goals]))
+        # Errors name the request file and its field (goal_constraints[i].joint_constraints).
+        goals, notes = req.joint_goals(robot.joint_names, robot.limits.lower, robot.limits.upper)
+        goal = JointGoal(goals)
         metadata["moveit_request"] = str(path)
+        if notes:
+            metadata["moveit_goal_adjustments"] = notes
         metadata["allowed_planning_time"] = req.planning_time
     elif section.goal is not None:
         goal = JointGoal(_joint_vector(section.goal, dof, "arm_plan.goal", ctx.file)[None])
