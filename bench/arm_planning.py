@@ -147,6 +147,7 @@ def main(argv=None) -> int:
                     help="interpreter of a venv with pyroboplan (its example-scene comparison runs when given)")
     ap.add_argument("--edge-resolution", type=float, default=None,
                     help="edge_resolution_m of our planners (m; default: the planners' own)")
+    ap.add_argument("--options", default="", help="more options of our planners, as JSON ('{\"range\": 1.0}')")
     args = ap.parse_args(argv)
     if not MBM.is_file():
         print(f"MBM archive not found: {MBM}", file=sys.stderr)
@@ -155,6 +156,10 @@ def main(argv=None) -> int:
     options = {"checker": args.checker} if args.checker else {}
     if args.edge_resolution is not None:
         options["edge_resolution_m"] = args.edge_resolution
+    if args.options:
+        import json
+
+        options.update(json.loads(args.options))
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         problems = load_problems(None if args.full else args.per_family, Path(tmp))

@@ -757,6 +757,16 @@ class SphereChecker:
         moving, _, NB, stack = self._config_args[:4]
         return self._edges_first_hit(A, B, counts, moving, NB, stack, *self._tables)
 
+    def search_tables(self, swept: bool) -> tuple | None:
+        """The compiled kernels' tables for a search that runs them itself (``arm._rrt_kernel``):
+        (weights, edge bodies, reaching bodies, body count, stack size, *tree and obstacle
+        tables), edges screened ``swept`` or not as ``edges_free`` does; None when a fixed body
+        touches the world (every configuration collides)."""
+        if self._static_hit:
+            return None
+        args = self._swept_edge_args if swept else self._edge_args
+        return (args[0], args[1], self._config_args[0], *args[2:])
+
     def _check_batch(self, Q, what: str) -> np.ndarray:
         Q = np.ascontiguousarray(Q, dtype=float)
         if Q.ndim != 2 or Q.shape[1] != self._dof:

@@ -1,12 +1,13 @@
 """Compile every numba kernel once, before anything is timed.
 
-The hot loops (sphere checker, the scene's broad phase and URDF link poses, the continuous
-validator, numeric IK, the wavefront) are numba functions compiled on their first call and
-cached on disk (``__pycache__`` beside each module). On a fresh install the first call of each
-compiles for seconds, and inside a planner's time limit that would turn a solvable problem into
-a time-out; later processes load the cache in well under a second. ``warm_up`` makes those
-first calls on a tiny Panda problem. The comparison runner calls it in the parent before it
-forks its workers (which then inherit the compiled code), the test suite once per session.
+The hot loops (sphere checker, the compiled RRT-Connect and shortcutting on it, the scene's
+broad phase and URDF link poses, the continuous validator, numeric IK, the wavefront) are numba
+functions compiled on their first call and cached on disk (``__pycache__`` beside each module).
+On a fresh install the first call of each compiles for seconds, and inside a planner's time
+limit that would turn a solvable problem into a time-out; later processes load the cache in
+well under a second. ``warm_up`` makes those first calls on a tiny Panda problem. The
+comparison runner calls it in the parent before it forks its workers (which then inherit the
+compiled code), the test suite once per session.
 """
 
 from __future__ import annotations
@@ -22,6 +23,10 @@ def warm_up() -> float:
     from motionkit.robots.catalog import load_robot
     from motionkit.robots.geometry import Box
 
+    from .arm.pipeline import make_motion_checker
+    from .arm.problem import ArmPlanProblem, JointGoal
+    from .arm.rrt_connect import plan_rrt_connect
+    from .arm.shortcut import shortcut_path
     from .ik.numeric import solve_ik_numeric
     from .mobile.wavefront import descend, wavefront_distances
     from .scene import Obstacle, Scene
@@ -43,6 +48,12 @@ def warm_up() -> float:
     spheres.edges_free(q0[None], q1[None], 0.05, swept=True)
     spheres.edges_free(q0[None], q1[None], counts=np.array([2]))
     spheres.edges_first_hit(q0[None], q1[None], np.array([2]))
+    problem = ArmPlanProblem(robot, scene, q0, JointGoal(q1[None]))
+    for swept in (True, False):
+        checker = make_motion_checker(problem, "spheres", 0.05, swept=swept)
+        plan_rrt_connect(q0, q1[None], checker, np.random.default_rng(0), time.perf_counter() + 5.0,
+                         try_direct=False, max_iterations=1)
+        shortcut_path(np.vstack([q0, 0.5 * (q0 + q1), q1]), checker, np.random.default_rng(0), rounds=2, candidates=2)
     solve_ik_numeric(robot, robot.fk(q1), time_limit=5.0)
     free = np.zeros((3, 3), dtype=bool)
     for connectivity in (4, 8):

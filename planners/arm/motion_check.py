@@ -61,6 +61,9 @@ class MotionChecker:
         if stride < 1:
             raise ValueError(f"coarse stride must be >= 1, got {stride}")
         self.stride = int(stride)
+        # Set by make_motion_checker for the sphere model alone: (SphereChecker, swept), which
+        # lets a search run its compiled loop on the same tests (see rrt_connect).
+        self.sphere_search: tuple | None = None
         self.calls = 0
         self.states = 0
         self.time_s = 0.0

@@ -57,6 +57,12 @@ class ArmPlannerOptions(PlannerOptions):
     validation (m). ``max_attempts``: searches and segment repairs tried in all (each failed
     final validation leads to one more). ``time_parameterize``: add a TOPP-RA trajectory (validated, sampled every
     ``trajectory_period_s`` s) to the solution.
+
+    Searches with iteration budgets (``arm.rrt_connect``): with the default checker the first
+    search runs ``sphere_first_iterations`` iterations on the sphere model alone (compiled, no
+    FCL; where the conservative model leaves a way through, most problems, it finds the path in
+    milliseconds), then searches with FCL confirming restart after ``restart_iterations``
+    iterations, the budget doubling at each restart; the last attempt runs to the deadline.
     """
 
     checker: Literal["spheres", "spheres_fcl", "fcl"] = "spheres_fcl"
@@ -68,7 +74,7 @@ class ArmPlannerOptions(PlannerOptions):
     shortcut_candidates: int = 8
     simplify_time_s: float | None = None
     validation_eps_m: float = 0.005
-    sphere_first_iterations: int = 64
+    sphere_first_iterations: int = 256
     restart_iterations: int = 200
     max_attempts: int = 16
     time_parameterize: bool = True
@@ -136,8 +142,11 @@ def make_motion_checker(problem: ArmPlanProblem, kind: str, resolution_m: float,
         return spheres.edges_free(A, B, counts=counts, swept=swept)
 
     confirm = problem.scene.in_collision_batch if kind == "spheres_fcl" else None
-    return MotionChecker(spheres.in_collision_batch, lim.lower, lim.upper, resolution_m, weights=weights,
-                         confirm=confirm, edges_free=edges_free, first_hit=spheres.edges_first_hit)
+    checker = MotionChecker(spheres.in_collision_batch, lim.lower, lim.upper, resolution_m, weights=weights,
+                            confirm=confirm, edges_free=edges_free, first_hit=spheres.edges_first_hit)
+    if confirm is None:
+        checker.sphere_search = (spheres, swept)
+    return checker
 
 
 def _limit_problems(robot, q: np.ndarray) -> str:

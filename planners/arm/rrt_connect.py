@@ -13,6 +13,12 @@ Batched mode (``batch`` > 1, the planner's default): each iteration extends the 
 towards ``batch`` samples and greedily connects the other tree to every new node, the edges of
 each step checked in one call. Python-side checkers have a large fixed cost per call (batched
 FK, numpy set-up), so fewer, larger calls find paths in a fraction of the time.
+
+Compiled mode (a checker on the sphere model alone, ``MotionChecker.sphere_search``): classic
+RRT-Connect, the whole loop one numba call per block of 256 samples (``_rrt_kernel``), about
+5 µs an iteration on the Panda instead of ~100 µs; it finds exactly the path of the
+``batch=1`` numpy loop on the same samples, and ``max_iterations`` then counts ``batch``
+samples per iteration, so budgets mean the same work in both modes.
 """
 
 from __future__ import annotations
@@ -57,6 +63,14 @@ class _Tree:
         X = self.nodes[: self.n]
         d = np.einsum("ij,ij->i", X, X)[None, :] - 2.0 * (Q @ X.T)
         return d.argmin(axis=1)
+
+    def reserve(self, extra: int) -> None:
+        """Room for at least ``extra`` more nodes (capacity doubled as often as needed)."""
+        while self.n + extra > len(self.nodes):
+            grow = len(self.nodes)
+            self.nodes = np.concatenate([self.nodes, np.empty_like(self.nodes[:grow])])
+            self.parent = np.concatenate([self.parent, np.empty_like(self.parent[:grow])])
+            self.root_id = np.concatenate([self.root_id, np.empty_like(self.root_id[:grow])])
 
     def add(self, q: np.ndarray, parent: int) -> int:
         if self.n == len(self.nodes):
@@ -104,6 +118,8 @@ def plan_rrt_connect(start: np.ndarray, goals: np.ndarray, checker: MotionChecke
             stats.direct = True
             stats.goal_index = g
             return np.vstack([start, goals[g]]), stats
+    if checker.sphere_search is not None:
+        return _plan_compiled(start, goals, checker, rng, deadline, step_range, max_iterations * batch, stats)
     if batch > 1:
         return _plan_batched(start, goals, checker, rng, deadline, step_range, max_iterations, batch, stats)
     ta, tb = _Tree(start[None]), _Tree(goals)
@@ -153,6 +169,65 @@ def plan_rrt_connect(start: np.ndarray, goals: np.ndarray, checker: MotionChecke
         a_is_start = not a_is_start
     stats.nodes_start_tree = ta.n if a_is_start else tb.n
     stats.nodes_goal_tree = tb.n if a_is_start else ta.n
+    return None, stats
+
+
+# Samples per compiled call: the deadline is read between calls (a call takes a few ms at most).
+_BLOCK = 256
+
+
+def _plan_compiled(start: np.ndarray, goals: np.ndarray, checker: MotionChecker, rng: np.random.Generator,
+                   deadline: float, step_range: float, max_samples: int,
+                   stats: RRTConnectStats) -> tuple[np.ndarray | None, RRTConnectStats]:
+    """Classic RRT-Connect (one sample per iteration) in one compiled loop on the sphere model
+    (``_rrt_kernel``), for a checker without FCL confirmation; ``max_samples`` iterations at most.
+
+    Samples are drawn as the ``batch=1`` numpy loop draws them (blocks of 256 from ``rng``), and
+    the kernel applies the same tests, so both find the same path.
+    """
+    from . import _rrt_kernel as K
+
+    spheres, swept = checker.sphere_search
+    tables = spheres.search_tables(swept)
+    lo, hi = checker.lower, checker.upper
+    dof = len(lo)
+    if tables is None:
+        return None, stats
+    # A connect adds one node per ``step_range`` of its prefix: at most the box's diagonal's worth.
+    max_connect = int(np.ceil(np.linalg.norm(hi - lo) / step_range)) + 2
+    trees = [_Tree(start[None], capacity=1024), _Tree(goals, capacity=1024)]
+    start_active = True
+    done = 0
+    while done < max_samples and time.perf_counter() < deadline:
+        samples = rng.uniform(lo, hi, size=(_BLOCK, dof))[: max_samples - done]
+        k = 0
+        while True:
+            ts, tg = trees
+            status, k, ts.n, tg.n, start_active, i_s, i_g = K.rrt_connect_block(
+                ts.nodes, ts.parent, ts.n, tg.nodes, tg.parent, tg.n, start_active, samples, k, float(step_range),
+                float(checker.step), max_connect, bool(swept), *tables)
+            if status != K.FULL:
+                break
+            for t in trees:
+                t.reserve(max_connect + 1)
+        checker.calls += 1
+        stats.iterations += k
+        done += k
+        if status == K.CONNECTED:
+            ts, tg = trees
+            branch_s, branch_g = ts.branch(i_s), tg.branch(i_g)
+            # The connect's last node repeats the extension's new node: keep the extension's.
+            if start_active:
+                path = np.vstack([branch_s[::-1], branch_g[1:]])
+            else:
+                path = np.vstack([branch_s[1:][::-1], branch_g])
+            root = i_g
+            while tg.parent[root] >= 0:
+                root = int(tg.parent[root])
+            stats.goal_index = root
+            stats.nodes_start_tree, stats.nodes_goal_tree = ts.n, tg.n
+            return path, stats
+    stats.nodes_start_tree, stats.nodes_goal_tree = trees[0].n, trees[1].n
     return None, stats
 
 

@@ -1,6 +1,7 @@
 """Sampling-based arm planners registered for kind ``arm_plan``.
 
-- ``arm.rrt_connect``: our numpy RRT-Connect with batched edge checks (``rrt_connect.py``).
+- ``arm.rrt_connect``: our RRT-Connect (``rrt_connect.py``): compiled on the sphere model alone, then
+  batched numpy with FCL confirming what the spheres flag.
 - ``arm.ompl.<planner>``: OMPL geometric planners with the batched motion validator
   (``ompl_planners.py``): rrt_connect, rrt_star, informed_rrt_star, bit_star, prm_star, kpiece1,
   fmt, aorrtc.
@@ -31,15 +32,16 @@ KIND = ("arm_plan",)
 class RRTConnectOptions(ArmPlannerOptions):
     """``range``: extend step (rad, L2 in joint space). ``try_direct``: test the straight
     start–goal edges first. ``batch``: extensions (and greedy connects) per iteration, all
-    checked in one call (1 = classic RRT-Connect)."""
+    checked in one call (1 = classic RRT-Connect). On the sphere model alone the search is one
+    compiled loop of classic RRT-Connect, ``batch`` samples per iteration of its budget."""
 
-    range: float = 0.5
+    range: float = 1.0
     try_direct: bool = True
     batch: int = Field(default=16, ge=1, le=1024)
 
 
 @register_planner("arm.rrt_connect", kinds=KIND, options=RRTConnectOptions,
-                  summary="numpy RRT-Connect with batched sphere-model edge checks, shortcut, FCL-validated")
+                  summary="RRT-Connect: compiled on spheres, then batched with FCL confirming; shortcut, FCL-validated")
 def solve_rrt_connect(problem: ArmPlanProblem, options: RRTConnectOptions, seed: int, time_limit: float) -> Result:
     def search(ctx: SearchContext) -> np.ndarray | None:
         path, st = plan_rrt_connect(ctx.start, ctx.goals, ctx.checker, np.random.default_rng(ctx.seed),

@@ -19,6 +19,9 @@ import numpy as np
 
 from .motion_check import MotionChecker
 
+PATIENCE = 5  # random shortcut rounds without an accepted shortcut before stopping
+MIN_GAIN = 1e-3  # rad: shorter gains are not worth a shortcut
+
 
 def path_length(path: np.ndarray) -> float:
     """Sum of L2 joint-space segment lengths (rad) of ``path`` (M, dof)."""
@@ -70,7 +73,7 @@ def _points_at(path: np.ndarray, cum: np.ndarray, s: np.ndarray) -> tuple[np.nda
 
 
 def random_shortcuts(path: np.ndarray, checker: MotionChecker, rng: np.random.Generator, *, rounds: int = 30,
-                     candidates: int = 24, patience: int = 5, min_gain: float = 1e-3,
+                     candidates: int = 24, patience: int = PATIENCE, min_gain: float = MIN_GAIN,
                      deadline: float | None = None) -> np.ndarray:
     """Shorten ``path`` (M, dof) by random arc-length shortcuts; returns the new path."""
     path = np.asarray(path, dtype=float)
@@ -122,7 +125,23 @@ def _drop_duplicates(path: np.ndarray, tol: float = 1e-9) -> np.ndarray:
 
 def shortcut_path(path: np.ndarray, checker: MotionChecker, rng: np.random.Generator, *, rounds: int = 30,
                   candidates: int = 24, deadline: float | None = None) -> np.ndarray:
-    """``reduce_vertices`` then ``random_shortcuts`` then ``reduce_vertices`` again."""
+    """``reduce_vertices`` then ``random_shortcuts`` then ``reduce_vertices`` again.
+
+    With a checker on the sphere model alone (``checker.sphere_search``) the three passes run as
+    one compiled call (``_shortcut_kernel``: the same random numbers, tests and choices, so the
+    same path; the deadline is not read, the whole call takes about a millisecond).
+    """
+    if checker.sphere_search is not None:
+        spheres, swept = checker.sphere_search
+        tables = spheres.search_tables(swept)
+        if tables is not None:
+            from . import _shortcut_kernel
+
+            weights, bodies = tables[0], tables[1]
+            U = rng.random((rounds, candidates, 2))
+            checker.calls += 1
+            return _shortcut_kernel.shortcut_path(np.ascontiguousarray(path, dtype=float), U, PATIENCE, MIN_GAIN,
+                                                  float(checker.step), bool(swept), weights, bodies, *tables[3:])
     path = reduce_vertices(path, checker)
     path = random_shortcuts(path, checker, rng, rounds=rounds, candidates=candidates, deadline=deadline)
     return reduce_vertices(path, checker)

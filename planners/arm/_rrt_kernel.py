@@ -1,0 +1,139 @@
+"""Compiled (numba) RRT-Connect on the sphere model: the search loop with its edge checks inlined.
+
+Private to ``rrt_connect.py``, imported when the first compiled search runs. One call runs
+classic RRT-Connect iterations (Kuffner & LaValle 2000: extend the active tree one step towards
+a sample, then greedily connect the other tree to the new node, then swap the trees) over a
+block of pre-drawn samples, with the sphere kernel's own edge tests (``_sphere_kernel``):
+
+- an extension q_near → q_new is kept when ``edges_free`` clears it, swept by default (every
+  sphere grown by half the largest point motion between samples, so the continuous motion is
+  free too);
+- a connect q_from → q_new keeps its valid prefix: the whole edge when the swept screen clears
+  it, else the samples before ``edges_first_hit``'s first flagged one (the same rule as
+  ``MotionChecker.edges_valid_fraction`` with the sphere checker), nodes added every ``step``
+  rad along that prefix.
+
+Edges get n = max(1, ceil(Σ_j w_j |Δq_j| / resolution)) steps, the validator's motion bound
+(``MotionChecker.sample_counts``). Trees are arrays owned by the caller: ``nodes`` (cap, J),
+``parent`` (cap,) (-1 for a root), and a count; a call returns when the trees connect, when
+the samples run out, or when a tree might overflow (the caller grows it and calls again from
+the returned sample index). The answers equal the numpy ``plan_rrt_connect`` with ``batch=1``
+on the same samples and the sphere checker (up to the rounding of a dot product).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .._sphere_kernel import edges_first_hit, edges_free
+
+CONNECTED, EXHAUSTED, FULL = 1, 0, 2
+
+
+@njit(cache=True)
+def _nearest(nodes, n, q):
+    best, best_d = 0, np.inf
+    for i in range(n):
+        d = 0.0
+        for j in range(q.shape[0]):
+            e = nodes[i, j] - q[j]
+            d += e * e
+        if d < best_d:
+            best, best_d = i, d
+    return best
+
+
+@njit(cache=True)
+def _steps(a, b, weights, resolution):
+    d = 0.0
+    for j in range(a.shape[0]):
+        d += abs(b[j] - a[j]) * weights[j]
+    return max(1, int(math.ceil(d / resolution)))
+
+
+@njit(cache=True)
+def rrt_connect_block(nodes_s, parent_s, n_s, nodes_g, parent_g, n_g, start_active, samples, k0, step, resolution,
+                      max_connect_nodes, swept, weights, edge_bodies, reach_bodies, n_bodies, stack_size, j_f, j_i, n_f,
+                      n_i, c_f, o_f, o_cyl, o_ball, bp_i, gp):
+    """Run iterations k0, k0 + 1, … on ``samples`` (K, J) for the start tree (``nodes_s``, ``parent_s``,
+    ``n_s`` nodes) and the goal tree (``*_g``); ``start_active``: which tree extends first.
+
+    Returns (status, k, n_s, n_g, start_active, i_s, i_g): status ``CONNECTED`` (node ``i_s`` of
+    the start tree and node ``i_g`` of the goal tree are joined by a valid edge), ``EXHAUSTED``
+    (every sample used) or ``FULL`` (a tree may not hold the next iteration's nodes: grow it and
+    call again from sample ``k``). ``max_connect_nodes`` bounds the nodes one connect adds.
+    ``swept``: the whole-edge screen grows the spheres (then ``edge_bodies`` must be every moving
+    body); ``reach_bodies``: the bodies the unswept first-hit test checks against the world.
+    """
+    J = samples.shape[1]
+    A = np.empty((1, J))
+    B = np.empty((1, J))
+    counts = np.empty(1, dtype=np.int64)
+    q_new = np.empty(J)
+    for k in range(k0, samples.shape[0]):
+        if start_active:
+            ta, pa, na, tb, pb, nb = nodes_s, parent_s, n_s, nodes_g, parent_g, n_g
+        else:
+            ta, pa, na, tb, pb, nb = nodes_g, parent_g, n_g, nodes_s, parent_s, n_s
+        if na + 1 > ta.shape[0] or nb + max_connect_nodes > tb.shape[0]:
+            return FULL, k, n_s, n_g, start_active, -1, -1
+        q = samples[k]
+        i_near = _nearest(ta, na, q)
+        d2 = 0.0
+        for j in range(J):
+            e = q[j] - ta[i_near, j]
+            d2 += e * e
+        dist = math.sqrt(d2)
+        for j in range(J):
+            q_new[j] = q[j] if dist <= step else ta[i_near, j] + (q[j] - ta[i_near, j]) * (step / dist)
+        for j in range(J):
+            A[0, j] = ta[i_near, j]
+            B[0, j] = q_new[j]
+        counts[0] = _steps(A[0], B[0], weights, resolution)
+        if edges_free(A, B, 1.0, counts, swept, weights, edge_bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i,
+                      c_f, o_f, o_cyl, o_ball, bp_i, gp)[0]:
+            i_new = na
+            for j in range(J):
+                ta[i_new, j] = q_new[j]
+            pa[i_new] = i_near
+            na += 1
+            # Greedy connect of the other tree to the new node: its valid prefix.
+            j_near = _nearest(tb, nb, q_new)
+            for j in range(J):
+                A[0, j] = tb[j_near, j]
+            n = _steps(A[0], B[0], weights, resolution)
+            counts[0] = n
+            hit = n
+            if not edges_free(A, B, 1.0, counts, swept, weights, edge_bodies, n_bodies, stack_size, j_f, j_i, n_f,
+                              n_i, c_f, o_f, o_cyl, o_ball, bp_i, gp)[0]:
+                hit = edges_first_hit(A, B, counts, reach_bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f,
+                                      o_f, o_cyl, o_ball, bp_i, gp)[0]
+            frac = hit / n
+            if frac > 0.0:
+                length = 0.0
+                for j in range(J):
+                    e = q_new[j] - A[0, j]
+                    length += e * e
+                length = math.sqrt(length) * frac
+                m = min(max(1, int(math.ceil(length / step))), max_connect_nodes)
+                last = j_near
+                for s in range(1, m + 1):
+                    t = frac * s / m
+                    for j in range(J):
+                        tb[nb, j] = A[0, j] + (q_new[j] - A[0, j]) * t
+                    pb[nb] = last
+                    last = nb
+                    nb += 1
+                if hit == n:
+                    if start_active:
+                        return CONNECTED, k + 1, na, nb, start_active, i_new, last
+                    return CONNECTED, k + 1, nb, na, start_active, last, i_new
+        if start_active:
+            n_s, n_g = na, nb
+        else:
+            n_g, n_s = na, nb
+        start_active = not start_active
+    return EXHAUSTED, samples.shape[0], n_s, n_g, start_active, -1, -1
