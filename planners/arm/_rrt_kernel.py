@@ -8,8 +8,8 @@ block of pre-drawn samples, with the sphere kernel's own edge tests (``_sphere_k
 - an extension q_near → q_new is kept when ``edges_free`` clears it, swept by default (every
   sphere grown by half the largest point motion between samples, so the continuous motion is
   free too);
-- a connect q_from → q_new keeps its valid prefix: the whole edge when the swept screen clears
-  it, else the samples before ``edges_first_hit``'s first flagged one (the same rule as
+- a connect q_from → q_new keeps its valid prefix: the samples before ``edges_first_hit``'s
+  first flagged one, tested in order from q_from (the rule of
   ``MotionChecker.edges_valid_fraction`` with the sphere checker), nodes added every ``step``
   rad along that prefix.
 
@@ -106,11 +106,8 @@ def rrt_connect_block(nodes_s, parent_s, n_s, nodes_g, parent_g, n_g, start_acti
                 A[0, j] = tb[j_near, j]
             n = _steps(A[0], B[0], weights, resolution)
             counts[0] = n
-            hit = n
-            if not edges_free(A, B, 1.0, counts, swept, weights, edge_bodies, n_bodies, stack_size, j_f, j_i, n_f,
-                              n_i, c_f, o_f, o_cyl, o_ball, bp_i, gp)[0]:
-                hit = edges_first_hit(A, B, counts, reach_bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f,
-                                      o_f, o_cyl, o_ball, bp_i, gp)[0]
+            hit = edges_first_hit(A, B, counts, reach_bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f, o_f,
+                                  o_cyl, o_ball, bp_i, gp)[0]
             frac = hit / n
             if frac > 0.0:
                 length = 0.0

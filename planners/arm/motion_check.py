@@ -159,6 +159,16 @@ class MotionChecker:
         inside = (np.all((A >= self.lower - 1e-12) & (A <= self.upper + 1e-12), axis=1)
                   & np.all((B >= self.lower - 1e-12) & (B <= self.upper + 1e-12), axis=1))
         free = np.zeros(len(A), dtype=bool)
+        if need_index and self._first_hit is not None:
+            # The in-order walk finds the index anyway, and an edge the whole-edge screen clears
+            # has no flagged sample for it either (the screen's spheres contain the walk's): the
+            # screen would only add work.
+            first_bad = np.zeros(len(A), dtype=int)
+            rest = np.flatnonzero(inside)
+            if rest.size:
+                first_bad[rest] = self._first_confirmed_hit(A[rest], B[rest], n[rest])
+            self.time_s += time.perf_counter() - t0
+            return n, first_bad
         if inside.any():
             free[inside] = self._edges_free(A[inside], B[inside], n[inside])
         self.calls += 1
