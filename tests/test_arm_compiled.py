@@ -127,3 +127,22 @@ def test_compiled_edges_use_the_validators_motion_bound(problems):
     w = motion_bound(problem.robot).weights
     dq = problem.goal.configurations[0] - problem.start
     assert compiled.sample_counts(dq[None])[0] == max(1, int(np.ceil(np.abs(dq) @ w / 0.05)))
+
+
+def test_a_start_the_spheres_flag_is_left_along_an_fcl_checked_edge():
+    # A ball 1.2 mm from link 6 at home: FCL calls home free, the conservative sphere model does not.
+    from motionkit.planners.registry import get_planner
+    from motionkit.planners.spheres import SphereChecker
+
+    robot = load_robot("panda")
+    scene = Scene([Obstacle("ball", Sphere(0.03), transform(p=[0.357, -0.053, 0.742]))], robot)
+    start = robot.home
+    goal = robot.home + np.array([1.5, 0.3, 0.0, 0.4, 0.0, 0.0, 0.0])
+    assert not scene.in_collision(start) and SphereChecker(scene).in_collision(start)
+    result = get_planner("arm.rrt_connect").solve(ArmPlanProblem(robot, scene, start, JointGoal(goal[None])), seed=0,
+                                                  time_limit=10.0)
+    assert result.solved, result.message
+    assert result.stats["sphere_first"] == "found" and result.stats["sphere_first_escapes"] == 1
+    path = np.asarray(result.solution["path"])
+    assert np.array_equal(path[0], start) and np.array_equal(path[-1], goal)
+    assert validate_path(scene, path, continuous=True).valid

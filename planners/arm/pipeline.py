@@ -181,6 +181,48 @@ def _check_endpoints(problem: ArmPlanProblem, goals: np.ndarray) -> tuple[Result
     return None, goals[usable]
 
 
+def _sphere_free_ends(start: np.ndarray, goals: np.ndarray, spheres: MotionChecker, exact: MotionChecker,
+                      rng: np.random.Generator, per_end: int = 2, tries: int = 24,
+                      radii: tuple[float, ...] = (0.1, 0.2, 0.4)) -> tuple | None:
+    """Start and goals for a search on the sphere model alone, or None when there are none.
+
+    An end the sphere model ``spheres`` clears is kept. One it flags (FCL-free, the caller
+    checked) is replaced by up to ``per_end`` escape states q + r·u (u random unit directions,
+    r from ``radii`` rad, ``tries`` per radius) that the spheres clear and whose straight edge
+    from q the ``exact`` checker (spheres screening, FCL deciding) accepts. Returns (start (dof,),
+    goals (G', dof), goal_of (G',): -1 for a goal used as it is, else the index in ``goals``
+    of the goal the escape leaves).
+    """
+
+    def escapes(q: np.ndarray, count: int) -> np.ndarray:
+        found = []
+        for r in radii:
+            u = rng.normal(size=(tries, len(q)))
+            C = np.clip(q + r * u / np.linalg.norm(u, axis=1)[:, None], spheres.lower, spheres.upper)
+            C = C[spheres.valid_batch(C)]
+            if len(C):
+                C = C[exact.edges_valid(np.broadcast_to(q, C.shape), C)]
+            found.extend(C[: count - len(found)])
+            if len(found) >= count:
+                break
+        return np.array(found).reshape(-1, len(q))
+
+    if not spheres.valid(start):
+        esc = escapes(start, 1)
+        if not len(esc):
+            return None
+        start = esc[0]
+    free = spheres.valid_batch(goals)
+    out, goal_of = [goals[free]], [np.full(int(free.sum()), -1)]
+    if not free.any():
+        for i in np.flatnonzero(~free):
+            esc = escapes(goals[i], per_end)
+            out.append(esc)
+            goal_of.append(np.full(len(esc), i))
+    quick_goals, goal_of = np.vstack(out), np.concatenate(goal_of)
+    return (start, quick_goals, goal_of) if len(quick_goals) else None
+
+
 def _pairs_text(pairs) -> str:
     return ", ".join(f"{a} <-> {b}" for a, b in pairs)
 
@@ -233,8 +275,15 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
     quick = None
     if (iteration_budgets and options.sphere_first_iterations > 0 and stats["checker"] == "spheres_fcl"):
         quick = make_motion_checker(problem, "spheres", options.edge_resolution_m, swept=options.swept_edges)
-        if not (quick.valid(problem.start) and quick.valid_batch(goals).any()):
+        # Ends the conservative model flags (grasps do) are left along a short edge FCL accepts,
+        # to a state the spheres clear: the search runs between those.
+        ends = _sphere_free_ends(problem.start, goals, quick, checker, np.random.default_rng(seed))
+        if ends is None:
             quick = None
+        else:
+            quick_start, quick_goals, quick_goal_of = ends
+            stats["sphere_first_escapes"] = int((quick_goal_of >= 0).sum()
+                                                + (not np.array_equal(quick_start, problem.start)))
     last_failure: Validation | None = None
     rng_root = np.random.SeedSequence(seed)
     streams = rng_root.spawn(options.max_attempts)
@@ -280,8 +329,8 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
                     # Doubling with every restart (200, 400, 800, ...): easy problems restart
                     # soon, hard ones still get long searches.
                     budget = options.restart_iterations * 2 ** stats.get("restarts", 0)
-            ctx = SearchContext(problem, problem.start, goals[quick.valid_batch(goals)] if first else goals, use,
-                                seed_k, attempt, deadline, stats, max_iterations=budget)
+            ctx = SearchContext(problem, quick_start if first else problem.start, quick_goals if first else goals,
+                                use, seed_k, attempt, deadline, stats, max_iterations=budget)
             ts = time.perf_counter()
             raw = search(ctx)
             stats["search_time_s"] += time.perf_counter() - ts
@@ -290,7 +339,7 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
             if raw is None:
                 stats["restarts"] = stats.get("restarts", 0) + 1
                 continue
-            raw = _snap_endpoints(raw, problem.start, ctx.goals)
+            raw = _snap_endpoints(raw, ctx.start, ctx.goals)
             ts = time.perf_counter()
             path = raw
             if options.simplify == "shortcut":
@@ -299,6 +348,12 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
                                      deadline=deadline if options.simplify_time_s is None
                                      else min(deadline, time.perf_counter() + options.simplify_time_s))
             stats["simplify_time_s"] += time.perf_counter() - ts
+            if first:
+                # Back to the real ends along the escape edges (already accepted by FCL).
+                g = quick_goal_of[int(np.argmin(np.linalg.norm(quick_goals - path[-1], axis=1)))]
+                head = [problem.start[None]] if not np.array_equal(ctx.start, problem.start) else []
+                tail = [goals[g][None]] if g >= 0 else []
+                path, raw = np.vstack(head + [path] + tail), np.vstack(head + [raw] + tail)
         ts = time.perf_counter()
         validation = validate_path(problem.scene, path, eps_m=options.validation_eps_m, continuous=True)
         stats["validation_time_s"] += time.perf_counter() - ts
