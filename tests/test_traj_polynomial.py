@@ -13,6 +13,7 @@ from motionkit.planners.trajectory import (
     lspb,
     lspb_blend_time,
     lspb_min_time,
+    lspb_straight_line,
     lspb_through_vias,
     quintic,
     quintic_through_vias,
@@ -130,6 +131,40 @@ def test_lspb_min_time_is_the_trapezoid():
     assert tr.max_abs(1)[0][0] == pytest.approx(v, rel=1e-12)
     assert tr.max_abs(2)[0][0] == pytest.approx(a, rel=1e-12)
     np.testing.assert_allclose(tr.evaluate(tr.t_end), [d, 0.3], atol=1e-12)
+
+
+def test_straight_line_trapezoid_stays_on_the_segment_at_the_tightest_limit():
+    q0, qf = np.array([0.2, -1.0, 0.5]), np.array([1.4, 0.6, 0.5])
+    v, a = np.array([1.0, 2.0, 1.0]), np.array([3.0, 1.5, 2.0])
+    tr = lspb_straight_line(q0, qf, v, a)
+    d = np.abs(qf - q0)
+    vs, acc = min(v[:2] / d[:2]), min(a[:2] / d[:2])  # joint 3 does not move
+    # Closed form of the scalar trapezoid over s in [0, 1].
+    tf = 1 / vs + vs / acc if vs * vs / acc <= 1 else 2 / np.sqrt(acc)
+    assert tr.duration == pytest.approx(tf, rel=1e-8)
+    t = np.linspace(tr.t_start, tr.t_end, 501)
+    Q = np.array([tr.evaluate(x) for x in t])
+    s = (Q[:, 0] - q0[0]) / (qf[0] - q0[0])
+    np.testing.assert_allclose(Q, q0 + s[:, None] * (qf - q0), atol=1e-12)  # on the segment
+    assert np.all(np.diff(s) >= -1e-12)
+    vel, accel = tr.max_abs(1)[0], tr.max_abs(2)[0]
+    assert np.all(vel <= v) and np.all(accel <= a)
+    assert max(vel / v) == pytest.approx(1.0, abs=1e-6) or max(accel / a) == pytest.approx(1.0, abs=1e-6)
+    np.testing.assert_allclose(tr.evaluate(tr.t_end), qf, atol=1e-12)
+    # A short segment never reaches the velocity limit: the triangular profile.
+    short = lspb_straight_line(q0, q0 + 0.01 * (qf - q0), v, a)
+    assert short.duration == pytest.approx(2 / np.sqrt(min(a[:2] / (0.01 * d[:2]))), rel=1e-8)
+
+
+def test_straight_line_trapezoid_is_what_toppra_finds_on_a_segment():
+    from motionkit.planners.trajectory.toppra_param import toppra_parameterize
+
+    q0, qf = np.array([0.0, 0.3, -0.2, 1.0]), np.array([1.2, -0.4, 0.6, 1.5])
+    v, a = np.array([2.0, 1.5, 2.5, 3.0]), np.array([5.0, 4.0, 6.0, 8.0])
+    ours = lspb_straight_line(q0, qf, v, a).duration
+    toppra = toppra_parameterize(np.vstack([q0, qf]), v, a, gridpoints=400).trajectory.duration
+    # TOPP-RA's grid makes it a little slower, never faster than the optimum.
+    assert ours <= toppra <= ours * 1.02
 
 
 def test_multi_segment_lspb_craig_first_last_segments():

@@ -412,7 +412,9 @@ def time_parameterize(problem: ArmPlanProblem, path: np.ndarray, options: ArmPla
         stats["trajectory"] = "skipped: the robot has no finite velocity and acceleration limits"
         return {}
     # First a spline through the waypoints (smooth, but it may bulge off the validated segments at
-    # the corners); then rest-to-rest along every straight segment, which stays on the path.
+    # the corners); then rest-to-rest along every straight segment, which stays on the path (the
+    # time-optimal trapezoid along a segment, in closed form).
+    from ..trajectory.lspb import lspb_straight_line
     from ..trajectory.piecewise import concatenate
 
     check = None
@@ -424,7 +426,7 @@ def time_parameterize(problem: ArmPlanProblem, path: np.ndarray, options: ArmPla
             else:
                 parts, waypoint_times, t_end = [], [0.0], 0.0
                 for a, b in zip(path[:-1], path[1:], strict=True):
-                    piece = toppra_parameterize(np.vstack([a, b]), lim.velocity, lim.acceleration).trajectory
+                    piece = lspb_straight_line(a, b, lim.velocity, lim.acceleration)
                     parts.append(piece.shifted(t_end - piece.t_start))
                     t_end += piece.duration
                     waypoint_times.append(t_end)
@@ -441,7 +443,7 @@ def time_parameterize(problem: ArmPlanProblem, path: np.ndarray, options: ArmPla
     if not check.valid:
         stats["trajectory"] = f"the timed trajectory failed validation: {check.details.get('stage')}"
         return {}
-    stats["trajectory"] = "toppra spline, validated" if attempt == 0 else "toppra rest-to-rest per segment, validated"
+    stats["trajectory"] = "toppra spline, validated" if attempt == 0 else "trapezoid per segment, validated"
     stats["duration_s"] = float(traj.duration)
     return {"time_parameterized": True, "times": t, "positions": q, "velocities": qd, "accelerations": qdd,
             "waypoint_times": waypoint_times}

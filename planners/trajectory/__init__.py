@@ -26,6 +26,7 @@ from .lspb import (
     lspb,
     lspb_blend_time,
     lspb_min_time,
+    lspb_straight_line,
     lspb_through_vias,
     trapezoid_min_time,
 )
@@ -75,6 +76,7 @@ __all__ = [
     "lspb",
     "lspb_blend_time",
     "lspb_min_time",
+    "lspb_straight_line",
     "lspb_through_vias",
     "min_jerk_through_vias",
     "min_time_through_vias",

@@ -1,7 +1,8 @@
 """Linear segments with parabolic blends (LSPB), Craig ch. 7.3.
 
 One segment from a given acceleration or blend time (feasibility checked and named when
-refused), the synchronized time-optimal trapezoid under velocity/acceleration limits, and
+refused), the synchronized time-optimal trapezoid under velocity/acceleration limits (per joint,
+or along the straight segment), and
 multi-segment LSPB through via points (first and last segments handled as in Craig), with
 optional pseudo-via points so that the motion passes exactly through chosen vias. Positions
 rad (or m), times s, accelerations rad/s².
@@ -132,6 +133,38 @@ def lspb_min_time(q0, qf, vmax, amax) -> PiecewisePolynomial:
         tb = 0.0 if d == 0 else 0.5 * tf - np.sqrt(max(a[j] ** 2 * tf**2 - 4 * a[j] * d, 0.0)) / (2 * a[j])
         pieces.append(_joint_lspb(q0[j], qf[j], tf, tb))
     return merge_joint_pieces(pieces)
+
+
+def lspb_straight_line(q0, qf, vmax, amax) -> PiecewisePolynomial:
+    """Time-optimal rest-to-rest motion along the straight joint-space segment q0 → qf.
+
+    Every joint follows the same normalized trapezoid s(t) ∈ [0, 1], q(t) = q0 + s(t)(qf − q0),
+    so the motion stays on the segment (a validated straight edge stays validated), with the
+    path limits ṡ ≤ min_j vmax_j / |Δq_j| and |s̈| ≤ min_j amax_j / |Δq_j|: the slowest joint
+    at its limits, the others below theirs. Under box limits this is the time-optimal motion
+    along the segment (what TOPP-RA converges to on it as its grid is refined), in closed form.
+    """
+    q0 = np.atleast_1d(np.asarray(q0, dtype=float))
+    qf = np.atleast_1d(np.asarray(qf, dtype=float))
+    n = q0.shape[0]
+    v = np.broadcast_to(np.asarray(vmax, dtype=float), (n,))
+    a = np.broadcast_to(np.asarray(amax, dtype=float), (n,))
+    if np.any(~(v > 0)) or np.any(~(a > 0)):
+        raise TrajectoryError("lspb_straight_line: velocity and acceleration limits must be > 0")
+    d = np.abs(qf - q0)
+    if not d.any():
+        raise TrajectoryError("lspb_straight_line: start equals goal, nothing to move")
+    moving = d > 0
+    # 1e-9 below the limits: the limiting joint's peak must not round above its limit.
+    vs = float(np.min(v[moving] / d[moving])) * (1.0 - 1e-9)
+    acc = float(np.min(a[moving] / d[moving])) * (1.0 - 1e-9)
+    if 1.0 >= vs * vs / acc:
+        tb = vs / acc
+        tf = 1.0 / vs + tb
+    else:
+        tf = 2.0 / np.sqrt(acc)
+        tb = 0.5 * tf
+    return merge_joint_pieces([_joint_lspb(q0[j], qf[j], tf, tb) for j in range(n)])
 
 
 def _multi_joint(
