@@ -502,13 +502,7 @@ def _joint_tree(robot: ArmModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
 
     if not isinstance(robot, UrdfArm):
         return None
-    chain = robot._chain
-    return (
-        np.array([cj.parent for cj in chain], dtype=np.int64),
-        np.ascontiguousarray(np.array([cj.placement[:3, :] for cj in chain], dtype=float).reshape(-1, 3, 4)),
-        np.array([cj.axis for cj in chain], dtype=float).reshape(-1, 3),
-        np.array([cj.prismatic for cj in chain], dtype=np.bool_),
-    )
+    return robot.joint_tree()
 
 
 class _BroadPhase:

@@ -287,6 +287,23 @@ class UrdfArm(ArmModel):
         name, urdf_path, kwargs = self._init_args
         return (_rebuild_urdf_arm, (name, urdf_path, kwargs))
 
+    def joint_tree(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The joint tree the batch FK walks, as arrays for compiled code (new copies).
+
+        Returns parent (J,) int64 (the link joint j hangs from: 0 = base, k = after joint k − 1),
+        placement (J, 3, 4) of joint j's frame in that link's frame (rotation | translation, m),
+        axis (J, 3) unit motion axis in joint j's frame, prismatic (J,) bool. Link j + 1 =
+        link parent[j] · placement[j] · (rotation by q_j about axis[j], or translation by q_j
+        along it): pinocchio's ``oMi[i] = oMi[parent] · jointPlacement · M(q)``.
+        """
+        chain = self._chain
+        return (
+            np.array([cj.parent for cj in chain], dtype=np.int64),
+            np.ascontiguousarray(np.array([cj.placement[:3, :] for cj in chain], dtype=float).reshape(-1, 3, 4)),
+            np.array([cj.axis for cj in chain], dtype=float).reshape(-1, 3),
+            np.array([cj.prismatic for cj in chain], dtype=np.bool_),
+        )
+
     # ---- single configuration (pinocchio) --------------------------------------------
     def fk(self, q) -> np.ndarray:
         import pinocchio as pin

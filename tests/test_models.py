@@ -219,3 +219,25 @@ def test_bad_urdf_inputs_raise_typed_errors(tmp_path):
         UrdfArm("toy", str(path), ee_frame="tip", home=[0, 0], locked_joints={"j9": 0.0})
     with pytest.raises(ValueError, match="outside the joint limits"):
         UrdfArm("toy", str(path), ee_frame="tip", home=[0.0, 0.9, 0.0])
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5"])
+def test_joint_tree_walked_by_hand_gives_pinocchios_link_poses(name):
+    from scipy.spatial.transform import Rotation
+
+    robot = load_robot(name)
+    parent, placement, axis, prismatic = robot.joint_tree()
+    assert parent.shape == (robot.dof,) and placement.shape == (robot.dof, 3, 4)
+    np.testing.assert_allclose(np.linalg.norm(axis, axis=1), 1.0, atol=1e-12)
+    rng = np.random.default_rng(3)
+    for q in robot.limits.sample(rng, 5):
+        T = [np.eye(4)]
+        for j in range(robot.dof):
+            P = np.vstack([placement[j], [0, 0, 0, 1]])
+            M = np.eye(4)
+            if prismatic[j]:
+                M[:3, 3] = q[j] * axis[j]
+            else:
+                M[:3, :3] = Rotation.from_rotvec(q[j] * axis[j]).as_matrix()
+            T.append(T[parent[j]] @ P @ M)
+        np.testing.assert_allclose(np.array(T), robot.link_poses(q), atol=1e-12)
