@@ -224,3 +224,21 @@ def test_screen_with_in_order_confirmation_gives_the_exact_answers(with_edges_fr
     # The screen flagged states FCL-style confirmation cleared, and edges with near-misses exist.
     assert 0 < screened.confirmed_states < screened.states
     assert (_screen(B) & ~in_collision(B)).any()
+
+
+def test_random_shortcuts_never_add_a_waypoint_between_an_edges_samples_in_collision():
+    # A point path whose first edge is valid at its 0.3-spaced samples (x = 0.25, 0.5, 0.75, 1)
+    # but crosses a wall between them: a shortcut may start inside the wall, and must not.
+    def wall(Q):
+        Q = np.atleast_2d(Q)
+        return (Q[:, 0] >= 0.52) & (Q[:, 0] <= 0.73) & (Q[:, 1] <= 0.5)
+
+    coarse = MotionChecker(wall, np.array([-2.0, -2.0]), np.array([2.0, 2.0]), step=0.3)
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    assert coarse.path_valid(path)
+    shortened = 0
+    for seed in range(200):
+        out = random_shortcuts(path, coarse, np.random.default_rng(seed), rounds=30, candidates=24)
+        assert not wall(out[1:-1]).any()
+        shortened += len(out) != len(path) or not np.array_equal(out, path)
+    assert shortened > 100  # the test exercises shortcuts, not an untouched path

@@ -299,23 +299,31 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
             # splice it in; the rest of the path is kept as it was.
             old, s = repair
             repair = None
+            # The segment's ends may themselves collide (a waypoint the search only checked at
+            # its edge's samples): widen the repair to the nearest valid waypoints (the start and
+            # the goal are valid).
+            lo, hi = s, s + 1
+            while lo > 0 and not checker.valid(old[lo]):
+                lo -= 1
+            while hi < len(old) - 1 and not checker.valid(old[hi]):
+                hi += 1
             # A repair that does not come quickly is abandoned for a fresh search (next attempt).
-            ctx = SearchContext(problem, old[s], old[s + 1][None], checker, seed_k, attempt, deadline, stats,
+            ctx = SearchContext(problem, old[lo], old[hi][None], checker, seed_k, attempt, deadline, stats,
                                 repair=True, max_iterations=options.restart_iterations or None)
             ts = time.perf_counter()
             sub = search(ctx)
             stats["search_time_s"] += time.perf_counter() - ts
             if sub is None:
                 continue
-            sub = _snap_endpoints(sub, old[s], old[s + 1][None])
+            sub = _snap_endpoints(sub, old[lo], old[hi][None])
             if options.simplify == "shortcut":
                 ts = time.perf_counter()
                 sub = shortcut_path(sub, checker, np.random.default_rng(streams[attempt]),
                                     rounds=options.shortcut_rounds, candidates=options.shortcut_candidates,
                                     deadline=deadline)
                 stats["simplify_time_s"] += time.perf_counter() - ts
-            path = np.vstack([old[:s], sub, old[s + 2:]])
-            spliced = (s, s + len(sub) - 1)
+            path = np.vstack([old[:lo], sub, old[hi + 1:]])
+            spliced = (lo, lo + len(sub) - 1)
             stats["segment_repairs"] = stats.get("segment_repairs", 0) + 1
         else:
             spliced = None

@@ -14,6 +14,7 @@ re-planning on a failed validation.
 
 from __future__ import annotations
 
+import time
 from typing import Literal
 
 import numpy as np
@@ -61,9 +62,12 @@ def solve_rrt_connect(problem: ArmPlanProblem, options: RRTConnectOptions, seed:
 
 
 class OMPLOptions(ArmPlannerOptions):
-    """``range``: OMPL's maximum motion length (rad); 0 lets OMPL choose (20 % of the extent)."""
+    """``range``: OMPL's maximum motion length (rad); 0 lets OMPL choose (20 % of the extent).
+    ``repair_time_s``: time cap (s) of OMPL re-planning one segment the final validation
+    rejected; a repair that does not finish in time hands over to a fresh search."""
 
     range: float = 0.0
+    repair_time_s: float = 0.5
 
 
 class OMPLOptimizingOptions(OMPLOptions):
@@ -104,7 +108,10 @@ class OMPLFMTOptions(OMPLOptions):
 def _ompl_solver(ompl_name: str, planner_id: str):
     def solve(problem: ArmPlanProblem, options, seed: int, time_limit: float) -> Result:
         def search(ctx: SearchContext) -> np.ndarray | None:
-            path, st = plan_ompl(ompl_name, ctx.start, ctx.goals, ctx.checker, ctx.seed, ctx.deadline, options)
+            deadline = ctx.deadline
+            if ctx.repair:
+                deadline = min(deadline, time.perf_counter() + options.repair_time_s)
+            path, st = plan_ompl(ompl_name, ctx.start, ctx.goals, ctx.checker, ctx.seed, deadline, options)
             ctx.stats["edges_checked"] = ctx.stats.get("edges_checked", 0) + st["edges_checked"]
             ctx.stats["ompl_status"] = st["ompl_status"]
             if "best_cost" in st:
@@ -149,8 +156,6 @@ class NaiveOptions(ArmPlannerOptions):
 @register_planner("arm.ompl.rrt_connect_naive", kinds=KIND, options=NaiveOptions,
                   summary="baseline: OMPL RRTConnect with a per-state FCL Python callback")
 def solve_naive(problem: ArmPlanProblem, options: NaiveOptions, seed: int, time_limit: float) -> Result:
-    import time
-
     scene = problem.scene
     lim = problem.robot.limits
 

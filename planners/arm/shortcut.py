@@ -7,7 +7,8 @@ checker's resolution):
 1. ``reduce_vertices``: from each kept waypoint jump to the farthest later waypoint that is
    directly reachable (all candidate edges from one waypoint in one batched call).
 2. ``random_shortcuts``: rounds of K random pairs of points anywhere along the path (by arc
-   length, not only at vertices), all K candidate edges checked in one call; the valid ones
+   length, not only at vertices), all K candidate edges checked in one call (and each new
+   point itself, which may lie between the samples its edge was checked at); the valid ones
    are applied greedily by length gain, never two overlapping ones in a round.
 """
 
@@ -94,7 +95,10 @@ def random_shortcuts(path: np.ndarray, checker: MotionChecker, rng: np.random.Ge
             idle += 1
             continue
         idx = np.flatnonzero(useful)
-        ok = checker.edges_valid(pa[idx], pb[idx])
+        # pa lies on an edge checked only at its samples, so it needs a test of its own (an edge
+        # check leaves its start out); pb is the edge's last sample.
+        idx = idx[checker.valid_batch(pa[idx])]
+        ok = checker.edges_valid(pa[idx], pb[idx]) if idx.size else np.zeros(0, dtype=bool)
         idx = idx[ok]
         if idx.size == 0:
             idle += 1
