@@ -192,6 +192,11 @@ def main() -> None:
         rows.append(("  numpy batched FK, for scale", f"{fk:.2f} µs/config", "the kernel does its own FK"))
         model = SphereModel.for_robot(panda)
         rows.append(("sphere model", f"{model.count} spheres", f"{len(panda.geometries)} geometries"))
+        fine = SphereChecker(scene, cover="fine")  # the arm planners' default cover
+        fine.in_collision_batch(Q[:50])
+        sf = median_us(lambda: fine.in_collision_batch(Q), 1000, 9)
+        rows.append(("  fine cover (planners' default), batch of 1000", f"{sf:.2f} µs/config",
+                     f"{fine.model.count} spheres, {fb / sf:.1f}× FCL"))
 
         # ---- edges: typical RRT edges, 0.3 rad max-norm, samples 0.05 rad apart ---------------
         A, B = rrt_edges(panda, rng, 1000, 0.3)
@@ -216,6 +221,7 @@ def main() -> None:
         scenes = sorted(root.glob("*/scene*.yaml"))
         per = int(np.ceil(args.configs / len(scenes)))
         total = ff = fc = nc = 0
+        ff_fine = fc_fine = 0
         t_fcl = t_sph = 0.0
         for path_s in scenes:
             sc = Scene(scene_obstacles(path_s), panda)
@@ -237,12 +243,17 @@ def main() -> None:
             nc += int(truth.sum())
             ff += int(np.sum(truth & ~mine))
             fc += int(np.sum(mine & ~truth))
+            fine_hits = SphereChecker(sc, cover="fine").in_collision_batch(Qs)
+            ff_fine += int(np.sum(truth & ~fine_hits))
+            fc_fine += int(np.sum(fine_hits & ~truth))
         rows.append(
             (f"conservativeness, {len(scenes)} MBM scenes", f"{total} configs", f"{nc / total:.1%} collide (FCL)")
         )
         rows.append(("  false free (must be 0)", f"{ff}", f"{ff / total:.4%}"))
         rows.append(("  false collision", f"{fc}", f"{fc / total:.2%} of all, {fc / max(1, total - nc):.2%} of free"))
         rows.append(("  time FCL / spheres", f"{t_fcl / total * 1e6:.1f} / {t_sph / total * 1e6:.1f} µs/config", ""))
+        rows.append(("  fine cover: false free / false collision", f"{ff_fine} / {fc_fine}",
+                     f"{fc_fine / total:.2%} of all, {fc_fine / max(1, total - nc):.2%} of free"))
 
     w0 = max(len(r[0]) for r in rows)
     w1 = max(len(r[1]) for r in rows)

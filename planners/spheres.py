@@ -18,9 +18,12 @@ Every radius also gets 1e-6 m against rounding in FCL and here. With the sphere�
 tests exact, a pair that FCL reports in contact shares a point that lies in one of our
 spheres, so the checker never calls free what FCL calls colliding (tested on MBM scenes).
 Scene meshes are replaced by their bounding box in the mesh frame (conservative). Parameters
-used for meshes: h = 8 mm (margin h/√3 = 4.6 mm), slack 15 mm, 15 mm grid of interior
-centres; primitives: slack 5 mm on capsules/cylinders, box cells of at least 1 cm. On the
-Panda this gives 270 spheres and about 5 % false collisions on random MBM configurations.
+used for meshes (``MESH_COVERS``): h = 8 mm (margin h/√3 = 4.6 mm) and, for the "standard"
+cover, slack 15 mm and a 15 mm grid of interior centres (the Panda: 270 spheres, about 5 %
+false collisions on random MBM configurations), for the "fine" cover slack 6 mm and a 10 mm
+grid (874 spheres, about 3.7 %, each test about a third slower: the planners' choice, since
+a tighter model leaves narrow passages open); primitives: slack 5 mm on capsules/cylinders,
+box cells of at least 1 cm.
 
 **Checking.** A compiled kernel (numba, ``_sphere_kernel``, imported when the first checker is
 built) walks a sphere tree per configuration: bodies (the spheres one rigid frame carries) →
@@ -170,10 +173,17 @@ def cover_mesh(
     return centres, radii + surface_step_m / np.sqrt(3.0)
 
 
+MESH_COVERS = {"standard": {"slack_m": 0.015, "grid_m": 0.015}, "fine": {"slack_m": 0.006, "grid_m": 0.010}}
+"""``cover_mesh`` parameters of the named robot covers (see the module docstring)."""
+
+
 def cover_shape(
-    shape: Shape, *, slack_m: float = 0.005, surface_step_m: float = 0.004
+    shape: Shape, *, slack_m: float = 0.005, surface_step_m: float = 0.004, cover: str = "standard"
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Spheres (centres (K, 3) in the shape frame, radii (K,)) whose union contains ``shape``."""
+    """Spheres (centres (K, 3) in the shape frame, radii (K,)) whose union contains ``shape``.
+
+    ``slack_m`` applies to capsules and cylinders; meshes use the ``MESH_COVERS[cover]`` parameters.
+    """
     if isinstance(shape, Sphere):
         return np.zeros((1, 3)), np.array([float(shape.radius)])
     if isinstance(shape, Capsule | Cylinder):
@@ -183,7 +193,9 @@ def cover_shape(
     if isinstance(shape, Mesh):
         from ._cover_cache import cached_cover
 
-        return cached_cover(cover_mesh, shape.vertices, shape.faces)
+        if cover not in MESH_COVERS:
+            raise SceneError(f"unknown sphere cover {cover!r}: expected one of {', '.join(MESH_COVERS)}")
+        return cached_cover(cover_mesh, shape.vertices, shape.faces, **MESH_COVERS[cover])
     raise SceneError(f"cannot cover a {type(shape).__name__} with spheres")
 
 
@@ -210,14 +222,15 @@ class SphereModel:
         return len(self.radius)
 
     @staticmethod
-    def for_robot(robot: ArmModel) -> SphereModel:
-        """The sphere model of ``robot`` (fitted once per robot object, then cached)."""
+    def for_robot(robot: ArmModel, cover: str = "standard") -> SphereModel:
+        """The sphere model of ``robot`` with the named mesh cover (``MESH_COVERS``), fitted once
+        per robot object and cover, then cached."""
         # Catalog robots are shallow copies sharing one geometry tuple: key the cache on it.
-        key = (robot.name, id(robot.geometries))
+        key = (robot.name, id(robot.geometries), cover)
         hit = _MODELS.get(key)
         if hit is not None and hit[0] is robot.geometries:
             return hit[1]
-        model = _fit_robot(robot)
+        model = _fit_robot(robot, cover)
         _MODELS[key] = (robot.geometries, model)
         return model
 
@@ -227,13 +240,13 @@ class SphereModel:
         return np.einsum("nsij,sj->nsi", T[..., :3, :3], self.centre) + T[..., :3, 3]
 
 
-_MODELS: dict[tuple[str, int], tuple[tuple, SphereModel]] = {}
+_MODELS: dict[tuple[str, int, str], tuple[tuple, SphereModel]] = {}
 
 
-def _fit_robot(robot: ArmModel) -> SphereModel:
+def _fit_robot(robot: ArmModel, cover: str) -> SphereModel:
     links, centres, radii, owner = [], [], [], []
     for i, g in enumerate(robot.geometries):
-        C, r = cover_shape(g.shape)
+        C, r = cover_shape(g.shape, cover=cover)
         off = np.asarray(g.offset, dtype=float)
         centres.append(C @ off[:3, :3].T + off[:3, 3])
         radii.append(r + _ROUNDING_MARGIN)
@@ -554,7 +567,8 @@ class SphereChecker:
 
     ``scene`` must have a robot. Obstacles: boxes, spheres, cylinders, capsules exactly;
     meshes as their bounding box. Self-collision: spheres of non-allowed geometry pairs.
-    ``inflate_m`` grows every robot sphere (m; 0 by default).
+    ``inflate_m`` grows every robot sphere (m; 0 by default); ``cover``: the robot's mesh
+    cover, "standard" or "fine" (``MESH_COVERS``).
 
     A sphere tree: the spheres of one rigid *body* (one bounding sphere) come in *groups*, the
     geometries of one link part (``panda_leftfinger_0`` … ``_3`` are one group; one bounding
@@ -571,7 +585,7 @@ class SphereChecker:
     sphere pair (the tests check this against brute force).
     """
 
-    def __init__(self, scene: Scene, *, inflate_m: float = 0.0, cluster_size: int = 8) -> None:
+    def __init__(self, scene: Scene, *, inflate_m: float = 0.0, cluster_size: int = 8, cover: str = "standard") -> None:
         if scene.robot is None:
             raise SceneError("SphereChecker needs a scene with a robot")
         if not inflate_m >= 0:
@@ -585,7 +599,9 @@ class SphereChecker:
         self._edges_first_hit = _sphere_kernel.edges_first_hit
         self.scene = scene
         self.robot = robot = scene.robot
-        self.model = m = SphereModel.for_robot(robot)
+        if cover not in MESH_COVERS:
+            raise SceneError(f"unknown sphere cover {cover!r}: expected one of {', '.join(MESH_COVERS)}")
+        self.model = m = SphereModel.for_robot(robot, cover)
         self.inflate_m = float(inflate_m)
         self.obstacles = O = _Obstacles(scene)
         screws = _read_screws(robot)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 from motionkit.planners.scene import Obstacle, Scene, SceneError
-from motionkit.planners.spheres import SphereChecker, SphereModel, cover_box, cover_mesh, cover_segment
+from motionkit.planners.spheres import MESH_COVERS, SphereChecker, SphereModel, cover_box, cover_mesh, cover_segment
 from motionkit.robots.catalog import load_robot
 from motionkit.robots.geometry import Box, Capsule, Cylinder, Mesh, Sphere
 from motionkit.robots.spatial import quat_to_matrix, rotx, rotz, transform
@@ -50,10 +50,11 @@ def test_capsule_cylinder_and_box_covers_contain_random_solid_points():
     assert covered(P, Cb, Rb).all()
 
 
-def test_mesh_cover_contains_every_triangle_not_only_the_vertices():
+@pytest.mark.parametrize("cover", sorted(MESH_COVERS))
+def test_mesh_cover_contains_every_triangle_not_only_the_vertices(cover):
     panda = load_robot("panda")
     mesh = next(g.shape for g in panda.geometries if g.name == "panda_link4_0")
-    C, R = cover_mesh(mesh.vertices, mesh.faces)
+    C, R = cover_mesh(mesh.vertices, mesh.faces, **MESH_COVERS[cover])
     rng = np.random.default_rng(1)
     tri = mesh.vertices[mesh.faces]  # (F, 3, 3)
     w = rng.dirichlet([1.0, 1.0, 1.0], size=(len(tri), 30))  # 30 random points per triangle
@@ -64,11 +65,12 @@ def test_mesh_cover_contains_every_triangle_not_only_the_vertices():
     assert np.all(C - R[:, None] > lo - 0.03) and np.all(C + R[:, None] < hi + 0.03)
 
 
-def test_robot_sphere_models_cover_every_geometry_point():
+@pytest.mark.parametrize("cover", sorted(MESH_COVERS))
+def test_robot_sphere_models_cover_every_geometry_point(cover):
     for name in ("puma560", "panda"):
         robot = load_robot(name)
-        model = SphereModel.for_robot(robot)
-        assert SphereModel.for_robot(load_robot(name)) is model  # fitted once, shared by copies
+        model = SphereModel.for_robot(robot, cover)
+        assert SphereModel.for_robot(load_robot(name), cover) is model  # fitted once, shared by copies
         q = robot.limits.sample(np.random.default_rng(2), 1)[0]
         L = robot.link_poses(q)
         centres = model.centres_world(L[None])[0]
@@ -163,11 +165,12 @@ def core_distance(shape, pose: np.ndarray, X: np.ndarray) -> np.ndarray:
     return np.hypot(np.maximum(rho - shape.radius, 0.0), axial)  # cylinder
 
 
-def brute_force_hits(scene: Scene, Q: np.ndarray, *, inflate: float = 0.0, grow: float = 0.0) -> np.ndarray:
+def brute_force_hits(scene: Scene, Q: np.ndarray, *, inflate: float = 0.0, grow: float = 0.0,
+                     cover: str = "standard") -> np.ndarray:
     """(N,) bool: some sphere of the robot's model (radius + inflate + grow) touches an obstacle, or
     the spheres of two geometries the robot does not allow to collide overlap. No hierarchy."""
     robot = scene.robot
-    model = SphereModel.for_robot(robot)
+    model = SphereModel.for_robot(robot, cover)
     X = model.centres_world(robot.link_poses_batch(Q))  # (N, S, 3), the robot's own FK
     r = model.radius + inflate + grow
     hit = np.zeros(len(Q), dtype=bool)
@@ -451,6 +454,8 @@ def test_bad_queries_raise_typed_errors(panda):
         checker.edges_free(np.zeros((2, 3)), np.ones((2, 3)), 0.1)
     with pytest.raises(SceneError, match="inflate_m"):
         SphereChecker(Scene([], panda), inflate_m=-0.01)
+    with pytest.raises(SceneError, match="unknown sphere cover 'tight'"):
+        SphereChecker(Scene([], panda), cover="tight")
 
 
 # ---- conservative against FCL on the MBM scenes ------------------------------------------------------
@@ -472,7 +477,8 @@ def _scene_obstacles(path: Path) -> list[Obstacle]:
     return out
 
 
-def test_never_free_where_fcl_collides_on_mbm_scenes(tmp_path, panda):
+@pytest.mark.parametrize("cover", sorted(MESH_COVERS))
+def test_never_free_where_fcl_collides_on_mbm_scenes(tmp_path, panda, cover):
     if not MBM_TARBALL.exists():
         pytest.skip(f"MBM data absent: {MBM_TARBALL} (../shared is not mounted)")
     families = ["bookshelf_small", "bookshelf_tall", "bookshelf_thin", "box", "cage", "table_pick", "table_under_pick"]
@@ -483,7 +489,7 @@ def test_never_free_where_fcl_collides_on_mbm_scenes(tmp_path, panda):
     false_free = false_coll = n_coll = total = 0
     for w in wanted:
         scene = Scene(_scene_obstacles(tmp_path / w), panda)
-        checker = SphereChecker(scene)
+        checker = SphereChecker(scene, cover=cover)
         # Uniform samples plus samples near the scene (small moves from colliding ones) so
         # that borderline contacts are exercised, 2,000 configurations in all.
         Q = panda.limits.sample(rng, 100)
@@ -493,7 +499,7 @@ def test_never_free_where_fcl_collides_on_mbm_scenes(tmp_path, panda):
             Q = np.vstack([Q, np.clip(extra, panda.limits.lower, panda.limits.upper)])
         truth = scene.in_collision_batch(Q)
         mine = checker.in_collision_batch(Q)
-        np.testing.assert_array_equal(mine, brute_force_hits(scene, Q))  # the hierarchy drops nothing
+        np.testing.assert_array_equal(mine, brute_force_hits(scene, Q, cover=cover))  # the hierarchy drops nothing
         false_free += int(np.sum(truth & ~mine))
         false_coll += int(np.sum(mine & ~truth))
         n_coll += int(truth.sum())

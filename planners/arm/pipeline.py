@@ -43,7 +43,9 @@ class ArmPlannerOptions(PlannerOptions):
     default: the sphere model screens, FCL decides the samples it flags, in order along each
     edge, so the answers are FCL's), "spheres" (the conservative ``SphereChecker`` alone; when
     the start or every goal touches the sphere model the run switches to "spheres_fcl") or
-    "fcl" (exact, the FCL ``Scene`` on every sample). ``inflate_m``: grow the robot's spheres by
+    "fcl" (exact, the FCL ``Scene`` on every sample). ``sphere_cover``: the sphere model's mesh
+    cover (``spheres.MESH_COVERS``; "fine": 874 spheres on the Panda, fewer false contacts, so
+    narrow passages stay open). ``inflate_m``: grow the robot's spheres by
     this much (m; "spheres" only) to plan with a clearance. ``edge_resolution_m``: edges are
     sampled so that no point of the robot moves more than this between checked samples (m; the
     validator's motion bound; halved after a path fails final validation). ``swept_edges``: the
@@ -66,6 +68,7 @@ class ArmPlannerOptions(PlannerOptions):
     """
 
     checker: Literal["spheres", "spheres_fcl", "fcl"] = "spheres_fcl"
+    sphere_cover: Literal["standard", "fine"] = "fine"
     inflate_m: float = 0.0
     edge_resolution_m: float = 0.05
     swept_edges: bool = True
@@ -102,20 +105,20 @@ SearchFn = Callable[[SearchContext], np.ndarray | None]
 _SPHERE_CHECKERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def sphere_checker(problem: ArmPlanProblem, inflate_m: float = 0.0):
-    """The problem scene's ``SphereChecker`` (built once per scene and inflation, then reused)."""
+def sphere_checker(problem: ArmPlanProblem, inflate_m: float = 0.0, cover: str = "fine"):
+    """The problem scene's ``SphereChecker`` (built once per scene, inflation and cover, then reused)."""
     per_scene = _SPHERE_CHECKERS.setdefault(problem.scene, {})
-    checker = per_scene.get(inflate_m)
+    checker = per_scene.get((inflate_m, cover))
     if checker is None:
         from ..spheres import SphereChecker
 
-        checker = SphereChecker(problem.scene, inflate_m=inflate_m)
-        per_scene[inflate_m] = checker
+        checker = SphereChecker(problem.scene, inflate_m=inflate_m, cover=cover)
+        per_scene[(inflate_m, cover)] = checker
     return checker
 
 
 def make_motion_checker(problem: ArmPlanProblem, kind: str, resolution_m: float, inflate_m: float = 0.0,
-                        swept: bool = True) -> MotionChecker:
+                        swept: bool = True, cover: str = "fine") -> MotionChecker:
     """The search's checker of kind "spheres", "spheres_fcl" or "fcl" (see ``ArmPlannerOptions``).
 
     Edges are sampled so that no point of the robot moves more than ``resolution_m`` (m) between
@@ -136,7 +139,7 @@ def make_motion_checker(problem: ArmPlanProblem, kind: str, resolution_m: float,
         return MotionChecker(problem.scene.in_collision_batch, lim.lower, lim.upper, resolution_m, weights=weights)
     if kind == "spheres_fcl" and inflate_m:
         raise ValueError("inflate_m needs checker='spheres' (FCL confirms contacts of the uninflated robot)")
-    spheres = sphere_checker(problem, inflate_m)
+    spheres = sphere_checker(problem, inflate_m, cover)
 
     def edges_free(A: np.ndarray, B: np.ndarray, counts: np.ndarray) -> np.ndarray:
         return spheres.edges_free(A, B, counts=counts, swept=swept)
@@ -245,7 +248,7 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
     # (the sphere tree, and numba's start-up or, on a fresh install, its one-time compilation).
     ts = time.perf_counter()
     checker = make_motion_checker(problem, options.checker, options.edge_resolution_m, options.inflate_m,
-                                  options.swept_edges)
+                                  options.swept_edges, options.sphere_cover)
     checker.edges_valid(problem.start[None], problem.start[None])
     problem.scene.in_collision(problem.start)
     setup_s = time.perf_counter() - ts
@@ -264,7 +267,8 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
         # The sphere model is conservative: an FCL-free start or goal can still touch its spheres
         # (grasps do). Plan then with the spheres as a filter and FCL confirming what they flag,
         # whose answers are FCL's, rather than fail.
-        checker = make_motion_checker(problem, "spheres_fcl", options.edge_resolution_m, swept=options.swept_edges)
+        checker = make_motion_checker(problem, "spheres_fcl", options.edge_resolution_m, swept=options.swept_edges,
+                                      cover=options.sphere_cover)
         stats["checker"] = "spheres_fcl (start or goal touches the sphere model)"
     else:
         stats["checker"] = options.checker
@@ -274,7 +278,8 @@ def solve_with(search: SearchFn, problem: ArmPlanProblem, options: ArmPlannerOpt
     # so the answer does not depend on the machine's speed.
     quick = None
     if (iteration_budgets and options.sphere_first_iterations > 0 and stats["checker"] == "spheres_fcl"):
-        quick = make_motion_checker(problem, "spheres", options.edge_resolution_m, swept=options.swept_edges)
+        quick = make_motion_checker(problem, "spheres", options.edge_resolution_m, swept=options.swept_edges,
+                                    cover=options.sphere_cover)
         # Ends the conservative model flags (grasps do) are left along a short edge FCL accepts,
         # to a state the spheres clear: the search runs between those.
         ends = _sphere_free_ends(problem.start, goals, quick, checker, np.random.default_rng(seed))
