@@ -4,6 +4,7 @@
     python bench/arm_planning.py --full     # all 280 problems, 5 s limit each
     ... --planners arm.rrt_connect,arm.ompl.bit_star --per-family 5 --checker spheres
     ... --per-family 10                                    # 70 problems, the sample in the issue note
+    ... --options '{"sphere_cover": "standard"}'           # any option of our planners, as JSON
 
 Columns: success % (solved / problems), median and p95 of the planning time (search +
 shortcutting, s) and of the whole run (planning + final FCL validation), median path length
