@@ -114,15 +114,22 @@ def trapezoid_min_time(distance, vmax, amax) -> np.ndarray:
     return np.where(d == 0, 0.0, t)
 
 
-def lspb_min_time(q0, qf, vmax, amax) -> PiecewisePolynomial:
-    """Time-optimal synchronized trapezoid: the slowest joint sets tf, the others blend with amax in tf."""
+def _rest_to_rest(q0, qf, vmax, amax, who: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(q0, qf, vmax, amax) as (n,) float arrays, the limits broadcast and checked > 0."""
     q0 = np.atleast_1d(np.asarray(q0, dtype=float))
     qf = np.atleast_1d(np.asarray(qf, dtype=float))
     n = q0.shape[0]
     v = np.broadcast_to(np.asarray(vmax, dtype=float), (n,))
     a = np.broadcast_to(np.asarray(amax, dtype=float), (n,))
     if np.any(~(v > 0)) or np.any(~(a > 0)):
-        raise TrajectoryError("lspb_min_time: velocity and acceleration limits must be > 0")
+        raise TrajectoryError(f"{who}: velocity and acceleration limits must be > 0")
+    return q0, qf, v, a
+
+
+def lspb_min_time(q0, qf, vmax, amax) -> PiecewisePolynomial:
+    """Time-optimal synchronized trapezoid: the slowest joint sets tf, the others blend with amax in tf."""
+    q0, qf, v, a = _rest_to_rest(q0, qf, vmax, amax, "lspb_min_time")
+    n = q0.shape[0]
     times = trapezoid_min_time(qf - q0, v, a)
     tf = float(np.max(times))
     if tf == 0.0:
@@ -144,13 +151,7 @@ def lspb_straight_line(q0, qf, vmax, amax) -> PiecewisePolynomial:
     at its limits, the others below theirs. Under box limits this is the time-optimal motion
     along the segment (what TOPP-RA converges to on it as its grid is refined), in closed form.
     """
-    q0 = np.atleast_1d(np.asarray(q0, dtype=float))
-    qf = np.atleast_1d(np.asarray(qf, dtype=float))
-    n = q0.shape[0]
-    v = np.broadcast_to(np.asarray(vmax, dtype=float), (n,))
-    a = np.broadcast_to(np.asarray(amax, dtype=float), (n,))
-    if np.any(~(v > 0)) or np.any(~(a > 0)):
-        raise TrajectoryError("lspb_straight_line: velocity and acceleration limits must be > 0")
+    q0, qf, v, a = _rest_to_rest(q0, qf, vmax, amax, "lspb_straight_line")
     d = np.abs(qf - q0)
     if not d.any():
         raise TrajectoryError("lspb_straight_line: start equals goal, nothing to move")
@@ -158,13 +159,10 @@ def lspb_straight_line(q0, qf, vmax, amax) -> PiecewisePolynomial:
     # 1e-9 below the limits: the limiting joint's peak must not round above its limit.
     vs = float(np.min(v[moving] / d[moving])) * (1.0 - 1e-9)
     acc = float(np.min(a[moving] / d[moving])) * (1.0 - 1e-9)
-    if 1.0 >= vs * vs / acc:
-        tb = vs / acc
-        tf = 1.0 / vs + tb
-    else:
-        tf = 2.0 / np.sqrt(acc)
-        tb = 0.5 * tf
-    return merge_joint_pieces([_joint_lspb(q0[j], qf[j], tf, tb) for j in range(n)])
+    # The trapezoid of s over [0, 1] under (vs, acc), shared by every joint.
+    tf = float(trapezoid_min_time(1.0, vs, acc))
+    tb = lspb_blend_time(0.0, 1.0, tf, acc)
+    return merge_joint_pieces([_joint_lspb(q0[j], qf[j], tf, tb) for j in range(len(q0))])
 
 
 def _multi_joint(
