@@ -177,6 +177,11 @@ MESH_COVERS = {"standard": {"slack_m": 0.015, "grid_m": 0.015}, "fine": {"slack_
 """``cover_mesh`` parameters of the named robot covers (see the module docstring)."""
 
 
+def _check_cover(cover: str) -> None:
+    if cover not in MESH_COVERS:
+        raise SceneError(f"unknown sphere cover {cover!r}: expected one of {', '.join(MESH_COVERS)}")
+
+
 def cover_shape(
     shape: Shape, *, slack_m: float = 0.005, surface_step_m: float = 0.004, cover: str = "standard"
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -193,8 +198,7 @@ def cover_shape(
     if isinstance(shape, Mesh):
         from ._cover_cache import cached_cover
 
-        if cover not in MESH_COVERS:
-            raise SceneError(f"unknown sphere cover {cover!r}: expected one of {', '.join(MESH_COVERS)}")
+        _check_cover(cover)
         return cached_cover(cover_mesh, shape.vertices, shape.faces, **MESH_COVERS[cover])
     raise SceneError(f"cannot cover a {type(shape).__name__} with spheres")
 
@@ -225,6 +229,7 @@ class SphereModel:
     def for_robot(robot: ArmModel, cover: str = "standard") -> SphereModel:
         """The sphere model of ``robot`` with the named mesh cover (``MESH_COVERS``), fitted once
         per robot object and cover, then cached."""
+        _check_cover(cover)
         # Catalog robots are shallow copies sharing one geometry tuple: key the cache on it.
         key = (robot.name, id(robot.geometries), cover)
         hit = _MODELS.get(key)
@@ -599,8 +604,6 @@ class SphereChecker:
         self._edges_first_hit = _sphere_kernel.edges_first_hit
         self.scene = scene
         self.robot = robot = scene.robot
-        if cover not in MESH_COVERS:
-            raise SceneError(f"unknown sphere cover {cover!r}: expected one of {', '.join(MESH_COVERS)}")
         self.model = m = SphereModel.for_robot(robot, cover)
         self.inflate_m = float(inflate_m)
         self.obstacles = O = _Obstacles(scene)

@@ -47,7 +47,8 @@ def _nearest(nodes, n, q):
 
 
 @njit(cache=True)
-def _steps(a, b, weights, resolution):
+def edge_steps(a, b, weights, resolution):
+    """Steps of the edge a → b (J,): max(1, ceil(Σ_j w_j |b_j − a_j| / resolution))."""
     d = 0.0
     for j in range(a.shape[0]):
         d += abs(b[j] - a[j]) * weights[j]
@@ -92,7 +93,7 @@ def rrt_connect_block(nodes_s, parent_s, n_s, nodes_g, parent_g, n_g, start_acti
         for j in range(J):
             A[0, j] = ta[i_near, j]
             B[0, j] = q_new[j]
-        counts[0] = _steps(A[0], B[0], weights, resolution)
+        counts[0] = edge_steps(A[0], B[0], weights, resolution)
         if edges_free(A, B, 1.0, counts, swept, weights, edge_bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i,
                       c_f, o_f, o_cyl, o_ball, bp_i, gp)[0]:
             i_new = na
@@ -104,7 +105,7 @@ def rrt_connect_block(nodes_s, parent_s, n_s, nodes_g, parent_g, n_g, start_acti
             j_near = _nearest(tb, nb, q_new)
             for j in range(J):
                 A[0, j] = tb[j_near, j]
-            n = _steps(A[0], B[0], weights, resolution)
+            n = edge_steps(A[0], B[0], weights, resolution)
             counts[0] = n
             hit = edges_first_hit(A, B, counts, reach_bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f, o_f,
                                   o_cyl, o_ball, bp_i, gp)[0]

@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from .._sphere_kernel import edges_free
+from ._rrt_kernel import edge_steps
 
 
 @njit(cache=True)
@@ -24,13 +25,11 @@ def _edge_ok(a, b, resolution, swept, weights, bodies, n_bodies, stack_size, j_f
     J = a.shape[0]
     A = np.empty((1, J))
     B = np.empty((1, J))
-    d = 0.0
     for j in range(J):
         A[0, j] = a[j]
         B[0, j] = b[j]
-        d += abs(b[j] - a[j]) * weights[j]
     counts = np.empty(1, dtype=np.int64)
-    counts[0] = max(1, int(math.ceil(d / resolution)))
+    counts[0] = edge_steps(a, b, weights, resolution)
     return edges_free(A, B, 1.0, counts, swept, weights, bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f, o_f,
                       o_cyl, o_ball, bp_i, gp)[0]
 
