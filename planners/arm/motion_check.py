@@ -146,8 +146,9 @@ class MotionChecker:
     def _first_invalid(self, A, B, need_index: bool) -> tuple[np.ndarray, np.ndarray]:
         """Samples per edge n (K,) and the index of each edge's first invalid sample (n when none).
 
-        Without ``need_index`` an invalid edge may get any index below n. The whole-edge screen
-        settles the edges it clears; the rest are sampled (``_sampled_first_invalid``).
+        Without ``need_index`` an invalid edge may get any index below n: the whole-edge screen
+        settles the edges it clears, the rest are walked (in order, or ``_sampled_first_invalid``).
+        With ``need_index`` and the in-order walk ``first_hit``, every edge is walked directly.
         """
         A = np.asarray(A, dtype=float)
         B = np.asarray(B, dtype=float)
@@ -158,7 +159,6 @@ class MotionChecker:
         # The bounds are a box, so an edge is inside when both of its ends are.
         inside = (np.all((A >= self.lower - 1e-12) & (A <= self.upper + 1e-12), axis=1)
                   & np.all((B >= self.lower - 1e-12) & (B <= self.upper + 1e-12), axis=1))
-        free = np.zeros(len(A), dtype=bool)
         if need_index and self._first_hit is not None:
             # The in-order walk finds the index anyway, and an edge the whole-edge screen clears
             # has no flagged sample for it either (the screen's spheres contain the walk's): the
@@ -169,6 +169,7 @@ class MotionChecker:
                 first_bad[rest] = self._first_confirmed_hit(A[rest], B[rest], n[rest])
             self.time_s += time.perf_counter() - t0
             return n, first_bad
+        free = np.zeros(len(A), dtype=bool)
         if inside.any():
             free[inside] = self._edges_free(A[inside], B[inside], n[inside])
         self.calls += 1
