@@ -5,6 +5,7 @@
     ... --planners arm.rrt_connect,arm.ompl.bit_star --per-family 5 --checker spheres
     ... --per-family 10                                    # 70 problems, the sample in the issue note
     ... --options '{"sphere_cover": "standard"}'           # any option of our planners, as JSON
+    ... --plot solved.png                                  # share solved over planning time, per family
 
 Columns: success % (solved / problems), median and p95 of the planning time (search +
 shortcutting, s) and of the whole run (planning + final FCL validation), median path length
@@ -134,6 +135,43 @@ def print_tables(rows, planners, time_limit: float) -> None:
         console.print(f"  {r['planner']} {r['problem']}: {r['status']}: {r['message'][:140]}")
 
 
+def plot_solved_over_time(rows, planners, time_limit: float, path: Path) -> Path:
+    """Share of problems solved within t (planning time, log axis), one curve per planner and a
+    panel per family, saved to ``path`` (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    families = sorted({r["family"] for r in rows}) + ["overall"]
+    cols = 4
+    fig, axes = plt.subplots(-(-len(families) // cols), cols, figsize=(4 * cols, 3.2 * -(-len(families) // cols)),
+                             squeeze=False, sharex=True, sharey=True)
+    t = np.logspace(-4, np.log10(time_limit), 200)
+    for ax, group in zip(axes.flat, families, strict=False):
+        for pid in planners:
+            mine = [r for r in rows if r["planner"] == pid and (group == "overall" or r["family"] == group)]
+            done = np.sort([r["planning_s"] for r in mine if r["status"] == "solved"])
+            if mine:
+                ax.step(t, 100.0 * np.searchsorted(done, t, side="right") / len(mine), where="post", label=pid)
+        ax.set_xscale("log")
+        ax.set_title(f"{group} ({len({r['problem'] for r in rows if group == 'overall' or r['family'] == group})})")
+        ax.grid(True, which="both", alpha=0.3)
+    for ax in axes.flat[len(families):]:
+        ax.axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel("planning time (s)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("solved (%)")
+    axes.flat[0].legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true", help="all 280 problems (default: --per-family of each family)")
@@ -148,6 +186,7 @@ def main(argv=None) -> int:
                     help="interpreter of a venv with pyroboplan (its example-scene comparison runs when given)")
     ap.add_argument("--edge-resolution", type=float, default=None,
                     help="edge_resolution_m of our planners (m; default: the planners' own)")
+    ap.add_argument("--plot", default="", help="save the share solved over planning time to this PNG")
     ap.add_argument("--options", default="", help="more options of our planners, as JSON ('{\"range\": 1.0}')")
     args = ap.parse_args(argv)
     if not MBM.is_file():
@@ -170,6 +209,8 @@ def main(argv=None) -> int:
             opts = {} if pid.endswith("_naive") else options
             rows += run(problems, [pid], args.time_limit, args.seed, opts, args.revalidate)
         print_tables(rows, planners, args.time_limit)
+        if args.plot:
+            print(f"plot: {plot_solved_over_time(rows, planners, args.time_limit, Path(args.plot))}")
         for _, problem in problems:
             for note in problem.metadata.get("moveit_goal_adjustments", []):
                 print(f"  {problem.name}: {note}")
