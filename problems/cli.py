@@ -16,9 +16,6 @@ from pathlib import Path
 from .errors import ProblemError
 
 EXIT_SOLVED, EXIT_NOT_SOLVED, EXIT_BAD_INPUT = 0, 1, 2
-LIBRARY = Path(__file__).resolve().parent / "library"
-"""The installed problem library (``motionkit list problems``)."""
-
 _DISPATCH = {"compare": "motionkit.problems.compare", "regress": "motionkit.problems.regress"}
 
 
@@ -35,28 +32,54 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("motionkit")
+    except PackageNotFoundError:  # running from a source tree that was never installed
+        return "unknown (not installed)"
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="motionkit",
         description="Optimization-based motion planning toolkit.",
-        epilog="exit status: 0 every run solved, 1 some run not solved, 2 bad input (one line on stderr)",
+        epilog="FILE is a path, or a library name as printed by 'motionkit list problems'. "
+        "exit status: 0 every run solved, 1 some run not solved, 2 bad input (one line on stderr)",
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks instead of one-line errors")
+    parser.add_argument("--version", action="version", version=f"motionkit {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     solve = sub.add_parser("solve", help="solve a problem file with its planners")
-    solve.add_argument("file", type=Path)
+    solve.add_argument("file", help="problem file, or a library name (motionkit list problems)")
     solve.add_argument("--planner", help="run only this planner id (default: every planner in the file)")
     solve.add_argument("--seed", type=int, help="override the file's seed")
     solve.add_argument("--time-limit", type=float, help="override the file's time limit (s)")
     solve.add_argument("--out", type=Path, help="write the results as a JSON list of Result objects")
+    solve.add_argument(
+        "--joint-trajectory",
+        type=Path,
+        metavar="YAML",
+        help="write each timed trajectory as a ROS 2 trajectory_msgs/JointTrajectory YAML "
+        "(several runs: the planner id is inserted before the suffix)",
+    )
+    solve.add_argument("--plot", type=Path, metavar="PNG", help="draw the runs' solutions into this PNG")
 
-    lst = sub.add_parser("list", help="list robots, planners or the built-in problems")
-    lst.add_argument("what", choices=("robots", "planners", "problems"))
+    lst = sub.add_parser("list", help="list robots, planners, the built-in problems or suites")
+    lst.add_argument("what", choices=("robots", "planners", "problems", "suites"))
 
     show = sub.add_parser("show", help="one-screen summary of a problem file")
-    show.add_argument("file", type=Path)
+    show.add_argument("file", help="problem file, or a library name (motionkit list problems)")
     show.add_argument("--plot", type=Path, help="also draw the robot and the scene into this PNG")
+
+    library = sub.add_parser("library", help="editable copies of the built-in problems")
+    lib_sub = library.add_subparsers(dest="library_command", required=True, parser_class=_Parser)
+    copy = lib_sub.add_parser("copy", help="copy library problems (and the MoveIt files they use) into DIR")
+    copy.add_argument("dest", type=Path, metavar="DIR")
+    copy.add_argument("patterns", nargs="*", metavar="NAME", help="library names or globs (default: all)")
+    copy.add_argument("--force", action="store_true", help="overwrite files that exist in DIR")
 
     sub.add_parser("compare", help="compare planners on a suite (motionkit compare --help)", add_help=False)
     sub.add_parser(
@@ -77,7 +100,9 @@ def main(argv: list[str] | None = None) -> int:
             # compare / regress parse their own arguments
             return _dispatch(argv[first], argv[first + 1 :])
         args = _build_parser().parse_args(argv)
-        handler = {"solve": _cmd_solve, "list": _cmd_list, "show": _cmd_show}[args.command]
+        handler = {"solve": _cmd_solve, "list": _cmd_list, "show": _cmd_show, "library": _cmd_library}[
+            args.command
+        ]
         return handler(args)
     except BrokenPipeError:  # output piped into `head`: not an error of the input
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - keep interpreter shutdown from flushing again
@@ -117,24 +142,110 @@ def _dispatch(command: str, rest: list[str]) -> int:
 
 def _cmd_solve(args: argparse.Namespace) -> int:
     from .loader import load_problem
+    from .problem_library import resolve_problem_file
     from .run import solve_problem
 
     if args.time_limit is not None and not args.time_limit > 0:
         raise BadInput(f"--time-limit must be positive, got {args.time_limit}")
     if args.seed is not None and args.seed < 0:
         raise BadInput(f"--seed must be non-negative, got {args.seed}")
-    loaded = load_problem(args.file)
+    path = resolve_problem_file(args.file)
+    loaded = load_problem(path)
+    if args.joint_trajectory is not None and loaded.kind not in TIMED_KINDS:
+        raise BadInput(
+            f"--joint-trajectory: a {loaded.kind} problem has no timed trajectory "
+            f"(kinds that have one: {', '.join(TIMED_KINDS)})"
+        )
     results = solve_problem(loaded, planner_id=args.planner, seed=args.seed, time_limit=args.time_limit)
-    print(f"{loaded.name} ({loaded.kind}, {args.file})")
+    print(f"{loaded.name} ({loaded.kind}, {path})")
     for r in results:
         print("  " + summarize_result(r))
     if args.out is not None:
         text = json.dumps([r.to_dict() for r in results], indent=2)
-        try:
-            args.out.write_text(text + "\n", encoding="utf-8")
-        except OSError as exc:
-            raise BadInput(f"cannot write {args.out}: {exc.strerror or exc}") from None
+        _write(args.out, lambda p: p.write_text(text + "\n", encoding="utf-8"))
+    if args.joint_trajectory is not None:
+        written = write_joint_trajectories(loaded, results, args.joint_trajectory)
+        for w in written:
+            print(f"joint trajectory: {w}")
+        if not written:
+            print("joint trajectory: none written (no solved run returned a timed trajectory)")
+    if args.plot is not None:
+        _write(args.plot, lambda p: plot_results(loaded, results, p))
+        print(f"plot: {args.plot}")
     return EXIT_SOLVED if results and all(r.solved for r in results) else EXIT_NOT_SOLVED
+
+
+def _write(path: Path, write) -> None:
+    """``write(path)``, an unwritable path being bad input (exit 2), not a crash."""
+    try:
+        write(path)
+    except OSError as exc:
+        raise BadInput(f"cannot write {path}: {exc.strerror or exc}") from None
+
+
+TIMED_KINDS = ("trajectory", "time_parameterization", "arm_plan")
+"""Kinds whose solved runs carry a timed trajectory (``arm_plan``: when time-parameterized)."""
+
+
+def write_joint_trajectories(loaded, results: list, path: Path) -> list[Path]:
+    """Write the timed trajectory of each solved run as a ``trajectory_msgs/JointTrajectory`` YAML.
+
+    One such run: ``path`` itself; several: ``path`` with the planner id inserted before the
+    suffix (``traj.yaml`` -> ``traj.traj.ruckig.yaml``). Joint names are the robot's (``joint1``
+    … ``jointN`` when the problem has no robot, as a trajectory problem given only limits).
+    Unsolved runs are not written (their trajectory broke a limit or was not found). Returns the
+    paths written (maybe none).
+    """
+    from motionkit.planners.trajectory.export import joint_trajectory_of
+
+    found = []
+    for r in results:
+        if not (r.solved and r.solution):
+            continue
+        dof = _solution_dof(r.solution)
+        names = getattr(loaded.robot, "joint_names", None) or tuple(f"joint{i + 1}" for i in range(dof))
+        msg = joint_trajectory_of(r.solution, tuple(names))
+        if msg is not None:
+            found.append((r.planner, msg))
+    written = []
+    for planner, msg in found:
+        target = path if len(found) == 1 else path.with_name(f"{path.stem}.{planner}{path.suffix or '.yaml'}")
+        _write(target, msg.write_yaml)
+        written.append(target)
+    return written
+
+
+def _solution_dof(solution: dict) -> int:
+    for key in ("q", "positions", "coefficients"):
+        value = solution.get(key)
+        if value is not None and len(value):
+            import numpy as np
+
+            return int(np.shape(value)[-1])
+    return 0
+
+
+def plot_results(loaded, results: list, out: Path) -> Path:
+    """Draw the runs' solutions (the comparison report's figure of one problem) into a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from motionkit.planners.result import Result
+
+    from .report import plot_solutions
+
+    as_written = [Result.from_dict(r.to_dict()) for r in results]  # the report draws from the JSON form
+    fig = plt.figure(figsize=(7.0, 4.5))
+    try:
+        if not plot_solutions(loaded, as_written, fig):
+            raise BadInput(f"--plot: no run of {loaded.name} returned a solution to draw")
+        fig.suptitle(f"{loaded.name} ({loaded.kind})", fontsize=10)
+        fig.tight_layout()
+        fig.savefig(out, dpi=100)
+    finally:
+        plt.close(fig)
+    return out
 
 
 def summarize_result(r) -> str:
@@ -169,31 +280,46 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
         for p in list_planners():
             print(f"{p.id:<28} {','.join(p.kinds):<24} {p.summary}")
+    elif args.what == "problems":
+        from .problem_library import library_problems
+
+        for e in library_problems():
+            note = f"  ({e.note})" if e.note else ""
+            print(f"{e.name:<44} {e.kind:<22} {', '.join(e.planners)}{note}")
     else:
-        for rel, kind, planners, note in library_problems():
-            print(f"{rel:<44} {kind:<22} {', '.join(planners)}{note}")
+        _list_suites()
     return EXIT_SOLVED
 
 
-def library_problems(root: Path | None = None) -> list[tuple[str, str, list[str], str]]:
-    """``(relative path, kind, planner ids, note)`` for every YAML file under the library, sorted.
+def _list_suites() -> None:
+    """Each built-in suite: name, number of problems, description (``motionkit compare NAME``)."""
+    from .compare import CompareInputError, list_suites, load_suite, suites_root
 
-    Files are parsed, not built (fast); ``note`` says why a file could not be read.
-    """
-    from .loader import parse_yaml
-
-    root = LIBRARY if root is None else Path(root)
-    out = []
-    for path in sorted(root.glob("**/*.yaml")) if root.is_dir() else []:
-        rel = path.relative_to(root).as_posix()
+    for name in list_suites():
         try:
-            data = parse_yaml(path.read_text(encoding="utf-8"), str(path))
-            kind = str(data.get("kind", "?"))
-            planners = [str(p.get("id", "?")) for p in data.get("planners", []) if isinstance(p, dict)]
-            out.append((rel, kind, planners, ""))
-        except (ProblemError, AttributeError, OSError, UnicodeDecodeError) as exc:
-            out.append((rel, "?", [], f"  (unreadable: {_one_line(exc)[:60]})"))
-    return out
+            suite = load_suite(suites_root() / f"{name}.yaml")
+            print(f"{name:<14} {len(suite.problems):>3} problems  {_one_line(suite.description)[:90]}")
+        except CompareInputError as exc:  # listing must not stop at one broken suite
+            print(f"{name:<14} (unreadable: {_one_line(exc)[:80]})")
+
+
+# ---- library ----------------------------------------------------------------------------------
+
+
+def _cmd_library(args: argparse.Namespace) -> int:
+    from .problem_library import copy_library
+
+    try:
+        copied = copy_library(args.dest, args.patterns or None, overwrite=args.force)
+    except (FileExistsError, ValueError) as exc:
+        raise BadInput(f"library copy: {exc}") from None
+    except OSError as exc:
+        raise BadInput(f"library copy: cannot write {args.dest}: {exc.strerror or exc}") from None
+    print(
+        f"copied {len(copied.problems)} problems and {len(copied.references)} files they refer to "
+        f"into {args.dest}"
+    )
+    return EXIT_SOLVED
 
 
 # ---- show -------------------------------------------------------------------------------------
@@ -201,8 +327,9 @@ def library_problems(root: Path | None = None) -> list[tuple[str, str, list[str]
 
 def _cmd_show(args: argparse.Namespace) -> int:
     from .loader import load_problem
+    from .problem_library import resolve_problem_file
 
-    loaded = load_problem(args.file)
+    loaded = load_problem(resolve_problem_file(args.file))
     print(describe_problem(loaded))
     if args.plot is not None:
         from .plot import plot_problem
@@ -216,7 +343,8 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 
 def describe_problem(loaded) -> str:
-    """A one-screen text summary of a loaded problem."""
+    """A one-screen text summary of a loaded problem: what the planners will be given (values a
+    MoveIt request supplies are shown as read, a mobile map's obstacles counted)."""
     import numpy as np
 
     lines = [f"{loaded.name}  ({loaded.kind})"]
@@ -232,7 +360,27 @@ def describe_problem(loaded) -> str:
         lines.append(f"  robot:      {text}")
         home = getattr(robot, "home", None)
         if home is not None:
-            lines.append(f"  home:       {np.array2string(np.asarray(home), precision=3, max_line_width=90)}")
+            lines.append(f"  home:       {_vector(np.asarray(home))}")
+    lines += _scene_lines(loaded)
+    lines += _map_lines(getattr(loaded.problem, "world", None), getattr(loaded.problem, "grid", None))
+    for i, (pid, opts) in enumerate(loaded.planners):
+        label = "planners:" if i == 0 else ""
+        lines.append(f"  {label:<11} {pid}{'  ' + json.dumps(opts) if opts else ''}")
+    lines.append(f"  time limit: {loaded.time_limit:g} s per planner, seed {loaded.seed}")
+    if loaded.expected is not None:
+        lines.append(f"  expected:   {loaded.expected.model_dump(exclude_defaults=True)}")
+    lines += _section_lines(loaded)
+    return "\n".join(lines)
+
+
+def _vector(v) -> str:
+    import numpy as np
+
+    return np.array2string(np.asarray(v, dtype=float), precision=3, max_line_width=90, separator=", ")
+
+
+def _scene_lines(loaded) -> list[str]:
+    """The shared scene's obstacles: counts by shape, the first six with their positions (m)."""
     obstacles = loaded.obstacles
     counts: dict[str, int] = {}
     for ob in obstacles:
@@ -241,7 +389,9 @@ def describe_problem(loaded) -> str:
         f"{n} {k}{'es' if k == 'box' and n > 1 else 's' if n > 1 else ''}" for k, n in counts.items()
     )
     src = f" (MoveIt: {loaded.spec.scene.moveit})" if loaded.spec.scene.moveit else ""
-    lines.append(f"  scene:      {len(obstacles)} obstacles{': ' + scene if scene else ''}{src}")
+    if not obstacles and loaded.kind == "mobile_plan":
+        return []  # a mobile problem's obstacles are in its map (the shared ones are added to it)
+    lines = [f"  scene:      {len(obstacles)} obstacles{': ' + scene if scene else ''}{src}"]
     for ob in obstacles[:6]:
         p = ob.pose[:3, 3]
         lines.append(
@@ -249,17 +399,52 @@ def describe_problem(loaded) -> str:
         )
     if len(obstacles) > 6:
         lines.append(f"              ... {len(obstacles) - 6} more")
-    for i, (pid, opts) in enumerate(loaded.planners):
-        label = "planners:" if i == 0 else ""
-        lines.append(f"  {label:<11} {pid}{'  ' + json.dumps(opts) if opts else ''}")
-    lines.append(f"  time limit: {loaded.time_limit:g} s per planner, seed {loaded.seed}")
-    if loaded.expected is not None:
-        lines.append(f"  expected:   {loaded.expected.model_dump(exclude_defaults=True)}")
-    section = loaded.section.model_dump(exclude_defaults=False)
-    lines.append(f"  {loaded.kind}:")
-    for key, value in section.items():
-        lines.append(f"    {key}: {_short(value)}")
-    return "\n".join(lines)
+    return lines
+
+
+def _map_lines(world, grid) -> list[str]:
+    """A mobile problem's map: bounds (m), polygon obstacles (counted, the first six's extents), grid."""
+    if world is None:
+        return []
+    x0, y0, x1, y1 = world.bounds
+    obstacles = list(getattr(world, "obstacles", ()))
+    lines = [f"  map:        {len(obstacles)} obstacles in [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}] m"]
+    if grid is not None:
+        h, w = grid.shape
+        lines[0] += f", from a {w} x {h} grid of {grid.resolution:g} m cells ({int(grid.occ.sum())} occupied)"
+    for poly in obstacles[:6]:
+        bx0, by0, bx1, by1 = poly.bounds
+        lines.append(
+            f"              polygon, {len(poly.exterior.coords) - 1} vertices, "
+            f"x [{bx0:.3f}, {bx1:.3f}], y [{by0:.3f}, {by1:.3f}]"
+        )
+    if len(obstacles) > 6:
+        lines.append(f"              ... {len(obstacles) - 6} more")
+    return lines
+
+
+def _section_lines(loaded) -> list[str]:
+    """The kind section's fields that are set; a start or goal the file leaves to a MoveIt request
+    is printed as the problem has it."""
+    import numpy as np
+
+    lines = [f"  {loaded.kind}:"]
+    for key, value in loaded.section.model_dump(exclude_defaults=False).items():
+        if value is not None:
+            lines.append(f"    {key}: {_short(value)}")
+    if getattr(loaded.section, "moveit_request", None) is None:
+        return lines
+    start = getattr(loaded.problem, "start", None)
+    if loaded.section.model_dump().get("start") is None and start is not None:
+        lines.append(f"    start (from the request): {_vector(start)}")
+    goals = getattr(getattr(loaded.problem, "goal", None), "configurations", None)
+    if goals is not None:
+        goals = np.atleast_2d(goals)
+        lines.append(f"    goals (from the request): {len(goals)}, the first {_vector(goals[0])}")
+    notes = getattr(loaded.problem, "metadata", {}).get("moveit_goal_adjustments")
+    for note in notes or []:
+        lines.append(f"    note: {_one_line(note)[:100]}")
+    return lines
 
 
 def _shape_text(shape) -> str:

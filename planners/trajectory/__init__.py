@@ -19,7 +19,7 @@ matplotlib are imported only when used.
 
 from . import planners as _planners  # noqa: F401  (registers the planners)
 from .cartesian import CartesianPathError, arc_poses, joint_path, line_poses, time_cartesian_path, track_poses
-from .export import export_csv, export_json, plot_trajectory
+from .export import JointTrajectoryMsg, export_csv, export_json, joint_trajectory_of, plot_trajectory
 from .lspb import (
     LSPBInfeasibleError,
     fit_lspb_through_vias,
@@ -52,6 +52,7 @@ from .verify import TrajectoryReport, verify_trajectory
 
 __all__ = [
     "CartesianPathError",
+    "JointTrajectoryMsg",
     "LSPBInfeasibleError",
     "PiecewisePolynomial",
     "RateLimits",
@@ -72,6 +73,7 @@ __all__ = [
     "fit_lspb_through_vias",
     "heuristic_via_velocities",
     "joint_path",
+    "joint_trajectory_of",
     "line_poses",
     "lspb",
     "lspb_blend_time",
