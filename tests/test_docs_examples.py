@@ -6,9 +6,10 @@
 - JSON blocks parse as a list of Result objects (``Result.from_dict``).
 - Shell blocks (bash, sh, shell, console): every ``motionkit`` command (``motionkit`` or
   ``.venv/bin/motionkit``, ``&&``-chains split, comments dropped) runs with this venv's
-  console script in a temporary directory and must exit 0. The README's commands are written
-  for the checkout's root (its set-up installs from there), so the temporary directory links
-  the checkout's ``problems/``; every file the commands write lands in the temporary directory.
+  console script and must exit 0, the commands of one block in order in one temporary
+  directory. The README's commands are written for the checkout's root (its set-up installs
+  from there), so the temporary directory links the checkout's ``problems/``; every file the
+  commands write lands in the temporary directory.
   Commands that install, run the test suite, the whole comparison or the benchmarks are
   skipped with the reason in ``SKIPPED``; any other command is an error of this test (add a
   rule), never silently ignored.
@@ -85,6 +86,7 @@ class Command:
     where: str
     words: tuple[str, ...]
     skip: str
+    block: str = ""
 
 
 UNKNOWN = "unknown"
@@ -135,7 +137,7 @@ def shell_commands(block: Block) -> list[Command]:
                 chain[-1].append(w)
         for cmd in chain:
             if cmd:
-                out.append(Command(where, tuple(cmd), _classify(cmd)))
+                out.append(Command(where, tuple(cmd), _classify(cmd), block.where))
     return out
 
 
@@ -157,10 +159,21 @@ def _console_script() -> str:
     return str(exe)
 
 
+def _docs_dir(path: Path) -> Path:
+    (path / "problems").symlink_to(ROOT / "problems", target_is_directory=True)
+    return path
+
+
 @pytest.fixture
 def docs_cwd(tmp_path: Path) -> Path:
-    (tmp_path / "problems").symlink_to(ROOT / "problems", target_is_directory=True)
-    return tmp_path
+    return _docs_dir(tmp_path)
+
+
+@pytest.fixture(scope="module")
+def block_dirs(tmp_path_factory) -> dict[str, Path]:
+    """One directory per shell block: its commands run in order there (a later one may use what an
+    earlier one wrote, as a reader typing them would)."""
+    return {}
 
 
 def test_the_docs_have_examples():
@@ -183,6 +196,7 @@ def test_block_parser_reads_lines_fragments_and_chains(tmp_path):
     assert (yaml_block.line, yaml_block.lang, yaml_block.fragment, yaml_block.text) == (5, "yaml", True, "a: 1\n")
     assert not sh.fragment
     cmds = shell_commands(sh)
+    assert {c.block for c in cmds} == {"x.md:9"}
     assert [(c.where, c.words, c.skip) for c in cmds] == [
         ("x.md:9", ("python3", "-m", "venv", ".venv"), "install"),
         ("x.md:9", ("motionkit", "list", "robots"), ""),
@@ -217,15 +231,17 @@ def test_json_block_is_a_result_list(block):
 
 
 @pytest.mark.parametrize("command", _commands(), ids=lambda c: f"{c.where} {' '.join(c.words[:3])}")
-def test_shell_command_runs(command, docs_cwd):
+def test_shell_command_runs(command, block_dirs, tmp_path_factory):
     assert command.skip != UNKNOWN, (
         f"{command.where}: no rule for `{' '.join(command.words)}`: make it a motionkit command "
         "or add a reason to SKIPPED"
     )
     if command.skip:
         pytest.skip(f"{command.where}: {SKIPPED[command.skip]}")
+    if command.block not in block_dirs:
+        block_dirs[command.block] = _docs_dir(tmp_path_factory.mktemp("docs-block"))
     argv = [_console_script(), *command.words[1:]]
-    proc = subprocess.run(argv, cwd=docs_cwd, capture_output=True, text=True, timeout=TIMEOUT_S)
+    proc = subprocess.run(argv, cwd=block_dirs[command.block], capture_output=True, text=True, timeout=TIMEOUT_S)
     assert proc.returncode == 0, (
         f"{command.where}: `{' '.join(command.words)}` exited {proc.returncode}\n"
         f"stdout: {proc.stdout[-2000:]}\nstderr: {proc.stderr[-2000:]}"
