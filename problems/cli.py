@@ -429,9 +429,14 @@ def _section_lines(loaded) -> list[str]:
     import numpy as np
 
     lines = [f"  {loaded.kind}:"]
-    for key, value in loaded.section.model_dump(exclude_defaults=False).items():
-        if value is not None:
-            lines.append(f"    {key}: {_short(value)}")
+    for key, value in _without_none(loaded.section.model_dump(exclude_defaults=False)).items():
+        lines.append(f"    {key}: {_short(value)}")
+    limits = getattr(loaded.problem, "limits", None)
+    if limits is not None and hasattr(limits, "velocity"):  # what the planners get (the robot's where unset)
+        for name, unit in (("velocity", "rad/s"), ("acceleration", "rad/s²"), ("jerk", "rad/s³")):
+            bound = np.asarray(getattr(limits, name), dtype=float)
+            text = "none" if not np.isfinite(bound).any() else _vector(bound)
+            lines.append(f"    {name} limit used ({unit}): {text}")
     if getattr(loaded.section, "moveit_request", None) is None:
         return lines
     start = getattr(loaded.problem, "start", None)
@@ -445,6 +450,15 @@ def _section_lines(loaded) -> list[str]:
     for note in notes or []:
         lines.append(f"    note: {_one_line(note)[:100]}")
     return lines
+
+
+def _without_none(value):
+    """``value`` with every unset (None) mapping entry left out, recursively: only what the file sets."""
+    if isinstance(value, dict):
+        return {k: _without_none(v) for k, v in value.items() if v is not None}
+    if isinstance(value, list):
+        return [_without_none(v) for v in value]
+    return value
 
 
 def _shape_text(shape) -> str:
