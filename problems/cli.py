@@ -75,7 +75,7 @@ def _build_parser() -> argparse.ArgumentParser:
     show.add_argument("--plot", type=Path, help="also draw the robot and the scene into this PNG")
 
     library = sub.add_parser("library", help="editable copies of the built-in problems")
-    lib_sub = library.add_subparsers(dest="library_command", required=True, parser_class=_Parser)
+    lib_sub = library.add_subparsers(dest="library_command", metavar="copy", required=True, parser_class=_Parser)
     copy = lib_sub.add_parser("copy", help="copy library problems (and the MoveIt files they use) into DIR")
     copy.add_argument("dest", type=Path, metavar="DIR")
     copy.add_argument("patterns", nargs="*", metavar="NAME", help="library names or globs (default: all)")
