@@ -101,8 +101,8 @@ def motion_bound(robot: ArmModel) -> MotionBound:
     """The displacement weights of ``robot`` (computed once per robot object, then cached).
 
     Joint axes are found from the robot's own ``link_poses`` (a finite rotation of joint j
-    about its axis leaves the axis fixed), so this works for DH and URDF arms alike; the
-    chain must be serial (each joint moves every link the next joint moves).
+    about its axis leaves the axis fixed), so this works for DH and URDF arms alike, serial
+    chains and trees (Baxter's two arms) alike.
     """
     # Catalog robots are shallow copies sharing one geometry tuple: key the cache on it.
     key = (robot.name, id(robot.geometries))
@@ -148,21 +148,21 @@ def _compute_motion_bound(robot: ArmModel) -> MotionBound:
             cands.append(np.vstack([a0, a0 + np.outer((origins - a0) @ u, u)]))
         else:
             cands.append(L0[k][:3, 3][None])
-    for j in range(n - 1):
-        if not moved[j + 1] <= moved[j]:
-            raise ValueError(f"{robot.name}: not a serial chain (joint {j + 2} moves links joint {j + 1} does not)")
+    children = _joint_children(robot, moved)
     # Prismatic joints slide the bodies beyond them: distances measured at q0 grow by the travel.
     travel = np.where(robot.revolute, 0.0, np.maximum(hi - q0, q0 - lo))
 
     def body(j: int) -> list[int]:
-        return [i for i, g in enumerate(geoms) if g.link in moved[j] and (j == n - 1 or g.link not in moved[j + 1])]
+        beyond = set().union(*(moved[c] for c in children[j]))
+        return [i for i, g in enumerate(geoms) if g.link in moved[j] and g.link not in beyond]
 
     # point_reach[j][c]: max |p - x| over every geometry point beyond joint j and every
-    # configuration, x = cands[j][c]. Consecutive axis points are fixed in the body between
-    # them, so the triangle inequality through any x' on axis j+1 gives a configuration-free bound.
+    # configuration, x = cands[j][c]. The axis points of a joint and of each child joint are fixed
+    # in the body between them, so the triangle inequality through any x' on a child's axis gives
+    # a configuration-free bound (a tree: each child branch is bounded on its own).
     point_reach: list[np.ndarray] = [np.zeros(0)] * n
     weights = np.ones(n)
-    for j in reversed(range(n)):
+    for j in sorted(range(n), key=lambda k: len(moved[k])):  # leaves first
         X = cands[j]
         own = np.zeros(len(X))
         own_line = 0.0
@@ -173,16 +173,16 @@ def _compute_motion_bound(robot: ArmModel) -> MotionBound:
                 rel = P - X[0]
                 perp = rel - np.outer(rel @ axis_dir[j], axis_dir[j])
                 own_line = max(own_line, float(np.linalg.norm(perp, axis=1).max()) + r)
-        if j < n - 1:
-            Xn = cands[j + 1]
-            through = np.linalg.norm(X[:, None] - Xn[None], axis=2) + travel[j + 1] + point_reach[j + 1][None]
-            point_reach[j] = np.maximum(own, through.min(axis=1))
+        reach = own
+        for c in children[j]:
+            Xn = cands[c]
+            through = np.linalg.norm(X[:, None] - Xn[None], axis=2) + travel[c] + point_reach[c][None]
+            reach = np.maximum(reach, through.min(axis=1))
             if robot.revolute[j]:
                 rel = Xn - X[0]
                 perp = np.linalg.norm(rel - np.outer(rel @ axis_dir[j], axis_dir[j]), axis=1)
-                own_line = max(own_line, float((perp + travel[j + 1] + point_reach[j + 1]).min()))
-        else:
-            point_reach[j] = own
+                own_line = max(own_line, float((perp + travel[c] + point_reach[c]).min()))
+        point_reach[j] = reach
         # A revolute joint moves a point at |q̇| times its distance to the axis line.
         weights[j] = own_line if robot.revolute[j] else 1.0
     gw = np.zeros((G, n))
@@ -191,6 +191,20 @@ def _compute_motion_bound(robot: ArmModel) -> MotionBound:
             if g.link in moved[j]:
                 gw[i, j] = weights[j]
     return MotionBound(weights=weights, geometry_weights=gw)
+
+
+def _joint_children(robot: ArmModel, moved: list[set[int]]) -> list[list[int]]:
+    """The joints directly beyond each joint of a tree: k is a child of j when j moves every link k
+    moves and no joint lies between them. The moved-link sets of a tree's joints are nested or
+    disjoint; anything else (a closed loop, a joint model we misread) raises ValueError."""
+    n = len(moved)
+    for a in range(n):
+        for b in range(a + 1, n):
+            if moved[a] & moved[b] and not (moved[a] <= moved[b] or moved[b] <= moved[a]):
+                raise ValueError(f"{robot.name}: not a kinematic tree (joints {robot.joint_names[a]} and "
+                                 f"{robot.joint_names[b]} move overlapping but unnested sets of links)")
+    below = [[k for k in range(n) if k != j and moved[k] < moved[j]] for j in range(n)]
+    return [[k for k in below[j] if not any(moved[k] < moved[m] for m in below[j])] for j in range(n)]
 
 
 def joint_step_for(robot: ArmModel, eps_m: float) -> float:

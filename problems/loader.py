@@ -29,11 +29,11 @@ from .errors import (
     UnknownKeyError,
     UnknownOptionError,
     UnknownPlannerIdError,
-    UnknownRobotError,
     from_validation_error,
 )
 from .kinds import BuildContext, Section, get_kind
-from .schema import FORMAT_VERSIONS, ObstacleSpec, ProblemFile, RobotSpec, allowed_keys
+from .robot_spec import RobotHints, load_robot_spec
+from .schema import FORMAT_VERSIONS, ObstacleSpec, ProblemFile, allowed_keys
 
 
 @dataclass
@@ -162,7 +162,7 @@ def _load(data: Any, base_dir: Path, file: str) -> LoadedProblem:
     except ValidationError as exc:
         raise _shared_error(exc, kind) from None
 
-    robot = _load_robot(spec.robot)
+    robot = load_robot_spec(spec.robot, base_dir, _robot_hints(kind_spec, data[kind], base_dir))
     obstacles = _load_obstacles(spec, base_dir)
     scene = _make_scene(obstacles, robot)
     planners = _check_planners(spec, kind)
@@ -242,24 +242,9 @@ def _shared_error(exc: ValidationError, kind: str) -> ProblemError:
 # ---- robot, scene, planners -------------------------------------------------------------------------
 
 
-def _load_robot(spec: RobotSpec | None) -> Any:
-    if spec is None:
-        return None
-    from motionkit.robots import catalog
-
-    try:
-        return catalog.load_robot(spec.name, **spec.params)
-    except catalog.UnknownRobotError:
-        raise UnknownRobotError(
-            f"unknown robot {spec.name!r}",
-            field="robot.name" if spec.params else "robot",
-            expected="one of " + ", ".join(catalog.list_robots()),
-            got=spec.name,
-        ) from None
-    except catalog.RobotParameterError as exc:
-        raise ProblemValidationError(
-            f"bad robot parameters: {_one_line(exc)}", field="robot.params"
-        ) from None
+def _robot_hints(kind_spec, raw_section: Any, base_dir: Path) -> RobotHints | None:
+    """What the kind's section says about the robot (a MoveIt request's group and start state)."""
+    return kind_spec.robot_hints(raw_section, base_dir) if kind_spec.robot_hints is not None else None
 
 
 def _obstacle_shape(ob: ObstacleSpec, base_dir: Path, where: str) -> Any:

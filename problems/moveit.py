@@ -39,6 +39,10 @@ from .errors import (
 BASE_FRAMES = ("", "panda_link0", "world", "base_link")
 """Frame ids taken as the robot base frame when the file does not place them otherwise."""
 
+START_STATE_MAX_BOUNDS_ERROR = 0.05
+"""MoveIt's ``start_state_max_bounds_error`` default (rad or m): how far outside its bounds a start
+joint may be and still be moved onto the bound (``FixStartStateBounds``)."""
+
 # shape_msgs/SolidPrimitive type constants
 _PRIMITIVE_TYPES = {1: "box", 2: "sphere", 3: "cylinder", 4: "cone"}
 _PRIMITIVE_DIMS = {"box": 3, "sphere": 1, "cylinder": 2}
@@ -68,6 +72,25 @@ class MoveItRequest:
     def start_vector(self, joint_names) -> np.ndarray:
         """Start values (n,) in the order of ``joint_names``; extra names (fingers) are not used."""
         return _ordered(self.start, joint_names, "start_state.joint_state", self.file, allow_extra=True)
+
+    def start_within_bounds(self, joint_names, lower, upper) -> tuple[np.ndarray, list[str]]:
+        """The start (n,) as MoveIt plans from it for joint bounds ``lower``/``upper`` (n,), and a note
+        per value that reading moved.
+
+        MoveIt's ``FixStartStateBounds`` planning-request adapter moves a start joint that lies
+        outside its bounds by at most ``start_state_max_bounds_error`` (default 0.05) onto the
+        bound; one further out is left as it is (and the planner then rejects it). MBM's Fetch
+        starts at ±π where the URDF bound is ±3.14159 (2.65e-6 rad beyond it).
+        """
+        names = tuple(joint_names)
+        q = self.start_vector(names)
+        lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+        fixed = np.clip(q, lo, hi)
+        moved = (fixed != q) & (np.abs(fixed - q) <= START_STATE_MAX_BOUNDS_ERROR)
+        notes = [f"start_state: {names[j]} = {q[j]:.8g} is beyond its bound {fixed[j]:.8g} by "
+                 f"{abs(q[j] - fixed[j]):.3g}; moved onto the bound, as MoveIt's FixStartStateBounds does"
+                 for j in np.flatnonzero(moved)]
+        return np.where(moved, fixed, q), notes
 
     def goal_vectors(self, joint_names) -> np.ndarray:
         """Joint goals (G, n) in the order of ``joint_names``, as written in the file; every goal
@@ -539,7 +562,6 @@ def load_moveit_request(path: str | Path, field: str | None = None) -> MoveItReq
 
 # ---- the MotionBenchMaker data --------------------------------------------------------------
 
-MBM_ARCHIVE = "mbm_panda_dev.tar.bz2"
 _SCENE_RE = re.compile(r"scene(\d+)\.yaml$")
 
 
@@ -549,23 +571,26 @@ def extract_mbm(archive: str | Path, dest: str | Path) -> Path:
     archive, dest = Path(archive), Path(dest)
     if not archive.is_file():
         raise ProblemFileNotFoundError("MBM archive not found", file=str(archive))
-    if not any(dest.glob("problems/*_panda/scene*.yaml")):
+    if not any(dest.glob("problems/*/scene*.yaml")):
         dest.mkdir(parents=True, exist_ok=True)
         with tarfile.open(archive, "r:bz2") as tar:
             tar.extractall(dest, filter="data")
     return dest
 
 
-def mbm_problems(root: str | Path, extract_to: str | Path | None = None) -> list[tuple[str, int, Path, Path]]:
-    """Every MBM problem under ``root`` as ``(family, index, scene_path, request_path)``, sorted.
+def mbm_problems(root: str | Path, extract_to: str | Path | None = None,
+                 robot: str = "panda") -> list[tuple[str, int, Path, Path]]:
+    """Every MBM problem of ``robot`` under ``root`` as ``(family, index, scene_path, request_path)``, sorted.
 
-    ``root`` is a folder holding ``<family>_panda/sceneNNNN.yaml`` + ``requestNNNN.yaml``
-    (directly or under ``problems/``), or the archive (or the folder holding it), in which case
-    it is unpacked into ``extract_to``. ``family`` drops the ``_panda`` suffix (``bookshelf_small``).
+    ``root`` is a folder holding ``<family>_<robot>/sceneNNNN.yaml`` + ``requestNNNN.yaml``
+    (directly or under ``problems/``), or an archive (``mbm_<robot>_dev.tar.bz2``, or the folder
+    holding it), in which case it is unpacked into ``extract_to``. ``family`` drops the
+    ``_<robot>`` suffix (``bookshelf_small``, ``bookshelf_tall_both_arms_easy``).
     """
     root = Path(root)
-    if root.is_dir() and (root / MBM_ARCHIVE).is_file() and not any(root.glob("**/scene*.yaml")):
-        root = root / MBM_ARCHIVE
+    archive = f"mbm_{robot}_dev.tar.bz2"
+    if root.is_dir() and (root / archive).is_file() and not any(root.glob(f"**/*_{robot}/scene*.yaml")):
+        root = root / archive
     if root.is_file():
         if extract_to is None:
             raise ProblemError(
@@ -575,12 +600,12 @@ def mbm_problems(root: str | Path, extract_to: str | Path | None = None) -> list
     if not root.is_dir():
         raise ProblemFileNotFoundError("MBM folder not found", file=str(root))
     out = []
-    for scene in sorted(root.glob("**/*_panda/scene*.yaml")):
+    for scene in sorted(root.glob(f"**/*_{robot}/scene*.yaml")):
         m = _SCENE_RE.search(scene.name)
         request = scene.with_name(f"request{m.group(1)}.yaml")
         if not request.is_file():
             raise ProblemFileNotFoundError("request file missing for scene", file=str(request))
-        family = scene.parent.name.removesuffix("_panda")
+        family = scene.parent.name.removesuffix(f"_{robot}")
         out.append((family, int(m.group(1)), scene, request))
     return out
 
@@ -595,7 +620,7 @@ def moveit_problem_data(
     name: str | None = None,
     time_limit: float | None = None,
     seed: int = 0,
-    robot: str = "panda",
+    robot: str | dict = "panda",
 ) -> dict:
     """The problem-file mapping of an ``arm_plan`` problem for a MoveIt scene + request pair.
 
@@ -605,11 +630,9 @@ def moveit_problem_data(
     scene_path, request_path = Path(scene_path).resolve(), Path(request_path).resolve()
     if time_limit is None:
         time_limit = load_moveit_request(request_path).planning_time
+    # The loader reads the request as MoveIt does: its start state holds the joints outside the
+    # group (the catalog Panda's fingers), so the robot is named here as it is.
     robot_spec: str | dict = robot
-    fingers = load_moveit_request(request_path).start.get("panda_finger_joint1")
-    if robot == "panda" and fingers is not None:
-        # The request's own finger state: the hand's shape depends on it.
-        robot_spec = {"name": "panda", "params": {"finger_opening": float(fingers)}}
     entries = []
     for p in planners:
         pid, options = (p, {}) if isinstance(p, str) else (p[0], dict(p[1]))

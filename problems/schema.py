@@ -7,6 +7,7 @@ A problem file is YAML::
     kind: ik
     description: ...
     robot: planar2r                      # or {name: planar2r, params: {l1: 1.0, l2: 0.8}}
+                                         # or {urdf: my_arm.urdf, srdf: my_arm.srdf, group: arm}
     scene:
       obstacles:
         - {name: post, type: box, size: [0.1, 0.1, 1.0], pose: {position: [0.5, 0, 0.5], rpy: [0, 0, 0]}}
@@ -45,10 +46,32 @@ def _robot_from_name(value: Any) -> Any:
 
 
 class RobotSpec(StrictModel):
-    """A catalog robot: ``name`` as in ``motionkit list robots``, ``params`` passed to ``load_robot``."""
+    """The robot: a catalog one (``name`` as in ``motionkit list robots``, ``params`` passed to
+    ``load_robot``) or any URDF (``urdf``, optional ``srdf``, ``group``, ``package_dirs``,
+    ``ee_frame``; paths relative to the problem file), loaded by ``robots.load_urdf_robot``.
+    """
 
-    name: Name
+    name: Name | None = None
     params: dict[str, Any] = Field(default_factory=dict)
+    urdf: Name | None = None
+    srdf: Name | None = None
+    group: Name | None = None
+    package_dirs: list[Name] = Field(default_factory=list)
+    ee_frame: Name | None = None
+
+    @model_validator(mode="after")
+    def _one_source(self) -> RobotSpec:
+        if (self.name is None) == (self.urdf is None):
+            raise PydanticCustomError("robot_source", "give exactly one of 'name' (a catalog robot) or 'urdf'")
+        urdf_only = [k for k in ("srdf", "group", "ee_frame") if getattr(self, k) is not None]
+        if self.package_dirs:
+            urdf_only.append("package_dirs")
+        if self.name is not None and urdf_only:
+            raise PydanticCustomError("robot_source", "{keys} only go with 'urdf', not with a catalog 'name'",
+                                      {"keys": ", ".join(urdf_only)})
+        if self.urdf is not None and self.params:
+            raise PydanticCustomError("robot_source", "'params' only go with a catalog 'name', not with 'urdf'")
+        return self
 
 
 RobotField = Annotated[RobotSpec, BeforeValidator(_robot_from_name)]

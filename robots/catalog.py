@@ -225,12 +225,24 @@ _cache: dict[tuple, ArmModel] = {}
 _lock = threading.Lock()
 
 
+# Catalog parameters that a start state sets (MoveIt semantics: joints outside the planning group
+# keep their start values): robot -> {start-state joint name: parameter}.
+_STATE_PARAMS: dict[str, dict[str, str]] = {"panda": {"panda_finger_joint1": "finger_opening"}}
+
+
+def state_params(name: str, joint_values: dict[str, float]) -> dict[str, float]:
+    """The ``load_robot`` parameters that the joint values of a start state fix for catalog robot ``name``
+    (the Panda's ``finger_opening`` from ``panda_finger_joint1``, m); {} for the others."""
+    table = _STATE_PARAMS.get(name, {})
+    return {param: float(joint_values[joint]) for joint, param in table.items() if joint in joint_values}
+
+
 def list_robots() -> list[str]:
     """Names accepted by ``load_robot``, sorted."""
     return sorted(_BUILDERS)
 
 
-def _freeze_arrays(model: ArmModel) -> None:
+def freeze_model_arrays(model: ArmModel) -> None:
     """Make every array the model exposes read-only (in place)."""
 
     def ro(a):
@@ -296,6 +308,6 @@ def load_robot(name: str, **params) -> ArmModel:
         model = _cache.get(key)
         if model is None:
             model = builder(**params)
-            _freeze_arrays(model)
+            freeze_model_arrays(model)
             _cache[key] = model
     return copy.copy(model)

@@ -56,11 +56,8 @@ def test_moveit_request_gives_start_and_a_goal_set():
 def test_a_moveit_pair_becomes_a_problem_file():
     from motionkit.problems.kinds.arm_plan import moveit_problem_yaml
 
-    text = moveit_problem_yaml("pair", "moveit/panda_table_scene.yaml", "moveit/panda_table_request.yaml",
-                               base_dir=LIBRARY)
+    text = moveit_problem_yaml("pair", "moveit/panda_table_scene.yaml", "moveit/panda_table_request.yaml")
     loaded = load_problem_text(text, base_dir=LIBRARY)
-    # The request's finger opening (0.04 m here) shapes the Panda's hand.
-    assert "finger_opening: 0.04" in text
     direct = load_problem(LIBRARY / "panda_table_moveit.yaml")
     assert np.array_equal(loaded.problem.start, direct.problem.start)
     assert np.array_equal(loaded.problem.goal.configurations, direct.problem.goal.configurations)
@@ -73,8 +70,7 @@ def test_an_mbm_pair_builds_the_panda_with_the_requests_fingers(tmp_path):
     request = (LIBRARY / "moveit" / "panda_table_request.yaml").read_text().replace("0.04, 0.04]", "0.065, 0.065]")
     (tmp_path / "request.yaml").write_text(request)
     (tmp_path / "scene.yaml").write_text((LIBRARY / "moveit" / "panda_table_scene.yaml").read_text())
-    loaded = load_problem_text(moveit_problem_yaml("wide", "scene.yaml", "request.yaml", base_dir=tmp_path),
-                               base_dir=tmp_path)
+    loaded = load_problem_text(moveit_problem_yaml("wide", "scene.yaml", "request.yaml"), base_dir=tmp_path)
     narrow = load_problem(LIBRARY / "panda_table_moveit.yaml").robot
 
     def finger_origin(robot):

@@ -57,6 +57,9 @@ class KindSpec:
     section: type[Section]
     build: Callable[[Section, BuildContext], Any]
     summary: str = ""
+    # raw section, base dir -> RobotHints or None: what the section says about the robot before it is
+    # loaded (a MoveIt request's planning group and start state); None when the kind says nothing
+    robot_hints: Callable[[Any, Path], Any] | None = None
 
 
 _KINDS: dict[str, KindSpec] = {}
@@ -73,9 +76,10 @@ KIND_MODULES: dict[str, str] = {
 
 
 def register_kind(
-    name: str, section: type[Section], build: Callable[[Section, BuildContext], Any], summary: str = ""
+    name: str, section: type[Section], build: Callable[[Section, BuildContext], Any], summary: str = "",
+    robot_hints: Callable[[Any, Path], Any] | None = None,
 ) -> None:
-    _KINDS[name] = KindSpec(name=name, section=section, build=build, summary=summary)
+    _KINDS[name] = KindSpec(name=name, section=section, build=build, summary=summary, robot_hints=robot_hints)
 
 
 def get_kind(name: str) -> KindSpec:

@@ -84,6 +84,30 @@ def _from_names(values: dict[str, float], robot, field: str, file: str | None) -
     return np.array([float(values[n]) for n in robot.joint_names])
 
 
+def robot_hints(raw_section, base_dir: Path):
+    """The MoveIt request's planning group and start state, for loading the robot as MoveIt does
+    (joints outside the group held at their start values); None without a readable request (its
+    errors are raised, naming the field, when the section is built)."""
+    from ..errors import ProblemError
+    from ..moveit import load_moveit_request
+    from ..robot_spec import RobotHints
+
+    request = raw_section.get("moveit_request") if isinstance(raw_section, dict) else None
+    if not isinstance(request, str) or not (Path(base_dir) / request).is_file():
+        return None
+    try:
+        req = load_moveit_request(Path(base_dir) / request)
+    except ProblemError:
+        return None
+    return RobotHints(group=req.group or None, joint_values=dict(req.start), source=str(request))
+
+
+def _held_joints(robot, start_state: dict[str, float]) -> dict[str, float]:
+    """Joints of the start state outside the planned ones that the robot holds (locked URDF joints)."""
+    locked = getattr(robot, "locked_joints", {})
+    return {n: float(v) for n, v in locked.items() if n in start_state}
+
+
 def build(section: ArmPlanSection, ctx: BuildContext):
     """The ``ArmPlanProblem`` for this section (robot and scene from the shared part)."""
     from motionkit.planners.arm.problem import ArmPlanProblem, ArmProblemError, JointGoal, PoseGoal
@@ -103,7 +127,10 @@ def build(section: ArmPlanSection, ctx: BuildContext):
                                            file=ctx.file)
         req = load_moveit_request(path)
         if start is None:
-            start = _from_names(req.start, robot, "arm_plan.moveit_request.start_state", ctx.file)
+            _from_names(req.start, robot, "arm_plan.moveit_request.start_state", ctx.file)
+            start, start_notes = req.start_within_bounds(robot.joint_names, robot.limits.lower, robot.limits.upper)
+            if start_notes:
+                metadata["moveit_start_adjustments"] = start_notes
         if not req.goals:
             raise ProblemValidationError("the MoveIt request has no joint goal constraints",
                                          field="arm_plan.moveit_request", file=ctx.file)
@@ -111,6 +138,9 @@ def build(section: ArmPlanSection, ctx: BuildContext):
         goals, notes = req.joint_goals(robot.joint_names, robot.limits.lower, robot.limits.upper)
         goal = JointGoal(goals)
         metadata["moveit_request"] = str(path)
+        held = _held_joints(robot, req.start)
+        if held:
+            metadata["held_joints"] = held
         if notes:
             metadata["moveit_goal_adjustments"] = notes
         metadata["allowed_planning_time"] = req.planning_time
@@ -134,29 +164,20 @@ def build(section: ArmPlanSection, ctx: BuildContext):
         raise ProblemValidationError(str(exc), field="arm_plan", file=ctx.file) from None
 
 
-def moveit_problem_yaml(name: str, scene_file: str | Path, request_file: str | Path, *, robot: str = "panda",
+def moveit_problem_yaml(name: str, scene_file: str | Path, request_file: str | Path, *, robot: str | dict = "panda",
                         planners: tuple[str, ...] = ("arm.rrt_connect",), time_limit: float = 5.0,
-                        seed: int = 0, base_dir: str | Path | None = None) -> str:
+                        seed: int = 0) -> str:
     """The text of an ``arm_plan`` problem file for one MoveIt (scene, request) pair, e.g. an MBM problem.
 
     Paths are written as given (absolute paths work from anywhere; relative ones are relative
-    to wherever the text is saved or loaded with ``load_problem_text(base_dir=...)``).
-    ``base_dir`` is where a relative ``request_file`` is read from now (default: the current
-    directory): for the Panda, the request's ``panda_finger_joint1`` (m) becomes the robot's
-    ``finger_opening``, since the hand's collision shape depends on it (MBM requests say 0.065).
+    to wherever the text is saved or loaded with ``load_problem_text(base_dir=...)``). ``robot``:
+    a catalog name or a ``robot:`` mapping (``{urdf: ..., srdf: ...}``). The loader reads the
+    request as MoveIt does: its group is planned, its start state holds the other joints (the
+    catalog Panda's ``finger_opening`` from ``panda_finger_joint1``, 0.065 m in MBM).
     """
     import yaml
 
-    from ..moveit import load_moveit_request
-
     robot_spec: str | dict = robot
-    if robot == "panda":
-        req_path = Path(request_file)
-        if not req_path.is_absolute():
-            req_path = Path(base_dir if base_dir is not None else ".") / req_path
-        fingers = load_moveit_request(req_path).start.get("panda_finger_joint1")
-        if fingers is not None:
-            robot_spec = {"name": "panda", "params": {"finger_opening": float(fingers)}}
     data = {
         "format_version": 1,
         "name": name,
@@ -172,4 +193,5 @@ def moveit_problem_yaml(name: str, scene_file: str | Path, request_file: str | P
     return yaml.safe_dump(data, sort_keys=False)
 
 
-register_kind("arm_plan", ArmPlanSection, build, "joint-space motion planning for an arm among obstacles")
+register_kind("arm_plan", ArmPlanSection, build, "joint-space motion planning for an arm among obstacles",
+              robot_hints=robot_hints)
