@@ -1,7 +1,8 @@
-"""Arm planners on the MotionBenchMaker Panda dev split (../shared/mbm), one table per family.
+"""Arm planners on the MotionBenchMaker dev splits (../shared/mbm), one table per family.
 
-    python bench/arm_planning.py            # 2 problems per family, ~1-2 min
+    python bench/arm_planning.py            # catalog Panda, 2 problems per family, ~1-2 min
     python bench/arm_planning.py --full     # all 280 problems, 5 s limit each
+    ... --robot fetch                       # an MBM robot (panda, ur5, fetch, baxter) from ../shared/robots
     ... --planners arm.rrt_connect,arm.ompl.bit_star --per-family 5 --checker spheres
     ... --per-family 10                                    # 70 problems, the sample in the issue note
     ... --options '{"sphere_cover": "standard"}'           # any option of our planners, as JSON
@@ -10,11 +11,12 @@
 Columns: success % (solved / problems), median and p95 of the planning time (search +
 shortcutting, s) and of the whole run (planning + final FCL validation), median path length
 (rad, L2 in joint space), median validation time, and the share of solved paths that pass FCL
-validation (discrete + continuous) when re-checked here (must be 100 %). Every Panda is built with
-its request's finger opening (``panda_finger_joint1``, 0.065 m in MBM), and its goals are read as
-MoveIt reads them (``MoveItRequest.joint_goals``: a goal value beyond a joint bound is the bound;
-two MBM goals, listed under the table). Problems our Panda model calls infeasible (start or goal
-in collision or outside the URDF limits) are counted and named.
+validation (discrete + continuous) when re-checked here (must be 100 %). Every problem is built by
+the problem-file loader, as ``motionkit solve`` builds it: the request's planning group is planned,
+its start state holds every other joint (the catalog Panda's fingers at 0.065 m in MBM), and goals
+are read as MoveIt reads them (a goal value beyond a joint bound is the bound; notes listed under
+the table). Problems our model calls infeasible (start or goal in collision or outside the URDF
+limits) are counted and named.
 The naive baseline is OMPL RRTConnect with a per-state FCL Python callback (``arm.ompl.rrt_connect_naive``).
 pyroboplan (not a dependency) runs in its own venv, given by ``--pyroboplan-python`` or
 $PYROBOPLAN_PYTHON, on its own example scene (bench/pyroboplan_scene.py), in the same run.
@@ -32,35 +34,40 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
-MBM = REPO.parent / "shared" / "mbm" / "mbm_panda_dev.tar.bz2"
+SHARED = REPO.parent / "shared"
 DEFAULT_PLANNERS = ("arm.rrt_connect", "arm.ompl.rrt_connect", "arm.ompl.rrt_connect_naive")
+ROBOTS = ("catalog-panda", "panda", "ur5", "fetch", "baxter")
 
 
-def panda_for_request(req):
-    """The Panda with its fingers locked at the request's ``panda_finger_joint1`` value (m; MBM: 0.065)."""
-    from motionkit.robots.catalog import load_robot
+def robot_spec(robot: str) -> str | dict:
+    """The problem file's ``robot:`` entry: the catalog Panda (example-robot-data) or an MBM robot's
+    URDF + SRDF from ../shared/robots."""
+    if robot == "catalog-panda":
+        return "panda"
+    folder = SHARED / "robots" / robot
+    return {"urdf": str(folder / f"{robot}.urdf"), "srdf": str(folder / f"{robot}.srdf")}
 
-    fingers = req.start.get("panda_finger_joint1")
-    return load_robot("panda") if fingers is None else load_robot("panda", finger_opening=float(fingers))
 
+def load_problems(robot: str, per_family: int | None, extract_to: Path, time_limit: float):
+    """Every MBM problem of ``robot`` (``per_family`` of each family, or all) as (family, ArmPlanProblem),
+    each built by the problem-file loader from a problem file naming the scene and request, exactly
+    as ``motionkit solve`` builds it (MoveIt semantics: the group planned, the other joints at the
+    request's start values, goals beyond a bound read as the bound)."""
+    import yaml
+    from motionkit.problems.loader import load_problem_text
+    from motionkit.problems.moveit import mbm_problems, moveit_problem_data
 
-def load_problems(per_family: int | None, extract_to: Path):
-    from motionkit.planners.arm import ArmPlanProblem, JointGoal
-    from motionkit.planners.scene import Scene
-    from motionkit.problems.moveit import load_moveit_request, load_moveit_scene, mbm_problems
-
+    name = "panda" if robot == "catalog-panda" else robot
+    archive = SHARED / "mbm" / f"mbm_{name}_dev.tar.bz2"
     out = []
-    for family, i, scene_file, request_file in mbm_problems(MBM, extract_to=extract_to):
+    for family, i, scene_file, request_file in mbm_problems(archive, extract_to=extract_to, robot=name):
         if per_family is not None and i > per_family:
             continue
-        req = load_moveit_request(request_file)
-        robot = panda_for_request(req)
-        # As MoveIt reads the request: a goal value beyond a joint bound is the bound (two MBM goals).
-        goals, notes = req.joint_goals(robot.joint_names, robot.limits.lower, robot.limits.upper)
-        out.append((family, ArmPlanProblem(robot, Scene(load_moveit_scene(scene_file)),
-                                           req.start_vector(robot.joint_names), JointGoal(goals),
-                                           name=f"{family}{i:04d}",
-                                           metadata={"moveit_goal_adjustments": notes} if notes else {})))
+        data = moveit_problem_data(scene_file, request_file, robot=robot_spec(robot), time_limit=time_limit,
+                                   name=f"{family}{i:04d}")
+        loaded = load_problem_text(yaml.safe_dump(data, sort_keys=False), base_dir=scene_file.parent,
+                                   file=str(request_file))
+        out.append((family, loaded.problem))
     return out
 
 
@@ -174,7 +181,10 @@ def plot_solved_over_time(rows, planners, time_limit: float, path: Path) -> Path
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--full", action="store_true", help="all 280 problems (default: --per-family of each family)")
+    ap.add_argument("--robot", choices=ROBOTS, default="catalog-panda",
+                    help="catalog-panda (example-robot-data, fingers from the request) or an MBM robot from "
+                         "../shared/robots (default: catalog-panda)")
+    ap.add_argument("--full", action="store_true", help="all problems (default: --per-family of each family)")
     ap.add_argument("--per-family", type=int, default=2)
     ap.add_argument("--planners", default=",".join(DEFAULT_PLANNERS))
     ap.add_argument("--time-limit", type=float, default=5.0)
@@ -189,8 +199,8 @@ def main(argv=None) -> int:
     ap.add_argument("--plot", default="", help="save the share solved over planning time to this PNG")
     ap.add_argument("--options", default="", help="more options of our planners, as JSON ('{\"range\": 1.0}')")
     args = ap.parse_args(argv)
-    if not MBM.is_file():
-        print(f"MBM archive not found: {MBM}", file=sys.stderr)
+    if not (SHARED / "mbm").is_dir():
+        print(f"MBM data not found: {SHARED / 'mbm'}", file=sys.stderr)
         return 2
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
     options = {"checker": args.checker} if args.checker else {}
@@ -202,7 +212,8 @@ def main(argv=None) -> int:
         options.update(json.loads(args.options))
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        problems = load_problems(None if args.full else args.per_family, Path(tmp))
+        problems = load_problems(args.robot, None if args.full else args.per_family, Path(tmp), args.time_limit)
+        print(f"{len(problems)} {args.robot} problems loaded in {time.perf_counter() - t0:.1f} s")
         rows = []
         for pid in planners:
             # Options apply to our planners only; the naive baseline keeps its own checker.
@@ -212,12 +223,14 @@ def main(argv=None) -> int:
         if args.plot:
             print(f"plot: {plot_solved_over_time(rows, planners, args.time_limit, Path(args.plot))}")
         for _, problem in problems:
-            for note in problem.metadata.get("moveit_goal_adjustments", []):
+            for note in (problem.metadata.get("moveit_goal_adjustments", [])
+                         + problem.metadata.get("moveit_start_adjustments", [])):
                 print(f"  {problem.name}: {note}")
         sys.path.insert(0, str(Path(__file__).resolve().parent))
         import pyroboplan_scene
 
-        pyroboplan_scene.print_table(pyroboplan_scene.run_comparison(args.pyroboplan_python, 20, args.seed, 5.0))
+        if args.robot == "catalog-panda":
+            pyroboplan_scene.print_table(pyroboplan_scene.run_comparison(args.pyroboplan_python, 20, args.seed, 5.0))
         print(f"wall time {time.perf_counter() - t0:.1f} s")
     return 0
 

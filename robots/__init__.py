@@ -26,6 +26,9 @@ from .spatial import (
     rpy_to_matrix,
     transform,
 )
+from .srdf import SrdfError
+from .urdf import RobotDataNotFoundError, UnsupportedUrdfError, UrdfArm
+from .urdf_loader import NoSrdfWarning, load_urdf_robot
 from .wheels import Wheel, WheelType
 
 __all__ = [
@@ -38,6 +41,12 @@ __all__ = [
     "inverse_transform",
     "list_robots",
     "load_robot",
+    "load_urdf_robot",
+    "NoSrdfWarning",
+    "RobotDataNotFoundError",
+    "SrdfError",
+    "UnsupportedUrdfError",
+    "UrdfArm",
     "matrix_to_axis_angle",
     "matrix_to_euler_zyx",
     "matrix_to_euler_zyz",

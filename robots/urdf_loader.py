@@ -98,6 +98,7 @@ def _build(urdf: Path, srdf, group, package_dirs, joint_values: dict[str, float]
            limits) -> UrdfArm:
     import pinocchio as pin
 
+    _check_xml(urdf)
     try:
         full = pin.buildModelFromUrdf(str(urdf))
     except (RuntimeError, ValueError, OSError) as exc:
@@ -106,7 +107,7 @@ def _build(urdf: Path, srdf, group, package_dirs, joint_values: dict[str, float]
     if group is not None and info is None:
         raise SrdfError(f"group {group!r} given without an SRDF to define it")
     planned = (group_joint_names(info, group, full) if group is not None
-               else tuple(full.names[j] for j in range(1, full.njoints)))
+               else tuple(full.names[j] for j in range(1, full.njoints) if full.names[j] not in _mimics(urdf)))
     locked = _locked_values(full, urdf, planned, joint_values)
     dirs = [str(d) for d in package_dirs] + [str(urdf.parent), str(urdf.parent.parent)]
     frame = ee_frame or _default_ee_frame(info, group, full, planned)
@@ -118,6 +119,17 @@ def _build(urdf: Path, srdf, group, package_dirs, joint_values: dict[str, float]
     )
     arm.planning_group = group
     return arm
+
+
+def _check_xml(urdf: Path) -> None:
+    """Refuse a file that is not a URDF's XML before urdfdom sees it (urdfdom prints its own parse
+    errors on the process's stderr)."""
+    try:
+        root = ET.parse(urdf).getroot()
+    except ET.ParseError as exc:
+        raise RobotDataNotFoundError(f"cannot parse URDF {urdf}: {exc}") from None
+    if root.tag != "robot":
+        raise RobotDataNotFoundError(f"cannot parse URDF {urdf}: the root element is <{root.tag}>, not <robot>")
 
 
 def _first_line(exc: BaseException) -> str:
@@ -157,9 +169,9 @@ def _locked_values(full, urdf: Path, planned: tuple[str, ...], values: dict[str,
     """Values (rad or m) of every movable joint outside ``planned``: given, mimicked, or 0 clipped."""
     mimics = _mimics(urdf)
     for joint, (driver, _, _) in mimics.items():
-        if joint in planned:
-            raise UnsupportedUrdfError(f"{urdf.name}: mimic joint {joint!r} (driven by {driver!r}) inside the "
-                                       "planning group is not supported; plan its driving joint only")
+        if joint in planned or driver in planned:
+            raise UnsupportedUrdfError(f"{urdf.name}: mimic joint {joint!r} driven by {driver!r} would move with "
+                                       "the planning group, which is not supported; leave both out of the group")
     locked = {}
     for j in range(1, full.njoints):
         jname = full.names[j]
