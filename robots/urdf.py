@@ -448,11 +448,15 @@ def build_ur5() -> UrdfArm:
 
     ``tool0`` is the ROS-Industrial flange frame (the URDF also has ``ee_link``, rotated so
     its x axis points out of the flange). Home: shoulder lifted, elbow bent, wrist down.
+    Allowed collisions: example-robot-data's ``ur5.srdf`` (its ``disable_collisions`` pairs,
+    e.g. forearm–wrist_2 and forearm–wrist_3) and shapes on one rigid link.
     """
-    share = example_robot_data_share()
-    return UrdfArm(
-        "ur5", example_robot_data_path("ur_description/urdf/ur5_robot.urdf"),
-        ee_frame="tool0", home=UR5_HOME, package_dirs=[share],
+    from .urdf_loader import load_urdf_robot
+
+    return load_urdf_robot(
+        example_robot_data_path("ur_description/urdf/ur5_robot.urdf"),
+        example_robot_data_path("ur_description/srdf/ur5.srdf"),
+        name="ur5", ee_frame="tool0", home=UR5_HOME, package_dirs=[example_robot_data_share()],
         limits_source=("position and velocity: example-robot-data ur5_robot.urdf <limit>; "
                        "acceleration and jerk: not given there, unknown (inf)"),
     )
@@ -462,28 +466,29 @@ PANDA_MAX_FINGER_OPENING = 0.08
 
 
 def build_panda(finger_opening: float = 0.04) -> UrdfArm:
-    """Franka Emika Panda (``panda_description/urdf/panda.urdf``) reduced to its 7 arm joints.
+    """Franka Emika Panda (``panda_description/urdf/panda.urdf``), its SRDF group ``arm`` (7 joints).
 
-    The two finger joints are locked at ``finger_opening`` m each. The URDF's range is
-    0 … 0.04 (0.04 = fully open); up to 0.08 is accepted because problem data can state a
+    The two finger joints, outside the group, are held at ``finger_opening`` m each. The URDF's
+    range is 0 … 0.04 (0.04 = fully open); up to 0.08 is accepted because problem data can state a
     wider opening (the MotionBenchMaker start states say 0.065, and with 0.04 the closed-in
     fingers touch the grasp target in 27 of the 40 cage goals, while 0.065 clears all of them).
     End-effector ``panda_hand_tcp``. Home [0, −0.785, 0, −2.356, 0, 1.571, 0.785] (the SRDF
     "default" pose; ``pin.neutral`` is outside the joint-4 limits). Allowed collisions: the
     SRDF's ``disable_collisions`` pairs and shapes on one rigid link (hand and fingers are rigid on link 7 once locked).
     """
+    from .urdf_loader import load_urdf_robot
+
     try:
         opening = float(finger_opening)
     except (TypeError, ValueError):
         raise ValueError(f"panda: finger_opening must be a number (m), got {finger_opening!r}") from None
     if not 0.0 <= opening <= PANDA_MAX_FINGER_OPENING:
         raise ValueError(f"panda: finger_opening must lie in [0, {PANDA_MAX_FINGER_OPENING}] m, got {opening}")
-    share = example_robot_data_share()
-    return UrdfArm(
-        "panda", example_robot_data_path("panda_description/urdf/panda.urdf"),
-        ee_frame="panda_hand_tcp", home=PANDA_HOME, package_dirs=[share],
-        locked_joints={"panda_finger_joint1": opening, "panda_finger_joint2": opening},
-        srdf_path=example_robot_data_path("panda_description/srdf/panda.srdf"),
+    return load_urdf_robot(
+        example_robot_data_path("panda_description/urdf/panda.urdf"),
+        example_robot_data_path("panda_description/srdf/panda.srdf"), "arm",
+        name="panda", ee_frame="panda_hand_tcp", home=PANDA_HOME, package_dirs=[example_robot_data_share()],
+        joint_values={"panda_finger_joint1": opening, "panda_finger_joint2": opening},
         velocity=PANDA_VELOCITY, acceleration=PANDA_ACCELERATION, jerk=PANDA_JERK,
         limits_source=("position: example-robot-data panda.urdf <limit> (equal to the Franka datasheet); "
                        "velocity, acceleration, jerk: Franka Emika 'Robot and interface specifications' "
