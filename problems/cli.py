@@ -19,7 +19,8 @@ EXIT_SOLVED, EXIT_NOT_SOLVED, EXIT_BAD_INPUT = 0, 1, 2
 LIBRARY = Path(__file__).resolve().parent / "library"
 """The installed problem library (``motionkit list problems``)."""
 
-_DISPATCH = {"compare": "motionkit.problems.compare", "regress": "motionkit.problems.regress"}
+_DISPATCH = {"compare": "motionkit.problems.compare", "regress": "motionkit.problems.regress",
+             "import-moveit": "motionkit.problems.moveit_import"}
 
 
 class BadInput(Exception):
@@ -62,6 +63,8 @@ def _build_parser() -> argparse.ArgumentParser:
     sub.add_parser(
         "regress", help="check results against baselines (motionkit regress --help)", add_help=False
     )
+    sub.add_parser("import-moveit", add_help=False,
+                   help="problem files + a suite from a folder or archive of MoveIt scene/request pairs")
     return parser
 
 
