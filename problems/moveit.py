@@ -51,6 +51,22 @@ _ADD = (0, "add", "ADD", None)
 
 
 @dataclass(frozen=True)
+class MoveItPoseGoal:
+    """A goal given as one position + one orientation constraint on a link.
+
+    ``pose`` (4, 4) in the base frame: the constraint region's centre and the target orientation.
+    ``position_tolerance_m``: the radius of the largest ball inside the region (a sphere's radius,
+    a box's smallest half side), so a pose within it satisfies MoveIt's region constraint;
+    ``orientation_tolerance_rad``: the smallest of the absolute x/y/z axis tolerances.
+    """
+
+    link: str
+    pose: np.ndarray
+    position_tolerance_m: float
+    orientation_tolerance_rad: float
+
+
+@dataclass(frozen=True)
 class MoveItRequest:
     """The parts of a MotionPlanRequest motionkit uses.
 
@@ -68,6 +84,7 @@ class MoveItRequest:
     planner_id: str = ""
     goal_tolerances: list[dict[str, tuple[float, float]]] = field(default_factory=list)
     file: str = ""
+    pose_goals: list[MoveItPoseGoal] = field(default_factory=list)
 
     def start_vector(self, joint_names) -> np.ndarray:
         """Start values (n,) in the order of ``joint_names``; extra names (fingers) are not used."""
@@ -520,16 +537,16 @@ def load_moveit_request(path: str | Path, field: str | None = None) -> MoveItReq
         raise ProblemValidationError(
             "no goal constraints", file=r.file, field="goal_constraints", expected="at least one goal"
         )
+    pose_goals: list[MoveItPoseGoal] = []
     for i, gc in enumerate(constraints):
         where = f"goal_constraints[{i}]"
-        for key in ("position_constraints", "orientation_constraints", "visibility_constraints"):
-            if r.get(gc, key, where, []):
-                raise ProblemValidationError(
-                    f"{key} are not supported",
-                    file=r.file,
-                    field=f"{where}.{key}",
-                    expected="joint_constraints only",
-                )
+        if r.get(gc, "visibility_constraints", where, []):
+            raise ProblemValidationError("visibility_constraints are not supported", file=r.file,
+                                         field=f"{where}.visibility_constraints",
+                                         expected="joint constraints, or one position + one orientation constraint")
+        if r.get(gc, "position_constraints", where, []) or r.get(gc, "orientation_constraints", where, []):
+            pose_goals.append(_pose_goal(r, gc, where))
+            continue
         goal: dict[str, float] = {}
         tol: dict[str, tuple[float, float]] = {}
         for k, jc in enumerate(r.get(gc, "joint_constraints", where, kind=list)):
@@ -557,7 +574,59 @@ def load_moveit_request(path: str | Path, field: str | None = None) -> MoveItReq
         planner_id=r.get(data, "planner_id", "", "", kind=str),
         goal_tolerances=tolerances,
         file=str(path),
+        pose_goals=pose_goals,
     )
+
+
+def _pose_goal(r: _Reader, gc: dict, where: str) -> MoveItPoseGoal:
+    """One position + one orientation constraint on the same link, in the base frame, as a pose goal."""
+    expected = "one position and one orientation constraint on one link, in the robot's base frame"
+    pcs = r.get(gc, "position_constraints", where, [], kind=list)
+    ocs = r.get(gc, "orientation_constraints", where, [], kind=list)
+    for key, items in (("position_constraints", pcs), ("orientation_constraints", ocs),
+                       ("joint_constraints", r.get(gc, "joint_constraints", where, []))):
+        if len(items) != (0 if key == "joint_constraints" else 1):
+            raise ProblemValidationError(f"a pose goal needs exactly one position and one orientation constraint "
+                                         f"and no joint constraints (got {len(items)} {key})", file=r.file,
+                                         field=f"{where}.{key}", expected=expected)
+    pc, oc = pcs[0], ocs[0]
+    pw, ow = f"{where}.position_constraints[0]", f"{where}.orientation_constraints[0]"
+    link = r.get(pc, "link_name", pw, kind=str)
+    if r.get(oc, "link_name", ow, kind=str) != link:
+        raise ProblemValidationError("the position and orientation constraints name different links",
+                                     file=r.file, field=f"{ow}.link_name", expected=f"{link!r}")
+    for w, c in ((pw, pc), (ow, oc)):
+        frame = r.get(r.get(c, "header", w, {}, kind=dict), "frame_id", f"{w}.header", "", kind=str)
+        if frame not in BASE_FRAMES:
+            raise ProblemValidationError(f"frame {frame!r} is not the robot's base frame", file=r.file,
+                                         field=f"{w}.header.frame_id", expected=", ".join(repr(f) for f in BASE_FRAMES))
+    if np.any(r.vector3(r.get(pc, "target_point_offset", pw, [0.0, 0.0, 0.0]), f"{pw}.target_point_offset")):
+        raise ProblemValidationError("a non-zero target_point_offset is not supported", file=r.file,
+                                     field=f"{pw}.target_point_offset", expected="[0, 0, 0]")
+    region = r.get(pc, "constraint_region", pw, kind=dict)
+    rw = f"{pw}.constraint_region"
+    prims = r.get(region, "primitives", rw, kind=list)
+    poses = r.get(region, "primitive_poses", rw, kind=list)
+    if len(prims) != 1 or len(poses) != 1:
+        raise ProblemValidationError("the constraint region must be one primitive with one pose", file=r.file,
+                                     field=rw, expected="one sphere or box")
+    centre = r.pose(poses[0], f"{rw}.primitive_poses[0]")
+    shape = _primitive_shape(r, prims[0], f"{rw}.primitives[0]")
+    if hasattr(shape, "size"):  # box: the inscribed ball
+        radius = float(min(shape.size)) / 2.0
+    elif hasattr(shape, "length"):  # cylinder
+        radius = min(float(shape.radius), float(shape.length) / 2.0)
+    else:
+        radius = float(shape.radius)
+    T = np.eye(4)
+    T[:3, 3] = centre[:3, 3]
+    T[:3, :3] = r.pose({"orientation": r.get(oc, "orientation", ow)}, f"{ow}.orientation")[:3, :3]
+    tols = [r.number(r.get(oc, f"absolute_{a}_axis_tolerance", ow), f"{ow}.absolute_{a}_axis_tolerance")
+            for a in "xyz"]
+    if radius <= 0 or min(tols) <= 0:
+        raise ProblemValidationError("pose goal tolerances must be positive", file=r.file, field=where,
+                                     expected="a region of positive size and positive axis tolerances")
+    return MoveItPoseGoal(link=link, pose=T, position_tolerance_m=radius, orientation_tolerance_rad=min(tols))
 
 
 # ---- the MotionBenchMaker data --------------------------------------------------------------

@@ -20,12 +20,14 @@ from .schema import RobotSpec
 
 @dataclass(frozen=True)
 class RobotHints:
-    """What a kind's section says about the robot: the planning ``group`` and joint values
-    (rad or m) for joints outside it (a MoveIt request's start state); ``source``: where from."""
+    """What a kind's section says about the robot: the planning ``group``, joint values (rad or m)
+    for joints outside it (a MoveIt request's start state), the ``ee_frame`` a pose goal
+    constrains; ``source``: where from."""
 
     group: str | None = None
     joint_values: dict[str, float] = field(default_factory=dict)
     source: str = ""
+    ee_frame: str | None = None  # the link a pose goal constrains
 
 
 def load_robot_spec(spec: RobotSpec | None, base_dir: Path, hints: RobotHints | None = None) -> Any:
@@ -85,7 +87,7 @@ def _urdf_robot(spec: RobotSpec, base_dir: Path, hints: RobotHints) -> Any:
             # The file may leave the SRDF out on purpose; FORMATS.md documents the default.
             warnings.simplefilter("ignore", NoSrdfWarning)
             return load_urdf_robot(urdf, srdf, group, package_dirs=dirs, joint_values=hints.joint_values,
-                                   ee_frame=spec.ee_frame)
+                                   ee_frame=spec.ee_frame or hints.ee_frame)
     except SrdfError as exc:
         field_name = "robot.group" if group is not None and "group" in str(exc) else "robot.srdf"
         raise ProblemValidationError(_one_line(exc), field=field_name) from None

@@ -181,7 +181,7 @@ def _request(**changes):
                 goal_constraints=[{"joint_constraints": [], "position_constraints": [{"link_name": "hand"}]}]
             ),
             E.ProblemValidationError,
-            "goal_constraints[0].position_constraints",
+            "goal_constraints[0].orientation_constraints",  # a position constraint alone is no pose goal
         ),
         (
             _request(start_state={"joint_state": {"name": ["a", "b"], "position": [0.0]}}),

@@ -304,3 +304,47 @@ def test_a_users_urdf_problem_file_plans(tmp_path):
     assert lp.problem.metadata["held_joints"] == {"finger": 0.0}
     (result,) = solve_problem(lp)
     assert result.status.value == "solved", result.message
+
+
+def test_a_moveit_pose_constraint_goal_is_planned_through_ik(tmp_path):
+    """Position + orientation constraints on the end-effector link become a pose goal; the planned
+    path ends where the catalog Panda's FK puts the hand within the constraint's tolerances."""
+    from motionkit.problems.run import solve_problem
+    from motionkit.robots import load_robot
+    from motionkit.robots.spatial import matrix_to_quat
+
+    library = Path(__file__).resolve().parents[1] / "problems" / "library" / "arm" / "moveit"
+    req = yaml.safe_load((library / "panda_table_request.yaml").read_text())
+    panda = load_robot("panda")
+    target = panda.fk(np.array([-0.771, 0.669, -0.064, -1.002, -0.231, 1.515, -0.296]))
+    x, y, z = target[:3, 3].tolist()
+    req["goal_constraints"] = [{
+        "position_constraints": [{
+            "header": {"frame_id": "panda_link0"}, "link_name": "panda_hand_tcp",
+            "constraint_region": {"primitives": [{"type": 2, "dimensions": [0.004]}],
+                                  "primitive_poses": [{"position": [x, y, z], "orientation": [0, 0, 0, 1]}]},
+            "weight": 1.0}],
+        "orientation_constraints": [{
+            "header": {"frame_id": "panda_link0"}, "link_name": "panda_hand_tcp",
+            "orientation": matrix_to_quat(target[:3, :3]).tolist(),
+            "absolute_x_axis_tolerance": 0.02, "absolute_y_axis_tolerance": 0.01, "absolute_z_axis_tolerance": 0.03,
+            "weight": 1.0}],
+    }]
+    (tmp_path / "request.yaml").write_text(yaml.safe_dump(req))
+    (tmp_path / "scene.yaml").write_text((library / "panda_table_scene.yaml").read_text())
+    lp = load_problem_text(_problem_text("panda", "scene.yaml", "request.yaml"), base_dir=tmp_path, file="p.yaml")
+    goal = lp.problem.goal
+    assert goal.position_tolerance_m == pytest.approx(0.004) and goal.orientation_tolerance_rad == pytest.approx(0.01)
+    (result,) = solve_problem(lp)
+    assert result.status.value == "solved", result.message
+    end = panda.fk(np.asarray(result.solution["path"])[-1])
+    assert np.linalg.norm(end[:3, 3] - target[:3, 3]) <= 0.004
+    cos = (np.trace(end[:3, :3].T @ target[:3, :3]) - 1.0) / 2.0
+    assert np.arccos(np.clip(cos, -1.0, 1.0)) <= 0.01 + 1e-9
+    # Another link than the end-effector frame is a clear error naming the field.
+    req["goal_constraints"][0]["position_constraints"][0]["link_name"] = "panda_link7"
+    req["goal_constraints"][0]["orientation_constraints"][0]["link_name"] = "panda_link7"
+    (tmp_path / "request.yaml").write_text(yaml.safe_dump(req))
+    with pytest.raises(ProblemError) as err:
+        load_problem_text(_problem_text("panda", "scene.yaml", "request.yaml"), base_dir=tmp_path, file="p.yaml")
+    assert err.value.field.endswith("position_constraints[0].link_name")

@@ -99,13 +99,40 @@ def robot_hints(raw_section, base_dir: Path):
         req = load_moveit_request(Path(base_dir) / request)
     except ProblemError:
         return None
-    return RobotHints(group=req.group or None, joint_values=dict(req.start), source=str(request))
+    return RobotHints(group=req.group or None, joint_values=dict(req.start), source=str(request),
+                      ee_frame=req.pose_goals[0].link if req.pose_goals else None)
 
 
 def _held_joints(robot, start_state: dict[str, float]) -> dict[str, float]:
     """Joints of the start state outside the planned ones that the robot holds (locked URDF joints)."""
     locked = getattr(robot, "locked_joints", {})
     return {n: float(v) for n, v in locked.items() if n in start_state}
+
+
+def _request_goal(req, robot, ctx: BuildContext):
+    """The request's goal: joint goals as MoveIt reads them (a value beyond a bound is the bound), or
+    its one pose goal (a position + an orientation constraint on the robot's end-effector link)."""
+    from motionkit.planners.arm.problem import JointGoal, PoseGoal
+
+    if req.pose_goals:
+        if req.goals or len(req.pose_goals) > 1:
+            raise ProblemValidationError("a request with a pose goal must have exactly one goal constraint",
+                                         field="goal_constraints", file=req.file,
+                                         expected="one pose goal, or joint goals only")
+        pg = req.pose_goals[0]
+        if pg.link != robot.ee_frame:
+            raise ProblemValidationError(
+                f"the pose goal constrains link {pg.link!r}, not the robot's end-effector frame",
+                field="goal_constraints[0].position_constraints[0].link_name", file=req.file,
+                expected=f"{robot.ee_frame!r} (set robot.ee_frame for a URDF robot)", got=pg.link)
+        return PoseGoal(pg.pose, position_tolerance_m=pg.position_tolerance_m,
+                        orientation_tolerance_rad=pg.orientation_tolerance_rad), []
+    if not req.goals:
+        raise ProblemValidationError("the MoveIt request has no goal constraints",
+                                     field="arm_plan.moveit_request", file=ctx.file)
+    # Errors name the request file and its field (goal_constraints[i].joint_constraints).
+    goals, notes = req.joint_goals(robot.joint_names, robot.limits.lower, robot.limits.upper)
+    return JointGoal(goals), notes
 
 
 def build(section: ArmPlanSection, ctx: BuildContext):
@@ -131,12 +158,7 @@ def build(section: ArmPlanSection, ctx: BuildContext):
             start, start_notes = req.start_within_bounds(robot.joint_names, robot.limits.lower, robot.limits.upper)
             if start_notes:
                 metadata["moveit_start_adjustments"] = start_notes
-        if not req.goals:
-            raise ProblemValidationError("the MoveIt request has no joint goal constraints",
-                                         field="arm_plan.moveit_request", file=ctx.file)
-        # Errors name the request file and its field (goal_constraints[i].joint_constraints).
-        goals, notes = req.joint_goals(robot.joint_names, robot.limits.lower, robot.limits.upper)
-        goal = JointGoal(goals)
+        goal, notes = _request_goal(req, robot, ctx)
         metadata["moveit_request"] = str(path)
         held = _held_joints(robot, req.start)
         if held:
