@@ -470,7 +470,8 @@ def _enclosing_capsule(C: np.ndarray, r: np.ndarray) -> np.ndarray:
     segment plus its radius) plus 1e-9 m, which covers the kernel's rounding of that distance.
     """
     m = C.mean(axis=0)
-    u = np.linalg.svd(C - m)[2][0] if len(C) > 1 else np.array([0.0, 0.0, 1.0])
+    # full_matrices=False: only the (3, 3) V is needed, not the (K, K) U (K is in the thousands).
+    u = np.linalg.svd(C - m, full_matrices=False)[2][0] if len(C) > 1 else np.array([0.0, 0.0, 1.0])
     s = (C - m) @ u
     best = None
     for trim in np.linspace(0.0, 0.45, 10):
