@@ -39,11 +39,31 @@ from .errors import (
 BASE_FRAMES = ("", "panda_link0", "world", "base_link")
 """Frame ids taken as the robot base frame when the file does not place them otherwise."""
 
+START_STATE_MAX_BOUNDS_ERROR = 0.05
+"""MoveIt's ``start_state_max_bounds_error`` default (rad or m): how far outside its bounds a start
+joint may be and still be moved onto the bound (``FixStartStateBounds``)."""
+
 # shape_msgs/SolidPrimitive type constants
 _PRIMITIVE_TYPES = {1: "box", 2: "sphere", 3: "cylinder", 4: "cone"}
 _PRIMITIVE_DIMS = {"box": 3, "sphere": 1, "cylinder": 2}
 # moveit_msgs/CollisionObject operation constants
 _ADD = (0, "add", "ADD", None)
+
+
+@dataclass(frozen=True)
+class MoveItPoseGoal:
+    """A goal given as one position + one orientation constraint on a link.
+
+    ``pose`` (4, 4) in the base frame: the constraint region's centre and the target orientation.
+    ``position_tolerance_m``: the radius of the largest ball inside the region (a sphere's radius,
+    a box's smallest half side), so a pose within it satisfies MoveIt's region constraint;
+    ``orientation_tolerance_rad``: the smallest of the absolute x/y/z axis tolerances.
+    """
+
+    link: str
+    pose: np.ndarray
+    position_tolerance_m: float
+    orientation_tolerance_rad: float
 
 
 @dataclass(frozen=True)
@@ -64,10 +84,30 @@ class MoveItRequest:
     planner_id: str = ""
     goal_tolerances: list[dict[str, tuple[float, float]]] = field(default_factory=list)
     file: str = ""
+    pose_goals: list[MoveItPoseGoal] = field(default_factory=list)
 
     def start_vector(self, joint_names) -> np.ndarray:
         """Start values (n,) in the order of ``joint_names``; extra names (fingers) are not used."""
         return _ordered(self.start, joint_names, "start_state.joint_state", self.file, allow_extra=True)
+
+    def start_within_bounds(self, joint_names, lower, upper) -> tuple[np.ndarray, list[str]]:
+        """The start (n,) as MoveIt plans from it for joint bounds ``lower``/``upper`` (n,), and a note
+        per value that reading moved.
+
+        MoveIt's ``FixStartStateBounds`` planning-request adapter moves a start joint that lies
+        outside its bounds by at most ``start_state_max_bounds_error`` (default 0.05) onto the
+        bound; one further out is left as it is (and the planner then rejects it). MBM's Fetch
+        starts at ±π where the URDF bound is ±3.14159 (2.65e-6 rad beyond it).
+        """
+        names = tuple(joint_names)
+        q = self.start_vector(names)
+        lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+        fixed = np.clip(q, lo, hi)
+        moved = (fixed != q) & (np.abs(fixed - q) <= START_STATE_MAX_BOUNDS_ERROR)
+        notes = [f"start_state: {names[j]} = {q[j]:.8g} is beyond its bound {fixed[j]:.8g} by "
+                 f"{abs(q[j] - fixed[j]):.3g}; moved onto the bound, as MoveIt's FixStartStateBounds does"
+                 for j in np.flatnonzero(moved)]
+        return np.where(moved, fixed, q), notes
 
     def goal_vectors(self, joint_names) -> np.ndarray:
         """Joint goals (G, n) in the order of ``joint_names``, as written in the file; every goal
@@ -497,16 +537,16 @@ def load_moveit_request(path: str | Path, field: str | None = None) -> MoveItReq
         raise ProblemValidationError(
             "no goal constraints", file=r.file, field="goal_constraints", expected="at least one goal"
         )
+    pose_goals: list[MoveItPoseGoal] = []
     for i, gc in enumerate(constraints):
         where = f"goal_constraints[{i}]"
-        for key in ("position_constraints", "orientation_constraints", "visibility_constraints"):
-            if r.get(gc, key, where, []):
-                raise ProblemValidationError(
-                    f"{key} are not supported",
-                    file=r.file,
-                    field=f"{where}.{key}",
-                    expected="joint_constraints only",
-                )
+        if r.get(gc, "visibility_constraints", where, []):
+            raise ProblemValidationError("visibility_constraints are not supported", file=r.file,
+                                         field=f"{where}.visibility_constraints",
+                                         expected="joint constraints, or one position + one orientation constraint")
+        if r.get(gc, "position_constraints", where, []) or r.get(gc, "orientation_constraints", where, []):
+            pose_goals.append(_pose_goal(r, gc, where))
+            continue
         goal: dict[str, float] = {}
         tol: dict[str, tuple[float, float]] = {}
         for k, jc in enumerate(r.get(gc, "joint_constraints", where, kind=list)):
@@ -534,12 +574,63 @@ def load_moveit_request(path: str | Path, field: str | None = None) -> MoveItReq
         planner_id=r.get(data, "planner_id", "", "", kind=str),
         goal_tolerances=tolerances,
         file=str(path),
+        pose_goals=pose_goals,
     )
+
+
+def _pose_goal(r: _Reader, gc: dict, where: str) -> MoveItPoseGoal:
+    """One position + one orientation constraint on the same link, in the base frame, as a pose goal."""
+    expected = "one position and one orientation constraint on one link, in the robot's base frame"
+    pcs = r.get(gc, "position_constraints", where, [], kind=list)
+    ocs = r.get(gc, "orientation_constraints", where, [], kind=list)
+    for key, items in (("position_constraints", pcs), ("orientation_constraints", ocs),
+                       ("joint_constraints", r.get(gc, "joint_constraints", where, []))):
+        if len(items) != (0 if key == "joint_constraints" else 1):
+            raise ProblemValidationError(f"a pose goal needs exactly one position and one orientation constraint "
+                                         f"and no joint constraints (got {len(items)} {key})", file=r.file,
+                                         field=f"{where}.{key}", expected=expected)
+    pc, oc = pcs[0], ocs[0]
+    pw, ow = f"{where}.position_constraints[0]", f"{where}.orientation_constraints[0]"
+    link = r.get(pc, "link_name", pw, kind=str)
+    if r.get(oc, "link_name", ow, kind=str) != link:
+        raise ProblemValidationError("the position and orientation constraints name different links",
+                                     file=r.file, field=f"{ow}.link_name", expected=f"{link!r}")
+    for w, c in ((pw, pc), (ow, oc)):
+        frame = r.get(r.get(c, "header", w, {}, kind=dict), "frame_id", f"{w}.header", "", kind=str)
+        if frame not in BASE_FRAMES:
+            raise ProblemValidationError(f"frame {frame!r} is not the robot's base frame", file=r.file,
+                                         field=f"{w}.header.frame_id", expected=", ".join(repr(f) for f in BASE_FRAMES))
+    if np.any(r.vector3(r.get(pc, "target_point_offset", pw, [0.0, 0.0, 0.0]), f"{pw}.target_point_offset")):
+        raise ProblemValidationError("a non-zero target_point_offset is not supported", file=r.file,
+                                     field=f"{pw}.target_point_offset", expected="[0, 0, 0]")
+    region = r.get(pc, "constraint_region", pw, kind=dict)
+    rw = f"{pw}.constraint_region"
+    prims = r.get(region, "primitives", rw, kind=list)
+    poses = r.get(region, "primitive_poses", rw, kind=list)
+    if len(prims) != 1 or len(poses) != 1:
+        raise ProblemValidationError("the constraint region must be one primitive with one pose", file=r.file,
+                                     field=rw, expected="one sphere or box")
+    centre = r.pose(poses[0], f"{rw}.primitive_poses[0]")
+    shape = _primitive_shape(r, prims[0], f"{rw}.primitives[0]")
+    if hasattr(shape, "size"):  # box: the inscribed ball
+        radius = float(min(shape.size)) / 2.0
+    elif hasattr(shape, "length"):  # cylinder
+        radius = min(float(shape.radius), float(shape.length) / 2.0)
+    else:
+        radius = float(shape.radius)
+    T = np.eye(4)
+    T[:3, 3] = centre[:3, 3]
+    T[:3, :3] = r.pose({"orientation": r.get(oc, "orientation", ow)}, f"{ow}.orientation")[:3, :3]
+    tols = [r.number(r.get(oc, f"absolute_{a}_axis_tolerance", ow), f"{ow}.absolute_{a}_axis_tolerance")
+            for a in "xyz"]
+    if radius <= 0 or min(tols) <= 0:
+        raise ProblemValidationError("pose goal tolerances must be positive", file=r.file, field=where,
+                                     expected="a region of positive size and positive axis tolerances")
+    return MoveItPoseGoal(link=link, pose=T, position_tolerance_m=radius, orientation_tolerance_rad=min(tols))
 
 
 # ---- the MotionBenchMaker data --------------------------------------------------------------
 
-MBM_ARCHIVE = "mbm_panda_dev.tar.bz2"
 _SCENE_RE = re.compile(r"scene(\d+)\.yaml$")
 
 
@@ -549,23 +640,26 @@ def extract_mbm(archive: str | Path, dest: str | Path) -> Path:
     archive, dest = Path(archive), Path(dest)
     if not archive.is_file():
         raise ProblemFileNotFoundError("MBM archive not found", file=str(archive))
-    if not any(dest.glob("problems/*_panda/scene*.yaml")):
+    if not any(dest.glob("problems/*/scene*.yaml")):
         dest.mkdir(parents=True, exist_ok=True)
         with tarfile.open(archive, "r:bz2") as tar:
             tar.extractall(dest, filter="data")
     return dest
 
 
-def mbm_problems(root: str | Path, extract_to: str | Path | None = None) -> list[tuple[str, int, Path, Path]]:
-    """Every MBM problem under ``root`` as ``(family, index, scene_path, request_path)``, sorted.
+def mbm_problems(root: str | Path, extract_to: str | Path | None = None,
+                 robot: str = "panda") -> list[tuple[str, int, Path, Path]]:
+    """Every MBM problem of ``robot`` under ``root`` as ``(family, index, scene_path, request_path)``, sorted.
 
-    ``root`` is a folder holding ``<family>_panda/sceneNNNN.yaml`` + ``requestNNNN.yaml``
-    (directly or under ``problems/``), or the archive (or the folder holding it), in which case
-    it is unpacked into ``extract_to``. ``family`` drops the ``_panda`` suffix (``bookshelf_small``).
+    ``root`` is a folder holding ``<family>_<robot>/sceneNNNN.yaml`` + ``requestNNNN.yaml``
+    (directly or under ``problems/``), or an archive (``mbm_<robot>_dev.tar.bz2``, or the folder
+    holding it), in which case it is unpacked into ``extract_to``. ``family`` drops the
+    ``_<robot>`` suffix (``bookshelf_small``, ``bookshelf_tall_both_arms_easy``).
     """
     root = Path(root)
-    if root.is_dir() and (root / MBM_ARCHIVE).is_file() and not any(root.glob("**/scene*.yaml")):
-        root = root / MBM_ARCHIVE
+    archive = f"mbm_{robot}_dev.tar.bz2"
+    if root.is_dir() and (root / archive).is_file() and not any(root.glob(f"**/*_{robot}/scene*.yaml")):
+        root = root / archive
     if root.is_file():
         if extract_to is None:
             raise ProblemError(
@@ -575,12 +669,12 @@ def mbm_problems(root: str | Path, extract_to: str | Path | None = None) -> list
     if not root.is_dir():
         raise ProblemFileNotFoundError("MBM folder not found", file=str(root))
     out = []
-    for scene in sorted(root.glob("**/*_panda/scene*.yaml")):
+    for scene in sorted(root.glob(f"**/*_{robot}/scene*.yaml")):
         m = _SCENE_RE.search(scene.name)
         request = scene.with_name(f"request{m.group(1)}.yaml")
         if not request.is_file():
             raise ProblemFileNotFoundError("request file missing for scene", file=str(request))
-        family = scene.parent.name.removesuffix("_panda")
+        family = scene.parent.name.removesuffix(f"_{robot}")
         out.append((family, int(m.group(1)), scene, request))
     return out
 
@@ -595,7 +689,7 @@ def moveit_problem_data(
     name: str | None = None,
     time_limit: float | None = None,
     seed: int = 0,
-    robot: str = "panda",
+    robot: str | dict = "panda",
 ) -> dict:
     """The problem-file mapping of an ``arm_plan`` problem for a MoveIt scene + request pair.
 
@@ -605,11 +699,9 @@ def moveit_problem_data(
     scene_path, request_path = Path(scene_path).resolve(), Path(request_path).resolve()
     if time_limit is None:
         time_limit = load_moveit_request(request_path).planning_time
+    # The loader reads the request as MoveIt does: its start state holds the joints outside the
+    # group (the catalog Panda's fingers), so the robot is named here as it is.
     robot_spec: str | dict = robot
-    fingers = load_moveit_request(request_path).start.get("panda_finger_joint1")
-    if robot == "panda" and fingers is not None:
-        # The request's own finger state: the hand's shape depends on it.
-        robot_spec = {"name": "panda", "params": {"finger_opening": float(fingers)}}
     entries = []
     for p in planners:
         pid, options = (p, {}) if isinstance(p, str) else (p[0], dict(p[1]))
