@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .uncertainty import propagate_covariance
 from .wheels import (
     Wheel,
     WheelType,
@@ -120,12 +121,81 @@ class MobileBase:
         rows = [w.sliding_row(b) for w, b in zip(self.wheels, betas, strict=True) if w.steerable]
         return np.array(rows).reshape(-1, 3)
 
+    def C1f(self) -> np.ndarray:
+        """(k, 3) sliding rows of the wheels that are not steered (fixed standard, degenerate Swedish)."""
+        rows = [w.sliding_row() for w in self.wheels if not w.steerable]
+        return np.array([r for r in rows if r is not None]).reshape(-1, 3)
+
+    def coordinated_steering(self, twist_robot: np.ndarray) -> np.ndarray:
+        """Steering angles (n_steered,) rad that let every steered wheel roll without sliding under
+        ``twist_robot`` (3,) = (ẋ, ẏ, θ̇) in {R}: each axle normal to its contact point's velocity, so
+        all zero-motion lines pass through the twist's ICR. A wheel at the ICR keeps its ``beta``."""
+        xi = np.asarray(twist_robot, dtype=float).reshape(3)
+        out = []
+        for w in self.wheels:
+            if not w.steerable:
+                continue
+            v = (xi[0] - xi[2] * w.l * math.sin(w.alpha), xi[1] + xi[2] * w.l * math.cos(w.alpha))
+            if math.hypot(*v) < _RANK_TOL:
+                out.append(w.beta)
+            else:  # the axle direction (cos(α+β), sin(α+β)) normal to the contact point's velocity
+                out.append(math.atan2(v[1], v[0]) + math.pi / 2 - w.alpha)
+        return np.array(out)
+
     def degrees(self) -> Degrees:
-        """δm, δs at generic steering angles (max rank over a fixed set of non-special angles)."""
-        samples = np.random.default_rng(12345).uniform(-math.pi, math.pi, size=(16, self.n_steered))
-        rank_c1 = max(_rank(self.C1(s)) for s in samples) if self.n_steered else _rank(self.C1())
-        rank_c1s = max(_rank(self.C1s(s)) for s in samples) if self.n_steered else 0
+        """Siegwart's δm, δs (§3.3) at generic *coordinated* steering, where the base can move.
+
+        The fixed wheels allow the twists in the null space of C1f. For a generic such twist (a fixed
+        set of seeded samples, so the answer is deterministic) every steered wheel is turned to roll
+        along it (``coordinated_steering``); there ``δm = 3 − rank [C1f; C1s(βs)]`` and
+        ``δs = rank C1s(βs)``, the maximum ranks over the samples. Uncoordinated steering angles
+        would make three or more steered wheels lock the base (rank 3), which no real controller does.
+        A base whose fixed wheels already lock it (rank C1f = 3) has δm = 0 and δs from free angles.
+        """
+        if not self.n_steered:
+            return Degrees(mobility=3 - _rank(self.C1()), steerability=0)
+        c1f = self.C1f()
+        rng = np.random.default_rng(12345)
+        if _rank(c1f) == 3:
+            samples = rng.uniform(-math.pi, math.pi, size=(16, self.n_steered))
+            return Degrees(mobility=0, steerability=max(_rank(self.C1s(b)) for b in samples))
+        _, sv, vt = np.linalg.svd(np.vstack([c1f, np.zeros((1, 3))]))
+        null = vt[int(np.sum(sv > _RANK_TOL * max(1.0, sv[0]))):]  # (3 − rank C1f, 3) allowed twists
+        rank_c1, rank_c1s = 0, 0
+        for coeffs in rng.standard_normal((16, len(null))):
+            betas = self.coordinated_steering(coeffs @ null)
+            rank_c1 = max(rank_c1, _rank(self.C1(betas)))
+            rank_c1s = max(rank_c1s, _rank(self.C1s(betas)))
         return Degrees(mobility=3 - rank_c1, steerability=rank_c1s)
+
+    def instantaneous_centre(self, steering: np.ndarray | None = None, tol: float = 1e-9
+                             ) -> np.ndarray | None:
+        """ICR (2,) in {R} (m): the one point where every standard wheel's zero-motion line meets.
+
+        A fixed or steered standard wheel at ``l (cos α, sin α)`` can only turn about points on its axle
+        line (direction ``(cos(α+β), sin(α+β))``). The lines are intersected by least squares; None
+        when they do not meet in one point: parallel lines (pure translation, ICR at infinity), a
+        single line (differential drive: the ICR slides along the axle with the wheel speeds), or
+        lines that miss each other by more than ``tol`` m (the wheels fight; no rigid motion). Castor,
+        Swedish and spherical wheels do not constrain the ICR.
+        """
+        betas = self._betas(steering)
+        rows, rhs = [], []
+        for w, b in zip(self.wheels, betas, strict=True):
+            if w.type not in (WheelType.FIXED, WheelType.STEERED):
+                continue
+            normal = np.array([-math.sin(w.alpha + b), math.cos(w.alpha + b)])  # ⟂ to the axle line
+            rows.append(normal)
+            rhs.append(float(normal @ (w.l * np.array([math.cos(w.alpha), math.sin(w.alpha)]))))
+        if len(rows) < 2:
+            return None
+        A, bvec = np.array(rows), np.array(rhs)
+        if _rank(A) < 2:
+            return None
+        p, *_ = np.linalg.lstsq(A, bvec, rcond=None)
+        if float(np.max(np.abs(A @ p - bvec))) > tol * (1.0 + float(np.linalg.norm(p))):
+            return None
+        return p
 
     # -- kinematics ------------------------------------------------------------------------
     def forward_kinematics(self, wheel_speeds: np.ndarray, theta: float = 0.0,
@@ -241,6 +311,20 @@ def omni_steer(wheel_radius: float = 0.05, radius: float = 0.2) -> MobileBase:
     return MobileBase("omni_steer", wheels, _rect(2 * radius + 0.1, 2 * radius + 0.1))
 
 
+def four_wheel_steered(wheel_radius: float = 0.05, half_length: float = 0.25, half_width: float = 0.2
+                       ) -> MobileBase:
+    """Four independently steered standard wheels at the corners (δm, δs, δM) = (1, 2, 3).
+
+    Straight ahead every wheel plane is along x: ``beta = pi/2 - alpha``, so ``alpha + beta = pi/2``.
+    """
+    wheels = []
+    for sx, sy in ((1, 1), (1, -1), (-1, -1), (-1, 1)):
+        x, y = sx * half_length, sy * half_width
+        a = math.atan2(y, x)
+        wheels.append(steered_wheel(a, math.hypot(x, y), math.pi / 2 - a, wheel_radius))
+    return MobileBase("four_wheel_steered", tuple(wheels), _rect(2 * half_length + 0.1, 2 * half_width + 0.1))
+
+
 PRESETS = {
     "differential_drive": differential_drive,
     "tricycle": tricycle,
@@ -249,6 +333,7 @@ PRESETS = {
     "mecanum": mecanum,
     "two_steer": two_steer,
     "omni_steer": omni_steer,
+    "four_wheel_steered": four_wheel_steered,
 }
 
 
@@ -293,11 +378,25 @@ def odometry_jacobians(pose: np.ndarray, dsr: float, dsl: float, axle: float) ->
     return fp, frl
 
 
+def odometry_covariance_step(pose: np.ndarray, cov: np.ndarray, dsr: float, dsl: float, axle: float,
+                             kr: float, kl: float) -> np.ndarray:
+    """(3, 3) pose covariance after one increment: ``C_Y = F_X C_X F_X^T`` with X = (pose, dsr, dsl),
+    ``F_X = [F_p | F_rl]`` and ``C_X = blockdiag(cov, diag(kr |dsr|, kl |dsl|))`` (the pose estimate and
+    the new increments are independent)."""
+    fp, frl = odometry_jacobians(pose, dsr, dsl, axle)
+    cov_x = np.zeros((5, 5))
+    cov_x[:3, :3] = cov
+    cov_x[3, 3], cov_x[4, 4] = kr * abs(dsr), kl * abs(dsl)
+    return propagate_covariance(np.hstack([fp, frl]), cov_x)
+
+
 def propagate_odometry(pose0: np.ndarray, cov0: np.ndarray, dsr: np.ndarray, dsl: np.ndarray, axle: float,
                        kr: float, kl: float) -> tuple[np.ndarray, np.ndarray]:
     """Poses (K+1, 3) and covariances (K+1, 3, 3) along K wheel increments (m).
 
-    ``Sigma' = F_p Sigma F_p^T + F_rl diag(kr |dsr|, kl |dsl|) F_rl^T`` (Siegwart eq. 5.8-5.9);
+    ``Sigma' = F_p Sigma F_p^T + F_rl diag(kr |dsr|, kl |dsl|) F_rl^T`` (Siegwart eq. 5.8-5.9): the general
+    law ``C_Y = F_X C_X F_X^T`` (``uncertainty.propagate_covariance``) with X = (pose, dsr, dsl),
+    ``F_X = [F_p | F_rl]`` and ``C_X = blockdiag(Sigma, Q)``;
     ``kr``, ``kl`` in m (variance per metre travelled).
     """
     dsr = np.asarray(dsr, dtype=float).reshape(-1)
@@ -309,9 +408,7 @@ def propagate_odometry(pose0: np.ndarray, cov0: np.ndarray, dsr: np.ndarray, dsl
     poses[0] = np.asarray(pose0, dtype=float)
     covs[0] = np.asarray(cov0, dtype=float)
     for k in range(len(dsr)):
-        fp, frl = odometry_jacobians(poses[k], dsr[k], dsl[k], axle)
-        q = np.diag([kr * abs(dsr[k]), kl * abs(dsl[k])])
-        covs[k + 1] = fp @ covs[k] @ fp.T + frl @ q @ frl.T
+        covs[k + 1] = odometry_covariance_step(poses[k], covs[k], dsr[k], dsl[k], axle, kr, kl)
         poses[k + 1] = odometry_step(poses[k], dsr[k], dsl[k], axle)
     return poses, covs
 
@@ -325,8 +422,10 @@ __all__ = [
     "car",
     "circumscribed_radius",
     "differential_drive",
+    "four_wheel_steered",
     "load_base",
     "mecanum",
+    "odometry_covariance_step",
     "odometry_jacobians",
     "odometry_step",
     "omni_steer",

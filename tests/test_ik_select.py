@@ -110,10 +110,10 @@ def test_min_clearance_filter():
 def test_manipulability_and_limits_rules_against_closed_forms():
     robot = load_robot("planar2r", l1=1.0, l2=0.8)
     cands = np.array([[0.0, 0.3], [0.0, 1.5], [0.0, -2.5]])
-    # Planar 2R: √det(J Jᵀ) over the (x, y) rows is l1 l2 |sin θ2|; the full geometric J adds
-    # the ω_z row, so compare the ranking, which both measures give the same.
+    # Planar 2R: √det(J Jᵀ) over the (x, y) rows is l1 l2 |sin θ2|.
     sel = select_solution([0, 0], cands, robot=robot, rule="manipulability")
     assert sel.order == [1, 2, 0]
+    assert [-r["cost"] for r in sel.ranking] == pytest.approx([0.8 * abs(np.sin(t)) for t in (1.5, -2.5, 0.3)])
     lim = select_solution([0, 0], cands, robot=robot, rule="limits")
     # Normalised distance to the nearer limit, by hand: θ2 = 0.3 → (π − 0.3)/2π etc.; θ1 = 0 → 0.5.
     assert lim.order == [0, 1, 2]

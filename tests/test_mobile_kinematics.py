@@ -25,6 +25,7 @@ from motionkit.robots import wheels as W
         (M.two_steer(), (1, 2, 3)),            # two-steer
         (M.mecanum(), (3, 0, 3)),
         (M.car(), (1, 1, 2)),
+        (M.four_wheel_steered(), (1, 2, 3)),
     ],
     ids=lambda v: getattr(v, "name", str(v)),
 )
@@ -53,11 +54,12 @@ def test_degrees_of_hand_built_wheel_lists():
     degenerate = M.MobileBase("swedish90", (W.swedish_wheel(0.0, 0.2, 0.0, math.pi / 2),), np.eye(3)[:, :2] - 0.3)
     assert degenerate.degrees().mobility == 2
     assert degenerate.driven_indices == ()
-    # Three independently steered wheels: rank C1s = 3, so δm = 0 — not a usable base (Siegwart asks for
-    # δm ≥ 1 and δs ≤ 2); the formula still reports it.
+    # Three independently steered wheels, steered in coordination (all zero-motion lines through one ICR,
+    # Siegwart §3.3.2): two angles place the ICR and the third follows, so δs = rank C1s = 2 and δm = 1,
+    # like the two-steer type of Fig. 3.14 (uncoordinated angles would lock the base: rank 3).
     three = M.MobileBase("three_steer", tuple(W.steered_wheel(a, 0.3) for a in (0.0, 2.1, 4.2)), np.eye(3)[:, :2] - 1)
     d = three.degrees()
-    assert d.mobility == 0 and d.steerability == 3
+    assert (d.mobility, d.steerability) == (1, 2)
 
 
 @pytest.mark.parametrize("r, l", [(0.05, 0.2), (0.1, 0.35)])

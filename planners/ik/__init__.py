@@ -20,7 +20,7 @@ from .numeric import NumericSolutions, solve_ik_numeric
 from .path import PathChoice, cartesian_line, consistent_path, greedy_path
 from .problem import IKInputError, IKProblem, IKSolutions, default_weights
 from .redundant import RedundantSample, solve_all
-from .select import RULES, Selection, select_solution
+from .select import RULES, Selection, manipulability, select_solution, task_jacobian
 from .validation import validate_ik
 from .workspace import PlanarWorkspace, planar_workspace, plot_planar_workspace
 
@@ -46,6 +46,7 @@ __all__ = [
     "greedy_path",
     "has_closed_form",
     "joint_difference",
+    "manipulability",
     "numeric_starts",
     "planar2r_geometric",
     "planar_workspace",
@@ -57,6 +58,7 @@ __all__ = [
     "solve_ik_analytic_many",
     "solve_ik_nlp",
     "solve_ik_numeric",
+    "task_jacobian",
     "validate_ik",
     "wrap_to_pi",
 ]

@@ -20,14 +20,15 @@ from motionkit.robots.dh import dh_transform
 from .angles import TWO_PI, _copy_range, copies_within_limits, wrap_to_pi
 from .closed_form_common import (
     ELBOW,
+    FOLDED,
     OK,
     REASON_TEXT,
     SHOULDER,
-    SINGULAR_NAMES,
     WRIST,
     BatchSolutions,
     NoClosedFormError,
     inv_transform,
+    singular_names,
     translation_z,
 )
 from .closed_form_planar import solve_2r_batch, solve_3r_batch
@@ -268,7 +269,7 @@ def _singular_notes(kind: str, bits: int, q: np.ndarray, nominal: np.ndarray) ->
         else:
             notes.append("shoulder singular: the two shoulder branches coincide")
     if bits & ELBOW:
-        notes.append("fully stretched or folded: the two elbow branches coincide")
+        notes.append(f"{'folded' if bits & FOLDED else 'fully stretched'}: the two elbow branches coincide")
     return notes
 
 
@@ -311,7 +312,7 @@ def solve_ik_analytic(robot, T, *, within_limits: bool = True, nominal=None) -> 
     for row, i in enumerate(idx):
         q = Qc[row]
         bits = int(out.singular[0, i])
-        names = [SINGULAR_NAMES[b] for b in (SHOULDER, ELBOW, WRIST) if bits & b]
+        names = singular_names(bits)
         if bits:
             for note in _singular_notes(solver.kind, bits, q, nom):
                 if note not in notes:

@@ -16,8 +16,32 @@ import numpy as np
 SHOULDER = 1  # wrist centre over the base axis / shoulder double root
 ELBOW = 2  # fully stretched or folded: elbow branches coincide
 WRIST = 4  # wrist axes aligned: only a sum of two wrist joints is determined
+FOLDED = 8  # with ELBOW: folded (elbow cosine -1, shortest reach) rather than stretched (+1)
 
 SINGULAR_NAMES = {SHOULDER: "shoulder over base", ELBOW: "fully stretched", WRIST: "wrist aligned"}
+
+
+def elbow_bits(edge, c):
+    """Singularity bits (ELBOW, plus FOLDED when the elbow cosine ``c`` is -1) where ``edge``, else 0."""
+    return np.where(edge, np.where(np.asarray(c) < 0, ELBOW | FOLDED, ELBOW), 0)
+
+
+def elbow_bits1(edge: bool, c: float) -> int:
+    """``elbow_bits`` for one scalar cosine (the scalar solvers avoid numpy per call)."""
+    return (ELBOW | FOLDED if c < 0 else ELBOW) if edge else 0
+
+
+def singular_names(bits: int) -> list[str]:
+    """Names of the singular conditions in ``bits``: "shoulder over base", "fully stretched" or
+    "folded" (the elbow at cosine +1 or -1), "wrist aligned"."""
+    names = []
+    if bits & SHOULDER:
+        names.append(SINGULAR_NAMES[SHOULDER])
+    if bits & ELBOW:
+        names.append("folded" if bits & FOLDED else SINGULAR_NAMES[ELBOW])
+    if bits & WRIST:
+        names.append(SINGULAR_NAMES[WRIST])
+    return names
 
 # Reason codes (per branch); 0 = solved.
 OK = 0
@@ -48,7 +72,7 @@ class BatchSolutions:
     """Closed-form solutions of N poses, S branches each.
 
     ``q``: (N, S, dof) joint values, revolute ones wrapped to (-π, π] (NaN where invalid);
-    ``valid``: (N, S) bool; ``singular``: (N, S) int bitmask (SHOULDER | ELBOW | WRIST);
+    ``valid``: (N, S) bool; ``singular``: (N, S) int bitmask (SHOULDER | ELBOW | WRIST | FOLDED);
     ``reason``: (N, S) int codes (OK, OUT_OF_REACH, ORIENTATION, OUT_OF_PLANE);
     ``branches``: S labels.
     """

@@ -11,7 +11,6 @@ from __future__ import annotations
 import numpy as np
 
 from .closed_form_common import (
-    ELBOW,
     OK,
     ORIENTATION,
     OUT_OF_PLANE,
@@ -20,6 +19,7 @@ from .closed_form_common import (
     SINGULAR_TOL,
     BatchSolutions,
     clamp_cos,
+    elbow_bits,
     wrap,
 )
 
@@ -63,7 +63,7 @@ def solve_planar_2r(x, y, a1: float, a2: float, nominal_q1: float = 0.0):
     s2 = np.sqrt(1.0 - c2**2)
     q = np.empty((N, 2, 2))
     singular = np.zeros((N, 2), dtype=int)
-    singular[edge] |= ELBOW
+    singular |= elbow_bits(edge, c2)[:, None]
     at_base = r2 < (SINGULAR_TOL * (a1 + a2)) ** 2
     singular[at_base] |= SHOULDER
     for b, sign in enumerate((1.0, -1.0)):

@@ -23,7 +23,6 @@ import numpy as np
 
 from .closed_form_common import (
     COS_EDGE_TOL,
-    ELBOW,
     OK,
     OUT_OF_REACH,
     REACH_TOL,
@@ -32,6 +31,8 @@ from .closed_form_common import (
     WRIST,
     BatchSolutions,
     clamp_cos,
+    elbow_bits,
+    elbow_bits1,
     one_pose_answer,
     wrap,
     wrap_near,
@@ -119,7 +120,7 @@ def solve_puma_batch(T06: np.ndarray, a2: float, a3: float, d23: float, d4: floa
     q = np.stack([np.broadcast_to(q1[:, :, None, None], shape), np.broadcast_to(q2[..., None], shape),
                   np.broadcast_to(q3[..., None], shape), q4, q5, q6], axis=-1).reshape(N, 8, 6)
     out = (sh_out[:, None] | el_out).reshape(N, 2, 1, 1)
-    bits = (np.where(sh_edge, SHOULDER, 0)[:, None, None, None] | np.where(el_edge, ELBOW, 0)[:, :, None, None]
+    bits = (np.where(sh_edge, SHOULDER, 0)[:, None, None, None] | elbow_bits(el_edge, ck)[:, :, None, None]
             | np.where(wrist_sing, WRIST, 0))
     reason = np.broadcast_to(np.where(out, OUT_OF_REACH, OK), shape).reshape(N, 8).copy()
     singular = np.broadcast_to(bits, shape).reshape(N, 8).copy()
@@ -160,7 +161,7 @@ def solve_puma_one(T06, a2: float, a3: float, d23: float, d4: float, nominal_q4:
             continue
         k = math.copysign(1.0, k) if el_edge or abs(k) > 1.0 else k
         gam = math.acos(k)
-        base_bits = (SHOULDER if sh_edge else 0) | (ELBOW if el_edge else 0)
+        base_bits = (SHOULDER if sh_edge else 0) | elbow_bits1(el_edge, k)
         for e, sign in enumerate((1.0, -1.0)):
             q3 = sign * gam - beta
             c3, s3 = math.cos(q3), math.sin(q3)

@@ -21,7 +21,6 @@ import numpy as np
 
 from .closed_form_common import (
     COS_EDGE_TOL,
-    ELBOW,
     OK,
     OUT_OF_REACH,
     REACH_TOL,
@@ -30,6 +29,8 @@ from .closed_form_common import (
     WRIST,
     BatchSolutions,
     clamp_cos,
+    elbow_bits,
+    elbow_bits1,
     one_pose_answer,
     wrap,
     wrap_near,
@@ -109,7 +110,7 @@ def solve_ur_batch(T06: np.ndarray, a2: float, a3: float, d4: float, d5: float, 
                   np.broadcast_to(q5[..., None], shape), np.broadcast_to(q6[..., None], shape)],
                  axis=-1).reshape(N, 8, 6)
     out = sh_out[:, None, None, None] | el_out[..., None]
-    bits = (np.where(sh_edge, SHOULDER, 0)[:, None, None, None] | np.where(el_edge, ELBOW, 0)[..., None]
+    bits = (np.where(sh_edge, SHOULDER, 0)[:, None, None, None] | elbow_bits(el_edge, c3)[..., None]
             | np.where(wrist_sing, WRIST, 0)[..., None])
     reason = np.broadcast_to(np.where(out, OUT_OF_REACH, OK), shape).reshape(N, 8).copy()
     singular = np.broadcast_to(bits, shape).reshape(N, 8).copy()
@@ -168,7 +169,7 @@ def solve_ur_one(T06, a2: float, a3: float, d4: float, d5: float, d6: float, nom
             c3 = (px * px + py * py - aa) / a23
             el_out = abs(c3) > 1.0 + REACH_TOL
             el_edge = not el_out and 1.0 - min(abs(c3), 1.0) < COS_EDGE_TOL
-            bits = (SHOULDER if sh_edge else 0) | (ELBOW if el_edge else 0) | (WRIST if wrist else 0)
+            bits = (SHOULDER if sh_edge else 0) | elbow_bits1(el_edge, c3) | (WRIST if wrist else 0)
             if el_out:
                 for e in range(2):
                     reason[4 * s + 2 * w + e] = OUT_OF_REACH

@@ -6,9 +6,9 @@
                 dist(sphere_k(q), obstacle_j) ≥ r_k + margin   for every link sphere and obstacle
 
 Costs: ``weighted`` F = Σ wᵢ|Δᵢ| (Δ = q − current) written exactly with slacks sᵢ ≥ |Δᵢ|, ``nominal``
-Σ wᵢ (q − q_nom)ᵢ², ``manipulability`` −log det(J Jᵀ + εI) plus a small weighted
-displacement. Orientation: vee(R*ᵀR − RᵀR*) / 2 = 0 (three equations, sin of the error
-angle times its axis) with tr(R*ᵀR) ≥ 1 to exclude the half-turn that also zeroes it.
+Σ wᵢ (q − q_nom)ᵢ², ``manipulability`` −log det(J Jᵀ + εI) of the task Jacobian
+(``select.task_rows``) plus a small weighted displacement. Orientation: vee(R*ᵀR − RᵀR*) / 2 = 0
+(three equations, sin of the error angle times its axis) with tr(R*ᵀR) ≥ 1 to exclude the half-turn that also zeroes it.
 
 Obstacles: boxes (any pose) and spheres; cylinders, capsules and meshes are replaced by their
 bounding box in their own frame (conservative). The box constraint uses a smoothed squared
@@ -36,6 +36,7 @@ from motionkit.robots.geometry import Box, Capsule, Cylinder, Mesh, Sphere
 
 from .link_spheres import LinkSpheres, end_effector_link, fit_link_spheres, link_frames_expression
 from .problem import check_pose, default_weights
+from .select import task_rows
 
 _EPS_DIST = 1e-3  # m: smoothing of |u| and max(x, 0) in the box distance
 _BOX_PARAMS = 15  # centre (3), rotation (9, column-major), half extents (3)
@@ -176,7 +177,9 @@ class NLPIKSolver:
                 S = ca.mtimes(ca.reshape(Rv[:, i], 3, 3), R.T)
                 cols.append(ca.vertcat(S[2, 1], S[0, 2], S[1, 0]))
             J = ca.vertcat(Jv, ca.horzcat(*cols))
-            JJ = ca.mtimes(J, J.T) + 1e-6 * ca.SX.eye(6)
+            rows = task_rows(robot)  # the task the arm acts in, as select.manipulability measures it
+            J = ca.vertcat(*[J[r, :] for r in rows])
+            JJ = ca.mtimes(J, J.T) + 1e-6 * ca.SX.eye(len(rows))
             f = -ca.log(ca.det(JJ)) + 1e-2 * f
         self.n_collision = 0
         if n_boxes or n_spheres:

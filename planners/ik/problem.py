@@ -119,7 +119,8 @@ class IKSolutions:
 
     ``configurations``: (k, dof). ``branches``: a label per solution (e.g. "shoulder right,
     elbow up, wrist flip"). ``singular``: per solution, the names of the singular conditions met
-    ("wrist aligned", "shoulder over base", "fully stretched"); where a sum of joints is free,
+    ("wrist aligned", "shoulder over base", "fully stretched" (elbow cosine +1) or "folded"
+    (elbow cosine −1)); where a sum of joints is free,
     the split chosen is stated in ``notes``. ``status`` is "solved" (k ≥ 1) or "infeasible";
     ``reason`` says why (out of reach, orientation not attainable, no solution within limits).
     ``rejected``: canonical solutions dropped by the joint limits, with the reason.

@@ -6,7 +6,8 @@ free-turning revolute joints):
 - ``weighted``: F = Σ wᵢ|Δᵢ| (the course notes' rule; default weights larger for proximal joints);
 - ``linf``: max |Δᵢ| (the largest single joint move, rad);
 - ``limits``: −min over joints of (distance to the nearer limit) / (limit span) (prefer the middle);
-- ``manipulability``: −√det(J Jᵀ) (Yoshikawa; prefer well-conditioned postures);
+- ``manipulability``: −√det(J Jᵀ) of the task Jacobian (Yoshikawa: x, y for planar 2R, x, y, φ for
+  planar 3R, all six directions for spatial arms; prefer well-conditioned postures);
 - ``clearance``: −(signed distance to the nearest obstacle or self pair, m) (needs a scene);
 - a callable ``cost(q, current) -> float``.
 
@@ -68,12 +69,34 @@ def limit_margin(robot, Q) -> np.ndarray:
     return m.min(axis=1)
 
 
+def task_rows(robot) -> tuple[int, ...]:
+    """Rows of the geometric Jacobian (base frame, rows [v; ω]) for the task the arm acts in.
+
+    Planar arms (``robot.planar``, joints about the base z axis) act in the plane: (x, y) for fewer
+    than three joints, (x, y, φ) otherwise (rows v_x, v_y, ω_z). Spatial arms act in all six
+    directions.
+    """
+    if getattr(robot, "planar", False):
+        return (0, 1) if robot.dof < 3 else (0, 1, 5)
+    return (0, 1, 2, 3, 4, 5)
+
+
+def task_jacobian(robot, q) -> np.ndarray:
+    """The task Jacobian (len(task_rows), dof): the rows ``task_rows(robot)`` of ``robot.jacobian(q)``."""
+    return robot.jacobian(q)[list(task_rows(robot))]
+
+
 def manipulability(robot, q) -> float:
-    """Yoshikawa's measure √det(J Jᵀ) of the geometric Jacobian (6, dof)."""
-    # The product of the min(6, dof) singular values; for a planar arm the zero rows of J
-    # (z, roll, pitch) add no singular values, so this is the in-plane measure.
-    s = np.linalg.svd(robot.jacobian(q), compute_uv=False)
-    return float(np.prod(s))
+    """Yoshikawa's measure √det(J Jᵀ) of the task Jacobian ``task_jacobian(robot, q)`` (≥ 0).
+
+    Units: those of the Jacobian's rows (m for position rows, 1 for angular rows, per rad of joint
+    motion). 0 at every singularity of the task; for the planar 2R arm it is l1 · l2 · |sin θ2|.
+    """
+    J = task_jacobian(robot, q)
+    if J.shape[0] > J.shape[1]:
+        return 0.0  # fewer joints than task directions: J Jᵀ is rank deficient everywhere
+    # det(J Jᵀ) = Π σᵢ² for the m = rows singular values: the SVD avoids the squared round-off.
+    return float(np.prod(np.linalg.svd(J, compute_uv=False)))
 
 
 def select_solution(current, candidates, weights=None, *, robot, rule: str | Callable = "weighted",

@@ -6,10 +6,14 @@
   drives backwards with α, β recomputed for the reversed heading.
 * ``track_path``: pure pursuit on the polyline (look-ahead ``lookahead`` m), then the pose controller for
   the final pose.
-Simulation: the commanded twist becomes wheel speeds by the base's inverse kinematics; each step the
-encoders report the commanded increments while the true wheel travel is perturbed by slip noise of
-variance ``k |Δs|`` (Siegwart's error model). The controller acts on the odometry estimate, whose
-covariance is propagated (``propagate_odometry``); the true pose is integrated from the true travel.
+* ``TurnMoveTurn``: the open-loop controller of the course notes: turn on the spot to face the goal,
+  drive straight to it, turn to the goal heading, each phase timed from the plan alone
+  (``simulate_turn_move_turn``). It reaches the goal exactly only when the wheels do what they are told.
+Simulation: the commanded twist becomes wheel speeds by the base's inverse kinematics, scaled by a
+``WheelDisturbance`` (what the wheels really turn); each step the encoders report those increments while
+the true wheel travel is perturbed by slip noise of variance ``k |Δs|`` (Siegwart's error model). The
+controller acts on the odometry estimate, whose covariance is propagated (``odometry_covariance_step``);
+the true pose is integrated from the true travel.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...robots.mobile import MobileBase, WheelType, odometry_jacobians, odometry_step
+from ...robots.mobile import MobileBase, WheelType, odometry_covariance_step, odometry_step
 from .paths import wrap_angle
 
 
@@ -85,10 +89,29 @@ def _diff_drive_geometry(base: MobileBase) -> tuple[float, float]:
     return fixed[0].r, fixed[0].l + fixed[1].l
 
 
+@dataclass(frozen=True)
+class WheelDisturbance:
+    """A systematic wheel error: each wheel turns ``right`` / ``left`` × its commanded angle.
+
+    ``right=0.97``: the right wheel travels 3 % less than commanded (a motor under load, a low gain).
+    The encoders count the actual rotation, so the odometry sees the error; a plan executed open loop
+    does not look at the odometry and cannot correct it, a feedback law on the odometry does.
+    """
+
+    right: float = 1.0
+    left: float = 1.0
+
+    def __post_init__(self) -> None:
+        for label, f in (("right", self.right), ("left", self.left)):
+            if not (math.isfinite(f) and f >= 0):
+                raise ValueError(f"WheelDisturbance.{label} must be a finite factor >= 0, got {f}")
+
+
 class _Sim:
     def __init__(self, base: MobileBase, pose0: np.ndarray, dt: float, kr: float, kl: float, seed: int,
-                 v_max: float, w_max: float) -> None:
+                 v_max: float, w_max: float, disturbance: WheelDisturbance | None = None) -> None:
         self.base, self.dt, self.kr, self.kl = base, dt, kr, kl
+        self.disturbance = disturbance or WheelDisturbance()
         self.r, self.axle = _diff_drive_geometry(base)
         self.rng = np.random.default_rng(seed)
         self.v_max, self.w_max = v_max, w_max
@@ -101,11 +124,10 @@ class _Sim:
         v, w = v / scale, w / scale
         th = float(self.est[-1][2])
         phi = self.base.inverse_kinematics([v * math.cos(th), v * math.sin(th), w], theta=th)
+        phi = phi * np.array([self.disturbance.right, self.disturbance.left])  # what the wheels really do
         self.speeds.append(phi)
         dsr, dsl = self.r * phi[0] * self.dt, self.r * phi[1] * self.dt
-        fp, frl = odometry_jacobians(self.est[-1], dsr, dsl, self.axle)
-        q = np.diag([self.kr * abs(dsr), self.kl * abs(dsl)])
-        self.cov.append(fp @ self.cov[-1] @ fp.T + frl @ q @ frl.T)
+        self.cov.append(odometry_covariance_step(self.est[-1], self.cov[-1], dsr, dsl, self.axle, self.kr, self.kl))
         self.est.append(odometry_step(self.est[-1], dsr, dsl, self.axle))
         nr, nl = self.rng.standard_normal(2)
         tr = dsr + nr * math.sqrt(self.kr * abs(dsr))
@@ -121,9 +143,9 @@ class _Sim:
 def simulate_pose_control(base: MobileBase, start: np.ndarray, goal: np.ndarray, controller: PoseController,
                           *, dt: float = 0.02, t_max: float = 30.0, v_max: float = 0.5, w_max: float = 2.0,
                           kr: float = 0.0, kl: float = 0.0, seed: int = 0, tol_m: float = 0.01,
-                          tol_rad: float = 0.02) -> Simulation:
+                          tol_rad: float = 0.02, disturbance: WheelDisturbance | None = None) -> Simulation:
     """Drive from ``start`` to ``goal`` with the polar controller acting on the odometry estimate."""
-    sim = _Sim(base, start, dt, kr, kl, seed, v_max, w_max)
+    sim = _Sim(base, start, dt, kr, kl, seed, v_max, w_max, disturbance)
     goal = np.asarray(goal, float)
     for _ in range(int(t_max / dt)):
         rho, alpha, beta, _d = controller.polar(sim.est[-1], goal)
@@ -131,6 +153,60 @@ def simulate_pose_control(base: MobileBase, start: np.ndarray, goal: np.ndarray,
             return sim.result(True)
         sim.step(*controller.command(sim.est[-1], goal))
     return sim.result(False)
+
+
+@dataclass(frozen=True)
+class TurnMoveTurn:
+    """An open-loop plan from a start pose to a goal pose (world frame): turn ``turn1`` rad on the spot,
+    drive ``distance`` m straight ahead, turn ``turn2`` rad. Turns are the shortest way (|turn| ≤ π)."""
+
+    turn1: float
+    distance: float
+    turn2: float
+
+    @classmethod
+    def plan(cls, start: np.ndarray, goal: np.ndarray) -> TurnMoveTurn:
+        """The plan between two (x m, y m, θ rad) poses; with coincident positions only one turn."""
+        start, goal = np.asarray(start, float), np.asarray(goal, float)
+        d = float(np.hypot(*(goal[:2] - start[:2])))
+        if d < 1e-12:
+            return cls(wrap_angle(goal[2] - start[2]), 0.0, 0.0)
+        heading = math.atan2(goal[1] - start[1], goal[0] - start[0])
+        return cls(wrap_angle(heading - start[2]), d, wrap_angle(goal[2] - heading))
+
+    def commands(self, v: float, w: float, dt: float) -> np.ndarray:
+        """(K, 2) per-step (v m/s, ω rad/s): each phase at the given speed, its last step shortened
+        in speed (not in time) so the phase integrates exactly to its angle or length."""
+        if not (v > 0 and w > 0 and dt > 0):
+            raise ValueError(f"v, w and dt must be > 0, got {v}, {w}, {dt}")
+        out = []
+        for amount, speed, col in ((self.turn1, w, 1), (self.distance, v, 0), (self.turn2, w, 1)):
+            if abs(amount) < 1e-15:
+                continue
+            n = math.ceil(abs(amount) / (speed * dt) - 1e-9)
+            rate = amount / (n * dt)  # |rate| ≤ speed
+            block = np.zeros((n, 2))
+            block[:, col] = rate
+            out.append(block)
+        return np.vstack(out) if out else np.zeros((0, 2))
+
+
+def simulate_turn_move_turn(base: MobileBase, start: np.ndarray, goal: np.ndarray, *, v: float = 0.3,
+                            w: float = 1.0, dt: float = 0.02, kr: float = 0.0, kl: float = 0.0, seed: int = 0,
+                            disturbance: WheelDisturbance | None = None, tol_m: float = 0.01,
+                            tol_rad: float = 0.02) -> Simulation:
+    """Execute ``TurnMoveTurn.plan(start, goal)`` open loop (no feedback) on a differential drive.
+
+    ``reached`` compares the *true* final pose with the goal (``tol_m`` m, ``tol_rad`` rad): open loop,
+    nothing else could tell whether the plan worked.
+    """
+    sim = _Sim(base, start, dt, kr, kl, seed, v, w, disturbance)
+    for cmd_v, cmd_w in TurnMoveTurn.plan(start, goal).commands(v, w, dt):
+        sim.step(float(cmd_v), float(cmd_w))
+    end = sim.true[-1]
+    goal = np.asarray(goal, float)
+    ok = float(np.hypot(*(end[:2] - goal[:2]))) < tol_m and abs(wrap_angle(end[2] - goal[2])) < tol_rad
+    return sim.result(ok)
 
 
 def _lookahead_point(path: np.ndarray, p: np.ndarray, s_prev: float, lookahead: float

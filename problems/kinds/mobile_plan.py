@@ -84,7 +84,7 @@ class WorldSpec(Section):
 
 class BaseSpec(Section):
     preset: Literal["differential_drive", "tricycle", "car", "omni_three_swedish", "mecanum", "two_steer",
-                    "omni_steer"] = "differential_drive"
+                    "omni_steer", "four_wheel_steered"] = "differential_drive"
     params: dict[str, float] = Field(default_factory=dict)
 
 
