@@ -236,3 +236,46 @@ def test_odometry_step_covariance_is_the_general_law_with_a_casadi_jacobian():
     ref = U.propagate(step, np.r_[pose, dsr, dsl], cx)
     np.testing.assert_allclose(M.odometry_covariance_step(pose, cov, dsr, dsl, axle, kr, kl), ref.cov, rtol=1e-12)
     np.testing.assert_allclose(M.odometry_step(pose, dsr, dsl, axle), ref.mean, atol=1e-15)
+
+
+# -- open-loop turn–move–turn vs the ρ/α/β feedback law -----------------------------------------------
+def _arc(pose: np.ndarray, dsr: float, dsl: float, axle: float) -> np.ndarray:
+    """Exact end pose of constant wheel travel (a circular arc or a line), from the arc's geometry."""
+    ds, dth = (dsr + dsl) / 2, (dsr - dsl) / axle
+    chord = ds if abs(dth) < 1e-15 else 2 * (ds / dth) * math.sin(dth / 2)
+    mid = pose[2] + dth / 2
+    return np.array([pose[0] + chord * math.cos(mid), pose[1] + chord * math.sin(mid), pose[2] + dth])
+
+
+def test_turn_move_turn_reaches_the_goal_open_loop_and_misses_under_wheel_loss():
+    from motionkit.planners.mobile.control import (
+        PoseController,
+        TurnMoveTurn,
+        WheelDisturbance,
+        simulate_pose_control,
+        simulate_turn_move_turn,
+    )
+
+    base = M.differential_drive()  # half axle 0.2 m
+    axle = 0.4
+    start, goal = np.array([0.0, 0.0, 0.0]), np.array([2.0, 1.0, math.pi / 2])
+    clean = simulate_turn_move_turn(base, start, goal)
+    assert clean.reached
+    np.testing.assert_allclose(clean.true[-1], goal, atol=1e-9)
+    # The disturbance: the right wheel travels 3 % less than commanded (its encoder sees it).
+    slip = WheelDisturbance(right=0.97)
+    off = simulate_turn_move_turn(base, start, goal, disturbance=slip)
+    # Truth: each phase is constant wheel travel, so the pose follows three exact arcs.
+    plan = TurnMoveTurn.plan(start, goal)
+    p = start.copy()
+    for dsr, dsl in ((0.2 * plan.turn1, -0.2 * plan.turn1), (plan.distance, plan.distance),
+                     (0.2 * plan.turn2, -0.2 * plan.turn2)):
+        p = _arc(p, 0.97 * dsr, dsl, axle)
+    np.testing.assert_allclose(off.true[-1], p, atol=1e-4)
+    miss = float(np.hypot(*(off.true[-1][:2] - goal[:2])))
+    assert not off.reached and miss > 0.15  # measured: 0.206 m and −0.19 rad
+    # The polar feedback law on the (correct) odometry still converges under the same disturbance.
+    fb = simulate_pose_control(base, start, goal, PoseController(), disturbance=slip)
+    assert fb.reached
+    assert float(np.hypot(*(fb.true[-1][:2] - goal[:2]))) < 0.01
+    assert abs(fb.true[-1][2] - goal[2]) < 0.02

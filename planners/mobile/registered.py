@@ -11,12 +11,13 @@ import math
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from ..registry import PlannerOptions, PlannerSpec, UnknownPlannerError, get_planner, register_planner
 from ..result import Result, Status
 from .bug import plan_bug
 from .common import endpoint_problem, fail, finish, free_region
+from .dwa import DWAParams, plan_dwa
 from .gridcells import plan_grid_cells
 from .potential import FieldParams, plan_potential
 from .problem import MobilePlanProblem
@@ -229,6 +230,62 @@ def solve_vfh(problem: MobilePlanProblem, options: VFHOptions, seed: int, time_l
     prm = VFHParams(**options.model_dump())
     return _point_planner(problem, lambda f: plan_vfh(problem.world, f, problem.start, problem.goal,
                                                       problem.inflation, prm))
+
+
+class DWAOptions(PlannerOptions):
+    v_max: float = Field(0.5, gt=0, le=10, description="largest forward speed (m/s)")
+    v_min: float = Field(0.0, ge=-10, le=0, description="largest reverse speed, as a negative number (m/s)")
+    w_max: float = Field(1.5, gt=0, le=20, description="largest turn rate |ω| (rad/s)")
+    acc_v: float = Field(0.5, gt=0, le=20, description="linear acceleration limit |dv/dt| (m/s²)")
+    acc_w: float = Field(2.0, gt=0, le=50, description="angular acceleration limit |dω/dt| (rad/s²)")
+    wheel_speed_max: float | None = Field(None, gt=0, le=1000, description=(
+        "wheel speed limit (rad/s) of a differential-drive base; None: the (v, ω) box only (unicycle)"))
+    dt: float = Field(0.1, gt=0, le=1, description="control period: each (v, ω) is held this long (s)")
+    horizon: float = Field(2.0, gt=0, le=20, description="arc simulated per candidate (s), ≥ v_max / acc_v")
+    n_v: int = Field(7, ge=2, le=101, description="speed samples across the dynamic window")
+    n_w: int = Field(15, ge=2, le=201, description="turn-rate samples across the dynamic window")
+    w_heading: float = Field(1.0, ge=0, le=100, description="weight of the heading term (1 − |Δ|/π)")
+    w_dist: float = Field(0.4, ge=0, le=100, description="weight of the obstacle-distance term (Fox's dist)")
+    w_velocity: float = Field(0.3, ge=0, le=100, description="weight of the velocity term (v / v_max)")
+    dist_cap: float = Field(2.0, gt=0, le=100, description="free arc length (m) beyond which more does not count")
+    goal_tolerance: float = Field(0.1, gt=0, le=10, description="stop within this distance of the goal (m)")
+    max_steps: int = Field(3000, gt=0, le=1_000_000, description="control periods before giving up")
+
+    @model_validator(mode="after")
+    def _can_brake_within_horizon(self) -> DWAOptions:
+        if self.horizon < self.v_max / self.acc_v:
+            raise ValueError(f"horizon {self.horizon:g} s is shorter than the braking time v_max / acc_v = "
+                             f"{self.v_max / self.acc_v:g} s: obstacles beyond it could not be braked for")
+        if self.dt > self.horizon:
+            raise ValueError(f"dt {self.dt:g} s must not exceed the horizon {self.horizon:g} s")
+        return self
+
+
+@_register("mobile.dwa", DWAOptions)
+def solve_dwa(problem: MobilePlanProblem, options: DWAOptions, seed: int, time_limit: float) -> Result:
+    """Dynamic Window Approach: (v, ω) from the acceleration window each period (deterministic; no seed)."""
+    base = problem.base
+    deg = base.degrees() if base is not None else None
+    if deg is not None and (deg.mobility, deg.steerability) != (2, 0):
+        return fail(Status.INFEASIBLE, f"mobile.dwa needs a differential-drive or unicycle base (δm = 2, "
+                    f"δs = 0); {base.name} is not one")
+    if options.wheel_speed_max is not None and base is None:
+        raise ValueError("wheel_speed_max needs the problem's wheeled base")
+    free = free_region(problem)
+    msg = endpoint_problem(problem, free)
+    if msg:
+        return fail(Status.INFEASIBLE, msg)
+    traj = plan_dwa(problem.world, problem.inflation, problem.start, problem.goal,
+                    DWAParams(**options.model_dump()), base=base, time_limit=time_limit)
+    stats = {"control_periods": len(traj.controls),
+             "goal_error_m": float(np.hypot(*(traj.states[-1, :2] - problem.goal[:2]))),
+             "duration_s": float(traj.t[-1])}
+    if not traj.reached:
+        status = Status.TIMEOUT if traj.reason.startswith("time limit") else Status.FAILED
+        return fail(status, traj.reason, **stats)
+    out = finish(problem, se2=traj.path, **stats)
+    out.solution.update({"t": traj.t, "states": traj.states, "controls": traj.controls})
+    return out
 
 
 class OmplGeometricOptions(PlannerOptions):
