@@ -41,8 +41,8 @@ class WheelType(StrEnum):
 class Wheel:
     """One wheel. Angles in rad, lengths in m.
 
-    ``beta`` is the current steering angle for steered/castor/spherical wheels (ignored by the
-    degree computations, which treat steering as free). ``d`` is the castor offset.
+    ``beta`` is the current steering angle for steered/castor/spherical wheels (the degree
+    computations choose their own coordinated steering angles). ``d`` is the castor offset.
     """
 
     type: WheelType

@@ -24,7 +24,8 @@ def test_library_has_one_problem_per_planner_family():
     ids = {pid for f in FILES for pid, _ in load_problem(f).planners}
     for pid in ("mobile.visibility", "mobile.voronoi", "mobile.potential", "mobile.trapezoidal", "mobile.grid_cells",
                 "mobile.quadtree", "mobile.wavefront", "mobile.bug1", "mobile.bug2", "mobile.vfh",
-                "mobile.ompl.dubins", "mobile.ompl.reeds_shepp", "mobile.ompl.control", "mobile.casadi_smooth"):
+                "mobile.ompl.dubins", "mobile.ompl.reeds_shepp", "mobile.ompl.control", "mobile.casadi_smooth",
+                "mobile.dwa"):
         assert pid in ids, pid
 
 
