@@ -121,3 +121,16 @@ def test_dwa_options_are_bounded_at_load():
     with pytest.raises(PlannerOptionsError) as e:
         load_problem_text(text, file="dwa_bad.yaml")
     assert "planners[0].options.acc_v" in str(e.value) and "dwa_bad.yaml" in str(e.value)
+
+
+def test_dwa_reports_a_local_minimum_and_a_start_too_close():
+    trap = load_problem(LIB / "potential_u_trap.yaml").problem  # a U facing the start, goal behind it
+    res = mobile_planner("mobile.dwa").solve(trap, None, 0, 60.0)
+    assert res.status == Status.FAILED and "local minimum" in res.message
+    assert res.stats["goal_error_m"] > 3.0  # it is still in front of the U (the goal is 4 m away)
+    world = load_problem(LIB / "dwa_sensor.yaml").problem
+    # 0.36 m + 1 cm from the map edge: inside the problem's free region, not inside DWA's padded one
+    close = MobilePlanProblem(world=world.world, start=[world.inflation + 0.01, 5, 0], goal=[4, 5, 0],
+                              footprint=world.footprint, base=world.base)
+    res = mobile_planner("mobile.dwa").solve(close, None, 0, 10.0)
+    assert res.status == Status.FAILED and "start is within" in res.message

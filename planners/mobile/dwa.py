@@ -28,6 +28,8 @@ inside the free region, so the whole curve lies in it. The final answer
 is checked by FCL on the exact footprint (``common.finish``). The planner is deterministic: it uses no
 random numbers, so the seed is not used. It stops when the goal position is within
 ``goal_tolerance`` m and the base can stop within one period; the final heading is not controlled.
+It is a local planner: in a trap (a U facing the goal) it gives up, reporting a local minimum, after
+300 control periods without coming 1 cm closer to the goal; it also stops at the time limit.
 """
 
 from __future__ import annotations
@@ -137,6 +139,7 @@ def _wheel_ok(base: MobileBase | None, V: np.ndarray, W: np.ndarray, limit: floa
 
 
 _ARC_SPACING = 0.04  # m between clearance samples along a candidate's curve
+_STUCK_PERIODS = 300  # control periods without getting closer to the goal before giving up
 
 
 def arc_distance(pose: np.ndarray, V: np.ndarray, W: np.ndarray, free: FreeRegion, length: float) -> np.ndarray:
@@ -194,7 +197,11 @@ def plan_dwa(world: PolygonWorld, inflation: float, start: np.ndarray, goal: np.
     v = w = 0.0
     reason = f"goal not reached in {prm.max_steps} control periods"
     reached = False
-    for _ in range(prm.max_steps):
+    if not free(states[0][None, :2])[0]:
+        reason = (f"start is within {inflation + 0.5 * _ARC_SPACING:.3f} m of an obstacle or the map edge "
+                  "(inflation + half the arc sample spacing)")
+    best, best_k = math.inf, 0
+    for k in range(prm.max_steps if not reason.startswith("start") else 0):
         pose = states[-1]
         at_goal = float(np.hypot(*(goal_xy - pose[:2]))) <= prm.goal_tolerance
         if at_goal and abs(v) <= prm.acc_v * prm.dt and abs(w) <= prm.acc_w * prm.dt:
@@ -205,6 +212,13 @@ def plan_dwa(world: PolygonWorld, inflation: float, start: np.ndarray, goal: np.
             break
         if time.perf_counter() > deadline:
             reason = f"time limit {time_limit:g} s reached after {len(controls)} control periods"
+            break
+        d_goal = float(np.hypot(*(goal_xy - pose[:2])))
+        if d_goal < best - 0.01:
+            best, best_k = d_goal, k
+        if k - best_k >= _STUCK_PERIODS:
+            reason = (f"stuck in a local minimum: {_STUCK_PERIODS} control periods without coming 1 cm closer "
+                      f"to the goal (closest {best:.3f} m)")
             break
         v, w = choose_velocity(pose, v, w, goal_xy, free, prm, base)
         controls.append((v, w))
