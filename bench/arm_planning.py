@@ -4,7 +4,7 @@
     python bench/arm_planning.py --full     # all 280 problems, 5 s limit each
     ... --planners arm.rrt_connect,arm.ompl.bit_star --per-family 5 --checker spheres
     ... --per-family 10                                    # 70 problems, the sample in the issue note
-    ... --options '{"sphere_cover": "standard"}'           # any option of our planners, as JSON
+    ... --options '{"checker": {"sphere_cover": "standard"}}'   # any option of our planners, as JSON
     ... --plot solved.png                                  # share solved over planning time, per family
 
 Columns: success % (solved / problems), median and p95 of the planning time (search +
@@ -187,19 +187,23 @@ def main(argv=None) -> int:
     ap.add_argument("--edge-resolution", type=float, default=None,
                     help="edge_resolution_m of our planners (m; default: the planners' own)")
     ap.add_argument("--plot", default="", help="save the share solved over planning time to this PNG")
-    ap.add_argument("--options", default="", help="more options of our planners, as JSON ('{\"range\": 1.0}')")
+    ap.add_argument("--options", default="",
+                    help="more options of our planners, as JSON ('{\"search\": {\"range\": 1.0}}')")
     args = ap.parse_args(argv)
     if not MBM.is_file():
         print(f"MBM archive not found: {MBM}", file=sys.stderr)
         return 2
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
-    options = {"checker": args.checker} if args.checker else {}
+    checker = {"kind": args.checker} if args.checker else {}
     if args.edge_resolution is not None:
-        options["edge_resolution_m"] = args.edge_resolution
+        checker["edge_resolution_m"] = args.edge_resolution
+    options = {"checker": checker} if checker else {}
     if args.options:
         import json
 
-        options.update(json.loads(args.options))
+        more = json.loads(args.options)
+        # A section given both ways is merged (the JSON's keys win).
+        options.update({k: {**options.get(k, {}), **v} if isinstance(v, dict) else v for k, v in more.items()})
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         problems = load_problems(None if args.full else args.per_family, Path(tmp))

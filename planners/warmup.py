@@ -23,9 +23,10 @@ def warm_up() -> float:
     from motionkit.robots.catalog import load_robot
     from motionkit.robots.geometry import Box
 
-    from .arm.pipeline import make_motion_checker
+    from .arm.checkers import motion_checker
     from .arm.problem import ArmPlanProblem, JointGoal
     from .arm.rrt_connect import plan_rrt_connect
+    from .arm.settings import CheckerSettings
     from .arm.shortcut import shortcut_path
     from .ik.numeric import solve_ik_numeric
     from .mobile.wavefront import descend, wavefront_distances
@@ -50,7 +51,7 @@ def warm_up() -> float:
     spheres.edges_first_hit(q0[None], q1[None], np.array([2]))
     problem = ArmPlanProblem(robot, scene, q0, JointGoal(q1[None]))
     for swept in (True, False):
-        checker = make_motion_checker(problem, "spheres", 0.05, swept=swept)
+        checker = motion_checker(problem, CheckerSettings(kind="spheres", swept_edges=swept))
         plan_rrt_connect(q0, q1[None], checker, np.random.default_rng(0), time.perf_counter() + 5.0,
                          try_direct=False, max_iterations=1)
         shortcut_path(np.vstack([q0, 0.5 * (q0 + q1), q1]), checker, np.random.default_rng(0), rounds=2, candidates=2)

@@ -1,8 +1,8 @@
 """The compiled RRT-Connect and shortcutting on the sphere model against the numpy loops they replace.
 
-Truth: the numpy ``plan_rrt_connect`` with ``batch=1`` and the numpy passes of ``shortcut_path``
-on the same sphere checker, with the same random numbers (a second, independent implementation
-of each algorithm); every returned path is re-checked edge by edge with the sphere checker's
+Truth: the classic numpy RRT-Connect loop (``arm_reference.classic_rrt_connect``) and the numpy
+passes of ``shortcut_path`` on the same sphere checker, with the same random numbers (a second,
+independent implementation of each algorithm); every returned path is re-checked edge by edge with the sphere checker's
 own batched ``edges_free`` (swept) and, finally, with the FCL validator.
 """
 
@@ -12,10 +12,12 @@ import time
 
 import numpy as np
 import pytest
-from motionkit.planners.arm import ArmPlanProblem, JointGoal
+from arm_reference import classic_rrt_connect
+from motionkit.planners.arm import ArmPlanProblem, JointGoal, MotionChecker
 from motionkit.planners.arm import rrt_connect as rrt_module
-from motionkit.planners.arm.pipeline import make_motion_checker
+from motionkit.planners.arm.checkers import motion_checker
 from motionkit.planners.arm.rrt_connect import plan_rrt_connect
+from motionkit.planners.arm.settings import CheckerSettings
 from motionkit.planners.arm.shortcut import shortcut_path
 from motionkit.planners.scene import Obstacle, Scene
 from motionkit.planners.validate import motion_bound, validate_path
@@ -33,8 +35,7 @@ def problems():
         Obstacle("ball", Sphere(0.12), transform(p=[0.3, -0.45, 0.7])),
     ], robot)
     rng = np.random.default_rng(5)
-    checker = make_motion_checker(ArmPlanProblem(robot, scene, robot.home, JointGoal(robot.home[None])), "spheres",
-                                  0.05)
+    checker = motion_checker(ArmPlanProblem(robot, scene, robot.home, JointGoal(robot.home[None])), SPHERES)
     out = []
     while len(out) < 6:
         q0, q1 = robot.limits.sample(rng, 2)
@@ -44,11 +45,16 @@ def problems():
     return out
 
 
+SPHERES = CheckerSettings(kind="spheres", edge_resolution_m=0.05)
+
+
 def _checkers(problem):
-    compiled = make_motion_checker(problem, "spheres", 0.05)
-    numpy_loop = make_motion_checker(problem, "spheres", 0.05)
-    numpy_loop.sphere_search = None  # the same tests, run by the numpy loop
-    assert compiled.sphere_search is not None
+    compiled = motion_checker(problem, SPHERES)
+    # The same tests without the compiled tables: the numpy loops run on them.
+    numpy_loop = MotionChecker(compiled._collide, compiled.lower, compiled.upper, compiled.step,
+                               weights=compiled.weights, edges_free=compiled._edges_free,
+                               first_hit=compiled._first_hit)
+    assert compiled.sphere_search is not None and numpy_loop.sphere_search is None
     return compiled, numpy_loop
 
 
@@ -67,8 +73,8 @@ def test_compiled_search_finds_the_numpy_loops_path(problems):
         args = dict(step_range=1.0, try_direct=False, max_iterations=3000)
         a, sa = plan_rrt_connect(problem.start, problem.goal.configurations, compiled, np.random.default_rng(k),
                                  time.perf_counter() + 30, **args)
-        b, sb = plan_rrt_connect(problem.start, problem.goal.configurations, numpy_loop, np.random.default_rng(k),
-                                 time.perf_counter() + 30, **args)
+        b, sb = classic_rrt_connect(problem.start, problem.goal.configurations, numpy_loop, np.random.default_rng(k),
+                                    step_range=1.0, max_iterations=3000)
         assert sa.iterations == sb.iterations
         assert (a is None) == (b is None)
         if a is None:

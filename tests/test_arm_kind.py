@@ -158,7 +158,8 @@ def test_enclosed_goal_fails_at_the_time_limit_and_really_has_no_path():
 
 def test_sphere_filter_with_fcl_confirmation_gives_fcls_answers():
     from motionkit.planners.arm import ArmPlanProblem
-    from motionkit.planners.arm.pipeline import make_motion_checker, sphere_checker
+    from motionkit.planners.arm.checkers import motion_checker, sphere_checker
+    from motionkit.planners.arm.settings import CheckerSettings
     from motionkit.planners.scene import Obstacle, Scene
     from motionkit.robots.catalog import load_robot
     from motionkit.robots.geometry import Box
@@ -171,7 +172,7 @@ def test_sphere_filter_with_fcl_confirmation_gives_fcls_answers():
     truth = scene.in_collision_batch(Q)
     spheres = sphere_checker(problem).in_collision_batch(Q)
     assert not np.any(truth & ~spheres) and np.any(spheres & ~truth)  # conservative, not exact
-    checker = make_motion_checker(problem, "spheres_fcl", 0.05)
+    checker = motion_checker(problem, CheckerSettings(kind="spheres_fcl", edge_resolution_m=0.05))
     np.testing.assert_array_equal(checker.valid_batch(Q), ~truth)
     assert 0 < checker.confirmed_states == spheres.sum()  # FCL saw only what the spheres flagged
 
@@ -192,8 +193,9 @@ def test_a_segment_the_validator_rejects_is_replanned_and_the_result_is_fcl_vali
                                                                           1.85 * np.sin(0.35), 0.0]))
     problem = ArmPlanProblem(robot, Scene([wall], robot), [0.0, 0.0], JointGoal(np.array([[0.7, 0.0]])))
     assert not validate_path(problem.scene, np.array([[0.0, 0.0], [0.7, 0.0]])).valid
-    options = {"edge_resolution_m": 0.3, "time_parameterize": False, "max_attempts": 8}
-    once = get_planner("arm.rrt_connect").solve(problem, dict(options, max_attempts=1), seed=0, time_limit=5.0)
+    options = {"checker": {"edge_resolution_m": 0.3}, "timing": {"enabled": False}, "validation": {"max_attempts": 8}}
+    once = get_planner("arm.rrt_connect").solve(problem, dict(options, validation={"max_attempts": 1}), seed=0,
+                                                time_limit=5.0)
     assert once.status == Status.FAILED and "wall" in str(once.message)
     result = get_planner("arm.rrt_connect").solve(problem, options, seed=0, time_limit=5.0)
     assert result.status == Status.SOLVED and result.stats["segment_repairs"] >= 1

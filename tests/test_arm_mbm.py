@@ -104,15 +104,15 @@ def test_fixed_set_has_thirty_problems_from_all_families():
     assert len({f for f, _ in FIXED_SET}) == 7
 
 
-FAST = {"improve_time_s": 0.05}
+FAST = {"search": {"improve_time_s": 0.05}}
 OTHER_PLANNERS = [
     ("arm.ompl.rrt_connect", {}),
     ("arm.ompl.rrt_star", FAST),
     ("arm.ompl.informed_rrt_star", FAST),
     ("arm.ompl.bit_star", FAST),
-    ("arm.ompl.prm_star", {"cost_threshold": 1e6}),
-    ("arm.ompl.kpiece1", {"range": 0.5}),
-    ("arm.ompl.fmt", {"num_samples": 150}),
+    ("arm.ompl.prm_star", {"search": {"cost_threshold": 1e6}}),
+    ("arm.ompl.kpiece1", {"search": {"range": 0.5}}),
+    ("arm.ompl.fmt", {"search": {"num_samples": 150}}),
     ("arm.ompl.aorrtc", FAST),
     ("arm.ompl.rrt_connect_naive", {}),
 ]

@@ -72,7 +72,8 @@ def test_trajopt_from_a_colliding_straight_line_is_fcl_free_and_no_costlier_than
     problem = clipped_problem
     straight = np.vstack([problem.start, problem.goal.configurations[0]])
     assert not validate_path(problem.scene, straight).valid
-    result = get_planner("arm.trajopt").solve(problem, {"initial": "straight", "waypoints": 12}, seed=0,
+    result = get_planner("arm.trajopt").solve(problem, {"warm_start": {"initial": "straight"},
+                                                        "search": {"waypoints": 12}}, seed=0,
                                              time_limit=60.0)
     assert result.solved, result.message
     path = np.asarray(result.solution["path"])
@@ -82,9 +83,9 @@ def test_trajopt_from_a_colliding_straight_line_is_fcl_free_and_no_costlier_than
     st = result.stats
     assert st["constraint_violation"] <= 1e-6 and st["iterations"] > 0
     # The sampling path with the clearance the optimization keeps (the planner's warm start).
-    from motionkit.planners.arm.trajopt import TrajOptOptions, warm_start_options
+    from motionkit.planners.arm.trajopt import TrajOptOptions
 
-    sampling = get_planner("arm.rrt_connect").solve(problem, warm_start_options(TrajOptOptions()), seed=0,
+    sampling = get_planner("arm.rrt_connect").solve(problem, TrajOptOptions().warm_start_options(), seed=0,
                                                     time_limit=5.0)
     assert sampling.solved
     reference = smoothness_cost(resample_by_arc_length(sampling.solution["path"], len(path)), 0.05)
@@ -97,7 +98,8 @@ def test_trajopt_from_a_colliding_straight_line_is_fcl_free_and_no_costlier_than
 
 def test_trajopt_warm_started_from_sampling_lowers_the_cost(clipped_problem):
     spec = get_planner("arm.trajopt")
-    warm = spec.solve(clipped_problem, {"initial": "sampling", "waypoints": 12}, seed=1, time_limit=60.0)
+    warm = spec.solve(clipped_problem, {"warm_start": {"initial": "sampling"}, "search": {"waypoints": 12}}, seed=1,
+                      time_limit=60.0)
     assert warm.solved, warm.message
     assert warm.stats["cost"] <= warm.stats["initial_cost"] + 1e-9
     assert validate_path(clipped_problem.scene, warm.solution["path"]).valid
@@ -108,7 +110,7 @@ def test_the_solver_is_built_once_per_robot_and_problem_size():
     from motionkit.planners.arm.trajopt import TrajOptOptions, trajopt_solver
 
     robot = load_robot("planar2r")
-    opts = TrajOptOptions()
+    opts = TrajOptOptions().search
     a, built_a = trajopt_solver(robot, 10, 1, 1, 1, 2, opts)
     b, built_b = trajopt_solver(robot, 10, 1, 1, 1, 2, opts)
     c, built_c = trajopt_solver(robot, 11, 1, 1, 1, 2, opts)

@@ -7,6 +7,7 @@ Importing this package registers the ``arm_plan`` planners (``arm.rrt_connect``,
 from . import sampling, trajopt
 from .motion_check import MotionChecker
 from .problem import ArmPlanProblem, ArmProblemError, JointGoal, PoseGoal
+from .search import Search, SearchOutcome, SearchRequest
 from .shortcut import path_length, shortcut_path
 
 __all__ = [
@@ -15,6 +16,9 @@ __all__ = [
     "JointGoal",
     "MotionChecker",
     "PoseGoal",
+    "Search",
+    "SearchOutcome",
+    "SearchRequest",
     "path_length",
     "sampling",
     "shortcut_path",

@@ -56,79 +56,103 @@ def edge_steps(a, b, weights, resolution):
 
 
 @njit(cache=True)
-def rrt_connect_block(nodes_s, parent_s, n_s, nodes_g, parent_g, n_g, start_active, samples, k0, step, resolution,
-                      max_connect_nodes, swept, weights, edge_bodies, reach_bodies, n_bodies, stack_size, j_f, j_i, n_f,
-                      n_i, c_f, o_f, o_cyl, o_ball, bp_i, gp):
-    """Run iterations k0, k0 + 1, … on ``samples`` (K, J) for the start tree (``nodes_s``, ``parent_s``,
-    ``n_s`` nodes) and the goal tree (``*_g``); ``start_active``: which tree extends first.
+def _edge_free(A, B, counts, rule, t):
+    """The whole-edge screen of the single edge A[0] → B[0] (``_sphere_kernel.edges_free``)."""
+    return edges_free(A, B, 1.0, counts, rule.swept, t.weights, t.edge_bodies, t.n_bodies, t.stack_size, t.j_f,
+                      t.j_i, t.n_f, t.n_i, t.c_f, t.o_f, t.o_cyl, t.o_ball, t.bp_i, t.gp)[0]
+
+
+@njit(cache=True)
+def _first_hit(A, B, counts, t):
+    """Index of the first flagged sample of A[0] → B[0] in order (``_sphere_kernel.edges_first_hit``)."""
+    return edges_first_hit(A, B, counts, t.reach_bodies, t.n_bodies, t.stack_size, t.j_f, t.j_i, t.n_f, t.n_i,
+                           t.c_f, t.o_f, t.o_cyl, t.o_ball, t.bp_i, t.gp)[0]
+
+
+@njit(cache=True)
+def _extend(ta, na, q, step, q_new):
+    """Nearest node of ``ta`` to the sample ``q`` and, in ``q_new``, the point at most ``step`` from it towards q."""
+    J = q.shape[0]
+    i_near = _nearest(ta, na, q)
+    d2 = 0.0
+    for j in range(J):
+        e = q[j] - ta[i_near, j]
+        d2 += e * e
+    dist = math.sqrt(d2)
+    for j in range(J):
+        q_new[j] = q[j] if dist <= step else ta[i_near, j] + (q[j] - ta[i_near, j]) * (step / dist)
+    return i_near
+
+
+@njit(cache=True)
+def _connect(tb, pb, nb, A, B, counts, growth, rule, t):
+    """Greedy connect of tree ``tb`` (``nb`` nodes) to B[0]: its valid prefix from the nearest node,
+    nodes every ``growth.step`` rad along it. Returns (nodes now, last node added, reached B[0])."""
+    J = A.shape[1]
+    j_near = _nearest(tb, nb, B[0])
+    for j in range(J):
+        A[0, j] = tb[j_near, j]
+    n = edge_steps(A[0], B[0], t.weights, rule.resolution)
+    counts[0] = n
+    hit = _first_hit(A, B, counts, t)
+    frac = hit / n
+    last = j_near
+    if frac > 0.0:
+        length = 0.0
+        for j in range(J):
+            e = B[0, j] - A[0, j]
+            length += e * e
+        length = math.sqrt(length) * frac
+        m = min(max(1, int(math.ceil(length / growth.step))), growth.max_connect_nodes)
+        for s in range(1, m + 1):
+            f = frac * s / m
+            for j in range(J):
+                tb[nb, j] = A[0, j] + (B[0, j] - A[0, j]) * f
+            pb[nb] = last
+            last = nb
+            nb += 1
+    return nb, last, frac > 0.0 and hit == n
+
+
+@njit(cache=True)
+def rrt_connect_block(trees, n_s, n_g, start_active, samples, k0, growth, rule, tables):
+    """Run iterations k0, k0 + 1, … on ``samples`` (K, J) for the start tree (``trees.nodes_s``,
+    ``trees.parent_s``, ``n_s`` nodes) and the goal tree (``*_g``); ``start_active``: which tree
+    extends first. ``growth``: a ``Growth``, ``rule``: an ``EdgeRule``, ``tables``: ``SphereTables``
+    (``kernel_tables``).
 
     Returns (status, k, n_s, n_g, start_active, i_s, i_g): status ``CONNECTED`` (node ``i_s`` of
     the start tree and node ``i_g`` of the goal tree are joined by a valid edge), ``EXHAUSTED``
     (every sample used) or ``FULL`` (a tree may not hold the next iteration's nodes: grow it and
-    call again from sample ``k``). ``max_connect_nodes`` bounds the nodes one connect adds.
-    ``swept``: the whole-edge screen grows the spheres (then ``edge_bodies`` must be every moving
-    body); ``reach_bodies``: the bodies the unswept first-hit test checks against the world.
+    call again from sample ``k``). With ``rule.swept`` the whole-edge screen grows the spheres
+    (then ``tables.edge_bodies`` must be every moving body).
     """
     J = samples.shape[1]
     A = np.empty((1, J))
     B = np.empty((1, J))
     counts = np.empty(1, dtype=np.int64)
-    q_new = np.empty(J)
     for k in range(k0, samples.shape[0]):
         if start_active:
-            ta, pa, na, tb, pb, nb = nodes_s, parent_s, n_s, nodes_g, parent_g, n_g
+            ta, pa, na, tb, pb, nb = trees.nodes_s, trees.parent_s, n_s, trees.nodes_g, trees.parent_g, n_g
         else:
-            ta, pa, na, tb, pb, nb = nodes_g, parent_g, n_g, nodes_s, parent_s, n_s
-        if na + 1 > ta.shape[0] or nb + max_connect_nodes > tb.shape[0]:
+            ta, pa, na, tb, pb, nb = trees.nodes_g, trees.parent_g, n_g, trees.nodes_s, trees.parent_s, n_s
+        if na + 1 > ta.shape[0] or nb + growth.max_connect_nodes > tb.shape[0]:
             return FULL, k, n_s, n_g, start_active, -1, -1
-        q = samples[k]
-        i_near = _nearest(ta, na, q)
-        d2 = 0.0
-        for j in range(J):
-            e = q[j] - ta[i_near, j]
-            d2 += e * e
-        dist = math.sqrt(d2)
-        for j in range(J):
-            q_new[j] = q[j] if dist <= step else ta[i_near, j] + (q[j] - ta[i_near, j]) * (step / dist)
+        i_near = _extend(ta, na, samples[k], growth.step, B[0])
         for j in range(J):
             A[0, j] = ta[i_near, j]
-            B[0, j] = q_new[j]
-        counts[0] = edge_steps(A[0], B[0], weights, resolution)
-        if edges_free(A, B, 1.0, counts, swept, weights, edge_bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i,
-                      c_f, o_f, o_cyl, o_ball, bp_i, gp)[0]:
+        counts[0] = edge_steps(A[0], B[0], tables.weights, rule.resolution)
+        if _edge_free(A, B, counts, rule, tables):
             i_new = na
             for j in range(J):
-                ta[i_new, j] = q_new[j]
+                ta[i_new, j] = B[0, j]
             pa[i_new] = i_near
             na += 1
-            # Greedy connect of the other tree to the new node: its valid prefix.
-            j_near = _nearest(tb, nb, q_new)
-            for j in range(J):
-                A[0, j] = tb[j_near, j]
-            n = edge_steps(A[0], B[0], weights, resolution)
-            counts[0] = n
-            hit = edges_first_hit(A, B, counts, reach_bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f, o_f,
-                                  o_cyl, o_ball, bp_i, gp)[0]
-            frac = hit / n
-            if frac > 0.0:
-                length = 0.0
-                for j in range(J):
-                    e = q_new[j] - A[0, j]
-                    length += e * e
-                length = math.sqrt(length) * frac
-                m = min(max(1, int(math.ceil(length / step))), max_connect_nodes)
-                last = j_near
-                for s in range(1, m + 1):
-                    t = frac * s / m
-                    for j in range(J):
-                        tb[nb, j] = A[0, j] + (q_new[j] - A[0, j]) * t
-                    pb[nb] = last
-                    last = nb
-                    nb += 1
-                if hit == n:
-                    if start_active:
-                        return CONNECTED, k + 1, na, nb, start_active, i_new, last
-                    return CONNECTED, k + 1, nb, na, start_active, last, i_new
+            nb, last, reached = _connect(tb, pb, nb, A, B, counts, growth, rule, tables)
+            if reached:
+                if start_active:
+                    return CONNECTED, k + 1, na, nb, start_active, i_new, last
+                return CONNECTED, k + 1, nb, na, start_active, last, i_new
         if start_active:
             n_s, n_g = na, nb
         else:

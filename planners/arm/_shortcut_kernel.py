@@ -20,8 +20,8 @@ from ._rrt_kernel import edge_steps
 
 
 @njit(cache=True)
-def _edge_ok(a, b, resolution, swept, weights, bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f, o_f, o_cyl,
-             o_ball, bp_i, gp):
+def _edge_ok(a, b, rule, t):
+    """The edge a → b (J,) is free by the whole-edge screen (``rule``: ``EdgeRule``, ``t``: ``SphereTables``)."""
     J = a.shape[0]
     A = np.empty((1, J))
     B = np.empty((1, J))
@@ -29,14 +29,13 @@ def _edge_ok(a, b, resolution, swept, weights, bodies, n_bodies, stack_size, j_f
         A[0, j] = a[j]
         B[0, j] = b[j]
     counts = np.empty(1, dtype=np.int64)
-    counts[0] = edge_steps(a, b, weights, resolution)
-    return edges_free(A, B, 1.0, counts, swept, weights, bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f, o_f,
-                      o_cyl, o_ball, bp_i, gp)[0]
+    counts[0] = edge_steps(a, b, t.weights, rule.resolution)
+    return edges_free(A, B, 1.0, counts, rule.swept, t.weights, t.edge_bodies, t.n_bodies, t.stack_size, t.j_f,
+                      t.j_i, t.n_f, t.n_i, t.c_f, t.o_f, t.o_cyl, t.o_ball, t.bp_i, t.gp)[0]
 
 
 @njit(cache=True)
-def _reduce_vertices(path, resolution, swept, weights, bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f, o_f,
-                     o_cyl, o_ball, bp_i, gp):
+def _reduce_vertices(path, rule, t):
     M = path.shape[0]
     if M <= 2:
         return path
@@ -45,8 +44,7 @@ def _reduce_vertices(path, resolution, swept, weights, bodies, n_bodies, stack_s
     while i < M - 1:
         nxt = i + 1  # the existing edge i -> i + 1 is valid
         for j in range(M - 1, i + 1, -1):
-            if _edge_ok(path[i], path[j], resolution, swept, weights, bodies, n_bodies, stack_size, j_f, j_i, n_f,
-                        n_i, c_f, o_f, o_cyl, o_ball, bp_i, gp):
+            if _edge_ok(path[i], path[j], rule, t):
                 nxt = j
                 break
         keep.append(nxt)
@@ -86,73 +84,79 @@ def _drop_duplicates(path, tol):
 
 
 @njit(cache=True)
-def shortcut_path(path, U, patience, min_gain, resolution, swept, weights, bodies, n_bodies, stack_size, j_f, j_i,
-                  n_f, n_i, c_f, o_f, o_cyl, o_ball, bp_i, gp):
-    """``reduce_vertices``, ``random_shortcuts`` (round r draws the arc lengths total · U[r] (C, 2)),
-    ``reduce_vertices``, for ``path`` (M, J) and the sphere tables (see ``_sphere_kernel``)."""
-    path = _reduce_vertices(path, resolution, swept, weights, bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f,
-                            o_f, o_cyl, o_ball, bp_i, gp)
-    idle = 0
-    C = U.shape[1]
+def _candidates(path, u, min_gain):
+    """The round's shortcuts for arc-length fractions u (C, 2): ends s0 ≤ s1 (C,), points pa, pb
+    (C, J), their segments ia, ib (C,), length gains (C,) and which are worth testing (C,)."""
+    M, J, C = path.shape[0], path.shape[1], u.shape[0]
+    cum = np.zeros(M)
+    for i in range(1, M):
+        cum[i] = cum[i - 1] + math.sqrt(np.sum((path[i] - path[i - 1]) ** 2))
+    total = cum[M - 1]
+    s0, s1, gain = np.empty(C), np.empty(C), np.empty(C)
+    pa, pb = np.empty((C, J)), np.empty((C, J))
+    ia, ib = np.empty(C, dtype=np.int64), np.empty(C, dtype=np.int64)
+    useful = np.zeros(C, dtype=np.bool_)
+    for c in range(C):
+        a, b = total * u[c, 0], total * u[c, 1]
+        s0[c], s1[c] = min(a, b), max(a, b)
+        pa[c], ia[c] = _point_at(path, cum, s0[c])
+        pb[c], ib[c] = _point_at(path, cum, s1[c])
+        gain[c] = (s1[c] - s0[c]) - math.sqrt(np.sum((pb[c] - pa[c]) ** 2))
+        useful[c] = ib[c] > ia[c] and gain[c] > min_gain
+    return total, s0, s1, pa, pb, ia, ib, gain, useful
+
+
+@njit(cache=True)
+def _apply(path, ok, s0, s1, pa, pb, ia, ib, gain):
+    """The path with the valid shortcuts ``ok`` applied greedily by gain, never two overlapping in
+    arc length, from the end so that indices hold."""
     J = path.shape[1]
+    idx = np.flatnonzero(ok)
+    order = idx[np.argsort(-gain[idx])]
+    chosen = []
+    for k in order:
+        free = True
+        for c in chosen:
+            if not (s1[k] <= s0[c] or s0[k] >= s1[c]):
+                free = False
+                break
+        if free:
+            chosen.append(k)
+    starts = np.array([-s0[c] for c in chosen])
+    for c in np.array(chosen)[np.argsort(starts)]:
+        head, tail = path[: ia[c] + 1], path[ib[c] + 1:]
+        out = np.empty((head.shape[0] + 2 + tail.shape[0], J))
+        out[: head.shape[0]] = head
+        out[head.shape[0]] = pa[c]
+        out[head.shape[0] + 1] = pb[c]
+        out[head.shape[0] + 2:] = tail
+        path = out
+    return path
+
+
+@njit(cache=True)
+def shortcut_path(path, U, patience, min_gain, rule, tables):
+    """``reduce_vertices``, ``random_shortcuts`` (round r draws the arc lengths total · U[r] (C, 2)),
+    ``reduce_vertices``, for ``path`` (M, J); ``rule``: ``EdgeRule``, ``tables``: ``SphereTables``."""
+    path = _reduce_vertices(path, rule, tables)
+    idle = 0
     for r in range(U.shape[0]):
-        M = path.shape[0]
-        if M < 2 or idle >= patience:
+        if path.shape[0] < 2 or idle >= patience:
             break
-        cum = np.zeros(M)
-        for i in range(1, M):
-            cum[i] = cum[i - 1] + math.sqrt(np.sum((path[i] - path[i - 1]) ** 2))
-        total = cum[M - 1]
+        total, s0, s1, pa, pb, ia, ib, gain, useful = _candidates(path, U[r], min_gain)
         if total <= min_gain:
             break
-        s0 = np.empty(C)
-        s1 = np.empty(C)
-        pa = np.empty((C, J))
-        pb = np.empty((C, J))
-        ia = np.empty(C, dtype=np.int64)
-        ib = np.empty(C, dtype=np.int64)
-        gain = np.empty(C)
-        useful = np.zeros(C, dtype=np.bool_)
-        for c in range(C):
-            u, v = total * U[r, c, 0], total * U[r, c, 1]
-            s0[c], s1[c] = min(u, v), max(u, v)
-            pa[c], ia[c] = _point_at(path, cum, s0[c])
-            pb[c], ib[c] = _point_at(path, cum, s1[c])
-            gain[c] = (s1[c] - s0[c]) - math.sqrt(np.sum((pb[c] - pa[c]) ** 2))
-            useful[c] = ib[c] > ia[c] and gain[c] > min_gain
         if not useful.any():
             idle += 1
             continue
-        ok = np.zeros(C, dtype=np.bool_)
-        for c in range(C):
+        ok = np.zeros(U.shape[1], dtype=np.bool_)
+        for c in range(U.shape[1]):
             if useful[c]:
-                ok[c] = _edge_ok(pa[c], pb[c], resolution, swept, weights, bodies, n_bodies, stack_size, j_f, j_i,
-                                 n_f, n_i, c_f, o_f, o_cyl, o_ball, bp_i, gp)
+                ok[c] = _edge_ok(pa[c], pb[c], rule, tables)
         if not ok.any():
             idle += 1
             continue
         idle = 0
-        # Greedy by gain, never two overlapping in arc length; applied from the end so indices hold.
-        idx = np.flatnonzero(ok)
-        order = idx[np.argsort(-gain[idx])]
-        chosen = []
-        for k in order:
-            free = True
-            for c in chosen:
-                if not (s1[k] <= s0[c] or s0[k] >= s1[c]):
-                    free = False
-                    break
-            if free:
-                chosen.append(k)
-        starts = np.array([-s0[c] for c in chosen])
-        for c in np.array(chosen)[np.argsort(starts)]:
-            head, tail = path[: ia[c] + 1], path[ib[c] + 1:]
-            out = np.empty((head.shape[0] + 2 + tail.shape[0], J))
-            out[: head.shape[0]] = head
-            out[head.shape[0]] = pa[c]
-            out[head.shape[0] + 1] = pb[c]
-            out[head.shape[0] + 2:] = tail
-            path = out
+        path = _apply(path, ok, s0, s1, pa, pb, ia, ib, gain)
     path = _drop_duplicates(path, 1e-9)
-    return _reduce_vertices(path, resolution, swept, weights, bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f,
-                            o_f, o_cyl, o_ball, bp_i, gp)
+    return _reduce_vertices(path, rule, tables)

@@ -15,8 +15,27 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numpy as np
+
+from .kernel_tables import EdgeRule, SphereTables, sphere_tables
+
+
+class SphereSearch(NamedTuple):
+    """A checker's tests as the compiled kernels run them: the scene's ``SphereChecker`` and
+    whether edges are screened swept (spheres grown by half the motion between samples)."""
+
+    spheres: Any
+    swept: bool
+
+    def tables(self) -> SphereTables | None:
+        """The kernels' tables (None when every configuration collides)."""
+        return sphere_tables(self.spheres, self.swept)
+
+    def rule(self, step: float) -> EdgeRule:
+        """The kernels' edge rule at sample spacing ``step`` (m)."""
+        return EdgeRule(float(step), bool(self.swept))
 
 
 class MotionChecker:
@@ -47,7 +66,8 @@ class MotionChecker:
                  upper: np.ndarray, step: float, weights: np.ndarray | None = None, stride: int = 8,
                  confirm: Callable[[np.ndarray], np.ndarray] | None = None,
                  edges_free: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
-                 first_hit: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None) -> None:
+                 first_hit: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
+                 sphere_search: SphereSearch | None = None) -> None:
         if not step > 0:
             raise ValueError(f"edge check step must be positive, got {step}")
         self._collide = in_collision_batch
@@ -61,13 +81,19 @@ class MotionChecker:
         if stride < 1:
             raise ValueError(f"coarse stride must be >= 1, got {stride}")
         self.stride = int(stride)
-        # Set by make_motion_checker for the sphere model alone: (SphereChecker, swept), which
-        # lets a search run its compiled loop on the same tests (see rrt_connect).
-        self.sphere_search: tuple | None = None
+        # For the sphere model alone: the same tests as compiled tables, so that a search or the
+        # shortcutting can run its compiled loop (see rrt_connect, shortcut).
+        self.sphere_search = sphere_search
         self.calls = 0
         self.states = 0
         self.time_s = 0.0
         self.confirmed_states = 0
+
+    def with_step(self, step: float) -> MotionChecker:
+        """A checker with the same tests and bounds whose edges are sampled every ``step`` (its own counters)."""
+        return MotionChecker(self._collide, self.lower, self.upper, step, weights=self.weights, stride=self.stride,
+                             confirm=self._confirm, edges_free=self._edges_free, first_hit=self._first_hit,
+                             sphere_search=self.sphere_search)
 
     def valid_batch(self, Q: np.ndarray) -> np.ndarray:
         """(N,) bool: within bounds and collision-free, for configurations Q (N, dof)."""
@@ -103,13 +129,6 @@ class MotionChecker:
         n = int(self.sample_counts((q1 - q0)[None])[0])
         t = np.arange(0 if include_start else 1, n + 1) / n
         return q0 + t[:, None] * (q1 - q0)
-
-    def _coarse_mask(self, n: int) -> np.ndarray:
-        """(n,) bool: which of an edge's n samples go into the coarse pass (every ``stride``-th and the last)."""
-        m = np.zeros(n, dtype=bool)
-        m[self.stride - 1:: self.stride] = True
-        m[-1] = True
-        return m
 
     def edge_valid(self, q0: np.ndarray, q1: np.ndarray) -> bool:
         """True when every sample of q0 -> q1 (q0 excluded) is valid."""

@@ -17,11 +17,13 @@ stopping early once the path-length objective meets its cost threshold
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from .motion_check import MotionChecker
+from .search import SearchOutcome, SearchRequest
 
 OMPL_PLANNERS = ("RRTConnect", "RRTstar", "InformedRRTstar", "BITstar", "PRMstar", "KPIECE1", "FMT", "AORRTC")
 OPTIMIZING = frozenset({"RRTstar", "InformedRRTstar", "BITstar", "PRMstar", "AORRTC"})
@@ -88,18 +90,11 @@ def _configure(planner, name: str, opts: Any) -> None:
         planner.setRadiusMultiplier(float(opts.radius_multiplier))
 
 
-def plan_ompl(name: str, start: np.ndarray, goals: np.ndarray, checker: MotionChecker, seed: int,
-              deadline: float, opts: Any) -> tuple[np.ndarray | None, dict]:
-    """Run OMPL planner ``name`` from ``start`` (dof,) to any of ``goals`` (G, dof) until ``deadline``.
-
-    Returns the raw (unsimplified) exact solution path (M, dof) or None, and stats
-    (``edges_checked``, ``ompl_status``, ``best_cost``).
-    """
-    if name not in OMPL_PLANNERS:
-        raise ValueError(f"unknown OMPL planner {name!r}; known: {', '.join(OMPL_PLANNERS)}")
-    ob, og, ou = _ompl()
-    ou.setLogLevel(ou.LOG_ERROR)
-    seed_ompl(seed)
+def _simple_setup(start: np.ndarray, goals: np.ndarray, checker: MotionChecker):
+    """OMPL's ``SimpleSetup`` on the joint box of ``checker`` with its state test and the batched
+    motion validator, from ``start`` (dof,) to any of ``goals`` (G, dof); returns (setup, space
+    information, motion validator, the allocated states, kept alive by the caller)."""
+    ob, og, _ = _ompl()
     dof = len(start)
     space = ob.RealVectorStateSpace(dof)
     bounds = ob.RealVectorBounds(dof)
@@ -128,6 +123,23 @@ def plan_ompl(name: str, start: np.ndarray, goals: np.ndarray, checker: MotionCh
             goal.addState(gs)
         goal.setThreshold(1e-9)
         ss.setGoal(goal)
+    return ss, si, mv, (space, s0, goal_states)
+
+
+def plan_ompl(name: str, start: np.ndarray, goals: np.ndarray, checker: MotionChecker, seed: int,
+              deadline: float, opts: Any) -> tuple[np.ndarray | None, dict]:
+    """Run OMPL planner ``name`` from ``start`` (dof,) to any of ``goals`` (G, dof) until ``deadline``.
+
+    Returns the raw (unsimplified) exact solution path (M, dof) or None, and stats
+    (``edges_checked``, ``ompl_status``, ``best_cost``).
+    """
+    if name not in OMPL_PLANNERS:
+        raise ValueError(f"unknown OMPL planner {name!r}; known: {', '.join(OMPL_PLANNERS)}")
+    ob, og, ou = _ompl()
+    ou.setLogLevel(ou.LOG_ERROR)
+    seed_ompl(seed)
+    dof = len(start)
+    ss, si, mv, _states = _simple_setup(start, goals, checker)
     objective = ob.PathLengthOptimizationObjective(si)
     threshold = np.inf
     if name in OPTIMIZING:
@@ -212,3 +224,79 @@ def plan_ompl_naive(start: np.ndarray, goal: np.ndarray, in_collision, lower: np
         return None, stats
     path = ss.getSolutionPath()
     return np.array([_state_to_array(s, dof) for s in path.getStates()]), stats
+
+
+@dataclass(frozen=True)
+class OMPLStats:
+    """An OMPL search's counts: edges its motion validator checked, OMPL's status, and for the
+    optimizing planners the cost (rad) of the first and of the returned solution."""
+
+    edges_checked: int = 0
+    ompl_status: str = "not run"
+    ompl_cost: float | None = None
+    ompl_first_cost: float | None = None
+
+    def then(self, later: OMPLStats) -> OMPLStats:
+        """Over two attempts: edges add up, the rest is the later search's where it has them."""
+        return replace(later, edges_checked=self.edges_checked + later.edges_checked,
+                       ompl_cost=later.ompl_cost if later.ompl_cost is not None else self.ompl_cost,
+                       ompl_first_cost=later.ompl_first_cost if later.ompl_first_cost is not None
+                       else self.ompl_first_cost)
+
+    def as_dict(self) -> dict:
+        out = {"edges_checked": self.edges_checked, "ompl_status": self.ompl_status}
+        if self.ompl_cost is not None:
+            out["ompl_cost"] = self.ompl_cost
+        if self.ompl_first_cost is not None:
+            out["ompl_first_cost"] = self.ompl_first_cost
+        return out
+
+
+class OMPLSearch:
+    """OMPL planner ``name`` as the pipeline's ``Search`` (no iteration budgets: OMPL runs to the
+    deadline; a segment repair at most ``settings.repair_time_s``)."""
+
+    budgets = None
+
+    def __init__(self, name: str, settings: Any) -> None:
+        self.name, self.settings = name, settings
+
+    def __call__(self, request: SearchRequest) -> SearchOutcome:
+        deadline = request.deadline
+        if request.segment_repair:
+            deadline = min(deadline, time.perf_counter() + self.settings.repair_time_s)
+        path, st = plan_ompl(self.name, request.start, request.goals, request.checker, request.seed, deadline,
+                             self.settings)
+        return SearchOutcome(path, OMPLStats(st["edges_checked"], st["ompl_status"], st.get("best_cost"),
+                                             st.get("first_cost")))
+
+
+@dataclass(frozen=True)
+class NaiveStats:
+    """The baseline's count of per-state validity callbacks."""
+
+    state_checks: int = 0
+
+    def then(self, later: NaiveStats) -> NaiveStats:
+        return NaiveStats(self.state_checks + later.state_checks)
+
+    def as_dict(self) -> dict:
+        return {"state_checks": self.state_checks}
+
+
+class NaiveOMPLSearch:
+    """The baseline as a ``Search``: OMPL RRTConnect with FCL called per state on ``scene``,
+    single-goal (the goal nearest the start); the request's checker is not used."""
+
+    budgets = None
+
+    def __init__(self, scene, lower: np.ndarray, upper: np.ndarray, settings: Any) -> None:
+        self.scene, self.lower, self.upper, self.settings = scene, lower, upper, settings
+
+    def __call__(self, request: SearchRequest) -> SearchOutcome:
+        goals = request.goals
+        goal = goals[int(np.argmin(np.linalg.norm(goals - request.start, axis=1)))] if len(goals) > 1 else goals[0]
+        path, st = plan_ompl_naive(request.start, goal, self.scene.in_collision, self.lower, self.upper, request.seed,
+                                   max(0.0, request.deadline - time.perf_counter()),
+                                   resolution=self.settings.resolution, range_=self.settings.range)
+        return SearchOutcome(path, NaiveStats(st["state_checks"]))

@@ -16,28 +16,59 @@ FK, numpy set-up), so fewer, larger calls find paths in a fraction of the time.
 
 Compiled mode (a checker on the sphere model alone, ``MotionChecker.sphere_search``): classic
 RRT-Connect, the whole loop one numba call per block of 256 samples (``_rrt_kernel``), about
-5 µs an iteration on the Panda instead of ~100 µs; it finds exactly the path of the
-``batch=1`` numpy loop on the same samples, and ``max_iterations`` then counts ``batch``
-samples per iteration, so budgets mean the same work in both modes.
+5 µs an iteration on the Panda instead of ~100 µs; it finds exactly the path of the classic
+numpy loop on the same samples (``tests/arm_reference.py``, the reference it is tested against),
+and ``max_iterations`` then counts ``batch`` samples per iteration, so budgets mean the same work
+in both modes.
+
+``RRTConnectSearch`` is the pipeline's ``Search`` (``search.py``) over ``plan_rrt_connect``.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+from pydantic import Field
 
+from .kernel_tables import Growth, Trees
 from .motion_check import MotionChecker
+from .search import IterationBudgets, SearchOutcome, SearchRequest
+from .settings import Settings
 
 
 @dataclass
 class RRTConnectStats:
+    """One search's counts: iterations run, nodes of each tree, whether the direct edge was taken,
+    and the index of the goal reached (-1 when none)."""
+
     iterations: int = 0
     nodes_start_tree: int = 0
     nodes_goal_tree: int = 0
     direct: bool = False
     goal_index: int = -1
+
+    def then(self, later: RRTConnectStats) -> RRTConnectStats:
+        """Over two attempts: iterations add up, the rest is the later search's."""
+        return replace(later, iterations=self.iterations + later.iterations)
+
+    def as_dict(self) -> dict:
+        return {"iterations": self.iterations, "tree_nodes": self.nodes_start_tree + self.nodes_goal_tree,
+                "direct": self.direct}
+
+
+class RRTConnectSearchSettings(Settings):
+    """RRT-Connect's search settings (Kuffner & LaValle 2000)."""
+
+    range: float = Field(1.0, gt=0.0, description="extend step (rad, L2 in joint space)")
+    try_direct: bool = Field(True, description="test the straight start-goal edges first")
+    batch: int = Field(16, ge=1, le=1024,
+                       description="extensions and greedy connects per iteration, checked in one call")
+    sphere_first_iterations: int = Field(
+        256, ge=0, description="iterations of the first search on the sphere model alone (0: none)")
+    restart_iterations: int = Field(
+        200, ge=0, description="iterations before a restart, doubling at each (0: one search to the deadline)")
 
 
 class _Tree:
@@ -101,10 +132,11 @@ def plan_rrt_connect(start: np.ndarray, goals: np.ndarray, checker: MotionChecke
 
     ``deadline`` is a ``time.perf_counter()`` value; ``step_range`` is the extend step (rad,
     L2). Start and goals must be valid (the caller checks). Samples are drawn from ``rng``
-    uniformly inside the checker's bounds. ``batch`` > 1: each iteration extends the active
-    tree towards ``batch`` samples at once and connects the other tree to every new node, all
-    edges of a step in one batched check (fewer, larger checker calls; ``max_iterations``
-    then counts these batched iterations).
+    uniformly inside the checker's bounds. Each iteration extends the active tree towards
+    ``batch`` samples at once and connects the other tree to every new node, all edges of a step
+    in one batched check (fewer, larger checker calls; ``max_iterations`` counts these batched
+    iterations; ``batch`` = 1 is classic RRT-Connect). A checker on the sphere model alone runs
+    the compiled classic loop instead, ``max_iterations · batch`` samples at most.
     """
     if batch < 1:
         raise ValueError(f"batch must be >= 1, got {batch}")
@@ -120,56 +152,7 @@ def plan_rrt_connect(start: np.ndarray, goals: np.ndarray, checker: MotionChecke
             return np.vstack([start, goals[g]]), stats
     if checker.sphere_search is not None:
         return _plan_compiled(start, goals, checker, rng, deadline, step_range, max_iterations * batch, stats)
-    if batch > 1:
-        return _plan_batched(start, goals, checker, rng, deadline, step_range, max_iterations, batch, stats)
-    ta, tb = _Tree(start[None]), _Tree(goals)
-    a_is_start = True
-    lo, hi = checker.lower, checker.upper
-    batch = 256
-    samples = rng.uniform(lo, hi, size=(batch, len(lo)))
-    k = 0
-    while stats.iterations < max_iterations and time.perf_counter() < deadline:
-        stats.iterations += 1
-        if k == batch:
-            samples = rng.uniform(lo, hi, size=(batch, len(lo)))
-            k = 0
-        q_rand = samples[k]
-        k += 1
-        # Extend the active tree one step towards the sample.
-        i_near = ta.nearest(q_rand)
-        q_near = ta.nodes[i_near]
-        delta = q_rand - q_near
-        dist = float(np.sqrt(delta @ delta))
-        q_new = q_rand if dist <= step_range else q_near + delta * (step_range / dist)
-        if checker.edge_valid(q_near, q_new):
-            i_new = ta.add(q_new, i_near)
-            # Greedy connect of the other tree towards the new node: one batched check.
-            j_near = tb.nearest(q_new)
-            q_from = tb.nodes[j_near]
-            frac = checker.edge_valid_fraction(q_from, q_new)
-            if frac > 0.0:
-                seg = q_new - q_from
-                length = float(np.sqrt(seg @ seg)) * frac
-                m = max(1, int(np.ceil(length / step_range)))
-                j = j_near
-                for s in range(1, m + 1):
-                    j = tb.add(q_from + seg * (frac * s / m), j)
-                if frac >= 1.0:
-                    path_a = ta.branch(i_new)[::-1]
-                    path_b = tb.branch(j)[1:]
-                    root_goal = int(tb.root_id[j])
-                    path = np.vstack([path_a, path_b]) if a_is_start else np.vstack([path_b[::-1], path_a[::-1]])
-                    if not a_is_start:
-                        root_goal = int(ta.root_id[i_new])
-                    stats.goal_index = root_goal
-                    stats.nodes_start_tree = ta.n if a_is_start else tb.n
-                    stats.nodes_goal_tree = tb.n if a_is_start else ta.n
-                    return path, stats
-        ta, tb = tb, ta
-        a_is_start = not a_is_start
-    stats.nodes_start_tree = ta.n if a_is_start else tb.n
-    stats.nodes_goal_tree = tb.n if a_is_start else ta.n
-    return None, stats
+    return _plan_batched(start, goals, checker, rng, deadline, step_range, max_iterations, batch, stats)
 
 
 # Samples per compiled call: the deadline is read between calls (a call takes a few ms at most).
@@ -182,19 +165,19 @@ def _plan_compiled(start: np.ndarray, goals: np.ndarray, checker: MotionChecker,
     """Classic RRT-Connect (one sample per iteration) in one compiled loop on the sphere model
     (``_rrt_kernel``), for a checker without FCL confirmation; ``max_samples`` iterations at most.
 
-    Samples are drawn as the ``batch=1`` numpy loop draws them (blocks of 256 from ``rng``), and
-    the kernel applies the same tests, so both find the same path.
+    Samples are drawn as the classic numpy loop of ``tests/arm_reference.py`` draws them (blocks
+    of 256 from ``rng``), and the kernel applies the same tests, so both find the same path.
     """
     from . import _rrt_kernel as K
 
-    spheres, swept = checker.sphere_search
-    tables = spheres.search_tables(swept)
+    tables = checker.sphere_search.tables()
     lo, hi = checker.lower, checker.upper
     dof = len(lo)
     if tables is None:
         return None, stats
+    rule = checker.sphere_search.rule(checker.step)
     # A connect adds one node per ``step_range`` of its prefix: at most the box's diagonal's worth.
-    max_connect = int(np.ceil(np.linalg.norm(hi - lo) / step_range)) + 2
+    growth = Growth(float(step_range), int(np.ceil(np.linalg.norm(hi - lo) / step_range)) + 2)
     trees = [_Tree(start[None], capacity=1024), _Tree(goals, capacity=1024)]
     start_active = True
     done = 0
@@ -204,12 +187,12 @@ def _plan_compiled(start: np.ndarray, goals: np.ndarray, checker: MotionChecker,
         while True:
             ts, tg = trees
             status, k, ts.n, tg.n, start_active, i_s, i_g = K.rrt_connect_block(
-                ts.nodes, ts.parent, ts.n, tg.nodes, tg.parent, tg.n, start_active, samples, k, float(step_range),
-                float(checker.step), max_connect, bool(swept), *tables)
+                Trees(ts.nodes, ts.parent, tg.nodes, tg.parent), ts.n, tg.n, start_active, samples, k, growth, rule,
+                tables)
             if status != K.FULL:
                 break
             for t in trees:
-                t.reserve(max_connect + 1)
+                t.reserve(growth.max_connect_nodes + 1)
         checker.calls += 1
         stats.iterations += k
         done += k
@@ -278,3 +261,20 @@ def _plan_batched(start: np.ndarray, goals: np.ndarray, checker: MotionChecker, 
     stats.nodes_start_tree = ta.n if a_is_start else tb.n
     stats.nodes_goal_tree = tb.n if a_is_start else ta.n
     return None, stats
+
+
+class RRTConnectSearch:
+    """RRT-Connect as the pipeline's ``Search``: ``plan_rrt_connect`` with ``settings``, a fresh
+    ``numpy`` generator from the request's seed, and iteration budgets."""
+
+    def __init__(self, settings: RRTConnectSearchSettings) -> None:
+        self.settings = settings
+        self.budgets = IterationBudgets(settings.sphere_first_iterations, settings.restart_iterations)
+
+    def __call__(self, request: SearchRequest) -> SearchOutcome:
+        s = self.settings
+        path, stats = plan_rrt_connect(request.start, request.goals, request.checker,
+                                       np.random.default_rng(request.seed), request.deadline, step_range=s.range,
+                                       try_direct=s.try_direct and not request.segment_repair, batch=s.batch,
+                                       max_iterations=request.max_iterations or 1_000_000)
+        return SearchOutcome(path, stats)

@@ -14,116 +14,120 @@ re-planning on a failed validation.
 
 from __future__ import annotations
 
-import time
 from typing import Literal
 
-import numpy as np
 from pydantic import Field
 
 from ..registry import register_planner
 from ..result import Result
-from .ompl_planners import plan_ompl, plan_ompl_naive
-from .pipeline import ArmPlannerOptions, SearchContext, solve_with
+from .ompl_planners import NaiveOMPLSearch, OMPLSearch
+from .pipeline import solve_with
 from .problem import ArmPlanProblem
-from .rrt_connect import plan_rrt_connect
+from .rrt_connect import RRTConnectSearch, RRTConnectSearchSettings
+from .settings import ArmPlannerOptions, CheckerSettings, Settings, SimplifySettings
 
 KIND = ("arm_plan",)
 
 
 class RRTConnectOptions(ArmPlannerOptions):
-    """``range``: extend step (rad, L2 in joint space). ``try_direct``: test the straight
-    start–goal edges first. ``batch``: extensions (and greedy connects) per iteration, all
-    checked in one call (1 = classic RRT-Connect). On the sphere model alone the search is one
-    compiled loop of classic RRT-Connect, ``batch`` samples per iteration of its budget."""
+    """``arm.rrt_connect``: every concern of the pipeline, and RRT-Connect's search settings."""
 
-    range: float = 1.0
-    try_direct: bool = True
-    batch: int = Field(default=16, ge=1, le=1024)
+    search: RRTConnectSearchSettings = Field(default_factory=RRTConnectSearchSettings,
+                                             description="RRT-Connect's search settings")
 
 
 @register_planner("arm.rrt_connect", kinds=KIND, options=RRTConnectOptions,
                   summary="RRT-Connect: compiled on spheres, then batched with FCL confirming; shortcut, FCL-validated")
 def solve_rrt_connect(problem: ArmPlanProblem, options: RRTConnectOptions, seed: int, time_limit: float) -> Result:
-    def search(ctx: SearchContext) -> np.ndarray | None:
-        path, st = plan_rrt_connect(ctx.start, ctx.goals, ctx.checker, np.random.default_rng(ctx.seed),
-                                    ctx.deadline, step_range=options.range,
-                                    try_direct=options.try_direct and not ctx.repair,
-                                    batch=options.batch,
-                                    max_iterations=ctx.max_iterations or 1_000_000)
-        ctx.stats["iterations"] = ctx.stats.get("iterations", 0) + st.iterations
-        ctx.stats["tree_nodes"] = st.nodes_start_tree + st.nodes_goal_tree
-        ctx.stats["direct"] = st.direct
-        return path
-
-    return solve_with(search, problem, options, seed, time_limit, "arm.rrt_connect", iteration_budgets=True)
+    return solve_with(RRTConnectSearch(options.search), problem, options, seed, time_limit, "arm.rrt_connect")
 
 
 # ---- OMPL -------------------------------------------------------------------------------------
 
 
-class OMPLOptions(ArmPlannerOptions):
-    """``range``: OMPL's maximum motion length (rad); 0 lets OMPL choose (20 % of the extent).
-    ``repair_time_s``: time cap (s) of OMPL re-planning one segment the final validation
-    rejected; a repair that does not finish in time hands over to a fresh search."""
+class OMPLSearchSettings(Settings):
+    """Search settings every OMPL planner reads."""
 
-    range: float = 0.0
-    repair_time_s: float = 0.5
+    range: float = Field(0.0, ge=0.0, description="OMPL's maximum motion length (rad); 0: OMPL's choice")
+    repair_time_s: float = Field(0.5, gt=0.0, description="time cap (s) of re-planning one rejected segment")
 
 
-class OMPLOptimizingOptions(OMPLOptions):
+class OMPLOptimizingSettings(OMPLSearchSettings):
     """Optimizing planners search until their first exact solution, then improve it for at most
-    ``improve_time_s`` (s), stopping early at a path no longer than ``cost_threshold`` (rad) or,
-    when that is None, ``cost_threshold_factor`` times the straight start–goal distance; the
-    run's time limit bounds everything."""
+    ``improve_time_s``, stopping early at a path no longer than ``cost_threshold`` (rad) or, when
+    that is None, ``cost_threshold_factor`` times the straight start-goal distance."""
 
-    cost_threshold: float | None = None
-    cost_threshold_factor: float = 1.5
-    improve_time_s: float = 0.5
-
-
-class OMPLRRTStarOptions(OMPLOptimizingOptions):
-    goal_bias: float = 0.05
-    rewire_factor: float = 1.1
+    cost_threshold: float | None = Field(None, gt=0.0, description="path length (rad) that ends the improvement")
+    cost_threshold_factor: float = Field(
+        1.5, gt=0.0, description="without cost_threshold: this times the straight start-goal distance")
+    improve_time_s: float = Field(0.5, ge=0.0, description="improvement time after the first solution (s)")
 
 
-class OMPLBITStarOptions(OMPLOptimizingOptions):
-    samples_per_batch: int = 100
-    rewire_factor: float = 1.1
-    stop_on_first_solution: bool = False
+class OMPLRRTStarSettings(OMPLOptimizingSettings):
+    goal_bias: float = Field(0.05, ge=0.0, le=1.0, description="probability of sampling the goal")
+    rewire_factor: float = Field(1.1, gt=0.0, description="rewiring radius factor")
 
 
-class OMPLKPIECEOptions(OMPLOptions):
-    goal_bias: float = 0.05
-    border_fraction: float = 0.9
+class OMPLBITStarSettings(OMPLOptimizingSettings):
+    samples_per_batch: int = Field(100, ge=1, description="samples per batch")
+    rewire_factor: float = Field(1.1, gt=0.0, description="rewiring radius factor")
+    stop_on_first_solution: bool = Field(False, description="stop at the first solution improvement")
 
 
-class OMPLFMTOptions(OMPLOptions):
-    """``num_samples``: FMT*'s batch of samples (FMT* checks its time limit only between phases,
-    so large batches overrun it); ``radius_multiplier``: connection radius factor."""
+class OMPLKPIECESettings(OMPLSearchSettings):
+    goal_bias: float = Field(0.05, ge=0.0, le=1.0, description="probability of sampling the goal")
+    border_fraction: float = Field(0.9, gt=0.0, le=1.0, description="share of expansions from border cells")
 
-    num_samples: int = 300
-    radius_multiplier: float = 1.1
+
+class OMPLFMTSettings(OMPLSearchSettings):
+    """FMT* checks its time limit only between phases, so large batches overrun it."""
+
+    num_samples: int = Field(300, ge=1, description="FMT*'s batch of samples")
+    radius_multiplier: float = Field(1.1, gt=0.0, description="connection radius factor")
 
 
 def _ompl_solver(ompl_name: str, planner_id: str):
     def solve(problem: ArmPlanProblem, options, seed: int, time_limit: float) -> Result:
-        def search(ctx: SearchContext) -> np.ndarray | None:
-            deadline = ctx.deadline
-            if ctx.repair:
-                deadline = min(deadline, time.perf_counter() + options.repair_time_s)
-            path, st = plan_ompl(ompl_name, ctx.start, ctx.goals, ctx.checker, ctx.seed, deadline, options)
-            ctx.stats["edges_checked"] = ctx.stats.get("edges_checked", 0) + st["edges_checked"]
-            ctx.stats["ompl_status"] = st["ompl_status"]
-            if "best_cost" in st:
-                ctx.stats["ompl_cost"] = st["best_cost"]
-            if "first_cost" in st:
-                ctx.stats["ompl_first_cost"] = st["first_cost"]
-            return path
-
-        return solve_with(search, problem, options, seed, time_limit, planner_id)
+        return solve_with(OMPLSearch(ompl_name, options.search), problem, options, seed, time_limit, planner_id)
 
     solve.__doc__ = f"OMPL {ompl_name} on the joint space with the batched motion validator."
     return solve
+
+
+class OMPLOptions(ArmPlannerOptions):
+    """OMPL RRTConnect: every concern of the pipeline, and ``OMPLSearchSettings``."""
+
+    search: OMPLSearchSettings = Field(default_factory=OMPLSearchSettings, description="OMPL's search settings")
+
+
+class OMPLOptimizingOptions(ArmPlannerOptions):
+    """OMPL PRM* and AORRTC: every concern of the pipeline, and ``OMPLOptimizingSettings``."""
+
+    search: OMPLOptimizingSettings = Field(default_factory=OMPLOptimizingSettings, description="OMPL's search settings")
+
+
+class OMPLRRTStarOptions(ArmPlannerOptions):
+    """OMPL RRT* and Informed RRT*: every concern of the pipeline, and ``OMPLRRTStarSettings``."""
+
+    search: OMPLRRTStarSettings = Field(default_factory=OMPLRRTStarSettings, description="OMPL's search settings")
+
+
+class OMPLBITStarOptions(ArmPlannerOptions):
+    """OMPL BIT*: every concern of the pipeline, and ``OMPLBITStarSettings``."""
+
+    search: OMPLBITStarSettings = Field(default_factory=OMPLBITStarSettings, description="OMPL's search settings")
+
+
+class OMPLKPIECEOptions(ArmPlannerOptions):
+    """OMPL KPIECE1: every concern of the pipeline, and ``OMPLKPIECESettings``."""
+
+    search: OMPLKPIECESettings = Field(default_factory=OMPLKPIECESettings, description="OMPL's search settings")
+
+
+class OMPLFMTOptions(ArmPlannerOptions):
+    """OMPL FMT*: every concern of the pipeline, and ``OMPLFMTSettings``."""
+
+    search: OMPLFMTSettings = Field(default_factory=OMPLFMTSettings, description="OMPL's search settings")
 
 
 _OMPL_REGISTRY = (
@@ -143,32 +147,34 @@ for _name, _id, _opts in _OMPL_REGISTRY:
         _ompl_solver(_name, _id))
 
 
-class NaiveOptions(ArmPlannerOptions):
-    """The baseline: ``resolution`` is OMPL's state validity checking resolution (fraction of the
-    joint space's maximum extent); ``range`` as for OMPL (0 = OMPL's default)."""
+class NaiveSearchSettings(Settings):
+    """The baseline's settings."""
 
-    checker: Literal["spheres", "fcl"] = "fcl"
-    simplify: Literal["shortcut", "none"] = "none"
-    resolution: float = 0.005
-    range: float = 0.0
+    resolution: float = Field(0.005, gt=0.0, le=1.0,
+                              description="OMPL's state validity checking resolution (share of the space's extent)")
+    range: float = Field(0.0, ge=0.0, description="OMPL's maximum motion length (rad); 0: OMPL's choice")
+
+
+class NaiveCheckerSettings(CheckerSettings):
+    kind: Literal["spheres", "fcl"] = Field("fcl", description="the checker of the shortcutting and the repairs")
+
+
+class NaiveSimplifySettings(SimplifySettings):
+    method: Literal["shortcut", "none"] = Field("none", description="our batched shortcutter, or none")
+
+
+class NaiveOptions(ArmPlannerOptions):
+    """The baseline: its search checks states with FCL itself; ``checker`` serves the shortcutting
+    (off by default) and the choice of usable goals."""
+
+    search: NaiveSearchSettings = Field(default_factory=NaiveSearchSettings, description="the baseline's settings")
+    checker: NaiveCheckerSettings = Field(default_factory=NaiveCheckerSettings, description="the pipeline's checker")
+    simplify: NaiveSimplifySettings = Field(default_factory=NaiveSimplifySettings, description="shortcutting")
 
 
 @register_planner("arm.ompl.rrt_connect_naive", kinds=KIND, options=NaiveOptions,
                   summary="baseline: OMPL RRTConnect with a per-state FCL Python callback")
 def solve_naive(problem: ArmPlanProblem, options: NaiveOptions, seed: int, time_limit: float) -> Result:
-    scene = problem.scene
     lim = problem.robot.limits
-
-    def search(ctx: SearchContext) -> np.ndarray | None:
-        if len(ctx.goals) > 1:
-            # The baseline is single-goal: it takes the goal nearest the start.
-            goal = ctx.goals[int(np.argmin(np.linalg.norm(ctx.goals - ctx.start, axis=1)))]
-        else:
-            goal = ctx.goals[0]
-        path, st = plan_ompl_naive(ctx.start, goal, scene.in_collision, lim.lower, lim.upper, ctx.seed,
-                                   max(0.0, ctx.deadline - time.perf_counter()), resolution=options.resolution,
-                                   range_=options.range)
-        ctx.stats["state_checks"] = ctx.stats.get("state_checks", 0) + st["state_checks"]
-        return path
-
+    search = NaiveOMPLSearch(problem.scene, lim.lower, lim.upper, options.search)
     return solve_with(search, problem, options, seed, time_limit, "arm.ompl.rrt_connect_naive")

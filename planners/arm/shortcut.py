@@ -135,17 +135,14 @@ def shortcut_path(path: np.ndarray, checker: MotionChecker, rng: np.random.Gener
     one compiled call (``_shortcut_kernel``: the same random numbers, tests and choices, so the
     same path; the deadline is not read, the whole call takes about a millisecond).
     """
-    if checker.sphere_search is not None:
-        spheres, swept = checker.sphere_search
-        tables = spheres.search_tables(swept)
-        if tables is not None:
-            from . import _shortcut_kernel
+    tables = checker.sphere_search.tables() if checker.sphere_search is not None else None
+    if tables is not None:
+        from . import _shortcut_kernel
 
-            weights, bodies = tables[0], tables[1]
-            U = rng.random((rounds, candidates, 2))
-            checker.calls += 1
-            return _shortcut_kernel.shortcut_path(np.ascontiguousarray(path, dtype=float), U, PATIENCE, MIN_GAIN,
-                                                  float(checker.step), bool(swept), weights, bodies, *tables[3:])
+        U = rng.random((rounds, candidates, 2))
+        checker.calls += 1
+        return _shortcut_kernel.shortcut_path(np.ascontiguousarray(path, dtype=float), U, PATIENCE, MIN_GAIN,
+                                              checker.sphere_search.rule(checker.step), tables)
     path = reduce_vertices(path, checker)
     path = random_shortcuts(path, checker, rng, rounds=rounds, candidates=candidates, deadline=deadline)
     return reduce_vertices(path, checker)

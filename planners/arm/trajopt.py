@@ -27,51 +27,87 @@ from __future__ import annotations
 
 import time
 import weakref
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+from pydantic import Field, model_validator
 
-from ..registry import register_planner
+from ..registry import PlannerOptions, register_planner
 from ..result import Result, Status
+from .endpoints import check_endpoints, infeasible
 from .link_expressions import link_pose_expressions
-from .pipeline import ArmPlannerOptions, _check_endpoints
 from .problem import ArmPlanProblem, JointGoal
+from .search import SearchOutcome, SearchRequest
+from .settings import Settings
 
 
-class TrajOptOptions(ArmPlannerOptions):
-    """``waypoints``: N. ``margin_m``: required clearance of every robot sphere (m). ``eps_m``:
-    smoothing length of the signed distances (m). ``initial``: "straight" or "sampling" (warm
-    start from ``sampling_planner``'s validated path, run with ``sampling_options`` and, on the
-    sphere checker, its spheres inflated by ``margin_m + sphere_slack_m`` so that the warm start
-    keeps about the clearance the optimization asks for). The duration T (s) is a decision variable
-    in [1 ms, ``max_duration_s``] with cost ``time_weight``·T, started at ``duration_factor`` times
-    the fastest traversal of the initial guess. ``acceleration_weight``: w_acc.
-    ``max_iterations``: Ipopt's limit; ``hessian``: Ipopt's Hessian ("exact" converges in far
-    fewer iterations here); ``expand``: expand the NLP to SX (faster iterations, much slower to
-    build). ``max_step_rad``: bound on every joint's change between consecutive waypoints (rad);
-    the clearance-checked points inside each segment follow from it (``checks_per_segment``) so
-    that no obstacle slips between checked points. ``sphere_slack_m``: slack of the sphere
-    covering used here (m; coarser than the checker's: fewer spheres, smaller NLP). N is raised when
-    ``(N-1) · max_step_rad`` is less than 1.5 times the initial guess's largest joint travel.
-    ``retries``: re-solves (same solver) with a doubled margin when the result fails FCL
-    validation."""
+class TrajOptSearchSettings(Settings):
+    """The NLP: N waypoints, the clearance it asks for, its cost weights and Ipopt's settings."""
 
-    waypoints: int = 24
-    margin_m: float = 0.03
-    eps_m: float = 0.004
-    initial: Literal["straight", "sampling"] = "sampling"
-    sampling_planner: str = "arm.rrt_connect"
-    sampling_options: dict = {"checker": "spheres"}
-    duration_factor: float = 1.5
-    max_duration_s: float = 60.0
-    time_weight: float = 0.01
-    acceleration_weight: float = 0.05
-    max_iterations: int = 300
-    hessian: Literal["exact", "limited-memory"] = "exact"
-    expand: bool = False
-    max_step_rad: float = 0.1
-    sphere_slack_m: float = 0.02
-    retries: int = 1
+    waypoints: int = Field(24, ge=3, description="N; raised when (N-1) max_step_rad < 1.5 x the guide's largest travel")
+    margin_m: float = Field(0.03, gt=0.0, description="required clearance of every robot sphere (m)")
+    eps_m: float = Field(0.004, gt=0.0, description="smoothing length of the signed distances (m)")
+    duration_factor: float = Field(1.5, gt=0.0, description="initial T: this times the guide's fastest traversal")
+    max_duration_s: float = Field(60.0, gt=0.0, description="upper bound of the duration T (s)")
+    time_weight: float = Field(0.01, ge=0.0, description="cost weight of T (1/s)")
+    acceleration_weight: float = Field(0.05, ge=0.0, description="w_acc of the cost")
+    max_iterations: int = Field(300, ge=1, description="Ipopt's iteration limit")
+    hessian: Literal["exact", "limited-memory"] = Field(
+        "exact", description="Ipopt's Hessian (exact converges in far fewer iterations here)")
+    expand: bool = Field(False, description="expand the NLP to SX (faster iterations, much slower to build)")
+    max_step_rad: float = Field(0.1, gt=0.0, description="largest change of any joint between waypoints (rad)")
+    sphere_slack_m: float = Field(0.02, gt=0.0, description="slack of the NLP's coarser sphere covering (m)")
+
+
+class WarmStartSettings(Settings):
+    """The initial guess: the straight line, or a sampling planner's validated path."""
+
+    initial: Literal["straight", "sampling"] = Field("sampling", description="straight line or sampling planner")
+    planner: str = Field("arm.rrt_connect", description="the sampling planner (an arm_plan planner id)")
+    options: dict = Field(default_factory=lambda: {"checker": {"kind": "spheres"}},
+                          description="its options; kind spheres gets inflate_m = margin_m + sphere_slack_m")
+
+
+class TrajOptValidationSettings(Settings):
+    """The final FCL validation of the optimized waypoints."""
+
+    eps_m: float = Field(0.005, gt=0.0, description="resolution of the final FCL validation (m)")
+    retries: int = Field(1, ge=0, description="re-solves with a doubled margin after a failed validation")
+
+
+class TrajOptOptions(PlannerOptions):
+    """``arm.trajopt``: the NLP (``search``), its initial guess (``warm_start``) and the final
+    validation (``validation``); the warm-start planner's options are checked with the rest."""
+
+    search: TrajOptSearchSettings = Field(default_factory=TrajOptSearchSettings, description="the NLP")
+    warm_start: WarmStartSettings = Field(default_factory=WarmStartSettings, description="the initial guess")
+    validation: TrajOptValidationSettings = Field(default_factory=TrajOptValidationSettings,
+                                                  description="final FCL validation")
+
+    @model_validator(mode="after")
+    def _warm_start_planner_accepts(self) -> TrajOptOptions:
+        if self.warm_start.initial == "sampling":
+            self.warm_start_options()
+        return self
+
+    def warm_start_options(self) -> PlannerOptions:
+        """The sampling planner's typed options (``ValueError`` naming the planner when it has none such)."""
+        from ..registry import UnknownPlannerError, get_planner
+
+        try:
+            spec = get_planner(self.warm_start.planner)
+        except UnknownPlannerError as exc:
+            raise ValueError(str(exc)) from None
+        if "arm_plan" not in spec.kinds:
+            raise ValueError(f"warm_start.planner {spec.id!r} does not plan arm_plan problems")
+        if spec.id == "arm.trajopt":
+            raise ValueError("warm_start.planner cannot be arm.trajopt itself")
+        out = {k: dict(v) if isinstance(v, dict) else v for k, v in self.warm_start.options.items()}
+        checker = out.get("checker")
+        if isinstance(checker, dict) and checker.get("kind") == "spheres" and "inflate_m" not in checker:
+            checker["inflate_m"] = self.search.margin_m + self.search.sphere_slack_m
+        return spec.options(**out)
 
 
 def smoothness_cost(Q: np.ndarray, acceleration_weight: float) -> float:
@@ -174,76 +210,85 @@ def _sphere_model(robot, slack_m: float):
     return np.concatenate(links).astype(int), np.vstack(centres), np.concatenate(radii)
 
 
+def _softmin(ca, xs, kappa: float):
+    """Log-sum-exp soft minimum of the expressions ``xs`` (never above the true minimum)."""
+    m = xs[0]
+    for x in xs[1:]:
+        m = ca.fmin(m, x)
+    acc = 0
+    for x in xs:
+        acc = acc + ca.exp(-kappa * (x - m))
+    return m - ca.log(acc) / kappa
+
+
+def _clearance_rows(ca, C, radii, nb: int, ns: int, nc: int, eps: float):
+    """The clearance rows of one configuration, one per obstacle: a soft minimum over the robot's
+    sphere centres ``C`` (expressions) of the smooth signed distance minus the radius, and the
+    obstacle parameters (boxes, spheres, cylinders, margin) they read.
+
+    The log-sum-exp soft minimum is conservative, and keeps the NLP at O constraints per point
+    instead of S · O.
+    """
+    sabs, box_like = _smooth_sdf_terms(ca, eps)
+    pb, ps, pc = ca.SX.sym("pb", 15, max(nb, 1)), ca.SX.sym("ps", 4, max(ns, 1)), ca.SX.sym("pc", 14, max(nc, 1))
+    margin = ca.SX.sym("margin")
+    kappa = 1.0 / eps
+    g = []
+    for o in range(nb):
+        R = ca.reshape(pb[0:9, o], 3, 3).T
+        xs = []
+        for s in range(len(radii)):
+            p = ca.mtimes(R.T, C[s] - pb[9:12, o])
+            d = ca.vertcat(*[sabs(p[i]) - pb[12 + i, o] for i in range(3)])
+            xs.append(box_like(d) - float(radii[s]))
+        g.append(_softmin(ca, xs, kappa) - margin)
+    for o in range(ns):
+        xs = []
+        for s in range(len(radii)):
+            diff = C[s] - ps[0:3, o]
+            xs.append(ca.sqrt(ca.dot(diff, diff) + eps**2) - ps[3, o] - float(radii[s]))
+        g.append(_softmin(ca, xs, kappa) - margin)
+    for o in range(nc):
+        R = ca.reshape(pc[0:9, o], 3, 3).T
+        xs = []
+        for s in range(len(radii)):
+            p = ca.mtimes(R.T, C[s] - pc[9:12, o])
+            rho = ca.sqrt(p[0] ** 2 + p[1] ** 2 + eps**2)
+            d = ca.vertcat(rho - pc[12, o], sabs(p[2]) - pc[13, o])
+            xs.append(box_like(d) - float(radii[s]))
+        g.append(_softmin(ca, xs, kappa) - margin)
+    return g, (pb, ps, pc, margin)
+
+
+def _clearance_function(ca, robot, nb: int, ns: int, nc: int, opts: TrajOptSearchSettings):
+    """(casadi Function (q, boxes, spheres, cylinders, margin) -> clearance rows, rows per point,
+    sphere count) on the NLP's coarser sphere covering."""
+    links, centres, radii = _sphere_model(robot, opts.sphere_slack_m)
+    q = ca.SX.sym("q", robot.dof)
+    frames = link_pose_expressions(robot, q)
+    C = []
+    for s in range(len(radii)):
+        F = frames[int(links[s])]
+        C.append(ca.mtimes(F[:3, :3], ca.DM(centres[s])) + F[:3, 3])
+    g, params = _clearance_rows(ca, C, radii, nb, ns, nc, opts.eps_m)
+    point = ca.Function("clearance", [q, *params], [ca.vertcat(*g) if g else ca.SX(0, 1)])
+    return point, len(g), len(radii)
+
+
 class _Solver:
     """One casadi/Ipopt NLP for a robot, N waypoints and obstacle counts (nb, ns, nc)."""
 
-    def __init__(self, robot, n: int, nb: int, ns: int, nc: int, checks: int, opts: TrajOptOptions) -> None:
+    def __init__(self, robot, n: int, nb: int, ns: int, nc: int, checks: int, opts: TrajOptSearchSettings) -> None:
         import casadi as ca
 
         t0 = time.perf_counter()
         dof = robot.dof
-        links, centres, radii = _sphere_model(robot, opts.sphere_slack_m)
-        self.sphere_count = len(radii)
-        q = ca.SX.sym("q", dof)
-        frames = link_pose_expressions(robot, q)
-        C = []
-        for s in range(len(radii)):
-            F = frames[int(links[s])]
-            C.append(ca.mtimes(F[:3, :3], ca.DM(centres[s])) + F[:3, 3])
-        sabs, box_like = _smooth_sdf_terms(ca, opts.eps_m)
-        pb = ca.SX.sym("pb", 15, max(nb, 1))
-        ps = ca.SX.sym("ps", 4, max(ns, 1))
-        pc = ca.SX.sym("pc", 14, max(nc, 1))
-        margin = ca.SX.sym("margin")
-        # One constraint per (point, obstacle): a soft minimum over the robot's spheres of
-        # sdf - radius. The log-sum-exp soft minimum never exceeds the true minimum, so it is
-        # conservative, and it keeps the NLP at O constraints per point instead of S * O.
-        kappa = 1.0 / opts.eps_m
-
-        def softmin(xs):
-            m = xs[0]
-            for x in xs[1:]:
-                m = ca.fmin(m, x)
-            acc = 0
-            for x in xs:
-                acc = acc + ca.exp(-kappa * (x - m))
-            return m - ca.log(acc) / kappa
-
-        g = []
-        for o in range(nb):
-            R = ca.reshape(pb[0:9, o], 3, 3).T
-            xs = []
-            for s in range(len(radii)):
-                p = ca.mtimes(R.T, C[s] - pb[9:12, o])
-                d = ca.vertcat(*[sabs(p[i]) - pb[12 + i, o] for i in range(3)])
-                xs.append(box_like(d) - float(radii[s]))
-            g.append(softmin(xs) - margin)
-        for o in range(ns):
-            xs = []
-            for s in range(len(radii)):
-                diff = C[s] - ps[0:3, o]
-                xs.append(ca.sqrt(ca.dot(diff, diff) + opts.eps_m**2) - ps[3, o] - float(radii[s]))
-            g.append(softmin(xs) - margin)
-        for o in range(nc):
-            R = ca.reshape(pc[0:9, o], 3, 3).T
-            xs = []
-            for s in range(len(radii)):
-                p = ca.mtimes(R.T, C[s] - pc[9:12, o])
-                rho = ca.sqrt(p[0] ** 2 + p[1] ** 2 + opts.eps_m**2)
-                d = ca.vertcat(rho - pc[12, o], sabs(p[2]) - pc[13, o])
-                xs.append(box_like(d) - float(radii[s]))
-            g.append(softmin(xs) - margin)
-        self.per_point = len(g)
-        point = ca.Function("clearance", [q, pb, ps, pc, margin], [ca.vertcat(*g) if g else ca.SX(0, 1)])
+        point, self.per_point, self.sphere_count = _clearance_function(ca, robot, nb, ns, nc, opts)
         # Decision variables: interior waypoints only; start and goal are parameters.
         X = ca.MX.sym("X", dof, n - 2)
         T = ca.MX.sym("T")
-        vmax = ca.MX.sym("vmax", dof)
-        q0 = ca.MX.sym("q0", dof)
-        q1 = ca.MX.sym("q1", dof)
-        Pb = ca.MX.sym("Pb", 15, max(nb, 1))
-        Ps = ca.MX.sym("Ps", 4, max(ns, 1))
-        Pc = ca.MX.sym("Pc", 14, max(nc, 1))
+        vmax, q0, q1 = ca.MX.sym("vmax", dof), ca.MX.sym("q0", dof), ca.MX.sym("q1", dof)
+        Pb, Ps, Pc = ca.MX.sym("Pb", 15, max(nb, 1)), ca.MX.sym("Ps", 4, max(ns, 1)), ca.MX.sym("Pc", 14, max(nc, 1))
         M = ca.MX.sym("M")
         Qall = ca.horzcat(q0, X, q1)
         V = Qall[:, 1:] - Qall[:, :-1]
@@ -267,15 +312,9 @@ class _Solver:
         p = ca.vertcat(q0, q1, vmax, ca.vec(Pb), ca.vec(Ps), ca.vec(Pc), M)
         nlp = {"x": ca.vertcat(ca.vec(X), T), "p": p, "f": J, "g": ca.vertcat(*constraints)}
         self.solver = ca.nlpsol("trajopt", "ipopt", nlp, {
-            "print_time": False,
-            "expand": bool(opts.expand),
-            "ipopt.print_level": 0,
-            "ipopt.sb": "yes",
-            "ipopt.max_iter": int(opts.max_iterations),
-            "ipopt.tol": 1e-4,
-            "ipopt.mu_strategy": "adaptive",
-            "ipopt.constr_viol_tol": 1e-6,
-            "ipopt.hessian_approximation": opts.hessian,
+            "print_time": False, "expand": bool(opts.expand), "ipopt.print_level": 0, "ipopt.sb": "yes",
+            "ipopt.max_iter": int(opts.max_iterations), "ipopt.tol": 1e-4, "ipopt.mu_strategy": "adaptive",
+            "ipopt.constr_viol_tol": 1e-6, "ipopt.hessian_approximation": opts.hessian,
         })
         self.dof, self.n, self.shapes = dof, n, (max(nb, 1), max(ns, 1), max(nc, 1))
         self.build_time_s = time.perf_counter() - t0
@@ -316,15 +355,7 @@ class _Solver:
 _SOLVERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def warm_start_options(opts: TrajOptOptions) -> dict:
-    """Options of the sampling planner that warm-starts the optimization (see ``TrajOptOptions``)."""
-    out = dict(opts.sampling_options)
-    if out.get("checker") == "spheres" and "inflate_m" not in out:
-        out["inflate_m"] = opts.margin_m + opts.sphere_slack_m
-    return out
-
-
-def checks_per_segment(robot, opts: TrajOptOptions, margin: float) -> int:
+def checks_per_segment(robot, opts: TrajOptSearchSettings, margin: float) -> int:
     """Interior check points per segment so that the motion between checked points stays clear.
 
     A joint step of at most ``max_step_rad`` moves no point of the robot more than
@@ -344,7 +375,7 @@ def checks_per_segment(robot, opts: TrajOptOptions, margin: float) -> int:
 
 
 def trajopt_solver(robot, n: int, nb: int, ns: int, nc: int, checks: int,
-                   opts: TrajOptOptions) -> tuple[_Solver, bool]:
+                   opts: TrajOptSearchSettings) -> tuple[_Solver, bool]:
     """The cached solver for this robot and problem size, and whether it was built just now."""
     per_robot = _SOLVERS.setdefault(robot, {})
     key = (n, checks, opts.sphere_slack_m, max(nb, 1), max(ns, 1), max(nc, 1), opts.eps_m,
@@ -368,7 +399,7 @@ def _far_dummies(boxes, spheres, cylinders):
     return boxes, spheres, cylinders
 
 
-def optimize_path(problem: ArmPlanProblem, goal: np.ndarray, Q0: np.ndarray, opts: TrajOptOptions,
+def optimize_path(problem: ArmPlanProblem, goal: np.ndarray, Q0: np.ndarray, opts: TrajOptSearchSettings,
                   margin: float | None = None) -> tuple[np.ndarray, dict]:
     """Optimize from the initial waypoints Q0 (N, dof) to ``goal``; returns waypoints (N, dof) and stats."""
     robot = problem.robot
@@ -390,67 +421,111 @@ def optimize_path(problem: ArmPlanProblem, goal: np.ndarray, Q0: np.ndarray, opt
     return Q, st
 
 
+@dataclass(frozen=True)
+class TrajOptStats:
+    """One optimization: Ipopt's status, iterations and success, the largest constraint violation,
+    the smoothness cost of the initial guess and of the result, the NLP's size and build/solve times
+    (s), and ``duration_s`` the optimized duration T."""
+
+    values: dict = field(default_factory=dict)
+
+    def then(self, later: TrajOptStats) -> TrajOptStats:
+        return TrajOptStats({**self.values, **later.values})
+
+    def as_dict(self) -> dict:
+        return dict(self.values)
+
+
+class TrajOptSearch:
+    """Trajectory optimization as a ``Search``: the NLP from the ``guide`` path (M, dof) resampled to
+    ``n`` waypoints, to the request's first goal, every robot sphere ``margin_m`` clear. The request's
+    checker is not used (the NLP has its own sphere model); no iteration budgets."""
+
+    budgets = None
+
+    def __init__(self, problem: ArmPlanProblem, guide: np.ndarray, n: int, settings: TrajOptSearchSettings,
+                 margin_m: float) -> None:
+        self.problem, self.guide, self.n, self.settings, self.margin_m = problem, guide, n, settings, margin_m
+
+    def __call__(self, request: SearchRequest) -> SearchOutcome:
+        w = self.settings.acceleration_weight
+        Q0 = resample_by_arc_length(self.guide, self.n)
+        Q, st = optimize_path(self.problem, request.goals[0], Q0, self.settings, margin=self.margin_m)
+        return SearchOutcome(Q, TrajOptStats({"initial_cost": smoothness_cost(Q0, w), **st,
+                                              "cost": smoothness_cost(Q, w)}))
+
+
+def _warm_start(problem: ArmPlanProblem, goals: np.ndarray, options: TrajOptOptions, seed: int,
+                deadline: float) -> tuple[np.ndarray, dict] | Result:
+    """The initial guess (M, dof) from the start to its goal and its stats, or the failed Result of
+    the warm-start planner (given half the time left)."""
+    from ..registry import get_planner
+
+    ws = options.warm_start
+    if ws.initial == "straight":
+        goal = goals[int(np.argmin(np.linalg.norm(goals - problem.start, axis=1)))]
+        return np.vstack([problem.start, goal]), {"initial": ws.initial}
+    sub = ArmPlanProblem(problem.robot, problem.scene, problem.start, JointGoal(goals), name=problem.name)
+    budget = max(0.05, 0.5 * (deadline - time.perf_counter()))
+    first = get_planner(ws.planner).solve(sub, options.warm_start_options(), seed=seed, time_limit=budget)
+    if not first.solved:
+        return Result(status=Status.FAILED, planner="arm.trajopt",
+                      message=f"warm start by {ws.planner} failed: {first.message}", stats={"warm_start": first.stats})
+    return np.asarray(first.solution["path"]), {"initial": ws.initial,
+                                                "warm_start_path_length_rad": first.stats.get("path_length_rad")}
+
+
 @register_planner("arm.trajopt", kinds=("arm_plan",), options=TrajOptOptions,
                   summary="casadi/Ipopt trajectory optimization over N waypoints with sphere clearance constraints")
 def solve_trajopt(problem: ArmPlanProblem, options: TrajOptOptions, seed: int, time_limit: float) -> Result:
-    from ..registry import get_planner
-    from ..validate import validate_path
+    """Goals, endpoint checks, warm start, then the NLP and FCL validation, re-solved with a doubled
+    margin after a failed validation (``validation.retries`` times)."""
     from .goals import goal_configurations
+    from .repair import validate
 
     t0 = time.perf_counter()
     deadline = t0 + float(time_limit)
     goals = goal_configurations(problem, seed=seed, deadline=deadline)
     if len(goals) == 0:
-        return Result(status=Status.INFEASIBLE, planner="arm.trajopt", message="no goal configuration from IK")
-    early, goals = _check_endpoints(problem, goals)
-    if early is not None:
-        return early
-    stats: dict = {"initial": options.initial}
-    if options.initial == "sampling":
-        sub = ArmPlanProblem(problem.robot, problem.scene, problem.start, JointGoal(goals), name=problem.name)
-        budget = max(0.05, 0.5 * (deadline - time.perf_counter()))
-        first = get_planner(options.sampling_planner).solve(sub, warm_start_options(options), seed=seed,
-                                                            time_limit=budget)
-        if not first.solved:
-            return Result(status=Status.FAILED, planner="arm.trajopt",
-                          message=f"warm start by {options.sampling_planner} failed: {first.message}",
-                          stats={"warm_start": first.stats})
-        guide = np.asarray(first.solution["path"])
-        goal = guide[-1]
-        stats["warm_start_path_length_rad"] = first.stats.get("path_length_rad")
-    else:
-        goal = goals[int(np.argmin(np.linalg.norm(goals - problem.start, axis=1)))]
-        guide = np.vstack([problem.start, goal])
+        return infeasible("no goal configuration from IK", "goal", problem.name)
+    usable = check_endpoints(problem, goals)
+    if usable.infeasible is not None:
+        return usable.infeasible
+    warm = _warm_start(problem, usable.goals, options, seed, deadline)
+    if isinstance(warm, Result):
+        return warm
+    guide, stats = warm
+    opts = options.search
     travel = float(np.abs(np.diff(guide, axis=0)).sum(axis=0).max())
-    n = max(options.waypoints, int(np.ceil(1.5 * travel / options.max_step_rad)) + 1)
-    margin = options.margin_m
-    validation = None
-    for attempt in range(options.retries + 1):
-        Q0 = resample_by_arc_length(guide, n)
-        stats["initial_cost"] = smoothness_cost(Q0, options.acceleration_weight)
-        Q, st = optimize_path(problem, goal, Q0, options, margin=margin)
-        stats.update(st)
-        stats["cost"] = smoothness_cost(Q, options.acceleration_weight)
+    n = max(opts.waypoints, int(np.ceil(1.5 * travel / opts.max_step_rad)) + 1)
+    margin, validation = opts.margin_m, None
+    for attempt in range(options.validation.retries + 1):
+        outcome = TrajOptSearch(problem, guide, n, opts, margin)(
+            SearchRequest(problem.start, guide[-1][None], None, seed, deadline))
+        stats.update(outcome.stats.as_dict())
         ts = time.perf_counter()
-        validation = validate_path(problem.scene, Q, eps_m=options.validation_eps_m, continuous=True)
-        stats["validation_time_s"] = time.perf_counter() - ts
-        stats["fcl_valid"] = bool(validation.valid)
-        stats["attempts"] = attempt + 1
+        validation = validate(problem, outcome.path, options.validation.eps_m)
+        stats.update(validation_time_s=time.perf_counter() - ts, fcl_valid=bool(validation.valid),
+                     attempts=attempt + 1)
         if validation.valid or time.perf_counter() >= deadline:
             break
         # Same N, so the built solver is reused; a larger margin keeps the motion between the
         # checked points further from the obstacles.
         margin *= 2.0
-    stats["planning_time_s"] = time.perf_counter() - t0
-    if validation is not None and validation.valid:
-        from .shortcut import path_length
+    return _trajopt_result(problem, outcome.path, validation, stats, t0)
 
+
+def _trajopt_result(problem: ArmPlanProblem, Q: np.ndarray, validation, stats: dict, t0: float) -> Result:
+    from .shortcut import path_length
+
+    stats["planning_time_s"] = time.perf_counter() - t0
+    if validation.valid:
         stats["path_length_rad"] = path_length(Q)
         return Result(status=Status.SOLVED, planner="arm.trajopt",
                       message=f"optimized ({stats['ipopt_status']}), FCL-valid",
                       solution={"path": Q, "times": np.linspace(0.0, stats["duration_s"], len(Q)),
-                                "joint_names": list(problem.robot.joint_names), "goal": goal},
+                                "joint_names": list(problem.robot.joint_names), "goal": Q[-1]},
                       validation=validation, stats=stats, problem=problem.name)
     return Result(status=Status.FAILED, planner="arm.trajopt",
-                  message=f"optimized path failed FCL validation: {validation.details if validation else ''}",
+                  message=f"optimized path failed FCL validation: {validation.details}",
                   validation=validation, stats=stats, problem=problem.name)

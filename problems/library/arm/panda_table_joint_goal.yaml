@@ -8,8 +8,8 @@ robot: panda
 scene:
   moveit: moveit/panda_table_scene.yaml
 planners:
-  - {id: arm.rrt_connect, options: {range: 1.0}}
-  - {id: arm.ompl.bit_star, options: {improve_time_s: 0.2}}
+  - {id: arm.rrt_connect, options: {search: {range: 1.0}}}
+  - {id: arm.ompl.bit_star, options: {search: {improve_time_s: 0.2}}}
 time_limit: 5.0
 seed: 1
 arm_plan:

@@ -11,7 +11,7 @@ scene:
 planners:
   - {id: arm.rrt_connect}
   - {id: arm.ompl.rrt_connect}
-  - {id: arm.ompl.rrt_star, options: {improve_time_s: 0.2}}
+  - {id: arm.ompl.rrt_star, options: {search: {improve_time_s: 0.2}}}
 time_limit: 2.0
 seed: 0
 arm_plan:
