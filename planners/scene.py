@@ -123,29 +123,6 @@ def shape_local_box(shape: Shape) -> tuple[np.ndarray, np.ndarray]:
     raise SceneError(f"unsupported shape {type(shape).__name__}")
 
 
-def shape_world_aabb(shape: Shape, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper corners (3,) of the world-axis-aligned box enclosing ``shape`` at ``pose``."""
-    R, p = pose[:3, :3], pose[:3, 3]
-    if isinstance(shape, Box):
-        h = np.abs(R) @ (0.5 * np.asarray(shape.size, dtype=float))
-    elif isinstance(shape, Sphere):
-        h = np.full(3, float(shape.radius))
-    elif isinstance(shape, Cylinder | Capsule):
-        z = R[:, 2]
-        half = 0.5 * shape.length
-        if isinstance(shape, Cylinder):
-            # A disc of radius r with normal z spans r*sqrt(1 - z_i^2) along world axis i.
-            h = np.abs(z) * half + shape.radius * np.sqrt(np.clip(1.0 - z * z, 0.0, 1.0))
-        else:
-            h = np.abs(z) * half + shape.radius
-    elif isinstance(shape, Mesh):
-        W = np.asarray(shape.vertices, dtype=float) @ R.T + p
-        return W.min(axis=0), W.max(axis=0)
-    else:
-        raise SceneError(f"unsupported shape {type(shape).__name__}")
-    return p - h, p + h
-
-
 def load_stl(path: str | Path) -> Mesh:
     """Read a binary or ASCII STL file into a ``Mesh`` (vertices merged, units as in the file)."""
     path = Path(path)
@@ -221,10 +198,6 @@ class Scene:
     def with_robot(self, robot: ArmModel) -> Scene:
         """The same obstacles (FCL objects shared, not rebuilt) with ``robot`` attached."""
         return Scene(self.obstacles, robot, _world=self._world)
-
-    def with_obstacles(self, extra) -> Scene:
-        """A new scene with ``extra`` obstacles added (the robot kept)."""
-        return Scene(self.obstacles + tuple(extra), self.robot)
 
     def __repr__(self) -> str:
         robot = self.robot.name if self.robot is not None else None

@@ -5,7 +5,7 @@ Goals come in two forms:
 - ``JointGoal``: one or more goal configurations (G, dof); reaching any one of them solves the
   problem (a MoveIt MotionPlanRequest with several goal constraints is a goal set).
 - ``PoseGoal``: an end-effector pose (4x4, base frame, m) with tolerances; the planner turns it
-  into a set of joint goals through IK solutions (see ``goals.resolve_goal_configurations``).
+  into a set of joint goals through IK solutions (see ``goals.goal_configurations``).
 """
 
 from __future__ import annotations
