@@ -67,8 +67,20 @@ def test_the_arm_planners_are_the_ones_listed_here():
 
 @pytest.mark.parametrize(("planner", "options"), NOT_READ)
 def test_an_option_a_planner_does_not_read_is_refused_by_its_options_model(planner, options):
-    with pytest.raises(ValidationError, match="Extra inputs are not permitted"):
+    with pytest.raises(ValidationError, match="Extra inputs are not permitted|belongs in the section"):
         get_planner(planner).options(**options)
+
+
+def test_a_flat_option_is_refused_with_the_section_it_belongs_in(tmp_path):
+    with pytest.raises(E.UnknownOptionError, match="belongs in the section 'search'") as info:
+        load_problem(_problem_file(tmp_path, "arm.rrt_connect", {"range": 0.5}))
+    assert info.value.field == "planners[0].options.range"
+    with pytest.raises(E.UnknownOptionError, match="belongs in the section 'checker'"):
+        load_problem(_problem_file(tmp_path, "arm.ompl.rrt_connect", {"edge_resolution_m": 0.02}))
+    # An option no section of the planner has gets no such hint.
+    with pytest.raises(E.UnknownOptionError) as info:
+        load_problem(_problem_file(tmp_path, "arm.trajopt", {"edge_resolution_m": 0.02}))
+    assert "belongs" not in str(info.value)
 
 
 def _problem_file(tmp_path: Path, planner: str, options: dict) -> Path:

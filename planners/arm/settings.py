@@ -17,9 +17,10 @@ In a problem file::
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic_core import PydanticCustomError
 
 from ..registry import PlannerOptions
 
@@ -69,7 +70,29 @@ class TimingSettings(Settings):
     period_s: float = Field(0.01, gt=0.0, description="sampling period of the timed trajectory (s)")
 
 
-class ArmPlannerOptions(PlannerOptions):
+class SectionedOptions(PlannerOptions):
+    """Planner options made of sections: a key given at the top level that belongs in a section is
+    refused with a message naming the section (options before the sections were flat)."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _key_in_its_section(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        for key in data:
+            if key in cls.model_fields:
+                continue
+            homes = [name for name, info in cls.model_fields.items()
+                     if isinstance(info.annotation, type) and issubclass(info.annotation, BaseModel)
+                     and key in info.annotation.model_fields]
+            if homes:
+                raise PydanticCustomError(
+                    "extra_forbidden", "unknown key '{key}': it belongs in the section '{home}' ({home}.{key})",
+                    {"key": key, "home": homes[0], "field": key})
+        return data
+
+
+class ArmPlannerOptions(SectionedOptions):
     """The concerns every sampling-based arm planner reads; ``search`` is added per planner."""
 
     checker: CheckerSettings = Field(default_factory=CheckerSettings, description="the search's collision test")

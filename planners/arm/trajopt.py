@@ -39,7 +39,7 @@ from .endpoints import check_endpoints, infeasible
 from .link_expressions import link_pose_expressions
 from .problem import ArmPlanProblem, JointGoal
 from .search import SearchOutcome, SearchRequest
-from .settings import Settings
+from .settings import SectionedOptions, Settings
 
 
 class TrajOptSearchSettings(Settings):
@@ -76,7 +76,7 @@ class TrajOptValidationSettings(Settings):
     retries: int = Field(1, ge=0, description="re-solves with a doubled margin after a failed validation")
 
 
-class TrajOptOptions(PlannerOptions):
+class TrajOptOptions(SectionedOptions):
     """``arm.trajopt``: the NLP (``search``), its initial guess (``warm_start``) and the final
     validation (``validation``); the warm-start planner's options are checked with the rest."""
 
