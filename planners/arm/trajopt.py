@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import time
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Literal
 
 import numpy as np
@@ -399,8 +399,38 @@ def _far_dummies(boxes, spheres, cylinders):
     return boxes, spheres, cylinders
 
 
+@dataclass(frozen=True)
+class TrajOptStats:
+    """One optimization: the smoothness cost J of the initial guess and of the result; Ipopt's
+    return status, iterations and success; the largest constraint violation; Ipopt's time and the
+    NLP's build time (s, 0 when a cached solver was reused); the optimized duration T (s); the
+    NLP's size (waypoints, robot spheres, clearance constraints, check points per segment)."""
+
+    initial_cost: float
+    ipopt_status: str
+    iterations: int
+    constraint_violation: float
+    success: bool
+    solve_time_s: float
+    build_time_s: float
+    solver_reused: bool
+    duration_s: float
+    waypoints: int
+    spheres: int
+    clearance_constraints: int
+    checks_per_segment: int
+    cost: float
+
+    def then(self, later: TrajOptStats) -> TrajOptStats:
+        """Over two optimizations: the later one's."""
+        return later
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
 def optimize_path(problem: ArmPlanProblem, goal: np.ndarray, Q0: np.ndarray, opts: TrajOptSearchSettings,
-                  margin: float | None = None) -> tuple[np.ndarray, dict]:
+                  margin: float | None = None) -> tuple[np.ndarray, TrajOptStats]:
     """Optimize from the initial waypoints Q0 (N, dof) to ``goal``; returns waypoints (N, dof) and stats."""
     robot = problem.robot
     n = len(Q0)
@@ -415,25 +445,10 @@ def optimize_path(problem: ArmPlanProblem, goal: np.ndarray, Q0: np.ndarray, opt
     t0 = time.perf_counter()
     Q, T, st = solver.solve(problem.start, goal, Q0, T0, lim.lower, lim.upper, vmax, opts.max_duration_s,
                             opts.max_step_rad, boxes, spheres, cylinders, margin)
-    st.update(solve_time_s=time.perf_counter() - t0, build_time_s=solver.build_time_s if built else 0.0,
-              solver_reused=not built, duration_s=T, waypoints=n, spheres=solver.sphere_count,
-              clearance_constraints=solver.n_clear, checks_per_segment=checks)
-    return Q, st
-
-
-@dataclass(frozen=True)
-class TrajOptStats:
-    """One optimization: Ipopt's status, iterations and success, the largest constraint violation,
-    the smoothness cost of the initial guess and of the result, the NLP's size and build/solve times
-    (s), and ``duration_s`` the optimized duration T."""
-
-    values: dict = field(default_factory=dict)
-
-    def then(self, later: TrajOptStats) -> TrajOptStats:
-        return TrajOptStats({**self.values, **later.values})
-
-    def as_dict(self) -> dict:
-        return dict(self.values)
+    w = opts.acceleration_weight
+    return Q, TrajOptStats(smoothness_cost(Q0, w), st["ipopt_status"], st["iterations"], st["constraint_violation"],
+                           st["success"], time.perf_counter() - t0, solver.build_time_s if built else 0.0, not built,
+                           T, n, solver.sphere_count, solver.n_clear, checks, smoothness_cost(Q, w))
 
 
 class TrajOptSearch:
@@ -448,11 +463,9 @@ class TrajOptSearch:
         self.problem, self.guide, self.n, self.settings, self.margin_m = problem, guide, n, settings, margin_m
 
     def __call__(self, request: SearchRequest) -> SearchOutcome:
-        w = self.settings.acceleration_weight
         Q0 = resample_by_arc_length(self.guide, self.n)
-        Q, st = optimize_path(self.problem, request.goals[0], Q0, self.settings, margin=self.margin_m)
-        return SearchOutcome(Q, TrajOptStats({"initial_cost": smoothness_cost(Q0, w), **st,
-                                              "cost": smoothness_cost(Q, w)}))
+        Q, stats = optimize_path(self.problem, request.goals[0], Q0, self.settings, margin=self.margin_m)
+        return SearchOutcome(Q, stats)
 
 
 def _warm_start(problem: ArmPlanProblem, goals: np.ndarray, options: TrajOptOptions, seed: int,
