@@ -60,6 +60,10 @@ class MotionChecker:
     tested in order from the start (the sphere kernel's ``edges_first_hit``); with it, edges are
     never sampled in numpy, and with ``confirm`` each round confirms every edge's next flagged
     sample and resumes the edges whose flag FCL clears just after it.
+
+    ``sphere_search``: for the sphere model alone, the same tests as the compiled kernels' tables
+    (``SphereSearch``), so that RRT-Connect and the shortcutting run whole loops compiled. A
+    checker's tests never change; ``with_step`` gives one with another edge step.
     """
 
     def __init__(self, in_collision_batch: Callable[[np.ndarray], np.ndarray], lower: np.ndarray,
