@@ -58,6 +58,8 @@ class RunLog:
 
     setup_time_s: float
     checker: str
+    goals_time_s: float = 0.0
+    endpoints_time_s: float = 0.0
     attempts: int = 0
     search_time_s: float = 0.0
     simplify_time_s: float = 0.0
@@ -75,7 +77,8 @@ class RunLog:
 
     def as_dict(self) -> dict:
         """The stats entries (keys as in docs/FORMATS.md); counters that stayed zero are left out."""
-        out = {"attempts": self.attempts, "setup_time_s": self.setup_time_s, "search_time_s": self.search_time_s,
+        out = {"attempts": self.attempts, "setup_time_s": self.setup_time_s, "goals_time_s": self.goals_time_s,
+               "endpoints_time_s": self.endpoints_time_s, "search_time_s": self.search_time_s,
                "simplify_time_s": self.simplify_time_s, "validation_time_s": self.validation_time_s,
                "checker": self.checker}
         optional = {"sphere_first_escapes": self.sphere_first_escapes, "sphere_first": self.sphere_first,
@@ -145,6 +148,7 @@ def solve_with(search: Search, problem: ArmPlanProblem, options: ArmPlannerOptio
     t0 = time.perf_counter()
     deadline = t0 + float(time_limit)
     goals = goal_configurations(problem, seed=seed, deadline=deadline)
+    t_goals = time.perf_counter()
     if len(goals) == 0:
         return infeasible("no goal configuration: IK found no solution for the pose goal", "goal", problem.name)
     usable = check_endpoints(problem, goals)
@@ -152,7 +156,8 @@ def solve_with(search: Search, problem: ArmPlanProblem, options: ArmPlannerOptio
         return usable.infeasible
     checker, label = _choose_checker(problem, options, checker, usable.goals)
     goals = usable.goals[checker.valid_batch(usable.goals)]
-    log = RunLog(setup_time_s=setup_s, checker=label)
+    log = RunLog(setup_time_s=setup_s, checker=label, goals_time_s=t_goals - t0,
+                 endpoints_time_s=time.perf_counter() - t_goals)
     first = _sphere_first(problem, search, options, checker, label, goals, seed)
     if first is not None:
         log.sphere_first_escapes = first.ends.escapes
