@@ -50,6 +50,8 @@ def _build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--seed", type=int, help="override the file's seed")
     solve.add_argument("--time-limit", type=float, help="override the file's time limit (s)")
     solve.add_argument("--out", type=Path, help="write the results as a JSON list of Result objects")
+    solve.add_argument("--view", type=Path, metavar="HTML",
+                       help="also write a self-contained 3-D replay of the solutions (offline HTML page)")
 
     lst = sub.add_parser("list", help="list robots, planners or the built-in problems")
     lst.add_argument("what", choices=("robots", "planners", "problems"))
@@ -57,6 +59,8 @@ def _build_parser() -> argparse.ArgumentParser:
     show = sub.add_parser("show", help="one-screen summary of a problem file")
     show.add_argument("file", type=Path)
     show.add_argument("--plot", type=Path, help="also draw the robot and the scene into this PNG")
+    show.add_argument("--view", type=Path, metavar="HTML",
+                      help="also write a self-contained 3-D view of the scene, start and goal (offline HTML page)")
 
     sub.add_parser("compare", help="compare planners on a suite (motionkit compare --help)", add_help=False)
     sub.add_parser(
@@ -124,10 +128,14 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     if args.seed is not None and args.seed < 0:
         raise BadInput(f"--seed must be non-negative, got {args.seed}")
     loaded = load_problem(args.file)
+    if args.view is not None:
+        _viewable(loaded, args.view)  # bad input before the planners run, not after
     results = solve_problem(loaded, planner_id=args.planner, seed=args.seed, time_limit=args.time_limit)
     print(f"{loaded.name} ({loaded.kind}, {args.file})")
     for r in results:
         print("  " + summarize_result(r))
+    if args.view is not None:
+        print(f"view: {_write_view(loaded, results, args.view)}")
     if args.out is not None:
         text = json.dumps([r.to_dict() for r in results], indent=2)
         try:
@@ -212,7 +220,33 @@ def _cmd_show(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise BadInput(f"cannot write {args.plot}: {exc.strerror or exc}") from None
         print(f"plot: {args.plot}")
+    if args.view is not None:
+        _viewable(loaded, args.view)
+        print(f"view: {_write_view(loaded, [], args.view)}")
     return EXIT_SOLVED
+
+
+def _viewable(loaded, out: Path) -> None:
+    """BadInput unless ``loaded`` has something to show in 3-D and ``out``'s folder exists."""
+    from .view_problem import ViewError, problem_view
+
+    if not out.parent.is_dir():
+        raise BadInput(f"cannot write {out}: no folder {out.parent}")
+    try:
+        problem_view(loaded)
+    except ViewError as exc:
+        raise BadInput(f"--view: {exc}") from None
+
+
+def _write_view(loaded, results, out: Path) -> Path:
+    """The 3-D replay page of ``loaded`` and ``results`` (none: the start and goal) at ``out``."""
+    from .view_page import write_view
+    from .view_problem import problem_view
+
+    try:
+        return write_view(problem_view(loaded, results), out)
+    except OSError as exc:
+        raise BadInput(f"cannot write {out}: {exc.strerror or exc}") from None
 
 
 def describe_problem(loaded) -> str:
