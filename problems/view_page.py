@@ -21,6 +21,7 @@ STATIC = Path(__file__).resolve().parent / "static"
 
 VIEWER_CSS = """
 .mk-view{font:12px -apple-system,'Segoe UI',Helvetica,Arial,sans-serif;color:#223;margin:6px 0}
+.mk-view:empty{height:var(--mk-height,420px);background:#f3f5f8;border:1px solid #dde2e8;border-radius:4px}
 .mk-view .mk-canvas{width:100%;height:var(--mk-height,420px);border:1px solid #dde2e8;border-radius:4px;
   overflow:hidden;background:#f3f5f8}
 .mk-view .mk-bar{display:flex;align-items:center;gap:8px;margin:4px 0}

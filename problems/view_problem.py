@@ -29,10 +29,24 @@ MAX_FRAMES = 160
 UNTIMED_REPLAY_S = 4.0
 """Replay length of an untimed path (s of page time, not a duration of the motion)."""
 ROBOT_COLOR = "#e07b39"
-GOAL_COLOR = "#2e9e5b"
+"""The robot at its start when no motion is shown (``motionkit show``)."""
+GOAL_COLOR = "#39424e"
+"""Dark grey, drawn translucent: distinct from every planner colour and from the obstacles."""
 PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
            "#bcbd22", "#17becf")
-"""matplotlib's tab10, so that a planner has the same colour in the report's figures."""
+"""matplotlib's tab10, by result index (the order of the file's planners, as in the figures)."""
+
+
+def run_labels(results: Sequence[Result]) -> list[str]:
+    """A legend label per result: the planner id, numbered when the id runs more than once
+    (a file may list one planner with two option sets)."""
+    ids = [r.planner for r in results]
+    seen: dict[str, int] = {}
+    out = []
+    for pid in ids:
+        seen[pid] = seen.get(pid, 0) + 1
+        out.append(f"{pid} #{seen[pid]}" if ids.count(pid) > 1 else pid)
+    return out
 
 
 class ViewError(ValueError):
@@ -63,6 +77,11 @@ def resample_by_arc_length(points: np.ndarray, weights: np.ndarray | None = None
     grid = np.union1d(s, np.linspace(0.0, s[-1], max(2, max_frames - len(P))))
     samples = np.column_stack([np.interp(grid, s, P[:, j]) for j in range(P.shape[1])])
     return grid / s[-1], samples
+
+
+def _no_motion(r: Result, label: str) -> str:
+    why = f" ({r.message})" if r.message and not r.solution else ""
+    return f"{label}: {r.status.value}, no motion to replay{why}"
 
 
 # ---- arms -------------------------------------------------------------------------------------
@@ -166,26 +185,21 @@ def _arm_markers(loaded: Any, reach: float) -> list[ViewMarker]:
     return [ViewMarker(f"target {k}", targets[k], 0.15 * reach) for k in keep]
 
 
-def _arm_scene(loaded: Any, results: Sequence[Result], title: str) -> ViewScene:
+def _arm_scene(loaded: Any, results: Sequence[Result], labels: list[str], title: str) -> ViewScene:
     robot = loaded.robot
     body, ids = arm_robot(robot)
     motions, notes = [], []
-    shown = [r for r in results if r.solution]
-    several = len({r.planner for r in shown}) > 1
-    for i, r in enumerate(shown):
-        frames = arm_solution_frames(loaded, r.solution)
+    for i, (r, label) in enumerate(zip(results, labels, strict=True)):
+        frames = arm_solution_frames(loaded, r.solution) if r.solution else None
         if frames is None:
-            notes.append(f"{r.planner}: {r.status.value}, no motion to replay")
+            notes.append(_no_motion(r, label))
             continue
         times, Q, unit = frames
-        color = PALETTE[i % len(PALETTE)] if several else ROBOT_COLOR
+        color = PALETTE[i % len(PALETTE)]
         status = "" if r.solved else f"{r.status.value}"
         count = f"{len(Q)} solutions" if unit == "solution" else ""
-        motions.append(arm_motion(robot, ids, Q, times, r.planner, color=color, time_unit=unit, group=r.planner,
+        motions.append(arm_motion(robot, ids, Q, times, label, color=color, time_unit=unit, group=label,
                                   note=", ".join(x for x in (count, status) if x)))
-    for r in results:
-        if not r.solution:
-            notes.append(f"{r.planner}: {r.status.value}, no solution" + (f" ({r.message})" if r.message else ""))
     if not motions:
         q0 = problem_configuration(loaded)
         if q0 is not None:
@@ -252,7 +266,7 @@ def mobile_path_frames(path: Any, footprint_radius: float) -> tuple[np.ndarray, 
     return s * UNTIMED_REPLAY_S, samples
 
 
-def _mobile_scene(loaded: Any, results: Sequence[Result], title: str) -> ViewScene:
+def _mobile_scene(loaded: Any, results: Sequence[Result], labels: list[str], title: str) -> ViewScene:
     problem = loaded.problem
     world = problem.world
     xmin, ymin, xmax, ymax = world.bounds
@@ -261,21 +275,16 @@ def _mobile_scene(loaded: Any, results: Sequence[Result], title: str) -> ViewSce
                  for i, poly in enumerate(world.obstacles) for k, prism in enumerate(_polygon_prisms(poly, height))]
     radius = float(np.linalg.norm(problem.footprint, axis=1).max())
     motions, notes = [], []
-    shown = [r for r in results if r.solution]
-    several = len({r.planner for r in shown}) > 1
-    for i, r in enumerate(shown):
-        frames = mobile_path_frames(r.solution.get("path"), radius)
+    for i, (r, label) in enumerate(zip(results, labels, strict=True)):
+        frames = mobile_path_frames(r.solution.get("path"), radius) if r.solution else None
         if frames is None:
-            notes.append(f"{r.planner}: {r.status.value}, no path to replay")
+            notes.append(_no_motion(r, label))
             continue
         times, P = frames
-        color = PALETTE[i % len(PALETTE)] if several else ROBOT_COLOR
+        color = PALETTE[i % len(PALETTE)]
         trace = np.column_stack([P[:, :2], np.full(len(P), 0.02 * height)])
-        motions.append(ViewMotion(r.planner, 0, times, se2_poses(P), color=color, time_unit="path", trace=trace,
-                                  group=r.planner, note="" if r.solved else r.status.value))
-    for r in results:
-        if not r.solution:
-            notes.append(f"{r.planner}: {r.status.value}, no solution" + (f" ({r.message})" if r.message else ""))
+        motions.append(ViewMotion(label, 0, times, se2_poses(P), color=color, time_unit="path", trace=trace,
+                                  group=label, note="" if r.solved else r.status.value))
     if not motions:
         motions.append(ViewMotion("start", 0, np.zeros(1), se2_poses(problem.start), group="start"))
     motions.append(ViewMotion("goal", 0, np.zeros(1), se2_poses(problem.goal), color=GOAL_COLOR, ghost=True,
@@ -288,18 +297,24 @@ def _mobile_scene(loaded: Any, results: Sequence[Result], title: str) -> ViewSce
 # ---- entry point ------------------------------------------------------------------------------
 
 
-def problem_view(loaded: Any, results: Sequence[Result] = (), title: str | None = None) -> ViewScene:
+def problem_view(loaded: Any, results: Sequence[Result] = (), title: str | None = None,
+                 labels: Sequence[str] | None = None) -> ViewScene:
     """The 3-D replay scene of a loaded problem: its obstacles, and one motion per result that
     holds a solution (none: the start, as ``motionkit show`` draws it), the goal translucent.
+    ``labels`` name the results in the legend (default: ``run_labels``).
 
     ``ViewError`` when the problem has neither an arm nor a mobile map (a trajectory without a
     robot has only joint values to show: see ``--plot``)."""
     title = title or f"{loaded.name} ({loaded.kind})"
+    results = list(results)
+    labels = run_labels(results) if labels is None else list(labels)
+    if len(labels) != len(results):
+        raise ValueError(f"{len(labels)} labels for {len(results)} results")
     if loaded.kind == "mobile_plan" and hasattr(loaded.problem, "world"):
-        return _mobile_scene(loaded, results, title)
+        return _mobile_scene(loaded, results, labels, title)
     robot = loaded.robot
     if robot is None or not hasattr(robot, "link_poses_batch"):
         where = f" ({loaded.path})" if loaded.path is not None else ""
         raise ViewError(f"{loaded.name}{where}: no robot to show in 3-D (a {loaded.kind} problem without "
                         "'robot:'); use --plot for its joint values")
-    return _arm_scene(loaded, results, title)
+    return _arm_scene(loaded, results, labels, title)

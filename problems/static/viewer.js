@@ -270,7 +270,8 @@
       var axes = new T.AxesHelper(k.size);
       axes.matrixAutoUpdate = false;
       axes.matrix.copy(mat12(k.pose));
-      axes.material.linewidth = 2;
+      axes.material.depthTest = false;  // a target inside the robot stays visible
+      axes.renderOrder = 10;
       this.track(axes.geometry); this.track(axes.material);
       this.scene.add(axes);
     }, this);
@@ -382,7 +383,8 @@
     if (this.unit === "solution") {
       this.label.textContent = first ? "solution " + (first.frame + 1) + " / " + first.F : "";
     } else {
-      this.label.textContent = (this.unit === "s" ? "t = " : "path, replay ") + this.t.toFixed(2) + " s";
+      this.label.textContent = this.unit === "s" ? "t = " + this.t.toFixed(2) + " s"
+        : "untimed path, " + Math.round(100 * this.t / Math.max(this.duration, 1e-9)) + " %";
     }
     this.root.setAttribute("data-time", this.t.toFixed(4));
     this.root.setAttribute("data-frame", first ? String(first.frame) : "0");
