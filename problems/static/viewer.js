@@ -16,6 +16,7 @@
   "use strict";
   var T = window.MKTHREE;
   var ROBOT_ROUGHNESS = 0.5, OBSTACLE_COLOR = 0x8796a8, GHOST_OPACITY = 0.22;
+  var MARGIN_PX = 300;  // a report's viewer exists while within this distance of the screen
 
   function bytes(b64) {
     var bin = atob(b64), out = new Uint8Array(bin.length);
@@ -479,13 +480,18 @@
     }
     var lazy = roots.length > 1 && "IntersectionObserver" in window;
     if (!lazy) { roots.forEach(function (r) { r.mkViewer = mount(r, { autoplay: true }); }); return; }
+    // the ones on screen now, at once (the observer's first report comes a frame later)
+    roots.forEach(function (r) {
+      var box = r.getBoundingClientRect();
+      if (box.top < window.innerHeight + MARGIN_PX && box.bottom > -MARGIN_PX) r.mkViewer = mount(r, { autoplay: true });
+    });
     var io = new IntersectionObserver(function (entries) {
       entries.forEach(function (e) {
         var r = e.target;
         if (e.isIntersecting && !r.mkViewer) r.mkViewer = mount(r, { autoplay: true });
         else if (!e.isIntersecting && r.mkViewer) { r.mkViewer.dispose(); r.mkViewer = null; }
       });
-    }, { rootMargin: "300px" });
+    }, { rootMargin: MARGIN_PX + "px" });
     roots.forEach(function (r) { io.observe(r); });
   }
 
