@@ -248,7 +248,7 @@
 
   Viewer.prototype.addObstacles = function () {
     var mat = this.track(new T.MeshStandardMaterial({
-      color: OBSTACLE_COLOR, roughness: 0.85, metalness: 0, transparent: true, opacity: 0.82,
+      color: OBSTACLE_COLOR, roughness: 0.85, metalness: 0, transparent: true, opacity: 0.7,
     }));
     var edges = this.track(new T.LineBasicMaterial({ color: 0x4a5868, transparent: true, opacity: 0.55 }));
     this.obstacles = new T.Group();
