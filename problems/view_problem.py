@@ -197,7 +197,7 @@ def _arm_scene(loaded: Any, results: Sequence[Result], labels: list[str], title:
         times, Q, unit = frames
         color = PALETTE[i % len(PALETTE)]
         status = "" if r.solved else f"{r.status.value}"
-        count = f"{len(Q)} solutions" if unit == "solution" else ""
+        count = f"{len(Q)} solution{'' if len(Q) == 1 else 's'}" if unit == "solution" else ""
         motions.append(arm_motion(robot, ids, Q, times, label, color=color, time_unit=unit, group=label,
                                   note=", ".join(x for x in (count, status) if x)))
     if not motions:

@@ -192,6 +192,7 @@
     this.addMarkers();
     this.addRegion();
     this.duration = this.timeline();
+    if (this.unit === "solution") this.slider.max = Math.max(Math.round(this.duration) - 1, 0);
     this.buildLegend();
     this.frameCamera();
     this.resize();
@@ -220,7 +221,7 @@
     this.slider.type = "range"; this.slider.min = 0; this.slider.max = 1000; this.slider.value = 0;
     this.slider.addEventListener("input", function () {
       self.pause();
-      self.setTime(self.duration * self.slider.value / 1000);
+      self.setTime(self.sliderTime(Number(self.slider.value)));
     });
     this.label = el("span", "mk-time");
     this.speedBox = el("select", "mk-speed");
@@ -229,8 +230,23 @@
       self.speedBox.appendChild(o);
     });
     this.speedBox.addEventListener("change", function () { self.speed = Number(self.speedBox.value); });
+    var reset = el("button", "mk-reset", "reset view");
+    reset.type = "button";
+    reset.addEventListener("click", function () { self.controls.reset(); self.render(); });
     bar.appendChild(this.button); bar.appendChild(this.slider); bar.appendChild(this.label);
-    bar.appendChild(this.speedBox);
+    bar.appendChild(this.speedBox); bar.appendChild(reset);
+    // keys, once the viewer has focus (a click on it): space plays/pauses, arrows step
+    r.tabIndex = 0;
+    r.addEventListener("keydown", function (e) {
+      if (e.target !== r && e.target.tagName !== "CANVAS") return;
+      if (e.key === " ") { self.playing ? self.pause() : self.play(); e.preventDefault(); }
+      if (e.key === "ArrowRight" || e.key === "ArrowLeft") {
+        self.pause();
+        var step = self.unit === "solution" ? 1 : self.duration / 100;
+        self.setTime(self.t + (e.key === "ArrowRight" ? step : -step));
+        e.preventDefault();
+      }
+    });
     this.legend = el("div", "mk-legend");
     r.appendChild(this.canvasBox); r.appendChild(bar); r.appendChild(this.legend);
     (this.data.notes || []).forEach(function (n) { r.appendChild(el("div", "mk-note", n)); });
@@ -365,6 +381,7 @@
     this.controls = new T.OrbitControls(this.camera, this.renderer.domElement);
     this.controls.target.copy(c);
     this.controls.update();
+    this.controls.saveState();  // what "reset view" returns to
     this.controls.addEventListener("change", function () { self.render(); });
   };
 
@@ -379,7 +396,8 @@
     this.t = Math.min(Math.max(t, 0), this.duration);
     this.motions.forEach(function (m) { m.setTime(this.t); }, this);
     if (!this.slider) return;
-    this.slider.value = this.duration > 0 ? Math.round(1000 * this.t / this.duration) : 0;
+    this.slider.value = this.unit === "solution" ? Math.round(this.t)
+      : this.duration > 0 ? Math.round(1000 * this.t / this.duration) : 0;
     var first = this.motions.filter(function (m) { return !m.spec.ghost; })[0] || this.motions[0];
     if (this.unit === "solution") {
       this.label.textContent = first ? "solution " + (first.frame + 1) + " / " + first.F : "";
@@ -390,6 +408,11 @@
     this.root.setAttribute("data-time", this.t.toFixed(4));
     this.root.setAttribute("data-frame", first ? String(first.frame) : "0");
     if (this.camera) this.render();
+  };
+
+  /* the slider steps through the solutions of an IK set, else through 1000 steps of the replay */
+  Viewer.prototype.sliderTime = function (value) {
+    return this.unit === "solution" ? value : this.duration * value / 1000;
   };
 
   Viewer.prototype.render = function () {
