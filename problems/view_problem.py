@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 from motionkit.planners.result import Result
+from motionkit.robots.geometry import Box
 
 from .plot import problem_configuration, problem_goal
 from .view import Prism, ViewBody, ViewMarker, ViewMotion, ViewObstacle, ViewPart, ViewRobot, ViewScene
@@ -208,9 +209,9 @@ def _arm_scene(loaded: Any, results: Sequence[Result], labels: list[str], title:
     if q_goal is not None:
         motions.append(arm_motion(robot, ids, q_goal, np.zeros(1), "goal", color=GOAL_COLOR, ghost=True,
                                   group="goal"))
-    home_chain = np.asarray(robot.link_poses(robot.home))[:, :3, 3]
-    reach = max(float(np.linalg.norm(home_chain, axis=1).max()), float(np.linalg.norm(robot.fk(robot.home)[:3, 3])),
-                0.2)
+    # a length scale for the target axes: how far the arm's frames and tool reach at home (m)
+    points = np.vstack([np.asarray(robot.link_poses(robot.home))[:, :3, 3], robot.fk(robot.home)[None, :3, 3]])
+    reach = max(float(np.linalg.norm(points, axis=1).max()), 0.2)
     obstacles = tuple(ViewObstacle(o.name, o.shape, np.asarray(o.pose, dtype=float)) for o in loaded.obstacles)
     planar = bool(getattr(robot, "planar", False))
     return ViewScene(title=title, robots=(body,), motions=tuple(motions), obstacles=obstacles,
@@ -234,14 +235,8 @@ def mobile_robot(footprint: np.ndarray, height: float) -> ViewRobot:
     ridge = np.eye(4)
     ridge[:3, 3] = (0.3 * reach, 0.0, 1.15 * height)
     parts = (ViewPart(Prism(fp, 0.0, height)),
-             ViewPart(_box(0.6 * reach, 0.12 * reach, 0.3 * height), ridge))
+             ViewPart(Box((0.6 * reach, 0.12 * reach, 0.3 * height)), ridge))
     return ViewRobot("base", (ViewBody("base", parts),))
-
-
-def _box(x: float, y: float, z: float):
-    from motionkit.robots.geometry import Box
-
-    return Box((x, y, z))
 
 
 def se2_poses(xyyaw: np.ndarray) -> np.ndarray:
