@@ -67,6 +67,8 @@ def _build_parser() -> argparse.ArgumentParser:
         "(several runs: the planner id is inserted before the suffix)",
     )
     solve.add_argument("--plot", type=Path, metavar="PNG", help="draw the runs' solutions into this PNG")
+    solve.add_argument("--view", type=Path, metavar="HTML",
+                       help="also write a self-contained 3-D replay of the solutions (offline HTML page)")
 
     lst = sub.add_parser("list", help="list robots, planners, the built-in problems or suites")
     lst.add_argument("what", choices=("robots", "planners", "problems", "suites"))
@@ -74,6 +76,8 @@ def _build_parser() -> argparse.ArgumentParser:
     show = sub.add_parser("show", help="one-screen summary of a problem file")
     show.add_argument("file", help="problem file, or a library name (motionkit list problems)")
     show.add_argument("--plot", type=Path, help="also draw the robot and the scene into this PNG")
+    show.add_argument("--view", type=Path, metavar="HTML",
+                      help="also write a self-contained 3-D view of the scene, start and goal (offline HTML page)")
 
     library = sub.add_parser("library", help="editable copies of the built-in problems")
     lib_sub = library.add_subparsers(dest="library_command", metavar="copy", required=True, parser_class=_Parser)
@@ -159,10 +163,14 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             f"--joint-trajectory: a {loaded.kind} problem has no timed trajectory "
             f"(kinds that have one: {', '.join(TIMED_KINDS)})"
         )
+    if args.view is not None:
+        _viewable(loaded, args.view)  # bad input before the planners run, not after
     results = solve_problem(loaded, planner_id=args.planner, seed=args.seed, time_limit=args.time_limit)
     print(f"{loaded.name} ({loaded.kind}, {path})")
     for r in results:
         print("  " + summarize_result(r))
+    if args.view is not None:
+        print(f"view: {_write_view(loaded, results, args.view)}")
     if args.out is not None:
         text = json.dumps([r.to_dict() for r in results], indent=2)
         _write(args.out, lambda p: p.write_text(text + "\n", encoding="utf-8"))
@@ -342,7 +350,33 @@ def _cmd_show(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise BadInput(f"cannot write {args.plot}: {exc.strerror or exc}") from None
         print(f"plot: {args.plot}")
+    if args.view is not None:
+        _viewable(loaded, args.view)
+        print(f"view: {_write_view(loaded, [], args.view)}")
     return EXIT_SOLVED
+
+
+def _viewable(loaded, out: Path) -> None:
+    """BadInput unless ``loaded`` has something to show in 3-D and ``out``'s folder exists."""
+    from .view_problem import ViewError, problem_view
+
+    if not out.parent.is_dir():
+        raise BadInput(f"cannot write {out}: no folder {out.parent}")
+    try:
+        problem_view(loaded)
+    except ViewError as exc:
+        raise BadInput(f"--view: {exc}") from None
+
+
+def _write_view(loaded, results, out: Path) -> Path:
+    """The 3-D replay page of ``loaded`` and ``results`` (none: the start and goal) at ``out``."""
+    from .view_page import write_view
+    from .view_problem import problem_view
+
+    try:
+        return write_view(problem_view(loaded, results), out)
+    except OSError as exc:
+        raise BadInput(f"cannot write {out}: {exc.strerror or exc}") from None
 
 
 def describe_problem(loaded) -> str:
