@@ -350,6 +350,16 @@ cost of the chosen solution).
 """
 
 
+PATH_LENGTH_UNITS = {"arm_plan": "rad", "cspace": "rad", "trajectory": "rad", "time_parameterization": "rad",
+                     "mobile_plan": "m"}
+"""The unit of ``path_length`` per problem kind: joint space (rad) for arms, x-y (m) for mobile bases."""
+
+
+def path_length_unit(kind: str) -> str:
+    """``PATH_LENGTH_UNITS[kind]``, or "" for kinds without paths (``ik``) or unknown kinds."""
+    return PATH_LENGTH_UNITS.get(kind, "")
+
+
 def _number(value: Any) -> float | None:
     if isinstance(value, bool) or value is None:
         return None
@@ -402,7 +412,7 @@ def key_figures(record: dict[str, Any], kind: str = "") -> dict[str, float | Non
 
 
 CSV_COLUMNS = ("problem", "kind", "planner", "planner_id", "seed", "repeat", "status", "solve_time_s",
-               "wall_time_s", "cost", "path_length", "duration_s", "n_solutions", "valid",
+               "wall_time_s", "cost", "path_length", "path_length_unit", "duration_s", "n_solutions", "valid",
                "min_clearance_m", "checked_at", "message", "key")
 
 
@@ -425,6 +435,7 @@ def record_row(record: dict[str, Any], kind: str = "") -> dict[str, Any]:
         "checked_at": validation.get("checked_at", "") if validation else "",
         "message": (record.get("message") or "").replace("\n", " ")[:300],
         "key": run.get("key", ""),
+        "path_length_unit": path_length_unit(kind),
     }
     row.update(key_figures(record, kind))
     return row

@@ -398,6 +398,9 @@ def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str, parent
             limit = _current_address_space() + int(task.memory_limit_mb * 2**20)
             resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
         reference_s = reference_operation_s(3) if task.time_reference else None
+        import resource
+
+        peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # Linux: KiB
         t0 = time.perf_counter()
         try:
             result = solve_loaded(loaded, task)
@@ -407,11 +410,10 @@ def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str, parent
             tb = traceback.format_exc(limit=-3)
             result = _error_result(task, Status.ERROR, f"{type(exc).__name__}: {exc}")
             result.stats["traceback"] = tb
-        import resource
-
         usage = resource.getrusage(resource.RUSAGE_SELF)  # this child only, all its threads
         payload = {"result": result.to_dict(), "solve_call_s": time.perf_counter() - t0,
-                   "reference_s": reference_s, "cpu_s": usage.ru_utime + usage.ru_stime}
+                   "reference_s": reference_s, "cpu_s": usage.ru_utime + usage.ru_stime,
+                   "max_rss_growth_mb": (usage.ru_maxrss - peak_kb) / 1024.0}
         data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
         view = memoryview(data)
         while view:
@@ -517,7 +519,7 @@ class _ChildRun:
         task = self.task
         solve_call_s = None
         reference_s = None
-        cpu_s = None
+        cpu_s = growth_mb = None
         if timed_out:
             result = _error_result(task, Status.TIMEOUT,
                                    f"killed after {elapsed:.2f} s (time limit {task.time_limit:g} s "
@@ -528,6 +530,7 @@ class _ChildRun:
             solve_call_s = payload["solve_call_s"]
             reference_s = payload.get("reference_s")
             cpu_s = payload.get("cpu_s")
+            growth_mb = payload.get("max_rss_growth_mb")
         else:
             result = _error_result(task, Status.ERROR, _describe_exit(wait_status, log_tail), elapsed)
             record = result.to_dict()
@@ -535,6 +538,7 @@ class _ChildRun:
                                      log_tail if record.get("status") != Status.SOLVED.value else "")
         record["run"]["reference_s"] = reference_s
         record["run"]["cpu_s"] = cpu_s
+        record["run"]["max_rss_growth_mb"] = growth_mb  # how far the solve raised the process's peak RSS
         return record
 
 

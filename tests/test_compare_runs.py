@@ -117,10 +117,10 @@ def test_benchmark_logs_become_a_planner_arena_database(tmp_path):
     configs = {name for (name,) in con.execute("SELECT name FROM plannerConfigs")}
     assert configs == {"probe.ok", "probe.raise", "probe.hang"}
     rows = con.execute(
-        "SELECT e.name, p.name, r.seed, r.solved, r.status, r.time, r.path_length, r.cost FROM runs r "
+        "SELECT e.name, p.name, r.seed, r.solved, r.outcome, r.solve_time, r.solution_length, r.best_cost FROM runs r "
         "JOIN experiments e ON r.experimentid = e.id JOIN plannerConfigs p ON r.plannerid = p.id").fetchall()
     assert len(rows) == 8
-    status_names = dict(con.execute("SELECT value, description FROM enums WHERE name = 'status'").fetchall())
+    status_names = dict(con.execute("SELECT value, description FROM enums WHERE name = 'outcome'").fetchall())
     for exp, planner, seed, solved, status, t, length, cost in rows:
         rec = comparison.records[f"{exp}__{planner}__s{seed}__r{seed}"]
         assert status_names[status] == rec["status"]

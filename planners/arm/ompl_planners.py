@@ -54,17 +54,37 @@ def _state_to_array(s, dof: int) -> np.ndarray:
     return np.array(s[0:dof], dtype=float)
 
 
+PROGRESS_INTERVAL_S = 0.05  # OMPL's Benchmark::Request::timeBetweenUpdates default
+
+
 def make_motion_validator(si, checker: MotionChecker, dof: int):
-    """A ``ob.MotionValidator`` that checks each whole edge in one batched ``checker`` call."""
+    """A ``ob.MotionValidator`` that checks each whole edge in one batched ``checker`` call.
+
+    With ``progress_of`` set to a planner that has ``bestCost()`` (RRT*, BIT*, AORRTC, ...), it
+    also samples ``(time since progress_t0, best cost)`` into ``progress`` at most every
+    ``PROGRESS_INTERVAL_S``: OMPL's planner progress properties are not bound in Python, and
+    the validator runs in the planner's thread throughout its search.
+    """
     ob, _, _ = _ompl()
 
     class BatchMotionValidator(ob.MotionValidator):
         def __init__(self, si_) -> None:
             super().__init__(si_)
             self.edges = 0
+            self.progress_of = None
+            self.progress_t0 = 0.0
+            self.progress: list[list[float]] = []
+
+        def sample_progress(self) -> None:
+            t = time.perf_counter() - self.progress_t0
+            self.progress.append([t, float(self.progress_of.bestCost().value())])
 
         def checkMotion(self, s1, s2, *rest) -> bool:
             self.edges += 1
+            if self.progress_of is not None and (
+                    not self.progress or time.perf_counter() - self.progress_t0 - self.progress[-1][0]
+                    >= PROGRESS_INTERVAL_S):
+                self.sample_progress()
             return checker.edge_valid(_state_to_array(s1, dof), _state_to_array(s2, dof))
 
     return BatchMotionValidator(si)
@@ -93,7 +113,8 @@ def plan_ompl(name: str, start: np.ndarray, goals: np.ndarray, checker: MotionCh
     """Run OMPL planner ``name`` from ``start`` (dof,) to any of ``goals`` (G, dof) until ``deadline``.
 
     Returns the raw (unsimplified) exact solution path (M, dof) or None, and stats
-    (``edges_checked``, ``ompl_status``, ``best_cost``).
+    (``edges_checked``, ``ompl_status``, ``best_cost``; for planners with ``bestCost()``,
+    ``progress``: [[s since solve started, best cost (rad, inf before a solution)], ...]).
     """
     if name not in OMPL_PLANNERS:
         raise ValueError(f"unknown OMPL planner {name!r}; known: {', '.join(OMPL_PLANNERS)}")
@@ -146,6 +167,8 @@ def plan_ompl(name: str, start: np.ndarray, goals: np.ndarray, checker: MotionCh
     stats: dict = {"ompl_status": "not run", "edges_checked": 0}
     if remaining <= 0:
         return None, stats
+    if hasattr(planner, "bestCost"):
+        mv.progress_of, mv.progress_t0 = planner, time.perf_counter()
     status = ss.solve(float(remaining))
     if name in OPTIMIZING and ss.haveExactSolutionPath():
         # Phase 2: improve for at most improve_time_s, stopping early at the real threshold.
@@ -156,6 +179,9 @@ def plan_ompl(name: str, start: np.ndarray, goals: np.ndarray, checker: MotionCh
             status = ss.solve(improve)
     stats["ompl_status"] = status.asString()
     stats["edges_checked"] = mv.edges
+    if mv.progress_of is not None:
+        mv.sample_progress()
+        stats["progress"] = mv.progress
     if not ss.haveExactSolutionPath():
         return None, stats
     path = ss.getSolutionPath()

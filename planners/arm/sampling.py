@@ -118,6 +118,9 @@ def _ompl_solver(ompl_name: str, planner_id: str):
                 ctx.stats["ompl_cost"] = st["best_cost"]
             if "first_cost" in st:
                 ctx.stats["ompl_first_cost"] = st["first_cost"]
+            if st.get("progress"):  # (s since the search stage started, best cost) over all searches
+                offset = ctx.stats.get("search_time_s", 0.0)
+                ctx.stats.setdefault("progress", []).extend([t + offset, c] for t, c in st["progress"])
             return path
 
         return solve_with(search, problem, options, seed, time_limit, planner_id)
