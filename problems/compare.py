@@ -715,10 +715,16 @@ def build_parser(prog: str = "motionkit compare") -> argparse.ArgumentParser:
     return p
 
 
+DEFAULT_CLI_REPEAT = 5
+"""Runs per problem and planner of ``motionkit compare`` when neither ``--repeat`` nor the suite
+says: five solve times give a box plot a median and quartiles, on a machine whose timings vary."""
+
+
 def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--planners", nargs="+", default=None, metavar="ID",
                    help="planner ids to run (each where it accepts the problem's kind; comma lists ok)")
-    p.add_argument("--repeat", type=int, default=None, help="runs per problem and planner (seeds S..S+N-1)")
+    p.add_argument("--repeat", type=int, default=None,
+                   help="runs per problem and planner (seeds S..S+N-1; compare: the suite's, else 5)")
     p.add_argument("--seed", type=int, default=None, help="base seed (default: the suite's or problem's)")
     p.add_argument("--time-limit", type=float, default=None, help="time limit per run, s")
     p.add_argument("--workers", type=int, default=None,
@@ -765,7 +771,8 @@ def cli_main(argv: list[str] | None = None) -> int:
         suite = resolve_inputs(args.inputs)
         workers = args.workers or default_workers(args.dask)
         comparison = run_comparison(
-            suite, args.out, planners=args.planners, repeat=args.repeat, seed=args.seed,
+            suite, args.out, planners=args.planners, seed=args.seed,
+            repeat=args.repeat or suite.repeat or DEFAULT_CLI_REPEAT,
             time_limit=args.time_limit, workers=workers, dask=args.dask, grace_s=args.grace,
             memory_limit_mb=args.memory_limit, imports=tuple(args.imports), progress=not args.quiet)
     except (CompareInputError, ExecutorConnectError) as exc:

@@ -1,15 +1,21 @@
-"""The self-contained HTML report of a comparison (inline CSS and base64 PNG, no JavaScript).
+"""The self-contained HTML report of a comparison (inline CSS, JavaScript and base64 PNG; nothing
+is fetched from elsewhere).
 
-Sections: totals; a table per problem × planner (success rate, median solve time, path length,
-cost, validation verdict); a CDF of solve time over the suite (one panel per problem kind,
-one line per planner); per problem the box plots of solve time and path length by planner
-and a figure of the solutions; then every run with its status and message.
+Sections: totals; a contents list linking every problem's drill-down; a table per problem ×
+planner (success rate, statuses, medians of solve time (s), path length (rad in joint space, m
+for mobile bases), trajectory duration (s) and cost, validation verdict), sortable by a click on
+a column head and filtered by a text box; a status bar chart per planner and a CDF of solve
+time over the suite (one panel per problem kind); per problem (anchor ``p-<name>``) the scene,
+box plots of solve time and path length by planner (axes from 0, or log when the values span
+more than two decades, and then said so in the title) and a figure with every planner's
+solution; then every run with its status and message. No host name and no absolute path is
+written unless ``reveal_host=True``.
 
 Solution figures come from a kind's plot hook when its module defines one:
 ``plot_results(loaded, results: list[Result], fig: matplotlib.figure.Figure) -> None`` in the
 module that registers the kind (``motionkit.problems.kinds.<module>``). Without a hook (or if
-it raises) ``plot_solutions`` draws what the solutions hold: a C-space grid, x-y or joint
-paths, joint trajectories over time, or the set of IK solutions.
+it raises) ``plot_solutions`` draws what the solutions hold (``motionkit.problems.plot.
+draw_solutions``: one curve per planner over the obstacles, the C-obstacle or the map).
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ from typing import Any
 
 import numpy as np
 from motionkit.planners.result import Result
+from motionkit.problems.compare import path_length_unit
 
 STATUS_COLORS = {"solved": "#2e7d32", "failed": "#f9a825", "infeasible": "#ef6c00",
                  "timeout": "#6a1b9a", "error": "#c62828"}
@@ -41,8 +48,9 @@ def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Group rows by (problem, planner) in first-seen order.
 
     Each group: ``problem``, ``kind``, ``planner``, ``n``, ``n_solved``, ``success`` (0..1),
-    ``statuses`` (status -> count), ``median_time`` (s, over all runs), ``median_path_length``,
-    ``median_cost`` (over solved runs), ``n_valid``, ``n_validated``, ``checked_at``.
+    ``statuses`` (status -> count), ``median_time`` (s, over all runs), ``median_path_length``
+    (in ``length_unit``), ``median_cost``, ``median_duration`` (s; these three over solved runs),
+    ``n_valid``, ``n_validated``, ``checked_at``.
     """
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for row in rows:
@@ -60,6 +68,8 @@ def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "median_time": _median([r.get("solve_time_s") for r in rs]),
             "median_path_length": _median([r.get("path_length") for r in solved]),
             "median_cost": _median([r.get("cost") for r in solved]),
+            "median_duration": _median([r.get("duration_s") for r in solved]),
+            "length_unit": path_length_unit(rs[0].get("kind", "")),
             "n_valid": sum(1 for r in validated if r["valid"]), "n_validated": len(validated),
             "checked_at": sorted({r.get("checked_at") or "" for r in validated} - {""}),
         })
@@ -129,20 +139,64 @@ def plot_time_cdf(rows: list[dict[str, Any]]) -> str | None:
     return _png(fig)
 
 
-SECOND_PANEL = (("path length", "path_length"), ("duration (s)", "duration_s"), ("cost", "cost"),
-                ("IK solutions", "n_solutions"))
+def plot_status_bars(rows: list[dict[str, Any]]) -> str | None:
+    """Stacked horizontal bars: per planner, its runs over the suite by status (x: runs).
+    Returns base64 PNG, or None with no runs."""
+    planners = list(dict.fromkeys(r["planner"] for r in rows))
+    if not planners:
+        return None
+    fig = _figure(7.0, 0.9 + 0.32 * len(planners))
+    ax = fig.add_subplot(1, 1, 1)
+    left = np.zeros(len(planners))
+    for status, color in STATUS_COLORS.items():
+        counts = np.array([sum(1 for r in rows if r["planner"] == p and r["status"] == status) for p in planners])
+        if counts.any():
+            ax.barh(range(len(planners)), counts, left=left, color=color, label=status, height=0.7)
+            left += counts
+    ax.set_yticks(range(len(planners)))
+    ax.set_yticklabels(planners, fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlabel("runs (count)")
+    ax.set_xlim(0, max(1.0, float(left.max())) * 1.02)
+    ax.xaxis.get_major_locator().set_params(integer=True)
+    ax.legend(fontsize=7, ncol=5, loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
+    ax.grid(alpha=0.3, axis="x")
+    return _png(fig)
+
+
+def second_panel(rows: list[dict[str, Any]]) -> tuple[str, str]:
+    """(title with unit, row key) of the second box plot: the path length when a solved run has
+    one (rad or m by the problem's kind), else the duration (s), the cost or the IK solutions."""
+    solved = [r for r in rows if r["status"] == "solved"]
+    unit = path_length_unit(rows[0].get("kind", "")) if rows else ""
+    panels = ((f"path length ({unit or 'unitless'})", "path_length"), ("trajectory duration (s)", "duration_s"),
+              ("cost (planner's objective)", "cost"), ("IK solutions (count)", "n_solutions"))
+    return next((p for p in panels if any(r.get(p[1]) is not None for r in solved)), panels[0])
+
+
+def _box_axis(ax, values: list[float], label: str) -> str:
+    """Sensible x limits for box plots: from 0 (a difference reads as a share of the whole), or
+    a log axis when the values span more than two decades; returns the label saying which."""
+    finite = [v for v in values if v is not None and np.isfinite(v)]
+    positive = [v for v in finite if v > 0]
+    if positive and min(finite) > 0 and max(positive) / min(positive) > 100.0:
+        ax.set_xscale("log")
+        return f"{label}, log axis"
+    hi = max(finite) if finite else 1.0
+    ax.set_xlim(min(0.0, min(finite, default=0.0)), (hi if hi > 0 else 1.0) * 1.08)
+    return f"{label}, axis from 0"
 
 
 def plot_problem_stats(rows: list[dict[str, Any]]) -> str | None:
-    """Box plots by planner: solve time (all runs) and, over solved runs, the path length (or,
-    when no run has one, the trajectory duration, the cost or the number of IK solutions).
+    """Box plots by planner: solve time (s, all runs) and, over solved runs, the path length
+    with its unit (or, when no run has one, the trajectory duration, the cost or the number of
+    IK solutions). Axes start at 0 unless the values span > 2 decades (then log, and said so).
     Returns base64 PNG."""
     planners = list(dict.fromkeys(r["planner"] for r in rows))
     if not planners:
         return None
     fig = _figure(8.0, 2.6 + 0.05 * len(planners))
-    solved = [r for r in rows if r["status"] == "solved"]
-    second = next((p for p in SECOND_PANEL if any(r.get(p[1]) is not None for r in solved)), SECOND_PANEL[0])
+    second = second_panel(rows)
     panels = (("solve time (s)", "solve_time_s", False), (second[0], second[1], True))
     for i, (title, key, solved_only) in enumerate(panels):
         ax = fig.add_subplot(1, 2, i + 1)
@@ -157,7 +211,7 @@ def plot_problem_stats(rows: list[dict[str, Any]]) -> str | None:
         ax.set_yticks(range(len(planners)))
         ax.set_yticklabels(planners if i == 0 else [""] * len(planners), fontsize=7)
         ax.set_ylim(-0.6, len(planners) - 0.4)
-        ax.set_title(title, fontsize=9)
+        ax.set_title(_box_axis(ax, [v for d in data for v in d], title), fontsize=9)
         ax.tick_params(axis="x", labelsize=7)
         ax.grid(alpha=0.3, axis="x")
         if not positions:
@@ -166,118 +220,14 @@ def plot_problem_stats(rows: list[dict[str, Any]]) -> str | None:
     return _png(fig)
 
 
-def _array(value: Any) -> np.ndarray | None:
-    if not isinstance(value, list) or not value:
-        return None
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return None
-    return arr
+def plot_solutions(loaded: Any, results: list[Result], fig: Any, labels: list[str] | None = None) -> bool:
+    """Generic figure of solutions (the fallback of kinds without a plot hook): every planner's
+    first solved run, one colour and one legend entry per planner label (``labels``, one per
+    result; default the planner ids), over the obstacles (``motionkit.problems.plot.
+    draw_solutions``). Returns False when nothing could be drawn."""
+    from motionkit.problems.plot import draw_solutions
 
-
-def _grid(value: Any) -> np.ndarray | None:
-    """A 2-D occupancy grid: a nested list, or ``{"shape", "packed_bits_b64"}`` (numpy packbits)."""
-    if isinstance(value, dict) and "packed_bits_b64" in value and "shape" in value:
-        try:
-            shape = tuple(int(n) for n in value["shape"])
-            bits = np.unpackbits(np.frombuffer(base64.b64decode(value["packed_bits_b64"]), np.uint8))
-            return bits[: int(np.prod(shape))].reshape(shape).astype(bool)
-        except (ValueError, TypeError):
-            return None
-    grid = _array(value)
-    return grid if grid is not None and grid.ndim == 2 else None
-
-
-def _times(solution: dict[str, Any]) -> np.ndarray | None:
-    for key in ("t", "times", "time"):
-        t = _array(solution.get(key))
-        if t is not None and t.ndim == 1:
-            return t
-    return None
-
-
-def plot_solutions(loaded: Any, results: list[Result], fig: Any) -> bool:
-    """Generic figure of solutions (the fallback of kinds without a plot hook).
-
-    Draws from the first kind of content found: ``solution["colliding"]`` (2-D C-space grid,
-    a nested list or numpy-packed bits, with ``axes`` [[first, last, n], ...] and ``path`` on
-    top), ``path`` (x-y for 2-column paths, else joint value against waypoint index),
-    ``t``/``times`` + ``q`` (joint positions over time), ``solutions`` (each IK solution as a
-    line over the joint index). Returns False when nothing could be drawn.
-    """
-    solved = [r for r in results if r.solved and r.solution] or [r for r in results if r.solution]
-    if not solved:
-        return False
-    ax = fig.add_subplot(1, 1, 1)
-    first = solved[0].solution
-    grid = _grid(first.get("colliding"))
-    colors = [f"C{i}" for i in range(10)]
-    if grid is not None:
-        axes = _array(first.get("axes"))
-        extent = None
-        if axes is not None and axes.shape == (2, 3):
-            extent = (axes[0, 0], axes[0, 1], axes[1, 0], axes[1, 1])
-        ax.imshow(grid.T, origin="lower", cmap="Greys", extent=extent, aspect="auto", interpolation="nearest")
-        for i, r in enumerate(solved[:6]):
-            path = _array(r.solution.get("path"))
-            if path is not None and path.ndim == 2 and path.shape[1] >= 2:
-                ax.plot(path[:, 0], path[:, 1], color=colors[i % 10], lw=1.5, label=r.planner)
-        joints = _array(first.get("joints"))
-        names = [f"q{int(j) + 1}" for j in joints] if joints is not None and joints.size == 2 else ["q1", "q2"]
-        ax.set_xlabel(f"{names[0]} (rad)")
-        ax.set_ylabel(f"{names[1]} (rad)")
-        ax.set_title("C-space (black: colliding)", fontsize=9)
-    elif any(_array(r.solution.get("path")) is not None for r in solved):
-        planar = getattr(loaded, "kind", "") == "mobile_plan"
-        for i, r in enumerate(solved[:6]):
-            path = _array(r.solution.get("path"))
-            if path is None or path.ndim != 2:
-                continue
-            if planar or path.shape[1] == 2:
-                ax.plot(path[:, 0], path[:, 1], color=colors[i % 10], lw=1.5, label=r.planner)
-                ax.plot(path[[0, -1], 0], path[[0, -1], 1], "o", color=colors[i % 10], ms=4)
-                ax.set_aspect("equal", adjustable="datalim")
-                ax.set_xlabel("x" if planar else "q1")
-                ax.set_ylabel("y" if planar else "q2")
-            else:
-                s = np.linspace(0.0, 1.0, len(path))
-                for j in range(path.shape[1]):
-                    ax.plot(s, path[:, j], color=colors[i % 10], lw=1.0, alpha=0.8,
-                            label=r.planner if j == 0 else None)
-                ax.set_xlabel("waypoint (normalised index)")
-                ax.set_ylabel("joint value")
-        ax.set_title("paths", fontsize=9)
-    elif any(_times(r.solution) is not None and _array(r.solution.get("q")) is not None for r in solved):
-        for i, r in enumerate(solved[:6]):
-            t, q = _times(r.solution), _array(r.solution.get("q"))
-            if t is None or q is None:
-                continue
-            q = q.reshape(len(t), -1) if q.size % max(len(t), 1) == 0 else q
-            for j in range(q.shape[1] if q.ndim == 2 else 1):
-                ax.plot(t, q[:, j] if q.ndim == 2 else q, color=colors[i % 10], lw=1.0,
-                        label=r.planner if j == 0 else None)
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel("joint position")
-        ax.set_title("trajectories", fontsize=9)
-    elif any(_array(r.solution.get("solutions", r.solution.get("configurations"))) is not None for r in solved):
-        for i, r in enumerate(solved[:6]):
-            sols = _array(r.solution.get("solutions", r.solution.get("configurations")))
-            if sols is None or sols.ndim != 2:
-                continue
-            for k, q in enumerate(sols):
-                ax.plot(np.arange(1, q.size + 1), q, "-o", ms=3, color=colors[i % 10], alpha=0.7,
-                        label=f"{r.planner} ({len(sols)})" if k == 0 else None)
-        ax.set_xlabel("joint")
-        ax.set_ylabel("value")
-        ax.set_title("IK solutions", fontsize=9)
-    else:
-        return False
-    ax.grid(alpha=0.3)
-    handles, _ = ax.get_legend_handles_labels()
-    if handles:
-        ax.legend(fontsize=6)
-    return True
+    return draw_solutions(fig, loaded, results, labels) is not None
 
 
 def plot_hook_for(kind: str) -> Any:
@@ -296,12 +246,13 @@ def plot_hook_for(kind: str) -> Any:
 
 def plot_problem_solutions(loaded: Any, records: list[dict[str, Any]]) -> tuple[str | None, str]:
     """(base64 PNG or None, a note on where the figure came from)."""
-    results = []
+    results, labels = [], []
     for rec in records:
         try:
             results.append(Result.from_dict(rec))
         except (KeyError, ValueError, TypeError):
             continue
+        labels.append((rec.get("run") or {}).get("planner_label") or rec.get("planner", ""))
     hook = plot_hook_for(getattr(loaded, "kind", "")) if loaded is not None else None
     note = ""
     if hook is not None:
@@ -314,8 +265,8 @@ def plot_problem_solutions(loaded: Any, records: list[dict[str, Any]]) -> tuple[
 
             plt.close(fig)
             note = f"plot hook failed ({type(exc).__name__}: {exc}); generic figure. "
-    fig = _figure(6.0, 3.6)
-    if plot_solutions(loaded, results, fig):
+    fig = _figure(6.0, 4.2)
+    if plot_solutions(loaded, results, fig, labels):
         return _png(fig), note + "generic figure"
     import matplotlib.pyplot as plt
 
@@ -366,6 +317,8 @@ details{margin:6px 0} summary{cursor:pointer;font-weight:600} .note{color:#777;f
 .problem{border:1px solid #e4e4e4;border-radius:6px;padding:6px 12px;margin:10px 0}
 .msg{max-width:480px;overflow-wrap:anywhere} img.scene{max-width:360px} td.nw{white-space:nowrap}
 .figs{display:flex;flex-wrap:wrap;gap:8px;align-items:flex-start} .figs p{margin:0}
+th{cursor:pointer;user-select:none} th[data-dir=asc]::after{content:" ▲"} th[data-dir=desc]::after{content:" ▼"}
+input.filter{font-size:12px;margin:6px 0 2px;padding:2px 6px;width:260px} ol.toc{columns:3;font-size:12px}
 """
 
 
@@ -403,9 +356,25 @@ def _expected(g: dict[str, Any]) -> str:
     return f'<span style="color:{color}">{"✔" if ok else "✘"} {html.escape(want)}</span>'
 
 
+def _num(v: Any, unit: str = "", digits: int = 3) -> str:
+    """A numeric cell: the value with its unit shown, the bare number in ``data-v`` for sorting."""
+    if v is None:
+        return "<td class='num' data-v=''>–</td>"
+    text = _fmt(v, digits) + (f" {html.escape(unit)}" if unit else "")
+    return f"<td class='num' data-v='{float(v)!r}'>{text}</td>"
+
+
+def _table(head: list[str], body: list[str], table_id: str) -> str:
+    """A table the report's script makes sortable (click a column head) and filterable."""
+    ths = "".join(f"<th>{h}</th>" for h in head)
+    return (f"<input class='filter' type='search' placeholder='filter rows…' data-table='{table_id}'>"
+            f"<table class='sortable' id='{table_id}'><thead><tr>{ths}</tr></thead>"
+            f"<tbody>{''.join(body)}</tbody></table>")
+
+
 def _summary_table(groups: list[dict[str, Any]]) -> str:
-    head = ("<tr><th>problem</th><th>kind</th><th>planner</th><th>success</th><th>statuses</th><th>expected</th>"
-            "<th>median time (s)</th><th>median path length</th><th>median cost</th><th>validation</th></tr>")
+    head = ["problem", "kind", "planner", "success", "statuses", "expected", "median solve time",
+            "median path length", "median duration", "median cost", "validation"]
     body = []
     for g in groups:
         width = int(round(60 * g["success"]))
@@ -414,30 +383,28 @@ def _summary_table(groups: list[dict[str, Any]]) -> str:
         statuses = "".join(_badge(s, c) for s, c in sorted(g["statuses"].items()))
         body.append(
             f"<tr><td><a href='#p-{_anchor(g['problem'])}'>{html.escape(g['problem'])}</a></td>"
-            f"<td>{html.escape(g['kind'])}</td><td>{html.escape(g['planner'])}</td><td class='nw'>{bar}</td>"
-            f"<td>{statuses}</td><td>{_expected(g)}</td><td class='num'>{_fmt(g['median_time'])}</td>"
-            f"<td class='num'>{_fmt(g['median_path_length'])}</td>"
-            f"<td class='num'>{_fmt(g['median_cost'])}</td>"
-            f"<td>{_verdict(g)}</td></tr>")
-    return f"<table>{head}{''.join(body)}</table>"
+            f"<td>{html.escape(g['kind'])}</td><td>{html.escape(g['planner'])}</td>"
+            f"<td class='nw' data-v='{g['success']!r}'>{bar}</td>"
+            f"<td>{statuses}</td><td>{_expected(g)}</td>{_num(g['median_time'], 's')}"
+            f"{_num(g['median_path_length'], g['length_unit'])}{_num(g['median_duration'], 's')}"
+            f"{_num(g['median_cost'])}<td>{_verdict(g)}</td></tr>")
+    return _table(head, body, "summary")
 
 
-def _runs_table(rows: list[dict[str, Any]]) -> str:
-    head = ("<tr><th>planner</th><th>seed</th><th>status</th><th>solve time (s)</th><th>wall (s)</th>"
-            "<th>path length</th><th>cost</th><th>duration (s)</th><th>IK sols</th><th>valid</th>"
-            "<th>clearance (m)</th><th>message</th></tr>")
+def _runs_table(rows: list[dict[str, Any]], table_id: str) -> str:
+    head = ["planner", "seed", "status", "solve time", "wall time", "path length", "cost", "duration",
+            "IK sols", "valid", "clearance", "message"]
     body = []
     for r in rows:
         valid = "–" if r.get("valid") is None else ("✔" if r["valid"] else "✘")
+        unit = path_length_unit(r.get("kind", ""))
         body.append(
-            f"<tr><td>{html.escape(str(r['planner']))}</td><td class='num'>{_fmt(r['seed'])}</td>"
-            f"<td>{_badge(r['status'])}</td><td class='num'>{_fmt(r['solve_time_s'])}</td>"
-            f"<td class='num'>{_fmt(r['wall_time_s'])}</td><td class='num'>{_fmt(r['path_length'])}</td>"
-            f"<td class='num'>{_fmt(r['cost'])}</td><td class='num'>{_fmt(r['duration_s'])}</td>"
-            f"<td class='num'>{_fmt(r['n_solutions'])}</td><td>{valid}</td>"
-            f"<td class='num'>{_fmt(r['min_clearance_m'])}</td>"
+            f"<tr><td>{html.escape(str(r['planner']))}</td>{_num(r['seed'])}"
+            f"<td>{_badge(r['status'])}</td>{_num(r['solve_time_s'], 's')}{_num(r['wall_time_s'], 's')}"
+            f"{_num(r['path_length'], unit)}{_num(r['cost'])}{_num(r['duration_s'], 's')}"
+            f"{_num(r['n_solutions'])}<td>{valid}</td>{_num(r['min_clearance_m'], 'm')}"
             f"<td class='msg'>{html.escape(r['message'] or '')}</td></tr>")
-    return f"<table>{head}{''.join(body)}</table>"
+    return _table(head, body, table_id)
 
 
 def _anchor(name: str) -> str:
@@ -517,28 +484,100 @@ def render_figures(comparison: Any, rows: list[dict[str, Any]], problems: list[s
         _FIGURE_JOB = None
 
 
-def render_report(comparison: Any, figures: bool = True) -> str:
-    """The report's HTML text."""
+SCRIPT = """
+document.querySelectorAll('table.sortable').forEach(function (table) {
+  table.querySelectorAll('thead th').forEach(function (th, col) {
+    th.title = 'click to sort';
+    th.addEventListener('click', function () {
+      var body = table.tBodies[0], rows = Array.prototype.slice.call(body.rows);
+      var dir = th.dataset.dir === 'asc' ? -1 : 1;
+      table.querySelectorAll('thead th').forEach(function (h) { delete h.dataset.dir; });
+      th.dataset.dir = dir === 1 ? 'asc' : 'desc';
+      function key(row) {
+        var cell = row.cells[col], v = cell.dataset.v;
+        if (v !== undefined) { return v === '' ? Infinity : parseFloat(v); }
+        return cell.textContent.trim().toLowerCase();
+      }
+      rows.sort(function (a, b) {
+        var x = key(a), y = key(b);
+        if (typeof x === 'number' && typeof y === 'number') { return dir * (x - y); }
+        return dir * String(x).localeCompare(String(y));
+      });
+      rows.forEach(function (r) { body.appendChild(r); });
+    });
+  });
+});
+document.querySelectorAll('input.filter').forEach(function (input) {
+  input.addEventListener('input', function () {
+    var words = input.value.toLowerCase().split(/\\s+/).filter(Boolean);
+    var table = document.getElementById(input.dataset.table);
+    Array.prototype.forEach.call(table.tBodies[0].rows, function (row) {
+      var text = row.textContent.toLowerCase();
+      row.style.display = words.every(function (w) { return text.indexOf(w) >= 0; }) ? '' : 'none';
+    });
+  });
+});
+"""
+"""Sorting (click a column head; numbers by their ``data-v``) and filtering (every word typed
+must occur in the row) of the report's tables; inline, no library."""
+
+
+def _repeat_note(rows: list[dict[str, Any]]) -> str:
+    per_cell: dict[tuple[str, str], int] = {}
+    for r in rows:
+        per_cell[(r["problem"], r["planner"])] = per_cell.get((r["problem"], r["planner"]), 0) + 1
+    n = max(per_cell.values(), default=0)
+    return (f"{n} run{'s' if n != 1 else ''} per problem and planner, with seeds S…S+{max(n - 1, 0)}: "
+            "repeats show the spread of solve times on a machine whose timings vary, and of the "
+            "answers of randomized planners (a deterministic planner repeats its answer)")
+
+
+def _problem_section(problem: str, prow: list[dict[str, Any]], loaded: Any, drawn: dict[str, Any] | None,
+                     reveal_host: bool) -> str:
+    """One problem's drill-down: header, description, figures and its runs."""
+    desc = html.escape(getattr(loaded, "description", "") or "") if loaded is not None else ""
+    where = Path(str(getattr(loaded, "path", "") or "")) if loaded is not None else Path()
+    path = html.escape(str(where) if reveal_host else where.name)
+    parts = [f"<div class='problem' id='p-{_anchor(problem)}'><h3>{html.escape(problem)} "
+             f"<span class='note'>{html.escape(prow[0].get('kind', ''))} · {path} · "
+             f"<a href='#contents'>contents</a></span></h3><p class='meta'>{desc}</p>"]
+    if drawn is not None:
+        scene, stats, solutions, note = drawn[problem]
+        parts.append("<div class='figs'>")
+        if scene:
+            parts.append(_img(scene, f"{problem}: robot and scene", "scene"))
+        parts.append(_img(stats, f"{problem}: solve time and path length"))
+        parts.append(_img(solutions, f"{problem}: solutions") + "</div>")
+        parts.append(f"<p class='note'>solution figure: {html.escape(note)}</p>")
+    parts.append(f"<details><summary>runs ({len(prow)})</summary>"
+                 f"{_runs_table(prow, 'runs-' + _anchor(problem))}</details></div>")
+    return "".join(parts)
+
+
+def render_report(comparison: Any, figures: bool = True, reveal_host: bool = False) -> str:
+    """The report's HTML text. ``reveal_host``: also write the host name and absolute paths."""
     rows = comparison.rows()
     groups = summarize(rows)
     counts = comparison.counts()
     suite = comparison.suite
     when = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
+    host = f" on {html.escape(socket.gethostname())}" if reveal_host else ""
     parts = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
              f"<title>motionkit comparison: {html.escape(suite.name)}</title>",
              f"<style>{CSS}</style></head><body>",
              f"<h1>motionkit comparison: {html.escape(suite.name)}</h1>",
              f"<p class='meta'>{html.escape(suite.description)}</p>",
-             f"<p class='meta'>{when} on {html.escape(socket.gethostname())} · executor "
+             f"<p class='meta'>{when}{host} · executor "
              f"{html.escape(comparison.executor)} × {comparison.workers} · wall time "
              f"{comparison.wall_time_s:.1f} s · {comparison.computed} runs computed, "
              f"{comparison.reused} resumed</p>",
+             f"<p class='meta'>{html.escape(_repeat_note(rows))}</p>",
              "<p class='totals'>" + f"<span><b>{len(rows)}</b> runs</span>"
              + f"<span><b>{len({r['problem'] for r in rows})}</b> problems</span>"
              + "".join(_badge(s, c) for s, c in sorted(counts.items())) + "</p>"]
     if comparison.plan.load_failures:
-        items = "".join(f"<li><code>{html.escape(f.path)}</code>: {html.escape(f.message)}</li>"
-                        for f in comparison.plan.load_failures)
+        items = "".join(f"<li><code>{html.escape(f.path if reveal_host else Path(f.path).name)}</code>: "
+                        f"{html.escape(f.message)}</li>" for f in comparison.plan.load_failures)
         parts.append(f"<h2>Problems that failed to load</h2><ul>{items}</ul>")
     if comparison.plan.skipped:
         items = "".join(f"<li>{html.escape(s)}</li>" for s in comparison.plan.skipped)
@@ -551,41 +590,31 @@ def render_report(comparison: Any, figures: bool = True) -> str:
         expected = getattr(loaded, "expected", None) if loaded is not None else None
         if expected is not None and hasattr(expected, "for_planner"):
             g["expected_status"] = expected.for_planner(ids[(g["problem"], g["planner"])]).status
+    problems = list(dict.fromkeys(r["problem"] for r in rows))
+    parts.append("<h2 id='contents'>Problems</h2><ol class='toc'>" + "".join(
+        f"<li><a href='#p-{_anchor(p)}'>{html.escape(p)}</a></li>" for p in problems) + "</ol>")
     parts.append("<h2>Success rate per problem and planner</h2>")
     parts.append(_summary_table(groups))
     if figures:
+        parts.append("<h2>Runs by status per planner</h2>")
+        parts.append(_img(plot_status_bars(rows), "runs by status per planner"))
         parts.append("<h2>Solve time over the suite (CDF)</h2>")
         parts.append(_img(plot_time_cdf(rows), "CDF of solve time"))
-    parts.append("<h2>Problems</h2>")
-    problems = list(dict.fromkeys(r["problem"] for r in rows))
-    drawn = render_figures(comparison, rows, problems, workers=min(2, os.cpu_count() or 1)) if figures else {}
+    parts.append("<h2>Problem by problem</h2>")
+    drawn = render_figures(comparison, rows, problems, workers=min(2, os.cpu_count() or 1)) if figures else None
     for problem in problems:
         prow = [r for r in rows if r["problem"] == problem]
-        loaded = loaded_by_name.get(problem)
-        desc = html.escape(getattr(loaded, "description", "") or "") if loaded is not None else ""
-        path = html.escape(str(getattr(loaded, "path", ""))) if loaded is not None else ""
-        parts.append(f"<div class='problem' id='p-{_anchor(problem)}'><h3>{html.escape(problem)} "
-                     f"<span class='note'>{html.escape(prow[0].get('kind', ''))} · {path}</span></h3>"
-                     f"<p class='meta'>{desc}</p>")
-        if figures:
-            scene, stats, solutions, note = drawn[problem]
-            parts.append("<div class='figs'>")
-            if scene:
-                parts.append(_img(scene, f"{problem}: robot and scene", "scene"))
-            parts.append(_img(stats, f"{problem}: solve time and path length"))
-            parts.append(_img(solutions, f"{problem}: solutions") + "</div>")
-            parts.append(f"<p class='note'>solution figure: {html.escape(note)}</p>")
-        parts.append(f"<details><summary>runs ({len(prow)})</summary>{_runs_table(prow)}</details></div>")
+        parts.append(_problem_section(problem, prow, loaded_by_name.get(problem), drawn, reveal_host))
     parts.append("<p class='note'>Generated by motionkit compare. Per-run JSON in runs/, all rows in "
                  "results.csv, OMPL benchmark logs and a Planner Arena database in benchmark/.</p>")
-    parts.append("</body></html>")
+    parts.append(f"<script>{SCRIPT}</script></body></html>")
     return "\n".join(parts)
 
 
-def write_report(comparison: Any, path: Path, figures: bool = True) -> Path:
+def write_report(comparison: Any, path: Path, figures: bool = True, reveal_host: bool = False) -> Path:
     """Write the HTML report to ``path`` (atomically) and return the path."""
     path = Path(path)
-    text = render_report(comparison, figures=figures)
+    text = render_report(comparison, figures=figures, reveal_host=reveal_host)
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text(text, encoding="utf-8")
     tmp.replace(path)

@@ -233,7 +233,7 @@ def test_a_problem_that_fails_to_load_is_reported_and_the_rest_runs(tmp_path, ca
     bad = tmp_path / "bad.yaml"
     bad.write_text("format_version: 1\nname: bad\nkind: probe\nplanners: [{id: probe.ok}]\nprobe: {target: [1]\n")
     out = tmp_path / "out"
-    rc = cli_main([good, str(bad), "--out", str(out), "--quiet"])
+    rc = cli_main([good, str(bad), "--out", str(out), "--repeat", "1", "--quiet"])
     captured = capsys.readouterr()
     assert rc == 1
     assert "could not load" in captured.err and "bad.yaml" in captured.err

@@ -10,8 +10,9 @@ import subprocess
 import numpy as np
 import pytest
 import test_compare_probe as probe
+from motionkit.planners.cspace.planner import unpack_map_bits
 from motionkit.problems.compare import resolve_inputs, run_comparison
-from motionkit.problems.report import _grid, summarize
+from motionkit.problems.report import summarize
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -35,11 +36,11 @@ def report(tmp_path_factory):
 
 def test_the_report_is_self_contained(report):
     _, html = report
-    assert "<script" not in html.lower()
+    assert "<script src" not in html.lower()  # scripts are inline
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", html)  # nothing fetched from elsewhere
     images = re.findall(r'src="data:image/png;base64,([^"]+)"', html)
-    # the suite CDF, and per problem the box plots and the solution figure
-    assert len(images) == 1 + 2 * 2
+    # the suite's status bars and CDF, and per problem the box plots and the solution figure
+    assert len(images) == 2 + 2 * 2
     for b64 in images:
         assert base64.b64decode(b64)[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -63,7 +64,7 @@ def test_packed_bit_grids_decode_like_numpy():
     rng = np.random.default_rng(1)
     grid = rng.random((13, 7)) < 0.3
     packed = {"shape": list(grid.shape), "packed_bits_b64": base64.b64encode(np.packbits(grid.ravel())).decode()}
-    assert np.array_equal(_grid(packed), grid)
+    assert np.array_equal(unpack_map_bits(packed), grid)
 
 
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="headless Chromium not installed (CI installs it)")
@@ -74,7 +75,7 @@ def test_chromium_renders_the_whole_report(report, tmp_path):
              "--enable-logging=stderr", "--v=0"]
     dom = subprocess.run(["chromium", *flags, "--dump-dom", page], capture_output=True, text=True, timeout=120)
     assert dom.returncode == 0
-    assert "</html>" in dom.stdout and dom.stdout.count("<img") == 5
+    assert "</html>" in dom.stdout and dom.stdout.count("<img") == 6
     assert "CONSOLE" not in dom.stderr and "Uncaught" not in dom.stderr
     shot = tmp_path / "report.png"
     subprocess.run(["chromium", *flags, "--hide-scrollbars", "--window-size=1200,2400", f"--screenshot={shot}",
@@ -106,5 +107,5 @@ def test_a_plot_hook_that_crashes_costs_only_its_figures(tmp_path, monkeypatch):
     assert "drawing the figures crashed the plotting process" in html
     # the hook that raises falls back to the generic figure; every other problem keeps its figures
     assert html.count("plot hook failed (ValueError: no drawing for you); generic figure") == 4
-    assert html.count("data:image/png;base64,") == 1 + 4 * 2
+    assert html.count("data:image/png;base64,") == 2 + 4 * 2
     assert len(comparison.records) == 5

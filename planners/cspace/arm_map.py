@@ -129,8 +129,13 @@ class CSpaceMap:
         values[-1] = _nearest_copy(np.asarray(goal, float), values[-1], self.wraps, self.axes)
         return values
 
-    def save_image(self, path, path_values: np.ndarray | None = None, title: str = "") -> None:
-        """Write the map (colliding cells dark, boundaries outlined, optional path) to a PNG."""
+    def save_image(self, path, path_values: np.ndarray | None = None, title: str = "",
+                   joint_names: tuple[str, ...] | list[str] | None = None) -> None:
+        """Write the map to a PNG: colliding cells dark, boundaries outlined, optional path.
+
+        The first mapped joint is on x, the second on y (values in rad); ``joint_names``: the
+        robot's names of the two mapped joints, added to the axis labels.
+        """
         if self.colliding.ndim != 2:
             raise ValueError("images are drawn for 2-joint maps")
         import matplotlib
@@ -138,30 +143,42 @@ class CSpaceMap:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        a0, a1 = self.axes
-        h0, h1 = 0.5 * (a0[1] - a0[0]), 0.5 * (a1[1] - a1[0])
         fig, ax = plt.subplots(figsize=(5.5, 5))
-        ax.imshow(self.colliding, origin="lower", cmap="Greys", interpolation="nearest",
-                  extent=(a1[0] - h1, a1[-1] + h1, a0[0] - h0, a0[-1] + h0), aspect="auto", vmin=0, vmax=1.6)
-        for line in self.boundaries():
-            ax.plot(line[:, 1], line[:, 0], color="tab:red", lw=0.8)
+        self.draw(ax, joint_names)
         if path_values is not None:
-            pv = np.asarray(path_values)
-            steps = [a[1] - a[0] for a in self.axes]
-            period = [a[-1] - a[0] + st for a, st in zip(self.axes, steps, strict=True)]
-            wrapped = np.column_stack([
-                (pv[:, k] - self.axes[k][0] + steps[k] / 2) % period[k] + self.axes[k][0] - steps[k] / 2
-                if self.wraps[k] else pv[:, k] for k in range(2)])
-            jumps = np.where(np.abs(np.diff(wrapped, axis=0)).max(axis=1) > 0.5 * min(period))[0]
-            for seg in np.split(wrapped, jumps + 1):
-                ax.plot(seg[:, 1], seg[:, 0], color="tab:blue", lw=2)
-            ax.plot(wrapped[0, 1], wrapped[0, 0], "go", wrapped[-1, 1], wrapped[-1, 0], "r*", ms=9)
-        ax.set_xlabel(f"joint {self.joints[1] + 1} (rad)")
-        ax.set_ylabel(f"joint {self.joints[0] + 1} (rad)")
+            self.draw_path(ax, path_values)
         ax.set_title(title or f"C-space, free {100 * self.free_fraction:.1f} %")
         fig.tight_layout()
         fig.savefig(path, dpi=110)
         plt.close(fig)
+
+    def draw(self, ax, joint_names: tuple[str, ...] | list[str] | None = None) -> None:
+        """Draw a 2-joint map on a matplotlib axes: joint ``joints[0]`` on x, ``joints[1]`` on y
+        (rad), colliding cells grey, C-obstacle boundaries red, axis labels with units."""
+        a0, a1 = self.axes
+        h0, h1 = 0.5 * (a0[1] - a0[0]), 0.5 * (a1[1] - a1[0])
+        # colliding[i0, i1]: transposed, rows are joint 1 (y) and columns joint 0 (x)
+        ax.imshow(self.colliding.T, origin="lower", cmap="Greys", interpolation="nearest",
+                  extent=(a0[0] - h0, a0[-1] + h0, a1[0] - h1, a1[-1] + h1), aspect="auto", vmin=0, vmax=1.6)
+        for k, line in enumerate(self.boundaries()):
+            ax.plot(line[:, 0], line[:, 1], color="tab:red", lw=0.8, label="C-obstacle boundary" if k == 0 else None)
+        names = list(joint_names) if joint_names is not None else [""] * 2
+        for setter, j, name in zip((ax.set_xlabel, ax.set_ylabel), self.joints, names, strict=True):
+            setter(f"q{j + 1}{' ' + name if name else ''} (rad)")
+
+    def draw_path(self, ax, path_values: np.ndarray, color: str = "tab:blue", label: str | None = None) -> None:
+        """A joint-space path (M, 2) on a map drawn by ``draw``, split where it wraps around."""
+        pv = np.asarray(path_values, dtype=float)
+        steps = [a[1] - a[0] for a in self.axes]
+        period = [a[-1] - a[0] + st for a, st in zip(self.axes, steps, strict=True)]
+        wrapped = np.column_stack([
+            (pv[:, k] - self.axes[k][0] + steps[k] / 2) % period[k] + self.axes[k][0] - steps[k] / 2
+            if self.wraps[k] else pv[:, k] for k in range(2)])
+        jumps = np.where(np.abs(np.diff(wrapped, axis=0)).max(axis=1) > 0.5 * min(period))[0]
+        for i, seg in enumerate(np.split(wrapped, jumps + 1)):
+            ax.plot(seg[:, 0], seg[:, 1], color=color, lw=2, label=label if i == 0 else None)
+        ax.plot(wrapped[0, 0], wrapped[0, 1], "o", color="tab:green", ms=6)
+        ax.plot(wrapped[-1, 0], wrapped[-1, 1], "*", color="tab:red", ms=9)
 
 
 def _unwrap_path(values: np.ndarray, wraps, periods) -> np.ndarray:
