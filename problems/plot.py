@@ -5,12 +5,13 @@ a joint-space figure is on x (q1 on x, q2 on y); lengths in m, times in s; every
 carries its unit; scene limits come from the obstacles' extents, not their centres; every
 planner's solution is drawn in one colour with one legend entry.
 
-- ``plot_problem(loaded, out)``: the problem (``show --plot``). Arms: a 3-D view (planar arms:
-  top view) with the start, the goal, the waypoints of trajectory requests and the IK targets
-  as frames; mobile bases: the map, the footprint at start and goal; trajectory requests
-  without a robot: the waypoints against time.
-- ``plot_result(loaded, results, out)``: the solutions of a ``solve`` (``solve --plot``),
-  drawn by ``draw_solutions`` (which the comparison report uses too).
+- ``plot_problem(loaded, out)`` / ``problem_figure(loaded)``: the problem (``show --plot``).
+  Arms: a 3-D view (planar arms: top view) with the start, the goal, the waypoints of
+  trajectory requests and the IK targets as frames; mobile bases: the map, the footprint at
+  start and goal; trajectory requests without a robot: the waypoints against time.
+- ``plot_result(loaded, results, out)`` / ``result_figure(loaded, results)``: the solutions
+  of a ``solve`` (``solve --plot``), drawn by ``draw_solutions`` (which the comparison report
+  uses too) or, for trajectories, as position/velocity/acceleration against time.
 
 matplotlib is imported inside the functions, with the Agg backend.
 """
@@ -188,11 +189,15 @@ def _arm_points(robot: Any, q: np.ndarray) -> np.ndarray:
     return np.vstack([robot.link_poses(q)[:, :3, 3], robot.fk(q)[None, :3, 3]])
 
 
-def _draw_frame(ax, T: np.ndarray, size: float, three_d: bool, label: str | None = None) -> None:
+def _draw_frame(ax, T: np.ndarray, size: float, three_d: bool, label: str | None = None,
+                marker: bool = False) -> None:
+    """A pose as x (red), y (green), z (blue) axes of length ``size`` (m), with a cross when
+    ``label`` or ``marker`` is given."""
     for axis, color in zip(range(3), ("r", "g", "b"), strict=True):
         seg = np.array([T[:3, 3], T[:3, 3] + size * T[:3, axis]])
         ax.plot(*(seg if three_d else seg[:, :2]).T, color=color, lw=1.5)
-    ax.plot(*(T[:3, 3] if three_d else T[:2, 3]), "x", color="k", ms=7, label=label)
+    if label is not None or marker:
+        ax.plot(*(T[:3, 3] if three_d else T[:2, 3]), "x", color="k", ms=7, label=label)
 
 
 def _draw_arm_request(ax, loaded: Any, q: np.ndarray, three_d: bool) -> list[np.ndarray]:
@@ -205,7 +210,8 @@ def _draw_arm_request(ax, loaded: Any, q: np.ndarray, three_d: bool) -> list[np.
     points = [chain]
     W = problem_waypoints(loaded)
     if W is not None and len(W) > 2:
-        for k, w in enumerate(W[1:-1]):
+        inner = np.unique(np.linspace(1, len(W) - 2, min(len(W) - 2, 6)).round().astype(int))
+        for k, w in enumerate(W[inner]):  # at most 6 arms between start and goal
             mid = _arm_points(robot, w)
             ax.plot(*pick(mid).T, "-", color="tab:purple", lw=1.0, alpha=0.4, label="waypoints" if k == 0 else None)
             points.append(mid)
@@ -221,7 +227,7 @@ def _draw_arm_request(ax, loaded: Any, q: np.ndarray, three_d: bool) -> list[np.
     if targets is not None:
         T = np.asarray(targets, dtype=float).reshape(-1, 4, 4)
         for k, Tk in enumerate(T[:50]):
-            _draw_frame(ax, Tk, 0.1 * reach, three_d, "IK target" if k == 0 else None)
+            _draw_frame(ax, Tk, 0.1 * reach, three_d, "IK target" if k == 0 else None, marker=True)
         points.append(T[:, :3, 3])
     _draw_frame(ax, robot.fk(q), 0.1 * reach, three_d)
     return points
@@ -256,20 +262,40 @@ def _set_limits(ax, points: list[np.ndarray], three_d: bool) -> None:
     else:
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
-        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_aspect("equal", adjustable="box")
         ax.grid(True, alpha=0.3)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
 
 
+def can_plot_problem(loaded: Any) -> bool:
+    """True when ``plot_problem`` has something to draw: a robot, obstacles, a mobile map or
+    trajectory waypoints."""
+    return (getattr(loaded, "robot", None) is not None or bool(getattr(loaded, "obstacles", None))
+            or getattr(getattr(loaded, "problem", None), "world", None) is not None
+            or problem_waypoints(loaded) is not None)
+
+
 def plot_problem(loaded: Any, out: str | Path) -> Path:
-    """Write a PNG of the problem to ``out`` (the caller's path); returns it."""
+    """Write a PNG of the problem (``problem_figure``) to ``out`` (the caller's path); returns it."""
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    fig = problem_figure(loaded)
+    try:
+        fig.savefig(out, dpi=100)
+    finally:
+        plt.close(fig)
+    return out
+
+
+def problem_figure(loaded: Any) -> Any:
+    """The matplotlib figure of a problem (see the module docstring); the caller closes it."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out = Path(out)
     robot = loaded.robot
     q = problem_configuration(loaded)
     arm = robot is not None and hasattr(robot, "link_poses") and q is not None
@@ -295,9 +321,7 @@ def plot_problem(loaded: Any, out: str | Path) -> Path:
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    return fig
 
 
 # ---------------------------------------------------------------------------------------------
@@ -305,7 +329,8 @@ def plot_problem(loaded: Any, out: str | Path) -> Path:
 
 
 def _array(value: Any) -> np.ndarray | None:
-    if not isinstance(value, list) or not value:
+    """A float array of a non-empty list (JSON) or numpy array (in memory), else None."""
+    if not isinstance(value, list | np.ndarray) or len(value) == 0:
         return None
     try:
         return np.asarray(value, dtype=float)
@@ -453,18 +478,36 @@ def _draw_mobile_solutions(ax, loaded: Any, paths: list[tuple[str, np.ndarray]])
 
 
 def plot_result(loaded: Any, results: Sequence[Any], out: str | Path, labels: Sequence[str] | None = None) -> Path:
-    """Write a PNG of the solutions of ``results`` (``motionkit solve --plot``) to ``out``.
+    """Write a PNG of the solutions of ``results`` (``motionkit solve --plot``, figure by
+    ``result_figure``) to ``out``; returns it. Raises ``ValueError`` when no result has a
+    solution to draw."""
+    import matplotlib.pyplot as plt
 
-    Timed solutions (trajectories, timed arm paths) get position, velocity and acceleration
-    against time per planner; everything else is ``draw_solutions``. Raises ``ValueError``
-    when no result has a solution to draw.
+    out = Path(out)
+    fig = result_figure(loaded, results, labels)
+    try:
+        fig.savefig(out, dpi=100)
+    finally:
+        plt.close(fig)
+    return out
+
+
+def result_figure(loaded: Any, results: Sequence[Any], labels: Sequence[str] | None = None) -> Any:
+    """The matplotlib figure of the solutions of ``results``; the caller closes it.
+
+    Trajectory solutions get position, velocity and acceleration against time, one column per
+    joint; everything else is ``draw_solutions``. ``labels``: one legend label per result
+    (default the planner ids, numbered where an id repeats: one result per planner entry of a
+    problem file). Raises ``ValueError`` when no result has a solution to draw.
     """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out = Path(out)
+    if labels is None:
+        ids = [r.planner for r in results]
+        labels = [f"{i}#{ids[:k + 1].count(i)}" if ids.count(i) > 1 else i for k, i in enumerate(ids)]
     chosen = representatives(results, labels)
     timed = [(lab, r) for lab, r in chosen if _trajectory(r.solution) is not None
              and getattr(loaded, "kind", "") in ("trajectory", "time_parameterization")]
@@ -477,9 +520,7 @@ def plot_result(loaded: Any, results: Sequence[Any], out: str | Path, labels: Se
             raise ValueError("no result has a solution to draw")
     fig.suptitle(f"{loaded.name} ({loaded.kind})", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    return fig
 
 
 def _trajectory_figure(loaded: Any, timed: list[tuple[str, Any]]) -> Any:
@@ -510,7 +551,7 @@ def _trajectory_figure(loaded: Any, timed: list[tuple[str, Any]]) -> Any:
                 for b in (bounds[k][0][j], bounds[k][1][j]):
                     if np.isfinite(b):
                         ax.axhline(b, color="0.4", ls="--", lw=0.7)
-            name = ("q", "q̇", "q̈")[k]
+            name = ("q", "dq/dt", "d²q/dt²")[k]
             ax.set_ylabel(f"{name} ({unit})" if j == 0 else "", fontsize=8)
             ax.set_title(joint_label(robot, j).rsplit(" (", 1)[0] if k == 0 else "", fontsize=8)
             ax.grid(alpha=0.3)

@@ -24,9 +24,11 @@ import base64
 import datetime as _dt
 import html
 import io
+import json
 import os
 import socket
 import statistics
+from dataclasses import dataclass
 from importlib import import_module
 from pathlib import Path
 from typing import Any
@@ -244,8 +246,23 @@ def plot_hook_for(kind: str) -> Any:
     return getattr(mod, "plot_results", None)
 
 
-def plot_problem_solutions(loaded: Any, records: list[dict[str, Any]]) -> tuple[str | None, str]:
-    """(base64 PNG or None, a note on where the figure came from)."""
+@dataclass(frozen=True)
+class SolutionFigure:
+    """A problem's solutions figure: base64 PNG (None when nothing was drawn), where it came
+    from, and its legend entries (the planner labels drawn, in order)."""
+
+    png: str | None
+    note: str
+    legend: tuple[str, ...] = ()
+
+
+def _legend(fig: Any) -> tuple[str, ...]:
+    return tuple(text for ax in fig.axes for text in ax.get_legend_handles_labels()[1])
+
+
+def plot_problem_solutions(loaded: Any, records: list[dict[str, Any]]) -> SolutionFigure:
+    """The solutions figure of one problem's run records: the kind's plot hook, else the
+    generic ``plot_solutions`` (one curve per planner label)."""
     results, labels = [], []
     for rec in records:
         try:
@@ -259,7 +276,8 @@ def plot_problem_solutions(loaded: Any, records: list[dict[str, Any]]) -> tuple[
         fig = _figure(6.0, 3.6)
         try:
             hook(loaded, results, fig)
-            return _png(fig), f"{loaded.kind} plot hook"
+            legend = _legend(fig)
+            return SolutionFigure(_png(fig), f"{loaded.kind} plot hook", legend)
         except Exception as exc:  # noqa: BLE001 - a broken hook must not lose the report
             import matplotlib.pyplot as plt
 
@@ -267,24 +285,23 @@ def plot_problem_solutions(loaded: Any, records: list[dict[str, Any]]) -> tuple[
             note = f"plot hook failed ({type(exc).__name__}: {exc}); generic figure. "
     fig = _figure(6.0, 4.2)
     if plot_solutions(loaded, results, fig, labels):
-        return _png(fig), note + "generic figure"
+        legend = _legend(fig)
+        return SolutionFigure(_png(fig), note + "generic figure", legend)
     import matplotlib.pyplot as plt
 
     plt.close(fig)
-    return None, note + "no solution to draw"
+    return SolutionFigure(None, note + "no solution to draw")
 
 
 def plot_problem_scene(loaded: Any) -> str | None:
-    """The robot and scene of a problem (``motionkit.problems.plot.plot_problem``), base64 PNG;
-    None when the problem has neither a robot nor obstacles or the drawing fails."""
-    if loaded is None or (getattr(loaded, "robot", None) is None and not getattr(loaded, "obstacles", None)):
+    """The problem as ``motionkit.problems.plot.plot_problem`` draws it (robot, obstacles or map,
+    start, goal, targets), base64 PNG; None when the drawing fails."""
+    from motionkit.problems.plot import can_plot_problem, plot_problem
+
+    if loaded is None or not can_plot_problem(loaded):
         return None
     import tempfile
 
-    try:
-        from motionkit.problems.plot import plot_problem
-    except ImportError:
-        return None
     with tempfile.TemporaryDirectory(prefix="motionkit-report-") as tmp:
         out = Path(tmp) / "scene.png"
         try:
@@ -411,24 +428,38 @@ def _anchor(name: str) -> str:
     return "".join(c if c.isalnum() else "-" for c in name)
 
 
-def _img(b64: str | None, alt: str, cls: str = "") -> str:
+def _img(b64: str | None, alt: str, cls: str = "", data: str = "") -> str:
+    """An inline PNG; ``data``: extra attributes (already escaped), e.g. ``data-legend``."""
     if not b64:
         return f'<p class="note">{html.escape(alt)}: no figure</p>'
     klass = f' class="{cls}"' if cls else ""
-    return f'<img{klass} alt="{html.escape(alt)}" src="data:image/png;base64,{b64}">'
+    return f'<img{klass}{data} alt="{html.escape(alt)}" src="data:image/png;base64,{b64}">'
 
 
 _FIGURE_JOB: tuple[Any, list[dict[str, Any]]] | None = None
 
 
-def _figures_for(problem: str) -> tuple[str | None, str | None, str | None, str]:
-    """(scene, stats, solutions PNG as base64, note) of one problem of ``_FIGURE_JOB``."""
+@dataclass(frozen=True)
+class ProblemFigures:
+    """One problem's figures as base64 PNG (None when not drawn) and a note on the solutions figure."""
+
+    scene: str | None
+    stats: str | None
+    solutions: SolutionFigure
+
+
+def _failed_figures(note: str) -> ProblemFigures:
+    return ProblemFigures(None, None, SolutionFigure(None, note))
+
+
+def _figures_for(problem: str) -> ProblemFigures:
+    """The figures of one problem of ``_FIGURE_JOB``."""
     comparison, rows = _FIGURE_JOB
     loaded = next((p for p in comparison.plan.problems.values() if p.name == problem), None)
     prow = [r for r in rows if r["problem"] == problem]
     records = [comparison.records[r["key"]] for r in prow if r["key"] in comparison.records]
-    solutions, note = plot_problem_solutions(loaded, records)
-    return plot_problem_scene(loaded), plot_problem_stats(prow), solutions, note
+    solutions = plot_problem_solutions(loaded, records)
+    return ProblemFigures(plot_problem_scene(loaded), plot_problem_stats(prow), solutions)
 
 
 def _quiet_crashes() -> None:
@@ -439,7 +470,7 @@ def _quiet_crashes() -> None:
 
 
 def render_figures(comparison: Any, rows: list[dict[str, Any]], problems: list[str],
-                   workers: int = 2) -> dict[str, tuple[str | None, str | None, str | None, str]]:
+                   workers: int = 2) -> dict[str, ProblemFigures]:
     """Every problem's figures, drawn in ``workers`` forked processes: matplotlib is the slow
     part of the report, and a plot hook that crashes must not take the report down with it
     (that problem gets no figures and a note)."""
@@ -455,7 +486,7 @@ def render_figures(comparison: Any, rows: list[dict[str, Any]], problems: list[s
     from concurrent.futures.process import BrokenProcessPool
 
     ctx = multiprocessing.get_context("fork")
-    out: dict[str, tuple[str | None, str | None, str | None, str]] = {}
+    out: dict[str, ProblemFigures] = {}
 
     def run(names: list[str], n: int) -> None:
         with ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_quiet_crashes) as pool:
@@ -466,7 +497,7 @@ def render_figures(comparison: Any, rows: list[dict[str, Any]], problems: list[s
                 except BrokenProcessPool:
                     raise
                 except Exception as exc:  # noqa: BLE001 - one problem's figures, not the report
-                    out[futures[fut]] = (None, None, None, f"drawing failed: {type(exc).__name__}: {exc}")
+                    out[futures[fut]] = _failed_figures(f"drawing failed: {type(exc).__name__}: {exc}")
 
     _FIGURE_JOB = (comparison, rows)
     try:
@@ -478,7 +509,7 @@ def render_figures(comparison: Any, rows: list[dict[str, Any]], problems: list[s
                 try:
                     run([name], 1)
                 except BrokenProcessPool:
-                    out[name] = (None, None, None, "drawing the figures crashed the plotting process")
+                    out[name] = _failed_figures("drawing the figures crashed the plotting process")
         return {p: out[p] for p in problems}
     finally:
         _FIGURE_JOB = None
@@ -542,13 +573,16 @@ def _problem_section(problem: str, prow: list[dict[str, Any]], loaded: Any, draw
              f"<span class='note'>{html.escape(prow[0].get('kind', ''))} · {path} · "
              f"<a href='#contents'>contents</a></span></h3><p class='meta'>{desc}</p>"]
     if drawn is not None:
-        scene, stats, solutions, note = drawn[problem]
+        figs = drawn[problem]
         parts.append("<div class='figs'>")
-        if scene:
-            parts.append(_img(scene, f"{problem}: robot and scene", "scene"))
-        parts.append(_img(stats, f"{problem}: solve time and path length"))
-        parts.append(_img(solutions, f"{problem}: solutions") + "</div>")
-        parts.append(f"<p class='note'>solution figure: {html.escape(note)}</p>")
+        if figs.scene:
+            parts.append(_img(figs.scene, f"{problem}: robot and scene", "scene"))
+        parts.append(_img(figs.stats, f"{problem}: solve time and path length"))
+        sol = figs.solutions
+        legend = html.escape(json.dumps(list(sol.legend)), quote=True)
+        parts.append(_img(sol.png, f"{problem}: solutions of {', '.join(sol.legend) or 'no planner'}",
+                          data=f" data-legend=\"{legend}\"") + "</div>")
+        parts.append(f"<p class='note'>solution figure: {html.escape(sol.note)}</p>")
     parts.append(f"<details><summary>runs ({len(prow)})</summary>"
                  f"{_runs_table(prow, 'runs-' + _anchor(problem))}</details></div>")
     return "".join(parts)
