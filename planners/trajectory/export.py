@@ -12,6 +12,7 @@ from ...robots.limits import JointLimits
 from .piecewise import PiecewisePolynomial
 
 _NAMES = ("position", "velocity", "acceleration", "jerk")
+_UNITS = ("rad", "rad/s", "rad/s²", "rad/s³")
 
 
 def _samples(traj: PiecewisePolynomial, period: float) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -58,8 +59,11 @@ def plot_trajectory(
     via_times: np.ndarray | None = None,
     period: float = 0.001,
     title: str = "",
+    joint_names: tuple[str, ...] | list[str] | None = None,
 ) -> Path:
-    """Position, velocity, acceleration, jerk against time; limits dashed, vias dotted; format by suffix."""
+    """Position (rad), velocity (rad/s), acceleration (rad/s²), jerk (rad/s³) against time (s);
+    limits dashed, vias dotted; format by suffix. The legend names joint j ``q<j+1>`` plus its
+    name from ``joint_names`` (the robot's) when given."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -87,9 +91,11 @@ def plot_trajectory(
         if via_times is not None:
             for tv in np.asarray(via_times).reshape(-1):
                 ax.axvline(tv, color="0.5", ls=":", lw=0.7)
-        ax.set_ylabel(_NAMES[k])
+        ax.set_ylabel(f"{_NAMES[k]} ({_UNITS[k]})")
         ax.grid(alpha=0.3)
-    axes[0].legend([f"joint {j}" for j in range(traj.dof)], fontsize=7, ncol=min(traj.dof, 7), loc="best")
+    names = list(joint_names or ())
+    labels = [f"q{j + 1}" + (f" {names[j]}" if j < len(names) else "") for j in range(traj.dof)]
+    axes[0].legend(labels, fontsize=7, ncol=min(traj.dof, 4), loc="best")
     axes[-1].set_xlabel("time (s)")
     if title:
         axes[0].set_title(title)
