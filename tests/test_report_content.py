@@ -7,7 +7,9 @@ import csv
 import html as html_lib
 import json
 import re
+import shutil
 import socket
+import subprocess
 
 import matplotlib
 
@@ -94,3 +96,22 @@ def test_box_plot_axes_start_at_zero_or_go_log(values, scale, left):
     else:
         assert title == "solve time (s), log axis"
     plt.close(fig)
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="headless Chromium not installed (CI installs it)")
+def test_the_summary_sorts_by_a_clicked_column_and_filters_by_typed_words(comparison, tmp_path):
+    clicks = ("<script>var th = document.querySelectorAll('#summary thead th');"
+              "th[6].click();"  # median solve time, ascending
+              "var f = document.querySelector(\"input[data-table='summary']\");"
+              "f.value = 'mobile'; f.dispatchEvent(new Event('input'));</script></body>")
+    page = tmp_path / "clicked.html"
+    page.write_text(comparison.report.read_text().replace("</body>", clicks))
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
+    dom = subprocess.run(["chromium", *flags, "--dump-dom", page.as_uri()], capture_output=True, text=True,
+                         timeout=120).stdout
+    body = re.search(r"<table class=\"sortable\" id=\"summary\">.*?<tbody>(.*?)</tbody>", dom, re.S).group(1)
+    rows = re.findall(r"<tr( style=\"display: none;\")?>(.*?)</tr>", body, re.S)
+    times = [float(re.findall(r"data-v=\"([^\"]*)\"", r)[1]) for _, r in rows]
+    assert times == sorted(times) and len(times) == 3
+    shown = [("mobile_plan" in r) for hidden, r in rows if not hidden]
+    assert shown == [True] and sum(1 for hidden, _ in rows if hidden) == 2

@@ -69,6 +69,8 @@ def odometry_figure(sim, path: str, world: PolygonWorld | None = None, planned_x
     for i in np.linspace(0, len(sim.t) - 1, n_ellipses + 1).astype(int)[1:]:
         draw_ellipse(ax, sim.estimate[i, :2], sim.cov[i][:2, :2], n_sigma, color="tab:red", lw=0.8)
     ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
     ax.legend(fontsize=8)
     ax.set_title(f"odometry with {n_sigma:g}-sigma position ellipses")
     out = Path(path)
