@@ -7,8 +7,9 @@ for mobile bases), trajectory duration (s) and cost, validation verdict), sortab
 a column head and filtered by a text box; a status bar chart per planner and a CDF of solve
 time over the suite (one panel per problem kind); per problem (anchor ``p-<name>``) the scene,
 box plots of solve time and path length by planner (axes from 0, or log when the values span
-more than two decades, and then said so in the title) and a figure with every planner's
-solution; then every run with its status and message. No host name and no absolute path is
+more than two decades, and then said so in the title), a figure with every planner's
+solution and, for anytime planners, their best cost over time; then every run with its status
+and message. No host name and no absolute path is
 written unless ``reveal_host=True``.
 
 Solution figures come from a kind's plot hook when its module defines one:
@@ -314,6 +315,40 @@ def plot_problem_scene(loaded: Any) -> str | None:
         return base64.b64encode(out.read_bytes()).decode("ascii")
 
 
+def plot_progress(records: list[dict[str, Any]], unit: str) -> str | None:
+    """Anytime planners' best cost against time since the search started (``stats.progress``),
+    one thin line per run and one colour and legend entry per planner. Returns base64 PNG, or
+    None when no run recorded progress."""
+    series: dict[str, list[np.ndarray]] = {}
+    for rec in records:
+        samples = (rec.get("stats") or {}).get("progress")
+        if not isinstance(samples, list) or not samples:
+            continue
+        try:
+            arr = np.array([[float(t), float(c)] for t, c in samples])
+        except (TypeError, ValueError):
+            continue
+        arr = arr[np.isfinite(arr[:, 1])]
+        if len(arr):
+            label = (rec.get("run") or {}).get("planner_label") or rec.get("planner", "")
+            series.setdefault(label, []).append(arr)
+    if not series:
+        return None
+    fig = _figure(6.0, 3.2)
+    ax = fig.add_subplot(1, 1, 1)
+    for i, (label, runs) in enumerate(series.items()):
+        for k, arr in enumerate(runs):
+            ax.step(arr[:, 0], arr[:, 1], where="post", color=f"C{i % 10}", lw=1.0, alpha=0.8,
+                    label=f"{label} ({len(runs)} runs)" if k == 0 else None)
+    ax.set_xlim(left=0.0)
+    ax.set_xlabel("time since the search started (s)")
+    ax.set_ylabel(f"best cost: path length ({unit or 'unitless'})")
+    ax.set_title("anytime planners: best cost over time", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    return _png(fig)
+
+
 # ---------------------------------------------------------------------------------------------
 # HTML
 
@@ -446,6 +481,7 @@ class ProblemFigures:
     scene: str | None
     stats: str | None
     solutions: SolutionFigure
+    progress: str | None = None
 
 
 def _failed_figures(note: str) -> ProblemFigures:
@@ -459,7 +495,9 @@ def _figures_for(problem: str) -> ProblemFigures:
     prow = [r for r in rows if r["problem"] == problem]
     records = [comparison.records[r["key"]] for r in prow if r["key"] in comparison.records]
     solutions = plot_problem_solutions(loaded, records)
-    return ProblemFigures(plot_problem_scene(loaded), plot_problem_stats(prow), solutions)
+    unit = path_length_unit(getattr(loaded, "kind", "") if loaded is not None else "")
+    return ProblemFigures(plot_problem_scene(loaded), plot_problem_stats(prow), solutions,
+                          plot_progress(records, unit))
 
 
 def _quiet_crashes() -> None:
@@ -581,7 +619,10 @@ def _problem_section(problem: str, prow: list[dict[str, Any]], loaded: Any, draw
         sol = figs.solutions
         legend = html.escape(json.dumps(list(sol.legend)), quote=True)
         parts.append(_img(sol.png, f"{problem}: solutions of {', '.join(sol.legend) or 'no planner'}",
-                          data=f" data-legend=\"{legend}\"") + "</div>")
+                          data=f" data-legend=\"{legend}\""))
+        if figs.progress:
+            parts.append(_img(figs.progress, f"{problem}: best cost over time"))
+        parts.append("</div>")
         parts.append(f"<p class='note'>solution figure: {html.escape(sol.note)}</p>")
     parts.append(f"<details><summary>runs ({len(prow)})</summary>"
                  f"{_runs_table(prow, 'runs-' + _anchor(problem))}</details></div>")

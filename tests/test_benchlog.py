@@ -60,7 +60,7 @@ def _property_types(log: str) -> dict[str, str]:
 def comparison(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench") / "out"
     return run_comparison(resolve_inputs([str(PROBLEM)]), out, planners=PLANNERS, repeat=1, workers=2,
-                          progress=False, report=False)
+                          progress=False)
 
 
 def test_shared_attribute_names_have_omPL_types_and_the_status_enum_is_ompls(tmp_path, comparison):
@@ -156,3 +156,12 @@ def test_planner_arenas_own_loader_reads_the_database(comparison):
     assert {"time", "solution length", "best cost", "memory", "status"} <= set(data["attributes"])
     assert data["runs"].height == len(PLANNERS) and data["progress"].height > 0
     assert {"kind", "length unit"} <= set(data["parameters"])
+
+
+def test_the_report_draws_the_anytime_planners_best_cost_over_time(comparison):
+    from motionkit.problems.report import plot_progress
+
+    records = list(comparison.records.values())
+    assert plot_progress([r for r in records if r["planner"] == "arm.rrt_connect"], "rad") is None
+    assert plot_progress(records, "rad") is not None
+    assert 'alt="arm_planar2r_around_disc: best cost over time"' in comparison.report.read_text()
