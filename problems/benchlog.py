@@ -154,17 +154,19 @@ def _one_token(text: str) -> str:
 
 
 def _field(value: Any, sql_type: str) -> str:
+    """One value as the log writes it; empty (NULL) for None, non-finite numbers and values that
+    are not one number (a planner's stat may be a list, e.g. iterations per restart)."""
     if value is None:
         return ""
     if sql_type == "BOOLEAN":
         return "1" if value else "0"
-    if sql_type in ("INTEGER", "ENUM"):
-        return str(int(value))
     try:
-        value = float(value)
+        number = float(value)
     except (TypeError, ValueError):
         return ""
-    return "" if not math.isfinite(value) else repr(value)
+    if not math.isfinite(number):
+        return ""
+    return str(int(number)) if sql_type in ("INTEGER", "ENUM") else repr(number)
 
 
 def _cpu_info() -> str:

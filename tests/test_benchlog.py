@@ -165,3 +165,15 @@ def test_the_report_draws_the_anytime_planners_best_cost_over_time(comparison):
     assert plot_progress([r for r in records if r["planner"] == "arm.rrt_connect"], "rad") is None
     assert plot_progress(records, "rad") is not None
     assert 'alt="arm_planar2r_around_disc: best cost over time"' in comparison.report.read_text()
+
+
+def test_values_that_are_not_one_number_are_written_as_null():
+    from motionkit.problems.benchlog import RunView, format_benchmark_log
+
+    row = {"planner": "p", "status": "solved", "seed": 3, "solve_time_s": 0.5, "valid": True}
+    record = {"stats": {"iterations": [10, 12], "search_time_s": "nan", "waypoints": 4}}
+    log = format_benchmark_log("x", [RunView(row, record)])
+    line = next(ln for ln in log.splitlines() if ln.count("; ") == len(RUN_PROPERTIES))
+    values = dict(zip([name for name, _, _ in RUN_PROPERTIES], line.split("; "), strict=False))
+    assert values["iterations"] == "" and values["time"] == "" and values["solution segments"] == "3"
+    assert values["seed"] == "3" and values["solve time"] == "0.5" and values["correct solution"] == "1"
