@@ -63,8 +63,10 @@ def comparison(tmp_path_factory):
                           progress=False)
 
 
-def test_shared_attribute_names_have_omPL_types_and_the_status_enum_is_ompls(tmp_path, comparison):
-    ompl_types = _property_types(_ompl_own_log(tmp_path))
+def test_shared_attribute_names_have_ompl_types_and_the_status_enum_is_ompls(tmp_path, comparison, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # OMPL's Benchmark writes a .console file into the working directory
+    ompl_log = _ompl_own_log(tmp_path)
+    ompl_types = _property_types(ompl_log)
     ours = {name: sql for name, sql, _ in RUN_PROPERTIES}
     shared = set(ours) & set(ompl_types)
     # the attributes Planner Arena users look for carry OMPL's name and type
@@ -73,7 +75,6 @@ def test_shared_attribute_names_have_omPL_types_and_the_status_enum_is_ompls(tmp
                  "best cost", "iterations", "memory"):
         assert name in shared, name
         assert ours[name] == ompl_types[name], name
-    ompl_log = _ompl_own_log(tmp_path)
     ompl_enum = next(line for line in ompl_log.splitlines() if line.startswith("status|"))
     assert ompl_enum.split("|")[1:] == list(OMPL_STATUS_ENUM)
     log = next((comparison.out_dir / "benchmark").glob("*.log")).read_text()
