@@ -350,6 +350,16 @@ cost of the chosen solution).
 """
 
 
+PATH_LENGTH_UNITS = {"arm_plan": "rad", "cspace": "rad", "trajectory": "rad", "time_parameterization": "rad",
+                     "mobile_plan": "m"}
+"""The unit of ``path_length`` per problem kind: joint space (rad) for arms, x-y (m) for mobile bases."""
+
+
+def path_length_unit(kind: str) -> str:
+    """``PATH_LENGTH_UNITS[kind]``, or "" for kinds without paths (``ik``) or unknown kinds."""
+    return PATH_LENGTH_UNITS.get(kind, "")
+
+
 def _number(value: Any) -> float | None:
     if isinstance(value, bool) or value is None:
         return None
@@ -402,7 +412,7 @@ def key_figures(record: dict[str, Any], kind: str = "") -> dict[str, float | Non
 
 
 CSV_COLUMNS = ("problem", "kind", "planner", "planner_id", "seed", "repeat", "status", "solve_time_s",
-               "wall_time_s", "cost", "path_length", "duration_s", "n_solutions", "valid",
+               "wall_time_s", "cost", "path_length", "path_length_unit", "duration_s", "n_solutions", "valid",
                "min_clearance_m", "checked_at", "message", "key")
 
 
@@ -425,6 +435,7 @@ def record_row(record: dict[str, Any], kind: str = "") -> dict[str, Any]:
         "checked_at": validation.get("checked_at", "") if validation else "",
         "message": (record.get("message") or "").replace("\n", " ")[:300],
         "key": run.get("key", ""),
+        "path_length_unit": path_length_unit(kind),
     }
     row.update(key_figures(record, kind))
     return row
@@ -704,10 +715,16 @@ def build_parser(prog: str = "motionkit compare") -> argparse.ArgumentParser:
     return p
 
 
+DEFAULT_CLI_REPEAT = 5
+"""Runs per problem and planner of ``motionkit compare`` when neither ``--repeat`` nor the suite
+says: five solve times give a box plot a median and quartiles, on a machine whose timings vary."""
+
+
 def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--planners", nargs="+", default=None, metavar="ID",
                    help="planner ids to run (each where it accepts the problem's kind; comma lists ok)")
-    p.add_argument("--repeat", type=int, default=None, help="runs per problem and planner (seeds S..S+N-1)")
+    p.add_argument("--repeat", type=int, default=None,
+                   help="runs per problem and planner (seeds S..S+N-1; compare: the suite's, else 5)")
     p.add_argument("--seed", type=int, default=None, help="base seed (default: the suite's or problem's)")
     p.add_argument("--time-limit", type=float, default=None, help="time limit per run, s")
     p.add_argument("--workers", type=int, default=None,
@@ -754,7 +771,8 @@ def cli_main(argv: list[str] | None = None) -> int:
         suite = resolve_inputs(args.inputs)
         workers = args.workers or default_workers(args.dask)
         comparison = run_comparison(
-            suite, args.out, planners=args.planners, repeat=args.repeat, seed=args.seed,
+            suite, args.out, planners=args.planners, seed=args.seed,
+            repeat=args.repeat or suite.repeat or DEFAULT_CLI_REPEAT,
             time_limit=args.time_limit, workers=workers, dask=args.dask, grace_s=args.grace,
             memory_limit_mb=args.memory_limit, imports=tuple(args.imports), progress=not args.quiet)
     except (CompareInputError, ExecutorConnectError) as exc:
