@@ -87,13 +87,15 @@ class BlendOptions(TrajectoryOptions):
 
 class MinJerkOptions(TrajectoryOptions):
     """``cost``: integral of squared jerk or snap; ``duration`` (s) fixes the total time,
-    ``None`` searches the shortest feasible one; ``grid``: limit checks per segment."""
+    ``None`` searches the shortest feasible one, to ``time_tolerance`` (relative: the time
+    scale found is at most that fraction above the shortest grid-feasible one); ``grid``:
+    limit checks per segment."""
 
     cost: Literal["jerk", "snap"] = "jerk"
     degree: int = Field(7, ge=5, le=11)
     grid: int = Field(20, ge=3, le=200)
     duration: float | None = Field(None, gt=0)
-    bisection_steps: int = Field(8, ge=0, le=40)
+    time_tolerance: float = Field(1e-4, ge=1e-8, le=0.1)
 
 
 class ToppraOptions(TrajectoryOptions):
@@ -406,7 +408,7 @@ def solve_toppra(problem: TrajectoryProblem, options: ToppraOptions, seed: int, 
 @_traj_planner(
     "traj.min_jerk",
     MinJerkOptions,
-    "minimum-jerk/snap through the vias: OSQP on Bernstein coefficients, limits on a grid",
+    "minimum-jerk/snap through the vias: HiGHS LP time search, OSQP shape, limits on a grid",
 )
 def solve_min_jerk(
     problem: TrajectoryProblem, options: MinJerkOptions, seed: int, time_limit: float
@@ -422,7 +424,7 @@ def solve_min_jerk(
             degree=options.degree,
             cost_order=3 if options.cost == "jerk" else 4,
             grid=options.grid,
-            bisection_steps=options.bisection_steps,
+            time_tolerance=options.time_tolerance,
             durations=None if problem.times is None else np.diff(problem.times),
         )
     except TrajectoryError as err:
@@ -431,6 +433,7 @@ def solve_min_jerk(
         "time_scale": res.time_scale,
         "repair_scale": res.repair_scale,
         "qp_solves": res.qp_solves,
+        "lp_solves": res.lp_solves,
         "cost": res.cost,
     }
     return _finish(problem, res.trajectory, res.via_times, options, stats, t_start=t0)
