@@ -10,19 +10,30 @@ planner × seed, key ``"PROBLEM | PLANNER | seed N"``) holds:
 - ``figures`` — the key figures of ``compare.key_figures`` (``cost``, ``path_length``,
   ``duration_s``, ``n_solutions``) that the run has, each ``{value, abs_tol, rel_tol}``; a
   change is ``|now - value| > abs_tol + rel_tol * |value|``. Tolerances: for a deterministic
-  run ``DETERMINISTIC_TOL``; for a run whose solution differed between the ``--update``
-  passes, ``rel_tol = max(0.25, 3 × the largest relative spread seen)``; a figure the problem
-  file states in ``expected.figures`` keeps the file's tolerance;
+  run, its planner family's (``FAMILY_TOLERANCES``: derived from the solver's own tolerance,
+  so that floating-point noise — another BLAS kernel, another CPU — passes and a changed
+  answer does not); for a run whose solution differed between the ``--update`` passes,
+  ``rel_tol = max(0.25, 3 × the largest relative spread seen)``; a figure the problem file
+  states in ``expected.figures`` keeps the file's tolerance;
 - ``solution_hash`` — SHA-256 (16 hex digits) of the solution with every number rounded to
-  ``HASH_DECIMALS`` decimals, and ``solution_signature`` (per solution field: count, mean,
-  RMS, min, max of its numbers), only where the run is deterministic (every ``--update`` pass
-  gave the same status and solution), else null. A different hash is a change unless the
-  signature agrees to 1e-6 of each field's scale: rounding turns 1e-9 solver noise on a value
-  next to a rounding boundary into another hash, and that is not a change of the answer;
+  ``HASH_DECIMALS`` decimals, only for a deterministic run of a **bit-exact** family (its
+  answer is a choice among grid cells, not a floating-point result), else null; and
+  ``solution_signature`` (per solution field: count, mean, RMS, min, max of its numbers) for
+  every deterministic run. A bit-exact run is a change when its hash differs and the signature
+  moved beyond 1e-6 of a field's scale (rounding turns 1e-12 noise on a value next to a
+  rounding boundary into another hash, which is not a change of the answer). Any other
+  deterministic run is judged by its figures and its signature at the family's ``rel_tol``
+  (counts of sampled fields may differ by 1 %: a duration 1e-9 longer can add a sample);
 - ``time_ratio`` — solve time divided by the reference operation
   (``executor.reference_operation_s``) timed in the same process just before the solve.
-  Timing is only warned about (``TIME_WARN_FACTOR``), never fails, because machines are noisy;
-  so is a run that now hits its time limit (status ``timeout``, baseline or file said otherwise).
+  Timing is only warned about, never fails, and only beyond the noise of the same pass: a run
+  is SLOWER when its ratio exceeds the baseline's by more than ``TIME_WARN_FACTOR`` times the
+  pass's timing noise (``timing_noise``: the spread of the reference operation over the
+  pass's runs and within each run). So is a run that now hits its time limit (``timeout``).
+
+``--update`` writes the baseline file it read (``--baseline PATH``, default the suite's file
+in the package's ``problems/baselines/``) and refuses a path inside an installed
+(site-packages) package: bless into a source checkout, or pass ``--baseline``.
 
 A run the baseline does not know (``NEW``: added since the last ``--update``) is a warning;
 one the baseline has but the suite no longer runs (``MISSING``) is a change.
@@ -65,8 +76,83 @@ BASELINE_FORMAT = "motionkit-baseline/1"
 HASH_DECIMALS = 6
 DETERMINISTIC_TOL = {"abs_tol": 1e-9, "rel_tol": 1e-6}
 NONDETERMINISTIC_MIN_REL_TOL = 0.25
-TIME_WARN_FACTOR = 2.0
+TIME_WARN_FACTOR = 2.0  # slower than this many times the pass's own timing noise: a warning
 TIME_WARN_MIN_S = 0.05  # runs faster than this are too noisy to warn about
+SIGNATURE_COUNT_REL_TOL = 0.01  # sampled fields of a non-bit-exact run may gain or lose 1 % of samples
+
+
+@dataclass(frozen=True)
+class FamilyTolerance:
+    """How the deterministic runs of one planner family are judged.
+
+    ``rel_tol``/``abs_tol``: of every key figure and of the solution signature; ``bit_exact``:
+    the solution is a choice among grid cells (exact by design), so its hash is kept;
+    ``why``: where the tolerance comes from.
+    """
+
+    rel_tol: float
+    abs_tol: float
+    bit_exact: bool
+    why: str
+
+
+_CLOSED_FORM = FamilyTolerance(1e-9, 1e-9, False, "closed form: libm/BLAS rounding only (~1e-15 relative)")
+_SEEDED_SEARCH = FamilyTolerance(
+    1e-6, 1e-9, False, "seeded sampling search with float collision checks: the same samples on any "
+    "machine; figures move only by FK/BLAS rounding (measured < 1e-9 across OpenBLAS kernels)")
+_GRID = FamilyTolerance(1e-9, 1e-9, True, "search over grid cells: the answer is a set of cells, exact by design")
+# Longest matching prefix of the planner id wins; ids outside every family: DEFAULT_FAMILY.
+FAMILY_TOLERANCES: dict[str, FamilyTolerance] = {
+    "ik.analytic": _CLOSED_FORM,
+    "ik.path": FamilyTolerance(1e-9, 1e-9, False, "closed-form IK per pose, then a graph search over them"),
+    "ik.numeric": FamilyTolerance(1e-5, 1e-6, False, "Levenberg–Marquardt stops at 1e-6 m / 1e-6 rad pose error"),
+    "ik.nlp": FamilyTolerance(1e-6, 1e-8, False, "Ipopt tol 1e-10, constraint violation 1e-10"),
+    "traj.cubic": _CLOSED_FORM,
+    "traj.quintic": _CLOSED_FORM,
+    "traj.lspb": _CLOSED_FORM,
+    "traj.stop_at_vias": FamilyTolerance(1e-8, 1e-9, False, "Ruckig's closed-form profiles, roots polished to ~1e-12"),
+    "traj.ruckig": FamilyTolerance(1e-8, 1e-9, False, "Ruckig's closed-form profiles, roots polished to ~1e-12"),
+    "traj.toppra": FamilyTolerance(1e-6, 1e-9, False, "TOPP-RA's per-stage LPs (seidel) and a spline fit; "
+                                   "the repair's bisection stops at 1e-6"),
+    "traj.min_jerk": FamilyTolerance(1e-4, 1e-9, False, "the time search stops within time_tolerance "
+                                     "(1e-4 relative) of the shortest feasible time; exact LP/QP otherwise"),
+    "traj.min_time": FamilyTolerance(1e-5, 1e-9, False, "Ipopt tol 1e-8 on a multiple-shooting NLP"),
+    "cspace.grid": _GRID,
+    "mobile.wavefront": _GRID,
+    "mobile.grid_cells": _GRID,
+    "mobile.quadtree": _GRID,
+    "mobile.casadi_smooth": FamilyTolerance(1e-6, 1e-9, False, "Ipopt (default tol 1e-8) on the smoothing NLP"),
+    "mobile.potential": FamilyTolerance(1e-6, 1e-9, False, "fixed-step gradient descent: rounding accumulates "
+                                        "over its steps"),
+    "mobile.": FamilyTolerance(1e-6, 1e-9, False, "polygon geometry (shapely/GEOS) and float path lengths"),
+    "mobile.ompl.": _SEEDED_SEARCH,
+    "arm.": _SEEDED_SEARCH,
+}
+DEFAULT_FAMILY = FamilyTolerance(DETERMINISTIC_TOL["rel_tol"], DETERMINISTIC_TOL["abs_tol"], True,
+                                 "unknown family (a plugin): held exactly, hash kept")
+
+
+def family_tolerance(planner_id: str) -> FamilyTolerance:
+    """The ``FAMILY_TOLERANCES`` entry of the longest prefix of ``planner_id`` (else ``DEFAULT_FAMILY``)."""
+    best = max((p for p in FAMILY_TOLERANCES if planner_id.startswith(p)), key=len, default=None)
+    return FAMILY_TOLERANCES[best] if best is not None else DEFAULT_FAMILY
+
+
+def is_installed_location(path: Path) -> bool:
+    """True when ``path`` lies inside a site-packages (or dist-packages) folder of this Python."""
+    import site
+    import sysconfig
+
+    roots = {sysconfig.get_paths()[k] for k in ("purelib", "platlib")}
+    roots |= set(site.getsitepackages()) | {site.getusersitepackages()}
+    resolved = Path(path).resolve()
+    for root in roots:
+        try:
+            resolved.relative_to(Path(root).resolve())
+            return True
+        except ValueError:
+            continue
+    return any(part in ("site-packages", "dist-packages") for part in resolved.parts)
 
 
 def baselines_root() -> Path:
@@ -134,19 +220,48 @@ def solution_signature(solution: dict[str, Any]) -> dict[str, list[float]]:
 
 
 def signature_difference(then: dict[str, list[float]], now: dict[str, list[float]],
-                         rel_tol: float = 1e-6) -> str | None:
-    """The first field whose summary moved beyond ``rel_tol`` of its scale, or None."""
+                         rel_tol: float = 1e-6, count_rel_tol: float = 0.0) -> str | None:
+    """The first field whose summary moved beyond ``rel_tol`` of its scale, or None.
+
+    ``count_rel_tol``: a field's number count may change by that fraction (then only its
+    min and max are compared: a sample more or less shifts the mean and RMS by ~1/count).
+    """
     for key in sorted(set(then) | set(now)):
         a, b = then.get(key), now.get(key)
         if a is None or b is None:
             return f"{key} {'added' if a is None else 'removed'}"
-        if a[0] != b[0]:
+        same_count = a[0] == b[0]
+        if not same_count and abs(a[0] - b[0]) > count_rel_tol * max(a[0], b[0]):
             return f"{key}: {int(a[0])} -> {int(b[0])} numbers"
         scale = max(abs(a[3]), abs(a[4]), abs(a[2]), 1e-9)
         for name, x, y in zip(("mean", "rms", "min", "max"), a[1:], b[1:], strict=True):
-            if abs(x - y) > rel_tol * scale:
+            if (same_count or name in ("min", "max")) and abs(x - y) > rel_tol * scale:
                 return f"{key} {name}: {x:.9g} -> {y:.9g}"
     return None
+
+
+def solutions_agree(planner_id: str, then: dict[str, list[float]], now: dict[str, list[float]]) -> str | None:
+    """None when two signatures of ``planner_id``'s solution agree within its family's tolerance,
+    else the first difference."""
+    fam = family_tolerance(planner_id)
+    if fam.bit_exact:
+        return signature_difference(then, now)
+    return signature_difference(then, now, rel_tol=max(fam.rel_tol, 1e-6), count_rel_tol=SIGNATURE_COUNT_REL_TOL)
+
+
+def timing_noise(observations: list[Observation]) -> float:
+    """The timing noise of one pass (>= 1): the larger of the reference operation's spread over
+    the pass's runs (90th / 10th percentile of their own timings) and the median spread within
+    a run (max / min of its repeats). 1 when the pass timed nothing."""
+    import statistics
+
+    refs = sorted(o.reference_s for o in observations if o.reference_s)
+    within = [o.reference_spread for o in observations if o.reference_spread]
+    across = 1.0
+    if len(refs) >= 3:
+        q = statistics.quantiles(refs, n=10, method="inclusive")
+        across = q[-1] / q[0]
+    return max(1.0, across, statistics.median(within) if within else 1.0)
 
 
 def entry_key(problem: str, planner: str, seed: Any) -> str:
@@ -170,6 +285,7 @@ class Observation:
     expected: Any = None
     stats: dict[str, float] = field(default_factory=dict)
     reference_s: float | None = None  # the reference operation timed in the run's own process
+    reference_spread: float | None = None  # max / min of those timings (noise of the moment)
 
     def time_ratio(self, fallback_reference_s: float) -> float:
         """Solve time over the reference operation (the run's own timing if it has one)."""
@@ -198,7 +314,8 @@ def observe(comparison: Comparison) -> dict[str, Observation]:
             solve_time_s=float(rec.get("solve_time_s") or 0.0), expected=expected,
             stats={k: float(v) for k, v in (rec.get("stats") or {}).items()
                    if isinstance(v, int | float) and not isinstance(v, bool)},
-            reference_s=(rec.get("run") or {}).get("reference_s"))
+            reference_s=(rec.get("run") or {}).get("reference_s"),
+            reference_spread=(rec.get("run") or {}).get("reference_spread"))
     return out
 
 
@@ -215,16 +332,17 @@ def make_baseline(suite: Suite, first: dict[str, Observation], others: list[dict
     for key, obs in sorted(first.items()):
         again = [o[key] for o in others if key in o]
         volatile = obs.planner_id in suite.volatile or f"{obs.problem} | {obs.planner}" in suite.volatile
+        fam = family_tolerance(obs.planner_id)
         deterministic = not volatile and len(again) == len(others) and bool(others) and all(
             a.status == obs.status and (a.solution_hash == obs.solution_hash
-                                        or signature_difference(obs.signature, a.signature) is None)
+                                        or solutions_agree(obs.planner_id, obs.signature, a.signature) is None)
             for a in again)
         figures = {}
         for name, value in obs.figures.items():
             if value is None:
                 continue
             if deterministic:
-                tol = dict(DETERMINISTIC_TOL)
+                tol = {"abs_tol": fam.abs_tol, "rel_tol": fam.rel_tol}
             else:
                 seen = [a.figures.get(name) for a in again if a.figures.get(name) is not None]
                 spread = max((abs(v - value) / max(abs(value), 1e-12) for v in seen), default=0.0)
@@ -238,7 +356,8 @@ def make_baseline(suite: Suite, first: dict[str, Observation], others: list[dict
             "problem": obs.problem, "planner": obs.planner, "planner_id": obs.planner_id, "seed": obs.seed,
             "status": obs.status, "volatile": volatile,
             "also_seen": sorted({a.status for a in again} - {obs.status}), "deterministic": deterministic,
-            "solution_hash": obs.solution_hash if deterministic else None,
+            "bit_exact": fam.bit_exact,
+            "solution_hash": obs.solution_hash if deterministic and fam.bit_exact else None,
             "solution_signature": obs.signature if deterministic else None,
             "figures": figures, "time_ratio": round(obs.time_ratio(reference_s), 3),
         }
@@ -286,6 +405,7 @@ class RegressReport:
     changes: list[Change] = field(default_factory=list)
     warnings: list[Change] = field(default_factory=list)
     checked: int = 0
+    timing_noise: float = 1.0  # the pass's timing noise (``timing_noise``) the SLOWER test allowed for
 
     @property
     def ok(self) -> bool:
@@ -333,6 +453,8 @@ def compare_to_baseline(baseline: dict[str, Any], now: dict[str, Observation], r
     """Every change beyond tolerance (and the timing warnings) of ``now`` against ``baseline``."""
     report = RegressReport()
     runs = baseline.get("runs", {})
+    noise = timing_noise(list(now.values()))
+    report.timing_noise = noise
     for key, obs in now.items():
         report.checked += 1
         for change in check_expected(obs):
@@ -370,11 +492,17 @@ def compare_to_baseline(baseline: dict[str, Any], now: dict[str, Observation], r
             if moved is not None or not base.get("solution_signature"):
                 report.changes.append(Change("CHANGED", key, "solution_hash", base["solution_hash"],
                                              obs.solution_hash, f"solution differs: {moved}"))
+        elif not base.get("solution_hash") and base.get("deterministic") and base.get("solution_signature"):
+            moved = solutions_agree(obs.planner_id, base["solution_signature"], obs.signature)
+            if moved is not None:
+                report.changes.append(Change("CHANGED", key, "solution", "signature", "moved",
+                                             f"solution differs beyond the family tolerance: {moved}"))
         ratio_then = base.get("time_ratio")
         ratio_now = obs.time_ratio(reference_s)
-        slower = ratio_then and ratio_now > TIME_WARN_FACTOR * ratio_then
+        slower = ratio_then and ratio_now > TIME_WARN_FACTOR * noise * ratio_then
         if slower and obs.solve_time_s > TIME_WARN_MIN_S:
-            note = f"x{ratio_now / ratio_then:.1f} (solve time / reference operation)"
+            note = (f"x{ratio_now / ratio_then:.1f} (solve time / reference operation; "
+                    f"timing noise of this pass x{noise:.2f})")
             report.warnings.append(Change("SLOWER", key, "time_ratio", _fmt(ratio_then), _fmt(ratio_now),
                                           note))
     if check_missing:
@@ -418,6 +546,9 @@ def run_regress(suite: Suite, baseline_path: Path, *, update: bool = False, out_
     baseline_path = Path(baseline_path)
     if not update and not baseline_path.is_file():
         raise CompareInputError(f"no baseline at {baseline_path}; create it with --update")
+    if update and is_installed_location(baseline_path):
+        raise CompareInputError(f"--update would write {baseline_path}, inside an installed package; "
+                                "run it from a source checkout (pip install -e) or pass --baseline PATH")
     run_options.setdefault("report", False)
     run_options.setdefault("time_reference", True)
     tmp = Path(tempfile.mkdtemp(prefix="motionkit-regress-"))
@@ -463,7 +594,8 @@ def cli_main(argv: list[str] | None = None) -> int:
     p.add_argument("--update", action="store_true",
                    help="write the baseline from this run (shows what changed)")
     p.add_argument("--baseline", type=Path, default=None,
-                   help="baseline file (default: problems/baselines/SUITE.json in the package)")
+                   help="baseline file to read and, with --update, to write (default: "
+                        "problems/baselines/SUITE.json in the package; never written inside site-packages)")
     p.add_argument("--out", type=Path, default=None, help="keep the runs in this (fresh) folder")
     p.add_argument("--update-passes", type=int, default=3,
                    help="with --update: passes over the suite that decide what is deterministic (>= 2)")

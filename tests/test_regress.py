@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+from pathlib import Path
 
 import pytest
 import test_compare_probe as probe
@@ -196,3 +197,111 @@ def test_regress_catches_a_perturbed_cost_weight_in_a_library_problem(tmp_path, 
     assert cli_main([str(path), "--baseline", str(baseline), "--planners", "ik.analytic", "--quiet"]) == 1
     out = capsys.readouterr().out
     assert re.search(r"CHANGED +ik_planar3r_heading_weighted \| ik.analytic \| seed 0 +cost", out)
+
+
+def _obs(planner_id, duration, *, signature=None, reference_s=None, spread=None, solve_time_s=0.01, h="h"):
+    from motionkit.problems.regress import Observation
+
+    return Observation(key="k", problem="p", planner=planner_id, planner_id=planner_id, seed=0, status="solved",
+                       figures={"duration_s": duration, "cost": None, "path_length": None, "n_solutions": None},
+                       solution_hash=h, solve_time_s=solve_time_s, signature=signature or {},
+                       reference_s=reference_s, reference_spread=spread)
+
+
+def _bless(planner_id, duration, signature=None, h="h"):
+    from motionkit.problems.compare import Suite
+    from motionkit.problems.regress import make_baseline
+
+    first = {"k": _obs(planner_id, duration, signature=signature, h=h)}
+    return make_baseline(Suite(name="s"), first, [dict(first), dict(first)], reference_s=0.002)
+
+
+def test_a_figure_is_held_to_its_family_tolerance_inside_passes_outside_fails():
+    from motionkit.problems.regress import compare_to_baseline, family_tolerance
+
+    fam = family_tolerance("traj.min_jerk")
+    assert fam.rel_tol == 1e-4 and not fam.bit_exact  # the time search's stated tolerance
+    doc = _bless("traj.min_jerk", 4.0)
+    entry = doc["runs"]["k"]
+    assert entry["figures"]["duration_s"]["rel_tol"] == 1e-4 and entry["solution_hash"] is None
+    inside = compare_to_baseline(doc, {"k": _obs("traj.min_jerk", 4.0 * (1 + 0.5e-4), h="other")}, 0.002)
+    assert inside.ok, inside.changes  # and another hash is no change for a non-bit-exact family
+    outside = compare_to_baseline(doc, {"k": _obs("traj.min_jerk", 4.0 * (1 + 3e-4))}, 0.002)
+    assert [(c.kind, c.figure) for c in outside.changes] == [("CHANGED", "duration_s")]
+    # a closed-form family is held far tighter: the same 0.5e-4 is a change there
+    assert family_tolerance("traj.quintic").rel_tol == 1e-9
+    doc = _bless("traj.quintic", 4.0)
+    assert not compare_to_baseline(doc, {"k": _obs("traj.quintic", 4.0 * (1 + 0.5e-4))}, 0.002).ok
+
+
+def test_a_non_bit_exact_solution_is_judged_by_its_signature_and_a_grid_one_by_its_hash():
+    from motionkit.problems.regress import compare_to_baseline, solution_signature
+
+    sol = {"times": [0.0, 0.5, 1.0], "q": [[0.0, 1.0], [0.5, 1.5], [1.0, 2.0]]}
+    doc = _bless("traj.min_jerk", 1.0, solution_signature(sol))
+    noisy = {"times": [0.0, 0.5, 1.0 + 1e-9], "q": [[0.0, 1.0], [0.5, 1.5 + 1e-9], [1.0, 2.0]]}
+    assert compare_to_baseline(doc, {"k": _obs("traj.min_jerk", 1.0, signature=solution_signature(noisy),
+                                              h="x")}, 0.002).ok
+    moved = {"times": [0.0, 0.5, 1.0], "q": [[0.0, 1.0], [0.5, 1.5], [1.0, 2.01]]}
+    report = compare_to_baseline(doc, {"k": _obs("traj.min_jerk", 1.0, signature=solution_signature(moved))}, 0.002)
+    assert [(c.kind, c.figure) for c in report.changes] == [("CHANGED", "solution")]
+    assert "q mean" in report.changes[0].note
+    # cspace.grid is bit-exact by design: its hash is kept, and another hash with another
+    # signature is a change even when every figure agrees
+    grid = _bless("cspace.grid", 1.0, solution_signature(sol), h="a")
+    assert grid["runs"]["k"]["solution_hash"] == "a" and grid["runs"]["k"]["bit_exact"] is True
+    report = compare_to_baseline(grid, {"k": _obs("cspace.grid", 1.0, signature=solution_signature(moved),
+                                                 h="b")}, 0.002)
+    assert [(c.kind, c.figure) for c in report.changes] == [("CHANGED", "solution_hash")]
+
+
+def test_update_writes_the_baseline_it_was_given_and_never_into_site_packages(tmp_path, capsys):
+    import sysconfig
+
+    from motionkit.problems.regress import baselines_root, is_installed_location
+
+    packaged = baselines_root() / "builtin.json"
+    before = packaged.read_bytes()
+    path = _problem(tmp_path)
+    baseline = tmp_path / "elsewhere" / "mine.json"
+    baseline.parent.mkdir()
+    assert _regress(path, baseline, "--update") == 0
+    assert json.loads(baseline.read_text())["runs"]["reach | probe.ok | seed 0"]["status"] == "solved"
+    assert _regress(path, baseline) == 0  # round trip: the file written is the file read
+    assert packaged.read_bytes() == before
+    # a baseline inside site-packages is refused before anything runs or is written
+    target = Path(sysconfig.get_paths()["purelib"]) / "motionkit-test-baseline-never-written.json"
+    assert is_installed_location(target) and not is_installed_location(baseline)
+    capsys.readouterr()
+    assert _regress(path, target, "--update") == 2
+    err = capsys.readouterr().err
+    assert "installed package" in err and "--baseline" in err and len(err.strip().splitlines()) == 1
+    assert not target.exists()
+
+
+def test_slower_is_judged_against_the_timing_noise_of_the_same_pass():
+    from motionkit.problems.regress import compare_to_baseline, timing_noise
+
+    doc = _bless("traj.min_jerk", 1.0)
+    doc["runs"]["k"]["time_ratio"] = 10.0  # the run used to take 10 reference operations
+
+    def pass_with(ratio, refs, spread):
+        # the run under test plus the pass's other runs, whose own reference timings show the noise
+        now = {"k": _obs("traj.min_jerk", 1.0, reference_s=0.002, spread=spread, solve_time_s=ratio * 0.002)}
+        for i, r in enumerate(refs):
+            now[f"other{i}"] = _obs("probe.ok", None, reference_s=r, spread=spread)
+        return now
+
+    quiet = pass_with(3.0 * 10.0, [0.002] * 9, 1.02)
+    assert timing_noise(list(quiet.values())) == pytest.approx(1.02)
+    warned = compare_to_baseline(doc, quiet, 0.002, check_missing=False).warnings
+    assert [c.kind for c in warned if c.key == "k"] == ["SLOWER"]  # x3 on a quiet machine: > 2 x 1.02
+    # a loaded machine: the reference operation itself varies 2.5x across the pass
+    loaded = pass_with(3.0 * 10.0, [0.002, 0.0025, 0.003, 0.0035, 0.004, 0.0045, 0.005, 0.002, 0.005], 1.3)
+    noise = timing_noise(list(loaded.values()))
+    assert noise == pytest.approx(2.5)
+    assert not [c for c in compare_to_baseline(doc, loaded, 0.002, check_missing=False).warnings if c.key == "k"]
+    # but a run 8x slower is beyond even that noise (8 > 2 x 2.5)
+    slow = pass_with(8.0 * 10.0, [0.002, 0.0025, 0.003, 0.0035, 0.004, 0.0045, 0.005, 0.002, 0.005], 1.3)
+    assert [c.kind for c in compare_to_baseline(doc, slow, 0.002, check_missing=False).warnings
+            if c.key == "k"] == ["SLOWER"]

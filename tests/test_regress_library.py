@@ -18,7 +18,7 @@ def test_the_builtin_baseline_is_a_readable_file_covering_the_suite():
     for key, entry in doc["runs"].items():
         assert key == f"{entry['problem']} | {entry['planner']} | seed {entry['seed']}"
         assert entry["status"] in ("solved", "failed", "infeasible", "timeout", "error")
-        assert (entry["solution_hash"] is not None) == entry["deterministic"]
+        assert (entry["solution_hash"] is not None) == (entry["deterministic"] and entry["bit_exact"])
 
 
 def test_the_library_matches_its_baseline(capsys):
