@@ -5,8 +5,12 @@ Output directory layout (``--out DIR``):
 - ``runs/KEY.json``: one record per run (``Result.to_dict()`` plus a ``"run"`` block, see
   ``executor.run_metadata``), written atomically (tmp file + ``os.replace``). A record that is
   already there is kept and never recomputed: re-running the same command resumes. (A record
-  of the same key made from a different problem file, options, seed or time limit — its
-  ``fingerprint`` differs — is recomputed.)
+  of the same key whose ``fingerprint`` differs — another problem file, MoveIt scene or
+  request, mesh, robot URDF/SRDF, options, seed, time limit or motionkit version; see
+  ``executor.run_fingerprint`` — is recomputed.)
+- Every run has a memory cap (``executor.DEFAULT_MEMORY_LIMIT_MB`` of address space above its
+  worker's, ``--memory-limit MB`` to change it, ``0`` for none); a run past it is an ``error``
+  whose message says "memory limit", and the batch goes on.
 - ``results.csv``: one row per run with the key figures (``CSV_COLUMNS``).
 - ``benchmark/PROBLEM.log``: an OMPL benchmark log per problem, and ``benchmark/plannerarena.db``
   built from them by ``ompl.tools.readBenchmarkLog`` (open it in Planner Arena).
@@ -35,11 +39,14 @@ from typing import Any
 import yaml
 from motionkit.problems.errors import ProblemError
 from motionkit.problems.executor import (
+    DEFAULT_MEMORY_LIMIT_MB,
     ExecutorConnectError,
     RunTask,
+    inputs_digest,
     load_cached,
     make_executor,
     problem_ref_for,
+    problem_source_files,
     run_fingerprint,
 )
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -249,7 +256,7 @@ def _planner_kinds(planner_id: str) -> tuple[str, ...] | None:
 
 def plan_runs(suite: Suite, *, planners: list[str] | None = None, repeat: int | None = None,
               seed: int | None = None, time_limit: float | None = None, grace_s: float = 2.0,
-              memory_limit_mb: float | None = None, imports: tuple[str, ...] = (),
+              memory_limit_mb: float | None = DEFAULT_MEMORY_LIMIT_MB, imports: tuple[str, ...] = (),
               time_reference: bool = False) -> RunPlan:
     """Load every problem of ``suite`` and list its runs.
 
@@ -257,7 +264,8 @@ def plan_runs(suite: Suite, *, planners: list[str] | None = None, repeat: int | 
     problem file's options for it when it names it) or else the suite entry's/suite's choices
     (those accepting the kind) or else the problem file's own list. Seeds: ``seed`` (else the
     suite's, else the problem's, else 0) plus the repeat index. Time limit: ``time_limit``,
-    else the suite's, else the problem's, else 10 s.
+    else the suite's, else the problem's, else 10 s. ``memory_limit_mb``: each run's cap, MB of
+    address space above its worker's (None: no cap).
     """
     from motionkit.problems.executor import import_plugins
 
@@ -302,10 +310,7 @@ def plan_runs(suite: Suite, *, planners: list[str] | None = None, repeat: int | 
             skipped.append(f"{loaded.name}: no selected planner accepts kind {loaded.kind!r}")
             continue
         labels = _unique_labels(choices)
-        try:
-            problem_bytes = entry.path.read_bytes()
-        except OSError:
-            problem_bytes = b""
+        digest = inputs_digest(problem_source_files(loaded) or [entry.path])
         base_seed = seed if seed is not None else suite.seed if suite.seed is not None else (loaded.seed or 0)
         limit = time_limit or suite.time_limit or loaded.time_limit or 10.0
         for choice, label in zip(choices, labels, strict=True):
@@ -314,7 +319,7 @@ def plan_runs(suite: Suite, *, planners: list[str] | None = None, repeat: int | 
                                      time_limit=float(limit), options=choice.options, label=label,
                                      grace_s=grace_s, memory_limit_mb=memory_limit_mb, imports=imports,
                                      problem_name=loaded.name, time_reference=time_reference,
-                                     fingerprint=run_fingerprint(problem_bytes, choice.id, choice.options,
+                                     fingerprint=run_fingerprint(digest, choice.id, choice.options,
                                                                  int(base_seed) + r, float(limit))))
     return RunPlan(tasks=tasks, problems=problems, load_failures=failures, skipped=skipped)
 
@@ -603,7 +608,7 @@ def longest_first(tasks: list[RunTask], suite_name: str,
 def run_comparison(suite: Suite, out_dir: Path, *, planners: list[str] | None = None,
                    repeat: int | None = None, seed: int | None = None, time_limit: float | None = None,
                    workers: int = 1, dask: str | None = None, grace_s: float = 2.0,
-                   memory_limit_mb: float | None = None, imports: tuple[str, ...] = (),
+                   memory_limit_mb: float | None = DEFAULT_MEMORY_LIMIT_MB, imports: tuple[str, ...] = (),
                    progress: bool = True, report: bool = True, time_reference: bool = False) -> Comparison:
     """Run (or resume) a comparison into ``out_dir`` and write CSV, benchmark logs and report."""
     t0 = time.perf_counter()
@@ -715,8 +720,9 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dask", default=None, metavar="ADDRESS",
                    help="run on a dask.distributed scheduler at ADDRESS, or 'local' for a LocalCluster")
     p.add_argument("--grace", type=float, default=2.0, help="seconds past the time limit before a hard kill")
-    p.add_argument("--memory-limit", type=float, default=None, metavar="MB",
-                   help="extra address space a run may allocate, MB (exceeding it is an error)")
+    p.add_argument("--memory-limit", type=float, default=DEFAULT_MEMORY_LIMIT_MB, metavar="MB",
+                   help="address space a run may add to its worker's, MB; exceeding it is an error "
+                        f"(default {DEFAULT_MEMORY_LIMIT_MB:g}; 0: no limit)")
     p.add_argument("--import", dest="imports", action="append", default=[], metavar="MODULE",
                    help="import MODULE in every worker first (plugins registering kinds/planners)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -738,8 +744,9 @@ def check_run_arguments(args: argparse.Namespace) -> None:
         raise CompareInputError(f"--workers must be >= 1, got {args.workers}")
     if args.grace < 0:
         raise CompareInputError(f"--grace must be >= 0, got {args.grace}")
-    if args.memory_limit is not None and args.memory_limit <= 0:
-        raise CompareInputError(f"--memory-limit must be > 0 MB, got {args.memory_limit}")
+    if not (args.memory_limit >= 0 and math.isfinite(args.memory_limit)):
+        raise CompareInputError(f"--memory-limit must be >= 0 MB (0: no limit), got {args.memory_limit}")
+    args.memory_limit = args.memory_limit or None
     if args.planners:
         args.planners = [p for item in args.planners for p in item.split(",") if p]
 

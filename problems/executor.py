@@ -49,6 +49,13 @@ from typing import Any
 from motionkit.planners.result import Result, Status
 
 LIBRARY_PREFIX = "library:"
+# Default per-run memory cap of ``compare``/``regress`` (MB of address space a run may add to
+# its worker's; ``--memory-limit MB`` overrides, 0 = none). Measured under load: a warm worker
+# (every planner library imported, numba kernels compiled) maps about 3.3 GB of virtual
+# address space, nearly all reservations (LLVM, OpenBLAS buffers, thread stacks), and the
+# heaviest library run adds well under 1 GB; 4 GiB on top is never hit by a normal run
+# and stops a runaway one long before it swaps the machine.
+DEFAULT_MEMORY_LIMIT_MB = 4096.0
 
 
 def library_root() -> Path:
@@ -80,8 +87,9 @@ class RunTask:
     ``options``: planner options (None: the problem file's own for that planner, else defaults);
     ``label``: the planner's name in reports (defaults to the id); ``seed``: planner seed;
     ``repeat``: repeat index; ``time_limit``: s, passed to the planner; ``grace_s``: extra
-    seconds before the hard kill; ``memory_limit_mb``: address space the run may add on top of
-    what its worker process already has (None: no limit); ``imports``: modules to import in the
+    seconds before the hard kill; ``memory_limit_mb``: address space (MB) the run may add on top
+    of what its worker process already has (None: no limit; ``compare`` passes
+    ``DEFAULT_MEMORY_LIMIT_MB`` unless told otherwise); ``imports``: modules to import in the
     worker before loading (plugins registering extra kinds or planners); ``problem_name``: used
     for the run key; ``fingerprint``: what the run depends on (``run_fingerprint``), echoed in
     its record so that a resumed comparison reuses a record only for the very same run;
@@ -114,15 +122,78 @@ class RunTask:
         return f"{_safe(name)}__{_safe(self.planner_label)}__s{self.seed}__r{self.repeat}"
 
 
-def run_fingerprint(problem_bytes: bytes, planner_id: str, options: dict[str, Any] | None, seed: int,
-                    time_limit: float) -> str:
-    """16 hex digits of SHA-256 over the problem file's bytes, planner id, options, seed and time limit."""
+def motionkit_version() -> str:
+    """The installed motionkit distribution's version (``importlib.metadata``), or ``"unknown"``."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("motionkit")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def inputs_digest(files: Iterable[str | Path]) -> str:
+    """SHA-256 (hex) over the bytes of ``files`` in order, each with its base name; a missing or
+    unreadable file contributes its name and ``<missing>`` (its absence is part of the answer)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for f in files:
+        path = Path(f)
+        h.update(path.name.encode() + b"\0")
+        try:
+            h.update(hashlib.sha256(path.read_bytes()).digest())
+        except OSError:
+            h.update(b"<missing>")
+    return h.hexdigest()
+
+
+def run_fingerprint(inputs: str | bytes, planner_id: str, options: dict[str, Any] | None, seed: int,
+                    time_limit: float, version: str | None = None) -> str:
+    """16 hex digits of SHA-256 over what a run depends on.
+
+    ``inputs``: ``inputs_digest`` of every file the problem reads (``problem_source_files``),
+    or raw bytes; then the planner id, options, seed, time limit and the motionkit version
+    (default: the installed one). A resumed comparison reuses a record only when its
+    fingerprint is equal, so editing a MoveIt scene, a mesh or the robot's URDF, or upgrading
+    motionkit, recomputes the runs that depend on it and only those.
+    """
     import hashlib
     import json
 
-    h = hashlib.sha256(problem_bytes)
-    h.update(json.dumps([planner_id, options, int(seed), float(time_limit)], sort_keys=True, default=str).encode())
+    h = hashlib.sha256(inputs if isinstance(inputs, bytes) else inputs.encode())
+    h.update(json.dumps([planner_id, options, int(seed), float(time_limit), version or motionkit_version()],
+                        sort_keys=True, default=str).encode())
     return h.hexdigest()[:16]
+
+
+def problem_source_files(loaded: Any) -> list[Path]:
+    """Every file a loaded problem was built from: the problem file, the files its loader read
+    (``LoadedProblem.source_files``: MoveIt scene and request, obstacle meshes), and the robot's
+    URDF, SRDF and collision meshes (``UrdfArm.urdf_path``/``srdf_path``, ``Mesh.source``)."""
+    files: list[Path] = []
+    for f in [getattr(loaded, "path", None), *getattr(loaded, "source_files", ())]:
+        if f is not None:
+            files.append(Path(f))
+    robot = getattr(loaded, "robot", None)
+    for attr in ("urdf_path", "srdf_path"):
+        f = getattr(robot, attr, None)
+        if f:
+            files.append(Path(f))
+    meshes = set()
+    for geom in getattr(robot, "geometries", None) or ():
+        source = getattr(getattr(geom, "shape", None), "source", None)
+        if isinstance(source, str | Path) and Path(source).is_file():
+            meshes.add(str(source))
+    files += [Path(m) for m in sorted(meshes)]
+    seen: set[str] = set()
+    out = []
+    for f in files:
+        key = str(f.resolve())
+        if key not in seen:
+            seen.add(key)
+            out.append(f)
+    return out
 
 
 def _safe(text: str) -> str:
@@ -132,7 +203,7 @@ def _safe(text: str) -> str:
 # ---------------------------------------------------------------------------------------------
 # Loading (in the worker, cached per process so repeats and planners share one load)
 
-_LOADED: dict[str, tuple[Any, Any]] = {}
+_LOADED: dict[str, tuple[Any, Any, list[Path]]] = {}  # ref -> (stamp of its files, problem, files)
 
 
 _PLUGINS_DONE: set[str] = set()
@@ -278,20 +349,28 @@ def prepare_to_fork() -> None:
     _native_thread_pools()
 
 
-def load_cached(ref: str) -> Any:
-    """``load_problem`` of a reference, cached in this process while the file is unchanged."""
-    path = resolve_problem_ref(ref)
+def _stamp(files: Iterable[Path]) -> tuple | None:
     try:
-        st = path.stat()
-        stamp = (st.st_mtime_ns, st.st_size)
+        return tuple((str(f), f.stat().st_mtime_ns, f.stat().st_size) for f in files)
     except OSError:
-        stamp = None
-    hit = _LOADED.get(ref)
-    if hit is None or hit[0] != stamp or stamp is None:
-        from motionkit.problems.loader import load_problem
+        return None
 
-        _LOADED[ref] = (stamp, load_problem(path))
-    return _LOADED[ref][1]
+
+def load_cached(ref: str) -> Any:
+    """``load_problem`` of a reference, cached in this process while none of the files it read
+    (``problem_source_files``) changed."""
+    path = resolve_problem_ref(ref)
+    hit = _LOADED.get(ref)
+    if hit is not None:
+        stamp = _stamp(hit[2])
+        if stamp is not None and stamp == hit[0]:
+            return hit[1]
+    from motionkit.problems.loader import load_problem
+
+    loaded = load_problem(path)
+    files = problem_source_files(loaded) or [path]
+    _LOADED[ref] = (_stamp(files), loaded, files)
+    return loaded
 
 
 def solve_loaded(loaded: Any, task: RunTask) -> Result:
@@ -316,19 +395,17 @@ def solve_loaded(loaded: Any, task: RunTask) -> Result:
 # One isolated run: fork, solve in the child, collect or kill in the parent
 
 
-def reference_operation_s(repeats: int = 5) -> float:
-    """Best-of-``repeats`` time (s) of a fixed single-threaded CPU workload (about 2 ms).
+def reference_timings(repeats: int = 5) -> list[float]:
+    """``repeats`` times (s) of a fixed single-threaded CPU workload (about 2 ms each).
 
     Element-wise numpy work plus a Python loop, like a planner's inner loops; no BLAS call,
-    whose thread pool makes timings swing on a shared machine. Solve times divided by it
-    survive a move to a faster or a busier machine.
+    whose thread pool makes timings swing on a shared machine. Their spread (max / min) is
+    the timing noise of the moment, which ``regress`` uses to decide what "slower" means.
     """
-    import math
-
     import numpy as np
 
     x = np.linspace(0.0, 1.0, 50_000)
-    best = math.inf
+    out = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         acc = 0.0
@@ -336,13 +413,23 @@ def reference_operation_s(repeats: int = 5) -> float:
             acc += float(np.sin(x).sum() + np.sqrt(x).sum())
         for i in range(20_000):
             acc += i * 0.5
-        best = min(best, time.perf_counter() - t0)
-    return best
+        out.append(time.perf_counter() - t0)
+    return out
+
+
+def reference_operation_s(repeats: int = 5) -> float:
+    """Best of ``reference_timings(repeats)`` (s). Solve times divided by it survive a move to
+    a faster or a busier machine."""
+    return min(reference_timings(repeats))
 
 
 def _error_result(task: RunTask, status: Status, message: str, elapsed: float = 0.0) -> Result:
     return Result(status=status, planner=task.planner_id, message=message, seed=task.seed,
                   solve_time_s=elapsed, problem=task.problem_name, params=dict(task.options or {}))
+
+
+def _mb(n_bytes: int) -> str:
+    return f"{n_bytes / 2**20:.0f}"
 
 
 def _current_address_space() -> int:
@@ -352,6 +439,17 @@ def _current_address_space() -> int:
     except (OSError, ValueError, IndexError):
         return 0
     return pages * os.sysconf("SC_PAGE_SIZE")
+
+
+def _peak_address_space() -> int:
+    """Peak virtual size of this process in bytes (``VmPeak`` of ``/proc/self/status``), 0 if unknown."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmPeak:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return 0
 
 
 @functools.cache
@@ -392,26 +490,36 @@ def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str, parent
         if faulthandler.is_enabled():
             # e.g. under pytest: keep crash tracebacks, but in this run's log, not the parent's stderr
             faulthandler.enable(file=sys.stderr)
+        start_vm = _current_address_space()
         if task.memory_limit_mb is not None:
             import resource
 
-            limit = _current_address_space() + int(task.memory_limit_mb * 2**20)
+            limit = start_vm + int(task.memory_limit_mb * 2**20)
             resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-        reference_s = reference_operation_s(3) if task.time_reference else None
+        timings = reference_timings(3) if task.time_reference else None
         t0 = time.perf_counter()
         try:
             result = solve_loaded(loaded, task)
-        except MemoryError:
-            result = _error_result(task, Status.ERROR, f"memory limit exceeded ({task.memory_limit_mb} MB)")
+        except MemoryError as exc:
+            result = _error_result(task, Status.ERROR, f"MemoryError: {exc}")
         except BaseException as exc:  # noqa: BLE001 - everything a planner throws becomes a Result
             tb = traceback.format_exc(limit=-3)
             result = _error_result(task, Status.ERROR, f"{type(exc).__name__}: {exc}")
             result.stats["traceback"] = tb
+        if (task.memory_limit_mb is not None and result.status == Status.ERROR
+                and result.message.startswith("MemoryError")):
+            # solve_problem turns the planner's MemoryError into an error Result: name the cap
+            result.message = (f"memory limit exceeded ({task.memory_limit_mb:g} MB above the worker's "
+                              f"{_mb(start_vm)} MB; --memory-limit): "
+                              f"{result.message}")
         import resource
 
         usage = resource.getrusage(resource.RUSAGE_SELF)  # this child only, all its threads
         payload = {"result": result.to_dict(), "solve_call_s": time.perf_counter() - t0,
-                   "reference_s": reference_s, "cpu_s": usage.ru_utime + usage.ru_stime}
+                   "reference_s": min(timings) if timings else None,
+                   "reference_spread": max(timings) / min(timings) if timings else None,
+                   "cpu_s": usage.ru_utime + usage.ru_stime,
+                   "address_space_mb": [round(start_vm / 2**20, 1), round(_peak_address_space() / 2**20, 1)]}
         data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
         view = memoryview(data)
         while view:
@@ -516,7 +624,7 @@ class _ChildRun:
             os.unlink(self.log_path)
         task = self.task
         solve_call_s = None
-        reference_s = None
+        reference_s = reference_spread = address_space_mb = None
         cpu_s = None
         if timed_out:
             result = _error_result(task, Status.TIMEOUT,
@@ -527,13 +635,21 @@ class _ChildRun:
             record = payload["result"]
             solve_call_s = payload["solve_call_s"]
             reference_s = payload.get("reference_s")
+            reference_spread = payload.get("reference_spread")
+            address_space_mb = payload.get("address_space_mb")
             cpu_s = payload.get("cpu_s")
         else:
-            result = _error_result(task, Status.ERROR, _describe_exit(wait_status, log_tail), elapsed)
+            message = _describe_exit(wait_status, log_tail)
+            if task.memory_limit_mb is not None and os.WIFSIGNALED(wait_status):
+                # a native library that cannot allocate under RLIMIT_AS aborts or crashes
+                message += f" (memory limit {task.memory_limit_mb:g} MB may have been hit; --memory-limit)"
+            result = _error_result(task, Status.ERROR, message, elapsed)
             record = result.to_dict()
         record["run"] = run_metadata(task, elapsed, self.started_wall, solve_call_s,
                                      log_tail if record.get("status") != Status.SOLVED.value else "")
         record["run"]["reference_s"] = reference_s
+        record["run"]["reference_spread"] = reference_spread
+        record["run"]["address_space_mb"] = address_space_mb
         record["run"]["cpu_s"] = cpu_s
         return record
 
@@ -594,7 +710,10 @@ def run_metadata(task: RunTask, wall_time_s: float, started_at: float, solve_cal
     reap, s), ``solve_call_s`` (time inside the child's solve call, s; None when it never
     returned), ``started_at`` (Unix time), ``host``, ``worker_pid``, ``log_tail`` (captured
     stdout/stderr of runs that did not solve), ``reference_s`` (set by the executor:
-    ``reference_operation_s`` timed in the run's process, with ``RunTask.time_reference``) and
+    ``reference_operation_s`` timed in the run's process, with ``RunTask.time_reference``),
+    ``reference_spread`` (max / min of those timings: the noise of the moment), ``memory_limit_mb``
+    (the cap the run had, MB above its worker's address space; None: none),
+    ``address_space_mb`` ([virtual size at the run's start, peak virtual size], MB) and
     ``cpu_s`` (user + system CPU time of the run's process, all threads, s; more than the wall
     time means the planner ran threads).
     """
@@ -617,6 +736,9 @@ def run_metadata(task: RunTask, wall_time_s: float, started_at: float, solve_cal
         "worker_pid": os.getpid(),
         "log_tail": log_tail[-2000:],
         "reference_s": None,
+        "reference_spread": None,
+        "memory_limit_mb": task.memory_limit_mb,
+        "address_space_mb": None,
         "cpu_s": None,
     }
 

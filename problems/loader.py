@@ -34,6 +34,7 @@ from .errors import (
 )
 from .kinds import BuildContext, Section, get_kind
 from .schema import FORMAT_VERSIONS, ObstacleSpec, ProblemFile, RobotSpec, allowed_keys
+from .sources import note_read, recording_reads
 
 
 @dataclass
@@ -44,7 +45,9 @@ class LoadedProblem:
     with the obstacles and the robot attached (None when there is neither); ``obstacles``: the
     obstacle list; ``planners``: ``(id, options dict)`` per run, options already checked by
     the planner's options model; ``time_limit`` in s; ``problem``: the planner-layer object
-    built by the kind; ``section``: the validated kind section; ``spec``: the shared part.
+    built by the kind; ``section``: the validated kind section; ``spec``: the shared part;
+    ``source_files``: every other file the load read (MoveIt scene/request, meshes), in order
+    (``problems/sources.py``; the resume fingerprint hashes them).
     """
 
     name: str
@@ -62,6 +65,7 @@ class LoadedProblem:
     spec: ProblemFile
     path: Path | None = None
     base_dir: Path = field(default_factory=Path.cwd)
+    source_files: list[Path] = field(default_factory=list)
 
 
 # ---- YAML ---------------------------------------------------------------------------------
@@ -131,12 +135,15 @@ def load_problem_text(text: str, base_dir: str | Path = ".", file: str | None = 
     file = file or "<text>"
     data = parse_yaml(text, file)
     try:
-        return _load(data, Path(base_dir), file)
+        with recording_reads() as reads:
+            loaded = _load(data, Path(base_dir), file)
     except ProblemError as err:
         if err.file is not None and err.file != file and "(read for " not in err.message:
             # the defect is in a file this one refers to (a MoveIt scene or request)
             err.message += f" (read for {file})"
         raise err.with_file(file) from None
+    loaded.source_files = list(dict.fromkeys(reads))
+    return loaded
 
 
 def _load(data: Any, base_dir: Path, file: str) -> LoadedProblem:
@@ -285,6 +292,7 @@ def _obstacle_shape(ob: ObstacleSpec, base_dir: Path, where: str) -> Any:
         )
     try:
         mesh = load_stl(path)
+        note_read(path)
     except SceneError as exc:
         raise ProblemValidationError(f"bad mesh file: {_one_line(exc)}", field=f"{where}.file") from None
     if ob.scale is not None:

@@ -35,6 +35,7 @@ from .errors import (
     ProblemValidationError,
     QuaternionNormError,
 )
+from .sources import note_read
 
 BASE_FRAMES = ("", "panda_link0", "world", "base_link")
 """Frame ids taken as the robot base frame when the file does not place them otherwise."""
@@ -148,6 +149,7 @@ def read_yaml_mapping(path: str | Path, field: str | None = None) -> dict:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise ProblemSyntaxError(f"cannot read file: {exc}", file=str(path)) from None
+    note_read(path)  # the resume fingerprint covers this file (problems/sources.py)
     data = parse_yaml(text, str(path))
     if not isinstance(data, dict):
         raise FieldTypeError(
