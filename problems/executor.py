@@ -50,11 +50,12 @@ from motionkit.planners.result import Result, Status
 
 LIBRARY_PREFIX = "library:"
 # Default per-run memory cap of ``compare``/``regress`` (MB of address space a run may add to
-# its worker's; ``--memory-limit MB`` overrides, 0 = none). Measured under load: a warm worker
-# (every planner library imported, numba kernels compiled) maps about 3.3 GB of virtual
-# address space, nearly all reservations (LLVM, OpenBLAS buffers, thread stacks), and the
-# heaviest library run adds well under 1 GB; 4 GiB on top is never hit by a normal run
-# and stops a runaway one long before it swaps the machine.
+# its worker's; ``--memory-limit MB`` overrides, 0 = none). Measured (``run.address_space_mb``
+# of ``motionkit compare builtin``): a warm worker (every planner library imported, numba
+# kernels loaded) maps 794-805 MB of virtual address space, and the heaviest library run adds
+# 172 MB (mobile.casadi_smooth; ik.nlp 157 MB). The cap is relative to the worker because
+# that base varies with the libraries loaded; 4 GiB on top is ~24x the heaviest normal run
+# and stops a runaway one before it swaps the machine.
 DEFAULT_MEMORY_LIMIT_MB = 4096.0
 
 
