@@ -214,7 +214,7 @@ def main() -> None:
         tol=0.01,
     )
     add(
-        "traj.min_jerk (OSQP, bisection on time)",
+        "traj.min_jerk (HiGHS LP bisection on time, HiGHS QP shape)",
         J,
         lambda: (lambda r: (r.trajectory, r.via_times))(min_jerk_through_vias(W, limits(J))),
     )

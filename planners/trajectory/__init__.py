@@ -10,7 +10,7 @@ Planners (kinds ``trajectory`` and ``time_parameterization``):
 ``traj.lspb`` (Craig 7.3, pseudo-vias), ``traj.ruckig`` (state to state),
 ``traj.stop_at_vias`` (rest at every via), ``traj.ruckig_blend`` (time-optimal,
 jerk-limited, through the vias without stopping), ``traj.toppra`` (TOPP-RA, verified and
-repaired; torque limits for URDF arms), ``traj.min_jerk`` (OSQP), ``traj.min_time``
+repaired; torque limits for URDF arms), ``traj.min_jerk`` (HiGHS LP time search + QP), ``traj.min_time``
 (casadi/Ipopt). ``time_path`` times any joint path for other planners.
 
 Importing this package registers the planners. toppra, osqp, casadi, pinocchio and

@@ -36,7 +36,7 @@ constraints; across BLAS kernels the duration agrees to well within 1e-3 relativ
 from __future__ import annotations
 
 from dataclasses import dataclass
-from math import comb, factorial, log2
+from math import comb, factorial
 
 import numpy as np
 
@@ -279,7 +279,8 @@ def _assemble(coeffs: list[np.ndarray], T: np.ndarray) -> PiecewisePolynomial:
 
 
 def _slowdown_to_limits(traj: PiecewisePolynomial, limits: JointLimits) -> float:
-    """Smallest uniform time stretch (>= 1 needed when > 1) meeting velocity, acceleration and jerk everywhere."""
+    """The uniform time stretch at which the tightest velocity, acceleration or jerk limit is met
+    exactly (exact polynomial extrema); above 1 the trajectory must be slowed by that factor."""
     need = [0.0]
     for order, lim in ((1, limits.velocity), (2, limits.acceleration), (3, limits.jerk)):
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -292,7 +293,8 @@ def _shortest_joint_scale(qp: MinJerkQP, w: np.ndarray, b: JointBounds, lo: floa
                           rel_tol: float) -> float:
     """Geometric bisection for one joint: given λ* >= lo, returns a feasible λ <= λ*(1 + rel_tol).
 
-    ``hi`` is grown (x1.5) until the LP finds it feasible.
+    ``hi`` is grown (x1.5) until the LP finds it feasible. Each step halves log(hi/lo), so
+    about log2(log(hi/lo) / rel_tol) LPs are solved (14 for a bracket of 3 at 1e-4).
     """
     grow = 0
     while qp.feasible_point(w, hi, b) is None:
@@ -302,10 +304,7 @@ def _shortest_joint_scale(qp: MinJerkQP, w: np.ndarray, b: JointBounds, lo: floa
             raise TrajectoryError("minimum-jerk constraints infeasible even when slowed 100x "
                                   "(a waypoint outside the position limits?)")
     lo = max(lo, hi * 1e-6)
-    steps = max(0, int(np.ceil(log2(np.log(hi / lo) / np.log1p(rel_tol))))) if hi > lo * (1 + rel_tol) else 0
-    for _ in range(steps + 2):
-        if hi <= lo * (1.0 + rel_tol):
-            break
+    while hi > lo * (1.0 + rel_tol):
         mid = float(np.sqrt(lo * hi))
         if qp.feasible_point(w, mid, b) is None:
             lo = mid
@@ -314,7 +313,7 @@ def _shortest_joint_scale(qp: MinJerkQP, w: np.ndarray, b: JointBounds, lo: floa
     return hi
 
 
-def shortest_time_scale(qp: MinJerkQP, W: np.ndarray, bounds: list[JointBounds], limits: JointLimits,
+def shortest_time_scale(qp: MinJerkQP, W: np.ndarray, bounds: list[JointBounds],
                         rel_tol: float = TIME_TOLERANCE) -> float:
     """λ (s) in [λ*, λ*(1 + rel_tol)], λ* the shortest total time at which every joint's grid
     constraints are feasible (see the module docstring)."""
@@ -378,7 +377,7 @@ def min_jerk_through_vias(
             raise TrajectoryError(f"duration must be > 0 s, got {duration}")
         lam = float(duration)
     else:
-        lam = shortest_time_scale(qp, W, bounds, limits, time_tolerance)
+        lam = shortest_time_scale(qp, W, bounds, time_tolerance)
     coeffs, cost = [], 0.0
     for j, b in enumerate(bounds):
         c, obj = qp.solve_joint(W[:, j], lam, b.vmax, b.amax, b.jmax, b.qlo, b.qhi)

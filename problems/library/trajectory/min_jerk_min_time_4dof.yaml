@@ -3,7 +3,7 @@ name: traj_min_jerk_min_time_4dof
 kind: trajectory
 description: >
   Four joints through five waypoints with v = 1 rad/s, a = 3 rad/s^2, j = 20 rad/s^3:
-  minimum-jerk (OSQP QP on Bernstein coefficients, limits on a 20-point grid per segment,
+  minimum-jerk (HiGHS QP on Bernstein coefficients, limits on a 20-point grid per segment,
   bisection on the total time), minimum-time with jerk limits (casadi/Ipopt multiple
   shooting warm-started from the Ruckig blend), and the Ruckig blend itself.
 planners:
