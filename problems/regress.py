@@ -6,7 +6,8 @@ planner × seed, key ``"PROBLEM | PLANNER | seed N"``) holds:
 - ``status`` — must match, or be one of ``also_seen`` (other statuses the ``--update``
   passes saw for the same seed: a flaky run is recorded as such rather than failing at random);
   a run of a planner the suite lists as ``volatile`` (its answer depends on timing) may change
-  status, and is never held to a hash or to deterministic tolerances;
+  status (also against the problem file's ``expected.status``: a warning), and is never held
+  to a hash or to deterministic tolerances;
 - ``figures`` — the key figures of ``compare.key_figures`` (``cost``, ``path_length``,
   ``duration_s``, ``n_solutions``) that the run has, each ``{value, abs_tol, rel_tol}``; a
   change is ``|now - value| > abs_tol + rel_tol * |value|``. Tolerances: for a deterministic
@@ -457,9 +458,12 @@ def compare_to_baseline(baseline: dict[str, Any], now: dict[str, Observation], r
     report.timing_noise = noise
     for key, obs in now.items():
         report.checked += 1
-        for change in check_expected(obs):
-            (report.warnings if change.kind == "TIMEOUT" else report.changes).append(change)
         base = runs.get(key)
+        for change in check_expected(obs):
+            if change.kind == "EXPECTED" and change.figure == "status" and base is not None and base.get("volatile"):
+                # a timing-dependent run may change status (suite: volatile); the file's wish warns
+                change.kind = "VOLATILE"
+            (report.warnings if change.kind in ("TIMEOUT", "VOLATILE") else report.changes).append(change)
         if base is None:
             # nothing to regress against yet (a problem or planner added since the last --update)
             report.warnings.append(Change("NEW", key, "status", "-", obs.status, "no baseline yet (--update)"))

@@ -305,3 +305,24 @@ def test_slower_is_judged_against_the_timing_noise_of_the_same_pass():
     slow = pass_with(8.0 * 10.0, [0.002, 0.0025, 0.003, 0.0035, 0.004, 0.0045, 0.005, 0.002, 0.005], 1.3)
     assert [c.kind for c in compare_to_baseline(doc, slow, 0.002, check_missing=False).warnings
             if c.key == "k"] == ["SLOWER"]
+
+
+def test_a_volatile_run_that_misses_the_files_expected_status_only_warns():
+    from types import SimpleNamespace
+
+    from motionkit.problems.compare import Suite
+    from motionkit.problems.regress import compare_to_baseline, make_baseline
+
+    def obs(status):
+        o = _obs("arm.rrt_connect", 3.7 if status == "solved" else None)
+        o.status, o.expected = status, SimpleNamespace(status="solved", figures={})
+        return {"k": o}
+
+    fixed = make_baseline(Suite(name="s"), obs("solved"), [obs("solved"), obs("solved")], reference_s=0.002)
+    volatile = make_baseline(Suite(name="s", volatile=["p | arm.rrt_connect"]), obs("solved"),
+                             [obs("solved"), obs("solved")], reference_s=0.002)
+    assert volatile["runs"]["k"]["volatile"] and not fixed["runs"]["k"]["volatile"]
+    strict = compare_to_baseline(fixed, obs("infeasible"), 0.002)
+    assert ("EXPECTED", "status") in [(c.kind, c.figure) for c in strict.changes]
+    loose = compare_to_baseline(volatile, obs("infeasible"), 0.002)
+    assert loose.ok and {c.kind for c in loose.warnings} == {"VOLATILE"}
