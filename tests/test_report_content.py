@@ -76,6 +76,9 @@ def test_tables_carry_units_and_the_duration(comparison):
 
 def test_no_host_name_or_absolute_path_in_the_report(comparison):
     text = re.sub(r"data:image/png;base64,[^\"]+", "", comparison.report.read_text())
+    # Scripts (the vendored three.js bundle, minified) are code, not report text: a short host
+    # name such as "vm" is a variable name there.
+    text = re.sub(r"<script[^>]*>.*?</script>", "", text, flags=re.S)
     assert not re.search(rf"\b{re.escape(socket.gethostname())}\b", text)
     assert str(library_root()) not in text
     assert "3 runs per problem and planner" in text
