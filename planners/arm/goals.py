@@ -17,18 +17,23 @@ from .problem import ArmPlanProblem, JointGoal, PoseGoal
 
 # Share of the run's remaining time the IK of a pose goal may take: the search needs the rest.
 IK_TIME_SHARE = 1.0 / 3.0
+# Restarts of the pose goal's IK: a count, not the clock, ends the search for more solutions, so
+# the goal set (and the planned path) is the same on a fast or a slow, loaded machine.
+IK_RESTARTS = 64
 
 
 def pose_goal_configurations(robot, goal: PoseGoal, start: np.ndarray, seed: int, time_limit: float) -> np.ndarray:
     """Distinct IK solutions (K, dof), K ≤ ``goal.max_solutions``, within the goal's tolerances.
 
-    ``time_limit`` (s) of thread CPU time, so a loaded machine does not change the answer; the
-    solver stops earlier once ``max_solutions`` are found or its restarts stop finding new ones.
+    At most ``IK_RESTARTS`` restarts, so the answer does not depend on the machine's speed;
+    ``time_limit`` (s of thread CPU time) only guards against a slow robot model. The solver
+    stops earlier once ``max_solutions`` are found or its restarts stop finding new ones.
     """
     from ..ik.numeric import solve_ik_numeric
 
     found = solve_ik_numeric(robot, goal.pose, q0=start, seed=seed, time_limit=time_limit,
-                             num_solutions=goal.max_solutions, position_tol=goal.position_tolerance_m,
+                             num_solutions=goal.max_solutions, max_restarts=IK_RESTARTS,
+                             position_tol=goal.position_tolerance_m,
                              orientation_tol=goal.orientation_tolerance_rad, clock="cpu")
     return np.asarray(found.configurations, dtype=float).reshape(-1, robot.dof)
 

@@ -14,6 +14,3 @@ volatile:
   - arm.ompl.bit_star
   - arm.ompl.prm_star
   - arm.ompl.aorrtc
-  # The pose goal's IK set is searched for a third of the time limit (planners/arm/goals.py):
-  # on a loaded machine it finds fewer goal configurations (another path) or none (infeasible).
-  - arm_planar3r_pose_goal | arm.rrt_connect
