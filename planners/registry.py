@@ -15,13 +15,35 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict
 
+from .budget import PlannerTimeout
 from .result import Result, Status
+
+TIME_LIMIT_GRACE_S = 0.5
+TIME_LIMIT_GRACE_FRACTION = 0.1
+"""A run that returns later than ``time_limit · (1 + fraction) + grace_s`` is ``timeout``, whatever
+it found: the grace covers the validation and bookkeeping after an anytime planner's deadline."""
 
 
 class PlannerOptions(BaseModel):
-    """Base of every planner's typed options: immutable, unknown keys rejected."""
+    """Base of every planner's typed options: immutable, unknown keys rejected, numbers strict.
 
-    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True)
+    Strict: ``"200"`` is no integer and ``true`` no number (an int is accepted for a float);
+    ``.nan`` and ``.inf`` are refused for every float option unless a field allows them.
+    Each field states its bounds with ``Field(gt=/ge=/le=...)``, so a bad value is an error
+    when the problem file is loaded, never a run that fails.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True, strict=True,
+                              allow_inf_nan=False)
+
+
+class OptionMismatchError(ValueError):
+    """An option value that is valid alone but does not fit the problem (raised by a ``precheck``);
+    ``option`` names it."""
+
+    def __init__(self, option: str, message: str) -> None:
+        super().__init__(message)
+        self.option = option
 
 
 class UnknownPlannerError(KeyError):
@@ -29,6 +51,10 @@ class UnknownPlannerError(KeyError):
 
 
 SolveFn = Callable[[Any, PlannerOptions, int, float], Result]
+PrecheckFn = Callable[[Any, PlannerOptions], None]
+"""``precheck(problem, options)``: raises ``budget.MemoryEstimateError`` (or ``ValueError``) for a
+problem/option pair the planner cannot run (sizes past the memory budget, an option that does not
+fit the problem); called by the loader at load time and by ``PlannerSpec.solve``."""
 
 
 @dataclass(frozen=True)
@@ -38,16 +64,26 @@ class PlannerSpec:
     options: type[PlannerOptions]
     fn: SolveFn
     summary: str = ""
+    precheck: PrecheckFn | None = None
 
     def solve(self, problem: Any, options: PlannerOptions | dict | None = None, seed: int = 0,
               time_limit: float = 10.0) -> Result:
-        """Run the planner; fills in planner id, params, seed and wall time of the Result."""
+        """Run the planner; fills in planner id, params, seed and wall time of the Result.
+
+        A ``PlannerTimeout`` raised inside becomes a ``timeout`` Result, and so does any result
+        returned past the time limit (plus ``TIME_LIMIT_GRACE_*``): a late answer is not an answer.
+        """
         if options is None:
             options = self.options()
         elif isinstance(options, dict):
             options = self.options(**options)
+        if self.precheck is not None:
+            self.precheck(problem, options)
         t0 = time.perf_counter()
-        result = self.fn(problem, options, seed, time_limit)
+        try:
+            result = self.fn(problem, options, seed, time_limit)
+        except PlannerTimeout as exc:
+            result = Result(status=Status.TIMEOUT, planner=self.id, message=str(exc))
         elapsed = time.perf_counter() - t0
         result.planner = self.id
         result.params = options.model_dump(mode="json")
@@ -58,6 +94,12 @@ class PlannerSpec:
             # The contract: nothing unvalidated is ever called solved.
             result.status = Status.FAILED
             result.message = "solution did not pass validation: " + (result.message or "")
+        late = max(elapsed, result.solve_time_s or 0.0)
+        allowed = time_limit * (1 + TIME_LIMIT_GRACE_FRACTION) + TIME_LIMIT_GRACE_S
+        if result.status not in (Status.TIMEOUT, Status.ERROR) and late > allowed:
+            result.message = (f"{result.status.value} after {late:.3g} s, past the time limit of {time_limit:g} s"
+                              + (f": {result.message}" if result.message else ""))
+            result.status = Status.TIMEOUT
         return result
 
 
@@ -76,15 +118,17 @@ _loaded = False
 
 
 def register_planner(id: str, kinds: tuple[str, ...] | list[str], options: type[PlannerOptions],
-                     summary: str = "") -> Callable[[SolveFn], SolveFn]:
-    """Decorator registering ``fn`` under ``id`` for the given problem ``kinds``."""
+                     summary: str = "", precheck: PrecheckFn | None = None) -> Callable[[SolveFn], SolveFn]:
+    """Decorator registering ``fn`` under ``id`` for the given problem ``kinds`` (``precheck``: see
+    ``PrecheckFn``)."""
 
     def deco(fn: SolveFn) -> SolveFn:
         if id in _REGISTRY and _REGISTRY[id].fn is not fn:
             raise ValueError(f"planner id {id!r} registered twice")
         doc_lines = (fn.__doc__ or "").strip().splitlines()
         doc = summary or (doc_lines[0] if doc_lines else "")
-        _REGISTRY[id] = PlannerSpec(id=id, kinds=tuple(kinds), options=options, fn=fn, summary=doc)
+        _REGISTRY[id] = PlannerSpec(id=id, kinds=tuple(kinds), options=options, fn=fn, summary=doc,
+                                    precheck=precheck)
         return fn
 
     return deco

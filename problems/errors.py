@@ -2,6 +2,21 @@
 
 from __future__ import annotations
 
+import reprlib
+
+# a bounded repr: cuts strings, lists, mappings and nesting *before* building the text, so a
+# value from a YAML alias bomb (a shared structure of 10⁹ leaves) costs microseconds to show
+_SHORT = reprlib.Repr()  # Python 3.11's Repr takes no keyword arguments
+_SHORT.maxlevel, _SHORT.maxdict, _SHORT.maxlist, _SHORT.maxtuple, _SHORT.maxset = 3, 6, 8, 8, 6
+_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlong = 70, 70, 40
+MAX_GOT_CHARS = 80
+
+
+def short_repr(value: object) -> str:
+    """``repr(value)`` in at most ``MAX_GOT_CHARS`` characters, built without formatting the whole value."""
+    text = _SHORT.repr(value)
+    return text if len(text) <= MAX_GOT_CHARS else text[: MAX_GOT_CHARS - 3] + "..."
+
 
 class ProblemError(Exception):
     """Bad input in a problem file (or a file it refers to).
@@ -39,8 +54,7 @@ class ProblemError(Exception):
         if self.expected is not None:
             extra.append(f"expected {self.expected}")
         if self.got is not None:
-            got = repr(self.got)
-            extra.append(f"got {got if len(got) <= 80 else got[:77] + '...'}")
+            extra.append(f"got {short_repr(self.got)}")
         if extra:
             text += " (" + ", ".join(extra) + ")"
         return ": ".join(parts + [text])

@@ -92,15 +92,85 @@ def _mapping_without_duplicates(loader: _StrictLoader, node: yaml.MappingNode, d
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_duplicates)
 
 
-def parse_yaml(text: str, file: str | None = None) -> Any:
-    """``text`` parsed as YAML; ``ProblemSyntaxError`` with the line and column on failure."""
+MAX_YAML_BYTES = 16 * 1024 * 1024
+"""Largest YAML file read (bytes; 16 MiB): a problem file or a MoveIt scene or request."""
+
+MAX_YAML_NODES = 1_000_000
+"""Most YAML nodes a document may stand for once its aliases are expanded (an alias bomb, a few
+lines that expand to 10⁹ strings, is refused before anything is built from it)."""
+
+
+def _expanded_nodes(root: yaml.Node, cap: int) -> int | None:
+    """Nodes of the document with every alias expanded, or None when above ``cap`` or recursive.
+
+    Aliased nodes are shared in the composed graph, so the count is memoized per node (iterative
+    post-order; a node met again while it is still open is a recursive alias)."""
+    size: dict[int, int] = {}
+    open_: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if isinstance(node, yaml.ScalarNode):
+            size[key] = 1
+            continue
+        children = node.value if isinstance(node, yaml.SequenceNode) else [n for kv in node.value for n in kv]
+        if done:
+            open_.discard(key)
+            total = 1 + sum(size[id(c)] for c in children)
+            if total > cap:
+                return None
+            size[key] = total
+            continue
+        if key in size:
+            continue
+        if key in open_:
+            return None
+        open_.add(key)
+        stack.append((node, True))
+        for c in children:
+            if id(c) in open_:
+                return None
+            if id(c) not in size:
+                stack.append((c, False))
+    return size[id(root)]
+
+
+def read_yaml_text(path: Path) -> str:
+    """The text of the YAML file at ``path`` (an existing file); ``ProblemSyntaxError`` for a file
+    over ``MAX_YAML_BYTES`` (checked before reading) or one that cannot be read as UTF-8."""
     try:
-        return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+        n_bytes = path.stat().st_size
+        if n_bytes > MAX_YAML_BYTES:
+            raise ProblemSyntaxError("YAML file too large", file=str(path),
+                                     expected=f"at most {MAX_YAML_BYTES} bytes", got=n_bytes)
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProblemSyntaxError(f"cannot read file: {exc}", file=str(path)) from None
+
+
+def parse_yaml(text: str, file: str | None = None) -> Any:
+    """``text`` parsed as YAML; ``ProblemSyntaxError`` with the line and column on failure, for a
+    text over ``MAX_YAML_BYTES`` characters, and for aliases that expand past ``MAX_YAML_NODES`` nodes."""
+    if len(text) > MAX_YAML_BYTES:
+        raise ProblemSyntaxError("YAML text too large", file=file, expected=f"at most {MAX_YAML_BYTES} characters",
+                                 got=len(text))
+    loader = _StrictLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        if _expanded_nodes(node, MAX_YAML_NODES) is None:
+            raise ProblemSyntaxError("YAML aliases expand too far (or refer to themselves)", file=file,
+                                     expected=f"at most {MAX_YAML_NODES} nodes once aliases are expanded")
+        return loader.construct_document(node)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else None
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise ProblemSyntaxError(f"YAML syntax error: {problem}", file=file, field=where) from None
+    finally:
+        loader.dispose()
 
 
 # ---- entry points -----------------------------------------------------------------------------
@@ -116,10 +186,7 @@ def load_problem(path: str | Path) -> LoadedProblem:
             file=str(path),
             expected="an existing YAML file",
         )
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ProblemSyntaxError(f"cannot read file: {exc}", file=str(path)) from None
+    text = read_yaml_text(path)
     loaded = load_problem_text(text, path.parent, file=str(path))
     loaded.path = path
     return loaded
@@ -195,6 +262,7 @@ def _load(data: Any, base_dir: Path, file: str) -> LoadedProblem:
     except ValueError as exc:
         # the planner-layer constructors validate too; their ValueErrors are bad input here
         raise ProblemValidationError(f"invalid {kind} problem: {_one_line(exc)}", field=kind) from None
+    _precheck_planners(planners, kind, problem)
     return LoadedProblem(
         name=spec.name,
         kind=kind,
@@ -345,6 +413,34 @@ def _check_planners(spec: ProblemFile, kind: str) -> list[tuple[str, dict]]:
         options = check_planner_options(planner, entry.options, field=f"planners[{i}].options")
         out.append((entry.id, options))
     return out
+
+
+def _precheck_planners(planners: list[tuple[str, dict]], kind: str, problem: Any) -> None:
+    """Each planner's ``precheck`` on the built problem: sizes past the per-run memory budget and
+    options that do not fit the problem are load-time errors naming ``planners[i].options.<option>``."""
+    from motionkit.planners.budget import MemoryEstimateError
+
+    for i, (planner_id, options) in enumerate(planners):
+        planner = resolve_planner(planner_id, kind)
+        if planner.precheck is None:
+            continue
+        field = f"planners[{i}].options"
+        try:
+            planner.precheck(problem, planner.options(**options))
+        except MemoryEstimateError as exc:
+            raise PlannerOptionsError(
+                f"{planner_id}: {_one_line(exc)}",
+                field=f"{field}.{exc.option}",
+                expected="a size within the per-run memory budget (docs/FORMATS.md)",
+                got=options.get(exc.option),
+            ) from None
+        except ValueError as exc:
+            option = getattr(exc, "option", None)
+            raise PlannerOptionsError(
+                f"{planner_id}: {_one_line(exc)}",
+                field=f"{field}.{option}" if option else field,
+                got=options.get(option) if option else None,
+            ) from None
 
 
 def resolve_planner(planner_id: str, kind: str, field: str = "planner") -> Any:

@@ -31,7 +31,6 @@ from .errors import (
     MissingFieldError,
     ProblemError,
     ProblemFileNotFoundError,
-    ProblemSyntaxError,
     ProblemValidationError,
     QuaternionNormError,
 )
@@ -137,18 +136,14 @@ def read_yaml_mapping(path: str | Path, field: str | None = None) -> dict:
 
     ``field`` is the field of the *referring* file that named this path (for the not-found error).
     """
-    from .loader import parse_yaml
+    from .loader import parse_yaml, read_yaml_text
 
     path = Path(path)
     if not path.is_file():
         raise ProblemFileNotFoundError(
             "file not found", file=str(path), field=field, expected="an existing MoveIt YAML file"
         )
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ProblemSyntaxError(f"cannot read file: {exc}", file=str(path)) from None
-    data = parse_yaml(text, str(path))
+    data = parse_yaml(read_yaml_text(path), str(path))
     if not isinstance(data, dict):
         raise FieldTypeError(
             "top level is not a mapping",
@@ -377,7 +372,9 @@ def load_moveit_scene(path: str | Path, field: str | None = None) -> list:
     data = read_yaml_mapping(path, field)
     r = _Reader(str(path))
     frames = _frames(r, data)
-    world = r.get(data, "world", "", {}, kind=dict)
+    # a PlanningScene without `world` is most likely not a scene at all (a request, a typo):
+    # refused, never read as an empty scene
+    world = r.get(data, "world", "", kind=dict)
     objects = r.get(world, "collision_objects", "world", [], kind=list)
     # geometry motionkit cannot represent is refused rather than dropped
     if r.get(world, "octomap", "world", None):

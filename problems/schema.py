@@ -23,11 +23,12 @@ Unknown keys are rejected at every level. docs/FORMATS.md is the reference.
 
 from __future__ import annotations
 
+import math
 import types
 import typing
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, Field, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, BeforeValidator, Field, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from .types import Integer, NonNegativeNumber, Number, PoseSpec, PositiveNumber, StrictModel, fixed_vector
@@ -44,11 +45,25 @@ def _robot_from_name(value: Any) -> Any:
     return {"name": value} if isinstance(value, str) else value
 
 
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _numeric_params(params: dict[str, Any]) -> dict[str, Any]:
+    """Robot ``params``: each a finite number or a list of them (a strict number, as everywhere)."""
+    for key, v in params.items():
+        if not (_is_number(v) or (isinstance(v, list) and all(_is_number(x) for x in v))):
+            raise PydanticCustomError("float_type", "a finite number or a list of them",
+                                      {"field": str(key), "value": v})
+    return params
+
+
 class RobotSpec(StrictModel):
-    """A catalog robot: ``name`` as in ``motionkit list robots``, ``params`` passed to ``load_robot``."""
+    """A catalog robot: ``name`` as in ``motionkit list robots``, ``params`` passed to ``load_robot``
+    (each a strict number or a list of them; the robot's builder checks names and ranges)."""
 
     name: Name
-    params: dict[str, Any] = Field(default_factory=dict)
+    params: Annotated[dict[str, Any], AfterValidator(_numeric_params)] = Field(default_factory=dict)
 
 
 RobotField = Annotated[RobotSpec, BeforeValidator(_robot_from_name)]

@@ -321,4 +321,4 @@ def test_robot_params_reach_the_catalog():
     assert info.value.field == "mk_test_reach.start[1]" and "[-1, 1]" in str(info.value)
     with pytest.raises(E.ProblemValidationError, match="l1") as info:
         load_problem_text(VALID.read_text().replace("l1: 1.0", "l1: abc"), base_dir=VALID.parent)
-    assert info.value.field == "robot.params"
+    assert info.value.field == "robot.params.l1"

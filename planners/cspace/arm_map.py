@@ -295,7 +295,7 @@ def _axis_values(lo: float, hi: float, n: int) -> tuple[np.ndarray, bool]:
 
 def compute_cspace_map(robot: ArmModel, obstacles=(), joints: tuple[int, ...] = (0, 1),
                        resolution: int | tuple[int, ...] = 360, fixed=None, margin_m: float = 0.0,
-                       method: str = "auto", scene=None) -> CSpaceMap:
+                       method: str = "auto", scene=None, deadline=None) -> CSpaceMap:
     """The C-space map of ``robot`` over ``joints`` among ``obstacles`` (planners.scene.Obstacle).
 
     ``resolution``: cells per axis (an int or one per joint) spanning each joint's limits
@@ -303,6 +303,8 @@ def compute_cspace_map(robot: ArmModel, obstacles=(), joints: tuple[int, ...] = 
     (default ``robot.home``). ``method``: "exact" (vectorized primitives; capsule/sphere
     links and sphere/box/capsule obstacles only), "fcl" (the FCL ``Scene``, any shapes),
     or "auto" (exact when supported). ``scene``: an existing Scene to reuse for "fcl".
+    ``deadline``: a ``planners.budget.Deadline`` checked before each chunk of cells
+    (``PlannerTimeout`` once it has passed).
     """
     import time
 
@@ -341,6 +343,8 @@ def compute_cspace_map(robot: ArmModel, obstacles=(), joints: tuple[int, ...] = 
     n_cells = grids[0].size
     colliding = np.empty(n_cells, bool)
     for start in range(0, n_cells, _CHUNK):
+        if deadline is not None:
+            deadline.check("the C-space map")
         stop = min(start + _CHUNK, n_cells)
         Q = np.tile(fixed, (stop - start, 1))
         for k, j in enumerate(joints):

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 from motionkit.robots.model import ArmModel
+from pydantic import Field
 
-from ..registry import PlannerOptions, register_planner
+from ..budget import Deadline, check_memory
+from ..registry import OptionMismatchError, PlannerOptions, register_planner
 from ..result import Result, Status, Validation
 from .arm_map import CSpaceMap, cell_margin_for, compute_cspace_map
 
@@ -39,10 +42,33 @@ class CSpaceGridOptions(PlannerOptions):
     re-checked with FCL to validate the map.
     """
 
-    resolution: int = 180
-    conservative: bool = True
-    connectivity: int = 8
-    spot_checks: int = 200
+    resolution: int = Field(180, ge=2, description="cells per mapped joint; memory-checked (cells = resolution^joints)")
+    conservative: bool = Field(True, description="grow every shape by the cell margin")
+    connectivity: Literal[2, 4, 6, 8, 26] = Field(  # which of them fit the joints: check_cspace_size
+        8, description="grid moves: 2 (1 joint); 4 or 8 (2 joints); 6 or 26 (3 joints); checked against the joints")
+    spot_checks: int = Field(200, ge=0, le=100_000, description="random cells re-checked with FCL")
+
+
+MAP_BYTES_PER_CELL = 40
+"""A map cell: its joint values (8 B per joint), the collision flag, the chunk's configurations."""
+PATH_BYTES_PER_CELL_MOVE = 60
+"""The grid path's sparse graph: per cell and move, neighbour indices, flags, CSR entry and weight."""
+
+_CONNECTIVITY = {1: (2,), 2: (4, 8), 3: (6, 26)}
+
+
+def check_cspace_size(problem: CSpaceProblem, options: CSpaceGridOptions) -> None:
+    """Refuse a grid the run cannot hold (``budget.MemoryEstimateError`` on ``resolution``) and a
+    ``connectivity`` that does not fit the number of mapped joints (``ValueError``)."""
+    n = len(problem.joints)
+    if options.connectivity not in _CONNECTIVITY[n]:
+        raise OptionMismatchError("connectivity", f"connectivity {options.connectivity} does not fit {n} mapped "
+                                  f"joint(s): expected {' or '.join(map(str, _CONNECTIVITY[n]))}")
+    cells = float(options.resolution) ** n
+    per_cell = MAP_BYTES_PER_CELL + 8 * n
+    if problem.start is not None and problem.goal is not None:
+        per_cell += PATH_BYTES_PER_CELL_MOVE * options.connectivity
+    check_memory("resolution", cells * per_cell, f"a C-space grid of {options.resolution}^{n} = {cells:.3g} cells")
 
 
 def _pack(mask: np.ndarray) -> dict:
@@ -71,7 +97,7 @@ def _spot_check(problem: CSpaceProblem, cmap: CSpaceMap, scene, n: int, seed: in
             "map_free_fcl_colliding": int((~map_hit & fcl_hit).sum())}
 
 
-@register_planner("cspace.grid", kinds=("cspace",), options=CSpaceGridOptions)
+@register_planner("cspace.grid", kinds=("cspace",), options=CSpaceGridOptions, precheck=check_cspace_size)
 def solve_cspace_grid(problem: CSpaceProblem, options: CSpaceGridOptions, seed: int, time_limit: float) -> Result:
     """C-space map on a grid, checked against FCL, plus a shortest grid path when start/goal are given."""
     from ..scene import Scene
@@ -82,11 +108,14 @@ def solve_cspace_grid(problem: CSpaceProblem, options: CSpaceGridOptions, seed: 
     obstacles = list(problem.obstacles) or list(scene.obstacles)
     n = len(problem.joints)
     fixed = robot.home.copy() if problem.fixed is None else np.asarray(problem.fixed, float)
-    exact = compute_cspace_map(robot, obstacles, problem.joints, options.resolution, fixed, scene=scene)
+    deadline = Deadline(time_limit)
+    exact = compute_cspace_map(robot, obstacles, problem.joints, options.resolution, fixed, scene=scene,
+                               deadline=deadline)
     cmap = exact
     if options.conservative and exact.stats["method"] == "exact":
         margin = cell_margin_for(robot, exact.axes, problem.joints)
-        cmap = compute_cspace_map(robot, obstacles, problem.joints, options.resolution, fixed, margin_m=margin)
+        cmap = compute_cspace_map(robot, obstacles, problem.joints, options.resolution, fixed, margin_m=margin,
+                                  deadline=deadline)
     checks = _spot_check(problem, exact, scene, options.spot_checks, seed)
     solution = {
         "joints": list(problem.joints),
@@ -108,6 +137,7 @@ def solve_cspace_grid(problem: CSpaceProblem, options: CSpaceGridOptions, seed: 
                       stats=stats)
     start = np.asarray(problem.start, float).reshape(n)
     goal = np.asarray(problem.goal, float).reshape(n)
+    deadline.check("the C-space map, before its grid path")
     path_values = cmap.plan(start, goal, options.connectivity)
     if path_values is None:
         blocked = [name for name, v in (("start", start), ("goal", goal)) if cmap.colliding[cmap.index_of(v)]]

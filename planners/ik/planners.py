@@ -40,40 +40,40 @@ from .validation import validate_ik
 class AnalyticIKOptions(PlannerOptions):
     """``within_limits``: return every 2π copy inside the limits (else one per branch, wrapped)."""
 
-    within_limits: bool = True
+    within_limits: bool = Field(True, description="every 2π copy inside the limits, else one per branch")
 
 
 class NumericIKOptions(PlannerOptions):
     """Damped least squares with restarts; ``num_solutions`` distinct solutions are sought to choose from."""
 
-    num_solutions: int = Field(4, ge=1)
-    max_restarts: int = Field(1000, ge=0)
-    max_iterations: int = Field(60, ge=1)
-    damping: float = Field(0.1, gt=0)
-    max_step: float = Field(1.0, gt=0)
-    distinct_tol: float = Field(1e-3, gt=0)
+    num_solutions: int = Field(4, ge=1, le=1000, description="distinct solutions sought")
+    max_restarts: int = Field(1000, ge=0, le=10_000_000, description="random restarts (the time limit also ends them)")
+    max_iterations: int = Field(60, ge=1, le=100_000, description="damped least-squares iterations per start")
+    damping: float = Field(0.1, gt=0, description="damping λ of the least-squares step")
+    max_step: float = Field(1.0, gt=0, description="largest joint step per iteration (rad)")
+    distinct_tol: float = Field(1e-3, gt=0, description="joint distance (rad) below which solutions are one")
 
 
 class NLPIKOptions(PlannerOptions):
     """casadi/Ipopt IK: ``cost`` and ``pose_constraint`` form, collision ``margin`` (m) for link spheres."""
 
-    cost: Literal["weighted", "nominal", "manipulability"] = "weighted"
-    pose_constraint: Literal["equality", "tolerance"] = "equality"
-    collision: bool = True
-    margin: float = Field(0.01, ge=0)
-    restarts: int = Field(4, ge=0)
-    numeric_starts: int = Field(2, ge=0)
-    max_iter: int = Field(200, ge=1)
-    warm_start: bool = False
-    solver: Literal["ipopt", "sqpmethod"] = "ipopt"
-    fallback_solver: Literal["ipopt", "sqpmethod"] | None = None
+    cost: Literal["weighted", "nominal", "manipulability"] = Field("weighted", description="the NLP's objective")
+    pose_constraint: Literal["equality", "tolerance"] = Field("equality", description="pose as equality or box")
+    collision: bool = Field(True, description="link-sphere clearance constraints")
+    margin: float = Field(0.01, ge=0, le=1.0, description="collision margin (m)")
+    restarts: int = Field(4, ge=0, le=10_000, description="random starts besides the current configuration")
+    numeric_starts: int = Field(2, ge=0, le=1000, description="starts taken from the numeric IK's solutions")
+    max_iter: int = Field(200, ge=1, le=100_000, description="solver iterations per start")
+    warm_start: bool = Field(False, description="warm-start Ipopt from the previous solve")
+    solver: Literal["ipopt", "sqpmethod"] = Field("ipopt", description="casadi NLP solver")
+    fallback_solver: Literal["ipopt", "sqpmethod"] | None = Field(None, description="tried when every start fails")
 
 
 class PathIKOptions(PlannerOptions):
     """Path-consistent IK: ``max_joint_step`` (rad, None = the problem's); ``numeric_solutions`` per pose."""
 
-    max_joint_step: float | None = Field(None, gt=0)
-    numeric_solutions: int = Field(8, ge=1)
+    max_joint_step: float | None = Field(None, gt=0, description="rad between poses; None: the problem's")
+    numeric_solutions: int = Field(8, ge=1, le=1000, description="numeric IK solutions per pose")
 
 
 def _rejected_entries(candidates: np.ndarray, selection_rejected: list[dict], branches=None) -> list[dict]:

@@ -11,6 +11,8 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
+from ..budget import Deadline
+
 
 def free_cells(free: Polygon | MultiPolygon, bounds, cell: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(H, W) bool free mask and the cell-centre coordinate axes xs (W,), ys (H,)."""
@@ -23,12 +25,15 @@ def free_cells(free: Polygon | MultiPolygon, bounds, cell: float) -> tuple[np.nd
     return shapely.covers(free, boxes), xs, ys
 
 
-def plan_grid_cells(free: Polygon | MultiPolygon, bounds, start: np.ndarray, goal: np.ndarray, cell: float
-                    ) -> tuple[np.ndarray | None, dict]:
+def plan_grid_cells(free: Polygon | MultiPolygon, bounds, start: np.ndarray, goal: np.ndarray, cell: float,
+                    deadline: Deadline | None = None) -> tuple[np.ndarray | None, dict]:
+    """Dijkstra through the entirely free cells; ``deadline`` is checked between the stages."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra
 
     mask, xs, ys = free_cells(free, bounds, cell)
+    if deadline is not None:
+        deadline.check("the grid-cell classification")
     h, w = mask.shape
     x0, y0 = bounds[0], bounds[1]
     rc = lambda p: (int((p[1] - y0) // cell), int((p[0] - x0) // cell))  # noqa: E731
@@ -49,6 +54,8 @@ def plan_grid_cells(free: Polygon | MultiPolygon, bounds, start: np.ndarray, goa
     g = coo_matrix((np.concatenate([wt, wt]), (np.concatenate([r, c]), np.concatenate([c, r]))),
                    shape=(h * w, h * w)).tocsr()
     s, t = idx[rs, cs], idx[rg, cg]
+    if deadline is not None:
+        deadline.check("the grid-cell graph")
     dist, pred = dijkstra(g, indices=s, return_predecessors=True)
     if not np.isfinite(dist[t]):
         return None, {**stats, "reason": "goal cell not connected to start cell"}

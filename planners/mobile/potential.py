@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..budget import Deadline
 from .wavefront import descend, wavefront_distances
 from .world import OccupancyGrid
 
@@ -65,9 +66,12 @@ def field_force(p: np.ndarray, goal: np.ndarray, grid: OccupancyGrid, rho: np.nd
     return f
 
 
-def plan_potential(grid: OccupancyGrid, start: np.ndarray, goal: np.ndarray, prm: FieldParams, seed: int
-                   ) -> tuple[np.ndarray | None, dict]:
-    """Point path (K, 2) from start to goal following the field, or None; stats list the local minima."""
+def plan_potential(grid: OccupancyGrid, start: np.ndarray, goal: np.ndarray, prm: FieldParams, seed: int,
+                   deadline: Deadline | None = None) -> tuple[np.ndarray | None, dict]:
+    """Point path (K, 2) from start to goal following the field, or None; stats list the local minima.
+
+    ``deadline``: checked every 256 steps (``budget.PlannerTimeout`` once it has passed), so a huge
+    ``max_steps`` ends at the time limit."""
     rng = np.random.default_rng(seed)
     rho, gx, gy = _fields(grid, prm.rho0)
     start, goal = np.asarray(start, float)[:2], np.asarray(goal, float)[:2]
@@ -76,7 +80,9 @@ def plan_potential(grid: OccupancyGrid, start: np.ndarray, goal: np.ndarray, prm
     minima: list[list[float]] = []
     escapes = 0
     tol = max(prm.step, grid.resolution)
-    for _ in range(prm.max_steps):
+    for k in range(prm.max_steps):
+        if deadline is not None and k % 256 == 0:
+            deadline.check("the potential-field descent")
         if np.linalg.norm(p - goal) <= tol:
             path.append(goal.copy())
             return np.array(path), {"local_minima": minima, "escapes": escapes, "steps": len(path)}

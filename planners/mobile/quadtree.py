@@ -11,18 +11,21 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
+from ..budget import Deadline
 from .cells import Portal, path_through_cells
 
 
-def quadtree_leaves(free: Polygon | MultiPolygon, bounds: tuple[float, float, float, float], min_size: float
-                    ) -> np.ndarray:
-    """(L, 4) free leaves as (xmin, ymin, xmax, ymax)."""
+def quadtree_leaves(free: Polygon | MultiPolygon, bounds: tuple[float, float, float, float], min_size: float,
+                    deadline: Deadline | None = None) -> np.ndarray:
+    """(L, 4) free leaves as (xmin, ymin, xmax, ymax); ``deadline`` is checked once per level."""
     shapely.prepare(free)
     x0, y0, x1, y1 = bounds
     side = max(x1 - x0, y1 - y0)
     todo = np.array([[x0, y0, x0 + side, y0 + side]])
     leaves = []
     while len(todo):
+        if deadline is not None:
+            deadline.check("the quadtree subdivision")
         boxes = shapely.box(todo[:, 0], todo[:, 1], todo[:, 2], todo[:, 3])
         inside = shapely.covers(free, boxes)
         touch = shapely.intersects(free, boxes) & ~shapely.touches(free, boxes)
@@ -73,9 +76,11 @@ def _portals(leaves: np.ndarray, unit: float, origin: tuple[float, float]) -> li
     return out
 
 
-def plan_quadtree(free: Polygon | MultiPolygon, bounds, start: np.ndarray, goal: np.ndarray, min_size: float
-                  ) -> tuple[np.ndarray | None, dict]:
-    leaves = quadtree_leaves(free, bounds, min_size)
+def plan_quadtree(free: Polygon | MultiPolygon, bounds, start: np.ndarray, goal: np.ndarray, min_size: float,
+                  deadline: Deadline | None = None) -> tuple[np.ndarray | None, dict]:
+    leaves = quadtree_leaves(free, bounds, min_size, deadline)
+    if deadline is not None:
+        deadline.check("the quadtree decomposition")
     cells = list(shapely.box(leaves[:, 0], leaves[:, 1], leaves[:, 2], leaves[:, 3]))
     # every leaf side is a whole number of smallest cells: side / 2^k ≥ min_size
     side = max(bounds[2] - bounds[0], bounds[3] - bounds[1])

@@ -11,10 +11,12 @@ import math
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, field_validator
 
-from ..registry import PlannerOptions, PlannerSpec, UnknownPlannerError, get_planner, register_planner
+from ..budget import Deadline
+from ..registry import PlannerOptions, PlannerSpec, PrecheckFn, UnknownPlannerError, get_planner, register_planner
 from ..result import Result, Status
+from . import sizes
 from .bug import plan_bug
 from .common import endpoint_problem, fail, finish, free_region
 from .gridcells import plan_grid_cells
@@ -22,7 +24,7 @@ from .potential import FieldParams, plan_potential
 from .problem import MobilePlanProblem
 from .quadtree import plan_quadtree
 from .trapezoidal import plan_trapezoidal
-from .vfh import VFHParams, plan_vfh
+from .vfh import VFHParams, plan_vfh, world_segments
 from .visibility import plan_visibility
 from .voronoi import plan_voronoi
 from .wavefront import descend, wavefront_distances
@@ -32,13 +34,13 @@ KIND = ("mobile_plan",)
 MOBILE_PLANNERS: dict[str, PlannerSpec] = {}
 
 
-def _register(planner_id: str, options: type[PlannerOptions]):
+def _register(planner_id: str, options: type[PlannerOptions], precheck: PrecheckFn | None = None):
     """``register_planner`` for kind mobile_plan, also kept in ``MOBILE_PLANNERS`` for direct lookup."""
 
     def deco(fn):
-        register_planner(planner_id, KIND, options)(fn)
+        register_planner(planner_id, KIND, options, precheck=precheck)(fn)
         summary = (fn.__doc__ or "").strip().splitlines()[0] if fn.__doc__ else ""
-        MOBILE_PLANNERS[planner_id] = PlannerSpec(planner_id, KIND, options, fn, summary)
+        MOBILE_PLANNERS[planner_id] = PlannerSpec(planner_id, KIND, options, fn, summary, precheck=precheck)
         return fn
 
     return deco
@@ -67,7 +69,7 @@ def _point_planner(problem: MobilePlanProblem, plan) -> Result:
 
 
 class VisibilityOptions(PlannerOptions):
-    reduced: bool = True
+    reduced: bool = Field(True, description="only bitangent edges (the reduced visibility graph)")
 
 
 @_register("mobile.visibility", VisibilityOptions)
@@ -77,10 +79,14 @@ def solve_visibility(problem: MobilePlanProblem, options: VisibilityOptions, see
 
 
 class VoronoiOptions(PlannerOptions):
-    spacing: float = Field(0.1, gt=0, description="boundary sample spacing (m)")
+    spacing: float = Field(0.1, gt=0, description="boundary sample spacing (m); memory-checked against the map")
 
 
-@_register("mobile.voronoi", VoronoiOptions)
+def _check_voronoi(problem: MobilePlanProblem, options: VoronoiOptions) -> None:
+    sizes.check_voronoi(free_region(problem).boundary.length, options.spacing, "spacing")
+
+
+@_register("mobile.voronoi", VoronoiOptions, _check_voronoi)
 def solve_voronoi(problem: MobilePlanProblem, options: VoronoiOptions, seed: int, time_limit: float) -> Result:
     """Maximum-clearance path on the generalized Voronoi roadmap."""
     return _point_planner(problem, lambda f: plan_voronoi(f, problem.start, problem.goal, options.spacing))
@@ -98,29 +104,37 @@ def solve_trapezoidal(problem: MobilePlanProblem, options: TrapezoidalOptions, s
 
 
 class GridCellsOptions(PlannerOptions):
-    cell: float = Field(0.1, gt=0, description="cell side (m)")
+    cell: float = Field(0.1, gt=0, description="cell side (m); memory-checked against the map's bounds")
 
 
-@_register("mobile.grid_cells", GridCellsOptions)
+def _check_grid_cells(problem: MobilePlanProblem, options: GridCellsOptions) -> None:
+    sizes.check_shapely_cells(problem, options.cell, "cell")
+
+
+@_register("mobile.grid_cells", GridCellsOptions, _check_grid_cells)
 def solve_grid_cells(problem: MobilePlanProblem, options: GridCellsOptions, seed: int, time_limit: float) -> Result:
     """Approximate cell decomposition on a uniform grid (8-connected Dijkstra)."""
     return _point_planner(problem, lambda f: plan_grid_cells(f, problem.world.bounds, problem.start,
-                                                             problem.goal, options.cell))
+                                                             problem.goal, options.cell, Deadline(time_limit)))
 
 
 class QuadtreeOptions(PlannerOptions):
-    min_cell: float = Field(0.05, gt=0, description="smallest quadtree cell (m)")
+    min_cell: float = Field(0.05, gt=0, description="smallest quadtree cell (m); memory-checked against the map")
 
 
-@_register("mobile.quadtree", QuadtreeOptions)
+def _check_quadtree(problem: MobilePlanProblem, options: QuadtreeOptions) -> None:
+    sizes.check_quadtree(problem, free_region(problem).boundary.length, options.min_cell, "min_cell")
+
+
+@_register("mobile.quadtree", QuadtreeOptions, _check_quadtree)
 def solve_quadtree(problem: MobilePlanProblem, options: QuadtreeOptions, seed: int, time_limit: float) -> Result:
     """Adaptive quadtree cell decomposition."""
     return _point_planner(problem, lambda f: plan_quadtree(f, problem.world.bounds, problem.start, problem.goal,
-                                                           options.min_cell))
+                                                           options.min_cell, Deadline(time_limit)))
 
 
 class BugOptions(PlannerOptions):
-    max_hits: int = Field(100, gt=0)
+    max_hits: int = Field(100, gt=0, le=100_000, description="obstacle encounters before giving up")
 
 
 @_register("mobile.bug1", BugOptions)
@@ -135,22 +149,28 @@ def solve_bug2(problem: MobilePlanProblem, options: BugOptions, seed: int, time_
     return _point_planner(problem, lambda f: plan_bug(f, problem.start, problem.goal, "bug2", options.max_hits))
 
 
-def _grid(problem: MobilePlanProblem, resolution: float | None):
-    """The occupancy grid of the grown obstacles that the grid planners search.
+def _grid_resolution(problem: MobilePlanProblem, resolution: float | None) -> float:
+    """The cell (m) of the grid planners' raster.
 
     Without an explicit resolution: 0.05 m for polygon maps; for grid maps the given cells, subdivided
     until a cell is at most half the growth radius (conservative rasterization would otherwise close
     every cell next to an obstacle).
     """
-    if resolution is None:
-        if problem.grid is not None:
-            res = problem.grid.resolution
-            res /= max(1, math.ceil(res / (0.5 * problem.inflation)))
-        else:
-            res = 0.05
-    else:
-        res = resolution
-    return grid_from_world(problem.world, res, problem.inflation)
+    if resolution is not None:
+        return resolution
+    if problem.grid is None:
+        return 0.05
+    res = problem.grid.resolution
+    return res / max(1, math.ceil(res / (0.5 * problem.inflation)))
+
+
+def _grid(problem: MobilePlanProblem, resolution: float | None):
+    """The occupancy grid of the grown obstacles that the grid planners search (``_grid_resolution``)."""
+    return grid_from_world(problem.world, _grid_resolution(problem, resolution), problem.inflation)
+
+
+def _check_raster(problem: MobilePlanProblem, options: WavefrontOptions | PotentialOptions) -> None:
+    sizes.check_raster(problem, _grid_resolution(problem, options.resolution), "resolution")
 
 
 def _grid_endpoints(grid, problem: MobilePlanProblem):
@@ -165,11 +185,12 @@ def _grid_endpoints(grid, problem: MobilePlanProblem):
 
 
 class WavefrontOptions(PlannerOptions):
-    resolution: float | None = Field(None, gt=0, description="grid cell (m); None: the problem's grid or 0.05")
-    connectivity: Literal[4, 8] = 8
+    resolution: float | None = Field(None, gt=0, description="grid cell (m); None: the problem's grid or 0.05; "
+                                     "memory-checked against the map")
+    connectivity: Literal[4, 8] = Field(8, description="4 (axis moves) or 8 (with diagonals)")
 
 
-@_register("mobile.wavefront", WavefrontOptions)
+@_register("mobile.wavefront", WavefrontOptions, lambda p, o: _check_raster(p, o))
 def solve_wavefront(problem: MobilePlanProblem, options: WavefrontOptions, seed: int, time_limit: float) -> Result:
     """Wavefront (BFS distance transform from the goal) and steepest descent."""
     grid = _grid(problem, options.resolution)
@@ -185,18 +206,19 @@ def solve_wavefront(problem: MobilePlanProblem, options: WavefrontOptions, seed:
 
 
 class PotentialOptions(PlannerOptions):
-    resolution: float | None = Field(None, gt=0, description="grid cell (m); None: the problem's grid or 0.05")
-    k_att: float = Field(1.0, gt=0)
-    k_rep: float = Field(1.0, ge=0)
+    resolution: float | None = Field(None, gt=0, description="grid cell (m); None: the problem's grid or 0.05; "
+                                     "memory-checked against the map")
+    k_att: float = Field(1.0, gt=0, description="attractive gain (1/s)")
+    k_rep: float = Field(1.0, ge=0, description="repulsive gain (m³/s)")
     rho0: float = Field(1.0, gt=0, description="repulsion range (m)")
-    rotational: bool = False
+    rotational: bool = Field(False, description="turn the repulsion 90° toward the goal side (vortex field)")
     step: float | None = Field(None, gt=0, description="step (m); None: half a cell")
-    escape: Literal["wavefront", "random_walk"] = "wavefront"
-    max_steps: int = Field(5000, gt=0)
-    max_escapes: int = Field(5, ge=0)
+    escape: Literal["wavefront", "random_walk"] = Field("wavefront", description="how a local minimum is left")
+    max_steps: int = Field(5000, gt=0, description="field steps (the time limit also ends the descent)")
+    max_escapes: int = Field(5, ge=0, le=10_000, description="local-minimum escapes before giving up")
 
 
-@_register("mobile.potential", PotentialOptions)
+@_register("mobile.potential", PotentialOptions, lambda p, o: _check_raster(p, o))
 def solve_potential(problem: MobilePlanProblem, options: PotentialOptions, seed: int, time_limit: float) -> Result:
     """Potential field (attractive + repulsive or rotational) with local-minimum detection and escape."""
     grid = _grid(problem, options.resolution)
@@ -206,36 +228,52 @@ def solve_potential(problem: MobilePlanProblem, options: PotentialOptions, seed:
     prm = FieldParams(k_att=options.k_att, k_rep=options.k_rep, rho0=options.rho0, rotational=options.rotational,
                       step=options.step or grid.resolution / 2, escape=options.escape, max_steps=options.max_steps,
                       max_escapes=options.max_escapes)
-    path, stats = plan_potential(grid, problem.start, problem.goal, prm, seed)
+    path, stats = plan_potential(grid, problem.start, problem.goal, prm, seed, Deadline(time_limit))
     if path is None:
         return fail(Status.FAILED, f"stuck in local minima {stats['local_minima']}", **stats)
     return finish(problem, xy=path, **stats)
 
 
 class VFHOptions(PlannerOptions):
-    n_beams: int = Field(180, gt=3)
-    sensor_range: float = Field(2.0, gt=0)
-    n_sectors: int = Field(72, gt=3)
-    threshold: float = Field(1.0, gt=0)
-    smoothing: int = Field(2, ge=0)
-    wide_valley: int = Field(8, gt=0)
-    step: float = Field(0.1, gt=0)
-    max_steps: int = Field(2000, gt=0)
+    n_beams: int = Field(180, gt=3, description="range-sensor rays per step; memory-checked")
+    sensor_range: float = Field(2.0, gt=0, description="sensor range (m)")
+    n_sectors: int = Field(72, gt=3, description="polar histogram sectors; memory-checked")
+    threshold: float = Field(1.0, gt=0, description="sector density below which a sector is free")
+    smoothing: int = Field(2, ge=0, description="half-width of the histogram smoothing window (sectors)")
+    wide_valley: int = Field(8, gt=0, description="sectors from which a valley counts as wide")
+    step: float = Field(0.1, gt=0, description="step (m)")
+    max_steps: int = Field(2000, gt=0, description="steps before giving up (the time limit also ends the run)")
+
+    @field_validator("smoothing")
+    @classmethod
+    def _smoothing_fits(cls, v: int, info) -> int:
+        n = info.data.get("n_sectors")
+        if n is not None and 2 * v + 1 > n:
+            raise ValueError(f"smoothing window 2·{v}+1 is wider than the {n} sectors")
+        return v
 
 
-@_register("mobile.vfh", VFHOptions)
+def _check_vfh(problem: MobilePlanProblem, options: VFHOptions) -> None:
+    n_segments = len(world_segments(problem.world))
+    # name the option that dominates the estimate (beams × segments or beams × sectors)
+    option = "n_sectors" if options.n_sectors > max(n_segments, options.n_beams) else "n_beams"
+    sizes.check_vfh(options.n_beams, n_segments, options.n_sectors, option)
+
+
+@_register("mobile.vfh", VFHOptions, _check_vfh)
 def solve_vfh(problem: MobilePlanProblem, options: VFHOptions, seed: int, time_limit: float) -> Result:
     """Vector Field Histogram driven by a simulated range sensor."""
     prm = VFHParams(**options.model_dump())
     return _point_planner(problem, lambda f: plan_vfh(problem.world, f, problem.start, problem.goal,
-                                                      problem.inflation, prm))
+                                                      problem.inflation, prm, Deadline(time_limit)))
 
 
 class OmplGeometricOptions(PlannerOptions):
-    planner: Literal["RRTConnect", "RRT", "RRTstar", "PRM", "KPIECE1", "BKPIECE1", "LBKPIECE1"] = "RRTConnect"
-    resolution: float = Field(0.002, gt=0, lt=1, description="state check resolution (fraction of extent)")
-    simplify: bool = True
-    step_m: float = Field(0.02, gt=0, description="spacing of the returned states (m)")
+    planner: Literal["RRTConnect", "RRT", "RRTstar", "PRM", "KPIECE1", "BKPIECE1", "LBKPIECE1"] = Field(
+        "RRTConnect", description="the OMPL geometric planner")
+    resolution: float = Field(0.002, ge=1e-6, lt=1, description="state check resolution (fraction of extent)")
+    simplify: bool = Field(True, description="OMPL's path simplification after solving")
+    step_m: float = Field(0.02, ge=1e-4, description="spacing of the returned states (m)")
 
 
 def _ompl_geometric(space: str):
@@ -258,10 +296,10 @@ _register("mobile.ompl.se2", OmplGeometricOptions)(_ompl_geometric("se2"))
 
 
 class OmplControlOptions(PlannerOptions):
-    v_max: float = Field(0.5, gt=0)
-    v_min: float = Field(-0.2, le=0)
-    w_max: float = Field(1.5, gt=0)
-    step_s: float = Field(0.1, gt=0)
+    v_max: float = Field(0.5, gt=0, description="largest forward speed (m/s)")
+    v_min: float = Field(-0.2, le=0, description="largest reverse speed, ≤ 0 (m/s)")
+    w_max: float = Field(1.5, gt=0, description="largest turn rate (rad/s)")
+    step_s: float = Field(0.1, ge=1e-3, description="control propagation step (s)")
     goal_tolerance: float = Field(0.3, gt=0, description="goal region (OMPL SE2 distance)")
 
 
@@ -279,10 +317,21 @@ def solve_ompl_control(problem: MobilePlanProblem, options: OmplControlOptions, 
 
 
 class SmoothOptions(PlannerOptions):
-    base_planner: str = "mobile.voronoi"
-    v_max: float = Field(0.5, gt=0)
+    base_planner: str = Field("mobile.voronoi", description="the mobile planner whose path is smoothed "
+                              "(any registered mobile planner but mobile.casadi_smooth)")
+    v_max: float = Field(0.5, gt=0, description="largest speed (m/s)")
     kappa_max: float = Field(2.0, gt=0, description="max curvature (1/m)")
-    n_intervals: int = Field(60, gt=1)
+    n_intervals: int = Field(60, gt=1, le=2000, description="collocation intervals of the casadi problem")
+
+    @field_validator("base_planner")
+    @classmethod
+    def _a_mobile_planner(cls, v: str) -> str:
+        if v == "mobile.casadi_smooth":
+            raise ValueError("base_planner cannot be mobile.casadi_smooth itself")
+        if v not in MOBILE_PLANNERS:
+            known = ", ".join(sorted(k for k in MOBILE_PLANNERS if k != "mobile.casadi_smooth"))
+            raise ValueError(f"unknown mobile planner {v!r}; expected one of {known}")
+        return v
 
 
 @_register("mobile.casadi_smooth", SmoothOptions)
@@ -290,8 +339,6 @@ def solve_smooth(problem: MobilePlanProblem, options: SmoothOptions, seed: int, 
     """A geometric plan smoothed by casadi into a unicycle trajectory with speed/curvature limits."""
     from .smoothing import smooth_path
 
-    if options.base_planner == "mobile.casadi_smooth":
-        raise ValueError("base_planner cannot be mobile.casadi_smooth itself")
     spec = MOBILE_PLANNERS.get(options.base_planner) or get_planner(options.base_planner)
     ref = spec.solve(problem, None, seed, time_limit)
     if not ref.solved:

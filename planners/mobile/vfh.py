@@ -16,6 +16,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, MultiPolygon, Polygon, box
 
+from ..budget import Deadline
 from .world import PolygonWorld
 
 
@@ -124,7 +125,9 @@ def choose_direction(h: np.ndarray, goal_angle: float, prm: VFHParams, previous:
 
 
 def plan_vfh(world: PolygonWorld, free: Polygon | MultiPolygon, start: np.ndarray, goal: np.ndarray,
-             radius: float, prm: VFHParams) -> tuple[np.ndarray | None, dict]:
+             radius: float, prm: VFHParams, deadline: Deadline | None = None) -> tuple[np.ndarray | None, dict]:
+    """Steps of VFH from start to goal: the point path (K, 2), or None with the reason in the stats.
+    ``deadline`` is checked every step."""
     # Round growth (not the mitred one of the roadmap planners) matches VFH's circular enlargement;
     # with mitred corners the chosen valley border can point into a corner VFH believes is free.
     free = box(*world.bounds).buffer(-radius, join_style="mitre").difference(world.obstacle_union.buffer(radius))
@@ -135,6 +138,8 @@ def plan_vfh(world: PolygonWorld, free: Polygon | MultiPolygon, start: np.ndarra
     shapely.prepare(free)
     previous = None
     for it in range(prm.max_steps):
+        if deadline is not None:
+            deadline.check("the VFH steps")
         dg = np.linalg.norm(g - p)
         if dg <= prm.step and free.covers(LineString([p, g])):
             path.append(g.copy())

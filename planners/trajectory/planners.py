@@ -30,9 +30,11 @@ KINDS = ("trajectory", "time_parameterization")
 class TrajectoryOptions(PlannerOptions):
     """Options shared by every trajectory planner."""
 
-    sample_period: float = Field(0.01, gt=0, description="period (s) of the sampled solution")
+    sample_period: float = Field(
+        0.01, ge=1e-4, le=10.0, description="period (s) of the sampled solution, 0.1 ms to 10 s"
+    )
     verify_hz: float = Field(
-        1000.0, gt=0, description="sampling rate (Hz) of the verifier, besides exact extrema"
+        1000.0, gt=0, le=100_000.0, description="sampling rate (Hz) of the verifier, besides exact extrema"
     )
 
 
@@ -44,7 +46,9 @@ class PolynomialOptions(TrajectoryOptions):
     that the tightest limit is met exactly.
     """
 
-    time_scaling: Literal["none", "slow_down", "fit"] = "slow_down"
+    time_scaling: Literal["none", "slow_down", "fit"] = Field(
+        "slow_down", description="none, slow_down or fit (see the class docstring)"
+    )
 
 
 class CubicOptions(PolynomialOptions):
@@ -61,7 +65,7 @@ class LSPBOptions(PolynomialOptions):
     )
     pseudo_vias: bool = Field(False, description="pass exactly through the vias with pseudo-via points")
     max_stretch_steps: int = Field(
-        30, ge=1, description="times the durations may be stretched by 10 % to fit"
+        30, ge=1, le=1000, description="times the durations may be stretched by 10 % to fit"
     )
 
 
@@ -73,15 +77,17 @@ class BlendOptions(TrajectoryOptions):
     """``tolerance`` (rad): how far the motion may pass from each interior via (joint-space
     distance); ``None`` takes the problem's ``via_tolerance`` (1e-6 rad by default: exact)."""
 
-    tolerance: float | None = Field(None, ge=0)
-    max_sweeps: int = Field(60, ge=1)
+    tolerance: float | None = Field(None, ge=0, description="allowed distance from each via (rad)")
+    max_sweeps: int = Field(60, ge=1, le=100_000, description="passes of the via search over all vias")
     max_calls: int | None = Field(
         None,
         ge=1,
         description="Ruckig evaluations of the via search (None: 400 with jerk limits, 2000 without, "
         "per three vias)",
     )
-    time_budget_s: float = Field(1.0, gt=0, description="wall-clock cap of the via-state search (s)")
+    time_budget_s: float = Field(
+        1.0, gt=0, le=3600.0, description="wall-clock cap of the via-state search (s; the time limit also caps it)"
+    )
     seed_offset: int = Field(0, ge=0, description="added to the run seed for the random-perturbation phase")
 
 
@@ -96,10 +102,19 @@ class MinJerkOptions(TrajectoryOptions):
     bisection_steps: int = Field(8, ge=0, le=40)
 
 
+TOPPRA_MAX_GRIDPOINTS = 100_000
+"""TOPP-RA's largest grid: one solve is a pass of small LPs per grid point, not interruptible;
+1e5 points take a few seconds (about 60 µs a point, measured) and some 100 MB."""
+
+
 class ToppraOptions(TrajectoryOptions):
-    gridpoints: int = Field(100, ge=2)
-    repair: Literal["time_scaling", "resolve"] = "time_scaling"
-    max_attempts: int = Field(4, ge=1, description="solves allowed with repair='resolve'")
+    gridpoints: int = Field(
+        100, ge=2, le=TOPPRA_MAX_GRIDPOINTS, description="TOPP-RA grid points along the path (2 to 100000)"
+    )
+    repair: Literal["time_scaling", "resolve"] = Field(
+        "time_scaling", description="how an overshoot between grid points is repaired"
+    )
+    max_attempts: int = Field(4, ge=1, le=100, description="solves allowed with repair='resolve'")
     safety: float = Field(1e-4, ge=0, lt=0.5, description="extra relative margin of a repair")
 
 
@@ -439,9 +454,9 @@ def solve_min_jerk(
 class MinTimeOptions(TrajectoryOptions):
     """``intervals``: constant-jerk intervals per segment; ``warm_budget_s``: cap (s) of the warm start."""
 
-    intervals: int = Field(24, ge=2, le=200)
-    max_iter: int = Field(200, ge=1)
-    warm_budget_s: float = Field(1.0, gt=0)
+    intervals: int = Field(24, ge=2, le=200, description="constant-jerk intervals per segment")
+    max_iter: int = Field(200, ge=1, le=100_000, description="Ipopt iterations")
+    warm_budget_s: float = Field(1.0, gt=0, le=3600.0, description="cap (s) of the warm start")
 
 
 @_traj_planner(

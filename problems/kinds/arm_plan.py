@@ -39,7 +39,7 @@ class GoalPoseSpec(StrictModel):
     rpy: list[Number] | None = None
     position_tolerance: PositiveNumber = 1e-3
     orientation_tolerance: PositiveNumber = 1e-2
-    max_solutions: int = Field(default=8, ge=1, le=64)
+    max_solutions: int = Field(default=8, ge=1, le=64, strict=True)
 
     def pose(self) -> PoseSpec:
         return PoseSpec(position=self.position, quaternion=self.quaternion, rpy=self.rpy)

@@ -19,14 +19,15 @@ from motionkit.planners.cspace import CSpaceProblem
 from pydantic import Field
 
 from ..errors import ProblemValidationError
+from ..types import Integer, Vector
 from . import BuildContext, Section, check_in_limits, check_vector, register_kind, require_robot
 
 
 class CSpaceSection(Section):
-    joints: list[int] = Field(default_factory=lambda: [0, 1], min_length=1, max_length=3)
-    fixed: list[float] | None = None
-    start: list[float] | None = None
-    goal: list[float] | None = None
+    joints: list[Integer] = Field(default_factory=lambda: [0, 1], min_length=1, max_length=3)
+    fixed: Vector | None = None
+    start: Vector | None = None
+    goal: Vector | None = None
 
 
 def build(section: CSpaceSection, ctx: BuildContext) -> CSpaceProblem:

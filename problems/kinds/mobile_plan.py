@@ -42,20 +42,21 @@ from motionkit.planners.mobile.world import (
 from pydantic import Field, model_validator
 
 from ..errors import ProblemValidationError
+from ..types import NonNegativeNumber, Number, PositiveNumber, Vector
 from . import BuildContext, Section, check_vector, register_kind
 
-Point2 = list[float]
+Point2 = Vector
 
 
 class BoxSpec(Section):
     center: Point2
     size: Point2
-    yaw: float = 0.0
+    yaw: Number = 0.0
 
 
 class DiscSpec(Section):
     center: Point2
-    radius: float = Field(gt=0)
+    radius: PositiveNumber
 
 
 class ObstacleSpec(Section):
@@ -72,12 +73,12 @@ class ObstacleSpec(Section):
 
 class GridSpec(Section):
     rows: list[str] = Field(min_length=1)
-    resolution: float = Field(1.0, gt=0)
+    resolution: PositiveNumber = 1.0
     origin: Point2 = Field(default_factory=lambda: [0.0, 0.0])
 
 
 class WorldSpec(Section):
-    bounds: list[float] | None = None
+    bounds: Vector | None = None
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
     grid: GridSpec | None = None
 
@@ -85,17 +86,17 @@ class WorldSpec(Section):
 class BaseSpec(Section):
     preset: Literal["differential_drive", "tricycle", "car", "omni_three_swedish", "mecanum", "two_steer",
                     "omni_steer"] = "differential_drive"
-    params: dict[str, float] = Field(default_factory=dict)
+    params: dict[str, Number] = Field(default_factory=dict)
 
 
 class MobilePlanSection(Section):
     base: BaseSpec = Field(default_factory=BaseSpec)
     footprint: list[Point2] | None = None
     world: WorldSpec
-    start: list[float]
-    goal: list[float]
-    turning_radius: float = Field(0.5, gt=0)
-    clearance_margin: float = Field(0.02, ge=0)
+    start: Vector
+    goal: Vector
+    turning_radius: PositiveNumber = 0.5
+    clearance_margin: NonNegativeNumber = 0.02
 
 
 def _grid(spec: GridSpec, file: str | None) -> OccupancyGrid:

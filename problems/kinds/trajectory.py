@@ -69,7 +69,7 @@ class CartesianSpec(StrictModel):
     start: Vector
     line_to: PoseSpec | None = None
     arc: ArcSpec | None = None
-    poses: int = Field(40, ge=2, le=2000)
+    poses: int = Field(40, ge=2, le=2000, strict=True)
     max_joint_step: NonNegativeNumber = 0.25
 
     @model_validator(mode="after")
