@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import reprlib
 
 # a bounded repr: cuts strings, lists, mappings and nesting *before* building the text, so a
@@ -154,10 +155,19 @@ _EXPECTED = {
 }
 
 
+# a union's member tag in a pydantic error location (``velocity.float``, ``x.list[float]``,
+# ``x.function-after[check(), list[float]]``): not a key of the file, left out of field paths
+_UNION_TAG = re.compile(r"^(float|int|str|bool|none|list\[.*\]|dict\[.*\]|tuple\[.*\]|function-\w+\[.*\]"
+                        r"|constrained-\w+|nullable\[.*\]|lax-or-strict\[.*\])$")
+
+
 def dotted_path(loc: tuple | list, prefix: str = "") -> str:
-    """``('scene', 'obstacles', 2, 'pose')`` -> ``scene.obstacles[2].pose`` (after ``prefix``)."""
+    """``('scene', 'obstacles', 2, 'pose')`` -> ``scene.obstacles[2].pose`` (after ``prefix``);
+    union member tags that pydantic puts in a location are left out."""
     out = prefix
     for part in loc:
+        if isinstance(part, str) and _UNION_TAG.match(part):
+            continue
         if isinstance(part, int):
             out += f"[{part}]"
         else:

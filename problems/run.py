@@ -60,4 +60,7 @@ def _run_one(loaded: LoadedProblem, planner_id: str, options: dict, seed: int, t
             solve_time_s=time.perf_counter() - t0,
         )
     result.problem = loaded.name
+    notes = getattr(loaded.problem, "metadata", {}).get("start_state_notes")
+    if notes:  # the start state the run planned from is not all the file's (docs/FORMATS.md)
+        result.stats.setdefault("start_state_notes", list(notes))
     return result

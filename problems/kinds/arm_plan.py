@@ -15,6 +15,11 @@ Schema (all angles in rad, poses in the robot's base frame)::
                                            # beyond a joint bound is read as the bound, as
                                            # MoveIt does, noted in the problem's metadata)
 
+A start (given or from the request) whose planned joints lie outside their position limits is
+refused (``JointLimitError`` naming the joint). Joints of the request outside the planning group
+(the Panda's fingers) keep the request's values, as MoveIt does, even beyond the URDF's bounds;
+``metadata["start_state_notes"]`` says so, and every run's Result repeats it in its stats.
+
 The scene comes from the file's shared ``scene:`` part (``moveit: scene0001.yaml`` included).
 """
 
@@ -26,9 +31,9 @@ import numpy as np
 from pydantic import Field, model_validator
 from pydantic_core import PydanticCustomError
 
-from ..errors import ProblemFileNotFoundError, ProblemValidationError
+from ..errors import JointLimitError, ProblemFileNotFoundError, ProblemValidationError
 from ..types import Number, PoseSpec, PositiveNumber, StrictModel, Vector
-from . import BuildContext, Section, register_kind
+from . import BuildContext, Section, check_in_limits, register_kind
 
 
 class GoalPoseSpec(StrictModel):
@@ -76,12 +81,26 @@ def _joint_vector(values, dof: int, field: str, file: str | None) -> np.ndarray:
 
 
 def _from_names(values: dict[str, float], robot, field: str, file: str | None) -> np.ndarray:
-    """A (dof,) vector from a name -> value map (extra names, e.g. finger joints, are ignored)."""
+    """A (dof,) vector from a name -> value map (extra names, e.g. finger joints, are ignored),
+    each planned joint inside its position limits (``JointLimitError`` naming it otherwise)."""
     missing = [n for n in robot.joint_names if n not in values]
     if missing:
         raise ProblemValidationError("the MoveIt request does not set every arm joint", field=field,
                                      expected=", ".join(robot.joint_names), got=sorted(values), file=file)
-    return np.array([float(values[n]) for n in robot.joint_names])
+    q = np.array([float(values[n]) for n in robot.joint_names])
+    bad = robot.limits.violations(q)
+    if bad:
+        i, value, lo, hi = bad[0]
+        raise JointLimitError(f"start joint {robot.joint_names[i]} outside its position limits", file=file,
+                              field=f"{field}.{robot.joint_names[i]}", expected=f"a value in [{lo:.6g}, {hi:.6g}]",
+                              got=value)
+    return q
+
+
+def _outside_group_notes(values: dict[str, float], robot) -> list[str]:
+    """One note per start joint of the request that the planning group does not contain."""
+    return [f"start joint {n} = {v:.6g} is outside the planning group: kept as the request gives it, as "
+            f"MoveIt does" for n, v in values.items() if n not in robot.joint_names]
 
 
 def build(section: ArmPlanSection, ctx: BuildContext):
@@ -92,7 +111,10 @@ def build(section: ArmPlanSection, ctx: BuildContext):
     if robot is None or not hasattr(robot, "joint_names"):
         raise ProblemValidationError("arm_plan needs an arm robot", field="robot", file=ctx.file)
     dof = robot.dof
-    start = None if section.start is None else _joint_vector(section.start, dof, "arm_plan.start", ctx.file)
+    start = None
+    if section.start is not None:
+        start = check_in_limits(robot, _joint_vector(section.start, dof, "arm_plan.start", ctx.file),
+                                "arm_plan.start")
     metadata: dict = {}
     if section.moveit_request is not None:
         from ..moveit import load_moveit_request
@@ -104,6 +126,8 @@ def build(section: ArmPlanSection, ctx: BuildContext):
         req = load_moveit_request(path)
         if start is None:
             start = _from_names(req.start, robot, "arm_plan.moveit_request.start_state", ctx.file)
+            if outside := _outside_group_notes(req.start, robot):
+                metadata["start_state_notes"] = outside
         if not req.goals:
             raise ProblemValidationError("the MoveIt request has no joint goal constraints",
                                          field="arm_plan.moveit_request", file=ctx.file)

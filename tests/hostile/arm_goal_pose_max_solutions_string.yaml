@@ -1,0 +1,16 @@
+# hostile (numbers): max_solutions as text
+format_version: 1
+name: hostile_arm
+kind: arm_plan
+description: planar 2R swinging around a disc
+robot: planar2r
+scene:
+  obstacles:
+    - {name: disc, type: cylinder, radius: 0.25, length: 0.3, pose: {position: [1.5, 0.6, 0.0], rpy: [0, 0, 0]}}
+planners:
+  - {id: arm.rrt_connect}
+time_limit: 2.0
+seed: 0
+arm_plan:
+  start: [-0.3, 0.3]
+  goal_pose: {position: [1.0, 1.0, 0.0], rpy: [0, 0, 0], max_solutions: "8"}

@@ -1,0 +1,15 @@
+# hostile (limits): a 3000^2 map (within memory) at a 0.3 s limit: the map loop stops at the limit
+format_version: 1
+name: hostile_cspace
+kind: cspace
+description: C-space map of a planar 2R arm around a disc
+robot: {name: planar2r, params: {l1: 1.0, l2: 0.8}}
+scene:
+  obstacles:
+    - {name: disc, type: sphere, radius: 0.25, pose: {position: [1.4, 0.7, 0.0], rpy: [0, 0, 0]}}
+planners:
+  - {id: cspace.grid, options: {resolution: 3000, spot_checks: 10}}
+time_limit: 0.3
+seed: 0
+cspace:
+  joints: [0, 1]

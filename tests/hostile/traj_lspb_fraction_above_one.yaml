@@ -1,0 +1,12 @@
+# hostile (options): a blend acceleration above the limit
+format_version: 1
+name: hostile_traj
+kind: trajectory
+description: two joints through three waypoints
+planners:
+  - {id: traj.lspb, options: {acceleration_fraction: 2.0}}
+time_limit: 5
+seed: 0
+trajectory:
+  waypoints: [[0.0, 0.0], [0.5, 1.0], [1.0, 0.0]]
+  limits: {velocity: 1.0, acceleration: 2.0}

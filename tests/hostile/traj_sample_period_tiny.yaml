@@ -1,0 +1,12 @@
+# hostile (sizes): a picosecond sample period
+format_version: 1
+name: hostile_traj
+kind: trajectory
+description: two joints through three waypoints
+planners:
+  - {id: traj.cubic, options: {sample_period: 1.0e-12}}
+time_limit: 5
+seed: 0
+trajectory:
+  waypoints: [[0.0, 0.0], [0.5, 1.0], [1.0, 0.0]]
+  limits: {velocity: 1.0, acceleration: 2.0}

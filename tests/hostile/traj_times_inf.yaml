@@ -1,0 +1,13 @@
+# hostile (nan_inf): an infinite waypoint time
+format_version: 1
+name: hostile_traj
+kind: trajectory
+description: two joints through three waypoints
+planners:
+  - {id: traj.cubic}
+time_limit: 5
+seed: 0
+trajectory:
+  waypoints: [[0.0, 0.0], [0.5, 1.0], [1.0, 0.0]]
+  times: [0.0, 1.0, .inf]
+  limits: {velocity: 1.0, acceleration: 2.0}
