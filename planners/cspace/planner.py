@@ -38,14 +38,15 @@ class CSpaceGridOptions(PlannerOptions):
 
     ``resolution``: cells per joint; ``conservative``: grow every shape by the cell margin
     so a path through free cells is free between cell centres too; ``connectivity``: 8
-    (or 26 in 3-D) for diagonal moves, 4 (6) for axis moves only; ``spot_checks``: cells
-    re-checked with FCL to validate the map.
+    (or 26 in 3-D; the default, None, is every neighbour) for diagonal moves, 4 (6) for axis
+    moves only; ``spot_checks``: cells re-checked with FCL to validate the map.
     """
 
     resolution: int = Field(180, ge=2, description="cells per mapped joint; memory-checked (cells = resolution^joints)")
     conservative: bool = Field(True, description="grow every shape by the cell margin")
-    connectivity: Literal[2, 4, 6, 8, 26] = Field(  # which of them fit the joints: check_cspace_size
-        8, description="grid moves: 2 (1 joint); 4 or 8 (2 joints); 6 or 26 (3 joints); checked against the joints")
+    connectivity: Literal[2, 4, 6, 8, 26] | None = Field(  # which of them fit the joints: check_cspace_size
+        None, description="grid moves: 2 (1 joint); 4 or 8 (2 joints); 6 or 26 (3 joints); None: every "
+        "neighbour (2, 8 or 26)")
     spot_checks: int = Field(200, ge=0, le=100_000, description="random cells re-checked with FCL")
 
 
@@ -61,13 +62,13 @@ def check_cspace_size(problem: CSpaceProblem, options: CSpaceGridOptions) -> Non
     """Refuse a grid the run cannot hold (``budget.MemoryEstimateError`` on ``resolution``) and a
     ``connectivity`` that does not fit the number of mapped joints (``ValueError``)."""
     n = len(problem.joints)
-    if options.connectivity not in _CONNECTIVITY[n]:
+    if options.connectivity is not None and options.connectivity not in _CONNECTIVITY[n]:
         raise OptionMismatchError("connectivity", f"connectivity {options.connectivity} does not fit {n} mapped "
                                   f"joint(s): expected {' or '.join(map(str, _CONNECTIVITY[n]))}")
     cells = float(options.resolution) ** n
     per_cell = MAP_BYTES_PER_CELL + 8 * n
     if problem.start is not None and problem.goal is not None:
-        per_cell += PATH_BYTES_PER_CELL_MOVE * options.connectivity
+        per_cell += PATH_BYTES_PER_CELL_MOVE * (options.connectivity or _CONNECTIVITY[n][-1])
     check_memory("resolution", cells * per_cell, f"a C-space grid of {options.resolution}^{n} = {cells:.3g} cells")
 
 
@@ -138,7 +139,7 @@ def solve_cspace_grid(problem: CSpaceProblem, options: CSpaceGridOptions, seed: 
     start = np.asarray(problem.start, float).reshape(n)
     goal = np.asarray(problem.goal, float).reshape(n)
     deadline.check("the C-space map, before its grid path")
-    path_values = cmap.plan(start, goal, options.connectivity)
+    path_values = cmap.plan(start, goal, options.connectivity or _CONNECTIVITY[n][-1])
     if path_values is None:
         blocked = [name for name, v in (("start", start), ("goal", goal)) if cmap.colliding[cmap.index_of(v)]]
         status = Status.INFEASIBLE if blocked else Status.FAILED

@@ -102,14 +102,15 @@ class MinJerkOptions(TrajectoryOptions):
     bisection_steps: int = Field(8, ge=0, le=40)
 
 
-TOPPRA_MAX_GRIDPOINTS = 100_000
-"""TOPP-RA's largest grid: one solve is a pass of small LPs per grid point, not interruptible;
-1e5 points take a few seconds (about 60 µs a point, measured) and some 100 MB."""
+TOPPRA_MAX_GRIDPOINTS = 20_000
+"""TOPP-RA's largest grid: one solve is a pass of small LPs per grid point that cannot be
+interrupted; measured under load on 2 cores, about 80-90 µs a point (1e4 points 0.9 s, 1e5
+points 8 s and 250 MB peak), so 2e4 points stay within a couple of seconds."""
 
 
 class ToppraOptions(TrajectoryOptions):
     gridpoints: int = Field(
-        100, ge=2, le=TOPPRA_MAX_GRIDPOINTS, description="TOPP-RA grid points along the path (2 to 100000)"
+        100, ge=2, le=TOPPRA_MAX_GRIDPOINTS, description="TOPP-RA grid points along the path (2 to 20000)"
     )
     repair: Literal["time_scaling", "resolve"] = Field(
         "time_scaling", description="how an overshoot between grid points is repaired"
