@@ -161,6 +161,9 @@ def _finish(
     message: str = "",
     t_start: float | None = None,
 ) -> Result:
+    too_big = _sampling_too_big(traj, options)
+    if too_big:
+        return _failed(problem, too_big)
     report = verify_trajectory(
         traj,
         problem.limits,
@@ -173,6 +176,27 @@ def _finish(
         torque=problem.torque,
     )
     return result_from(report, traj, problem, via_times, options.sample_period, stats, message, t_start)
+
+
+SAMPLE_BYTES_PER_JOINT = 64
+"""A sample of the solution and of the verifier: t, q, q̇, q̈ and their checks, 8 B each, per joint."""
+
+
+def _sampling_too_big(traj: PiecewisePolynomial, options: TrajectoryOptions) -> str:
+    """Why sampling ``traj`` (duration s) every ``sample_period`` and verifying it at ``verify_hz``
+    would exceed the per-run memory budget, or "" (a slow trajectory, e.g. under a 1e-9 rad/s limit,
+    can last 10⁹ s: its samples are refused before they are allocated)."""
+    from ..budget import MemoryEstimateError, check_memory
+
+    rate = max(options.verify_hz, 1.0 / options.sample_period)
+    option = "verify_hz" if options.verify_hz >= 1.0 / options.sample_period else "sample_period"
+    n = traj.duration * rate
+    try:
+        check_memory(option, n * traj.dof * SAMPLE_BYTES_PER_JOINT,
+                     f"{n:.3g} samples of a {traj.duration:.3g} s trajectory")
+    except MemoryEstimateError as exc:
+        return f"{exc} (options.{option})"
+    return ""
 
 
 def result_from(

@@ -451,6 +451,11 @@ traj_velocity_bool.yaml:
   exit: 2
   field: trajectory.limits.velocity
   kind: trajectory
+traj_velocity_tiny.yaml:
+  class: sizes
+  exit: 1
+  kind: trajectory
+  status: failed
 traj_velocity_zero.yaml:
   class: limits
   exit: 2

@@ -1,0 +1,12 @@
+# hostile (sizes): a 1e-9 rad/s velocity limit: a 3e9 s trajectory whose samples would need 349 TiB, refused before sampling
+format_version: 1
+name: hostile_traj
+kind: trajectory
+description: two joints through three waypoints
+planners:
+  - {id: traj.cubic}
+time_limit: 5
+seed: 0
+trajectory:
+  waypoints: [[0.0, 0.0], [0.5, 1.0], [1.0, 0.0]]
+  limits: {velocity: 1.0e-9, acceleration: 2.0}
