@@ -92,8 +92,9 @@ def _mapping_without_duplicates(loader: _StrictLoader, node: yaml.MappingNode, d
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_duplicates)
 
 
-MAX_YAML_BYTES = 16 * 1024 * 1024
-"""Largest YAML file read (bytes; 16 MiB): a problem file or a MoveIt scene or request."""
+MAX_YAML_BYTES = 4 * 1024 * 1024
+"""Largest YAML file read (bytes; 4 MiB): a problem file or a MoveIt scene or request (MBM's are
+under 8 kB; validating 4 MiB of poses already takes seconds)."""
 
 MAX_YAML_NODES = 1_000_000
 """Most YAML nodes a document may stand for once its aliases are expanded (an alias bomb, a few

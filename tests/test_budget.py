@@ -337,3 +337,33 @@ def test_request_joints_outside_the_group_are_kept_and_noted():
     assert len(notes) == 2 and "panda_finger_joint1 = 0.035" in notes[0] and "outside the planning group" in notes[0]
     (r,) = solve_problem(lp)
     assert r.stats["start_state_notes"] == notes
+
+
+def test_path_lists_are_capped_before_their_poses_are_solved():
+    from motionkit.problems.loader import load_problem_text
+
+    pose = "{position: [1.2, 0.6, 0.0], rpy: [0, 0, 0]}"
+    src = ("format_version: 1\nname: many\nkind: ik\nrobot: planar2r\nplanners: [{id: ik.analytic}]\n"
+           "ik: {position_only: true, targets: [" + ", ".join([pose] * 10001) + "]}\n")
+    t0 = time.perf_counter()
+    with pytest.raises(E.ArrayLengthError) as info:
+        load_problem_text(src, file="many.yaml")
+    assert info.value.field == "ik.targets" and "at most 10000" in str(info.value)
+    assert time.perf_counter() - t0 < 10.0
+    lp = load_problem_text(src.replace(", ".join([pose] * 10001), ", ".join([pose] * 3)), file="few.yaml")
+    assert lp.problem.targets.shape == (3, 4, 4)
+
+
+def test_a_long_path_of_poses_stops_at_the_time_limit():
+    from motionkit.problems.loader import load_problem_text
+    from motionkit.problems.run import solve_problem
+
+    poses = ", ".join(f"{{position: [{1.2 + 0.1 * math.sin(i / 50):.4f}, {0.6 + 0.1 * math.cos(i / 50):.4f}, 0.0], "
+                      "rpy: [0, 0, 0]}" for i in range(10000))
+    src = ("format_version: 1\nname: long\nkind: ik\nrobot: planar2r\nplanners: [{id: ik.analytic}]\n"
+           f"time_limit: 0.2\nik: {{position_only: true, targets: [{poses}]}}\n")
+    lp = load_problem_text(src, file="long.yaml")
+    t0 = time.perf_counter()
+    (r,) = solve_problem(lp)
+    assert r.status == Status.TIMEOUT and "path's poses" in r.message
+    assert time.perf_counter() - t0 < 0.2 + TIME_LIMIT_GRACE_S

@@ -26,6 +26,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from ..budget import Deadline
 from ..registry import PlannerOptions, register_planner
 from ..result import Result, Status
 from .analytic import closed_form_for, has_closed_form, solve_ik_analytic
@@ -149,7 +150,9 @@ def _candidates_per_pose(problem: IKProblem, numeric_solutions: int, seed: int, 
     M = problem.targets.shape[0]
     out = []
     if has_closed_form(robot):
+        deadline = Deadline(time_limit)
         for m in range(M):
+            deadline.check("the closed-form IK of the path's poses")
             s = solve_ik_analytic(robot, problem.targets[m], nominal=problem.current)
             out.append((s.configurations, s.notes + ([s.reason] if s.reason else [])))
         return out, "analytic"
@@ -165,9 +168,14 @@ def _filter(problem: IKProblem, Q: np.ndarray) -> np.ndarray:
 
 
 def _path_result(problem: IKProblem, per_pose, source: str, *, consistent: bool, max_step: float | None,
-                 message_prefix: str) -> Result:
+                 message_prefix: str, deadline: Deadline | None = None) -> Result:
+    """The path Result from per-pose candidates; ``deadline`` is checked between the poses' filters."""
     robot = problem.robot
-    sols = [_filter(problem, Q) for Q, _ in per_pose]
+    sols = []
+    for Q, _ in per_pose:
+        if deadline is not None:
+            deadline.check("the filtering of the path's IK candidates")
+        sols.append(_filter(problem, Q))
     counts = [int(S.shape[0]) for S in sols]
     if consistent:
         choice = consistent_path(robot, sols, max_joint_step=max_step, weights=problem.weights,
@@ -220,10 +228,14 @@ def solve_analytic(problem: IKProblem, options: AnalyticIKOptions, seed: int, ti
     except NoClosedFormError as exc:
         return Result(status=Status.ERROR, planner="", message=str(exc))
     if problem.is_path:
-        per_pose = [(solve_ik_analytic(problem.robot, T, within_limits=options.within_limits,
-                                       nominal=problem.current).configurations, []) for T in problem.targets]
+        deadline = Deadline(time_limit)
+        per_pose = []
+        for T in problem.targets:
+            deadline.check("the closed-form IK of the path's poses")
+            per_pose.append((solve_ik_analytic(problem.robot, T, within_limits=options.within_limits,
+                                               nominal=problem.current).configurations, []))
         return _path_result(problem, per_pose, "analytic", consistent=False, max_step=problem.max_joint_step,
-                            message_prefix="nearest solution pose by pose")
+                            message_prefix="nearest solution pose by pose", deadline=deadline)
     sols = solve_ik_analytic(problem.robot, problem.target, within_limits=options.within_limits,
                              nominal=problem.current)
     if not sols.solved:
@@ -241,9 +253,10 @@ def solve_numeric(problem: IKProblem, options: NumericIKOptions, seed: int, time
     problem = _need_problem(problem)
     robot = problem.robot
     if problem.is_path:
+        deadline = Deadline(time_limit)
         per_pose = _numeric_per_pose(problem, options.num_solutions, seed, time_limit)
         return _path_result(problem, per_pose, "numeric", consistent=False, max_step=problem.max_joint_step,
-                            message_prefix="numeric, nearest solution pose by pose")
+                            message_prefix="numeric, nearest solution pose by pose", deadline=deadline)
     s = solve_ik_numeric(robot, problem.target, q0=problem.current, seed=seed, time_limit=time_limit,
                          num_solutions=options.num_solutions, max_restarts=options.max_restarts,
                          max_iterations=options.max_iterations, position_tol=problem.position_tol,
@@ -265,7 +278,9 @@ def _numeric_per_pose(problem: IKProblem, num_solutions: int, seed: int, time_li
     M = problem.targets.shape[0]
     per_pose = []
     q0 = problem.current
+    deadline = Deadline(time_limit)
     for m in range(M):
+        deadline.check("the numeric IK of the path's poses")
         s = solve_ik_numeric(robot, problem.targets[m], q0=q0, seed=seed + m, time_limit=time_limit / M,
                              num_solutions=num_solutions, position_tol=problem.position_tol,
                              orientation_tol=problem.orientation_tol, position_only=problem.position_only)
@@ -316,6 +331,7 @@ def solve_path(problem: IKProblem, options: PathIKOptions, seed: int, time_limit
     if max_step is None:
         return Result(status=Status.ERROR, planner="",
                       message="ik.path needs a maximum joint step (ik.max_joint_step or the option max_joint_step)")
+    deadline = Deadline(time_limit)
     per_pose, source = _candidates_per_pose(problem, options.numeric_solutions, seed, time_limit)
     return _path_result(problem, per_pose, source, consistent=True, max_step=max_step,
-                        message_prefix="path-consistent")
+                        message_prefix="path-consistent", deadline=deadline)

@@ -45,7 +45,7 @@ class LineSpec(StrictModel):
 
 class IKSection(Section):
     target: PoseSpec | None = None
-    targets: list[PoseSpec] | None = None
+    targets: list[PoseSpec] | None = Field(None, max_length=10000)  # as many poses as a line may have
     line: LineSpec | None = None
     current: Vector | None = None
     weights: Vector | None = None

@@ -80,7 +80,7 @@ class CartesianSpec(StrictModel):
 
 
 class TrajectorySection(Section):
-    waypoints: list[Vector] | None = None
+    waypoints: list[Vector] | None = Field(None, max_length=10000)
     cartesian: CartesianSpec | None = None
     units: Literal["rad", "deg"] = "rad"
     times: Vector | None = None
