@@ -21,13 +21,15 @@ MEMORY_BUDGET_BYTES = 1 << 30
 class MemoryEstimateError(ValueError):
     """A run would need more memory than the per-run budget.
 
-    ``option``: the planner option (or problem field) whose value sets the size;
+    ``option``: the planner option whose value sets the size, or None when the problem alone
+    does (then ``problem_field``, e.g. ``mobile_plan.world``, names what does);
     ``estimate_bytes``: the estimate; ``budget_bytes``: the budget it exceeds.
     """
 
-    def __init__(self, option: str, estimate_bytes: float, what: str,
-                 budget_bytes: int = MEMORY_BUDGET_BYTES) -> None:
+    def __init__(self, option: str | None, estimate_bytes: float, what: str,
+                 budget_bytes: int = MEMORY_BUDGET_BYTES, problem_field: str | None = None) -> None:
         self.option = option
+        self.problem_field = problem_field
         self.estimate_bytes = float(estimate_bytes)
         self.budget_bytes = int(budget_bytes)
         super().__init__(
@@ -50,12 +52,12 @@ def format_bytes(n: float) -> str:
     return f"{n:.3g} TiB"
 
 
-def check_memory(option: str, estimate_bytes: float, what: str,
-                 budget_bytes: int = MEMORY_BUDGET_BYTES) -> None:
+def check_memory(option: str | None, estimate_bytes: float, what: str,
+                 budget_bytes: int = MEMORY_BUDGET_BYTES, problem_field: str | None = None) -> None:
     """``MemoryEstimateError`` when ``estimate_bytes`` exceeds ``budget_bytes``; ``what`` names the
     allocation (e.g. ``"a grid of 4e8 cells"``)."""
     if not estimate_bytes <= budget_bytes:  # also refuses a NaN estimate
-        raise MemoryEstimateError(option, estimate_bytes, what, budget_bytes)
+        raise MemoryEstimateError(option, estimate_bytes, what, budget_bytes, problem_field)
 
 
 class Deadline:

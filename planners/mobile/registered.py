@@ -72,7 +72,13 @@ class VisibilityOptions(PlannerOptions):
     reduced: bool = Field(True, description="only bitangent edges (the reduced visibility graph)")
 
 
-@_register("mobile.visibility", VisibilityOptions)
+def _check_visibility(problem: MobilePlanProblem, options: VisibilityOptions) -> None:
+    free = free_region(problem)
+    polys = list(getattr(free, "geoms", [free]))
+    sizes.check_visibility(2 + sum(len(r.coords) - 1 for p in polys for r in [p.exterior, *p.interiors]))
+
+
+@_register("mobile.visibility", VisibilityOptions, _check_visibility)
 def solve_visibility(problem: MobilePlanProblem, options: VisibilityOptions, seed: int, time_limit: float) -> Result:
     """Shortest path on the (reduced) visibility graph of the grown obstacles."""
     return _point_planner(problem, lambda f: plan_visibility(f, problem.start, problem.goal, options.reduced))
@@ -100,7 +106,7 @@ class TrapezoidalOptions(PlannerOptions):
 def solve_trapezoidal(problem: MobilePlanProblem, options: TrapezoidalOptions, seed: int,
                       time_limit: float) -> Result:
     """Exact trapezoidal (vertical) cell decomposition and its connectivity graph."""
-    return _point_planner(problem, lambda f: plan_trapezoidal(f, problem.start, problem.goal))
+    return _point_planner(problem, lambda f: plan_trapezoidal(f, problem.start, problem.goal, Deadline(time_limit)))
 
 
 class GridCellsOptions(PlannerOptions):

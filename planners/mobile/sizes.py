@@ -27,6 +27,9 @@ and their unit edge pieces (a few shapely boxes and ~20 index arrays' entries ea
 VORONOI_BYTES_PER_SAMPLE = 1000
 """``voronoi``: a boundary sample, its Voronoi vertices and ridges (scipy/qhull)."""
 
+VISIBILITY_BYTES_PER_PAIR = 200
+"""``visibility``: per vertex pair, the pair's indices, tangency tests and gathered coordinates."""
+
 VFH_BYTES_PER_BEAM_ITEM = 64
 """``vfh``: per (beam, segment) and per (beam, sector) pair, the ray-cast and histogram temporaries."""
 
@@ -58,6 +61,15 @@ def check_quadtree(problem: MobilePlanProblem, boundary_m: float, min_cell_m: fl
 def check_voronoi(boundary_m: float, spacing_m: float, option: str) -> None:
     n = boundary_m / spacing_m
     check_memory(option, n * VORONOI_BYTES_PER_SAMPLE, f"a Voronoi diagram of {n:.3g} boundary samples")
+
+
+def check_visibility(n_vertices: int) -> None:
+    """The visibility graph tests every pair of the free region's vertices (no option sets their
+    number: the map does, so the error names ``mobile_plan.world``)."""
+    pairs = n_vertices * (n_vertices - 1) / 2
+    check_memory(None, pairs * VISIBILITY_BYTES_PER_PAIR,
+                 f"a visibility graph over {n_vertices} vertices ({pairs:.3g} pairs)",
+                 problem_field="mobile_plan.world")
 
 
 def check_vfh(n_beams: int, n_segments: int, n_sectors: int, option: str) -> None:

@@ -11,6 +11,7 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
+from ..budget import Deadline
 from .cells import Portal, path_through_cells
 
 
@@ -28,8 +29,10 @@ def _segments(free: Polygon | MultiPolygon) -> np.ndarray:
     return s[s[:, 2] - s[:, 0] > 1e-12]
 
 
-def trapezoidal_cells(free: Polygon | MultiPolygon) -> tuple[list[Polygon], list[Portal]]:
-    """Convex cells (trapezoids, possibly triangles) and portals of the vertical decomposition of ``free``."""
+def trapezoidal_cells(free: Polygon | MultiPolygon, deadline: Deadline | None = None
+                      ) -> tuple[list[Polygon], list[Portal]]:
+    """Convex cells (trapezoids, possibly triangles) and portals of the vertical decomposition of ``free``;
+    ``deadline`` is checked once per slab (a map of 10⁴ vertices has 10⁴ slabs)."""
     xs = np.unique(np.round(shapely.get_coordinates(free)[:, 0], 12))
     segs = _segments(free)
     shapely.prepare(free)
@@ -37,6 +40,8 @@ def trapezoidal_cells(free: Polygon | MultiPolygon) -> tuple[list[Polygon], list
     slab_of: list[int] = []
     spans = []
     for k in range(len(xs) - 1):
+        if deadline is not None and k % 64 == 0:
+            deadline.check("the trapezoidal decomposition")
         xa, xb = xs[k], xs[k + 1]
         xm = 0.5 * (xa + xb)
         sk = segs[(segs[:, 0] <= xa + 1e-9) & (segs[:, 2] >= xb - 1e-9)]
@@ -56,6 +61,8 @@ def trapezoidal_cells(free: Polygon | MultiPolygon) -> tuple[list[Polygon], list
     slab_of_a = np.array(slab_of)
     portals: list[Portal] = []
     for k in range(len(xs) - 2):
+        if deadline is not None and k % 64 == 0:
+            deadline.check("the trapezoidal portals")
         lefts = np.flatnonzero(slab_of_a == k)
         rights = np.flatnonzero(slab_of_a == k + 1)
         for i in lefts:
@@ -69,7 +76,7 @@ def trapezoidal_cells(free: Polygon | MultiPolygon) -> tuple[list[Polygon], list
     return cells, portals
 
 
-def plan_trapezoidal(free: Polygon | MultiPolygon, start: np.ndarray, goal: np.ndarray
-                     ) -> tuple[np.ndarray | None, dict]:
-    cells, portals = trapezoidal_cells(free)
+def plan_trapezoidal(free: Polygon | MultiPolygon, start: np.ndarray, goal: np.ndarray,
+                     deadline: Deadline | None = None) -> tuple[np.ndarray | None, dict]:
+    cells, portals = trapezoidal_cells(free, deadline)
     return path_through_cells(cells, portals, start, goal)
