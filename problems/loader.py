@@ -430,10 +430,10 @@ def _precheck_planners(planners: list[tuple[str, dict]], kind: str, problem: Any
             planner.precheck(problem, planner.options(**options))
         except MemoryEstimateError as exc:
             raise PlannerOptionsError(
-                f"{planner_id}: {_one_line(exc)}",
-                field=f"{field}.{exc.option}",
+                f"{planner_id} (planners[{i}]): {_one_line(exc)}",
+                field=f"{field}.{exc.option}" if exc.option else exc.problem_field or f"planners[{i}]",
                 expected="a size within the per-run memory budget (docs/FORMATS.md)",
-                got=options.get(exc.option),
+                got=options.get(exc.option) if exc.option else None,
             ) from None
         except ValueError as exc:
             option = getattr(exc, "option", None)
