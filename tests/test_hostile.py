@@ -3,8 +3,10 @@
 ``tests/hostile/expected.yaml`` is the specification: each file either exits 2 with a one-line
 ``motionkit: error:`` message naming the file and the field (``field``), or exits 1 with every
 run ending in a documented status (``status``, e.g. ``timeout`` for a loop stopped at the time
-limit). Every run must end within ``WALL_LIMIT_S`` and peak below ``RSS_LIMIT_BYTES`` (read from
-the kernel's accounting of that very child, ``os.wait4``). The files run two at a time.
+limit). Every run must end within ``WALL_LIMIT_S`` and peak below ``RSS_LIMIT_BYTES``: the kernel's
+peak RSS of the CLI process, reported by a small wrapper process that starts it (a child forked
+straight from this large test process would count the pages it shares with it until exec).
+The files run two at a time.
 """
 
 from __future__ import annotations
@@ -30,6 +32,13 @@ RSS_LIMIT_BYTES = 1 << 30
 KINDS = {"ik", "trajectory", "cspace", "mobile_plan", "arm_plan"}
 CLASSES = {"numbers", "nan_inf", "options", "limits", "semantics", "yaml", "sizes"}
 _CLI = "import sys; from motionkit.problems.cli import main; sys.exit(main())"
+# argv: RSS_FILE CMD...: runs CMD, writes its peak RSS (KiB, ru_maxrss on Linux), exits with its status
+_WRAPPER = (
+    "import resource, subprocess, sys\n"
+    "code = subprocess.run(sys.argv[2:]).returncode\n"
+    "open(sys.argv[1], 'w').write(str(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss))\n"
+    "sys.exit(code)\n"
+)
 
 
 @dataclass
@@ -48,26 +57,22 @@ def _run(name: str) -> Outcome:
         out_json = Path(tmp) / "results.json"
         with open(Path(tmp) / "out", "w+") as out, open(Path(tmp) / "err", "w+") as err:
             t0 = time.perf_counter()
-            proc = subprocess.Popen([sys.executable, "-c", _CLI, "solve", str(HOSTILE / name), "--out",
-                                     str(out_json)], stdout=out, stderr=err, start_new_session=True)
-            code, rusage = None, None
-            while True:
-                pid, status, rusage = os.wait4(proc.pid, os.WNOHANG)
-                if pid:
-                    code = os.waitstatus_to_exitcode(status)
-                    break
-                if time.perf_counter() - t0 > WALL_LIMIT_S:
-                    os.killpg(proc.pid, signal.SIGKILL)
-                    _, _, rusage = os.wait4(proc.pid, 0)
-                    break
-                time.sleep(0.02)
+            rss_file = Path(tmp) / "max_rss_kib"
+            cli = [sys.executable, "-c", _CLI, "solve", str(HOSTILE / name), "--out", str(out_json)]
+            proc = subprocess.Popen([sys.executable, "-c", _WRAPPER, str(rss_file), *cli], stdout=out, stderr=err,
+                                    start_new_session=True)
+            try:
+                code: int | None = proc.wait(timeout=WALL_LIMIT_S)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+                code = None
             wall = time.perf_counter() - t0
-            proc.returncode = code if code is not None else -9  # reaped by wait4 above
             out.seek(0)
             err.seek(0)
             results = json.loads(out_json.read_text()) if out_json.exists() else None
-            # ru_maxrss is in KiB on Linux
-            return Outcome(code, out.read(), err.read(), wall, rusage.ru_maxrss * 1024, results)
+            rss = int(rss_file.read_text()) * 1024 if rss_file.exists() else 0
+            return Outcome(code, out.read(), err.read(), wall, rss, results)
 
 
 @pytest.fixture(scope="module")
@@ -108,6 +113,7 @@ def test_hostile_file(outcomes, name):
     _skip_unless_needed_feature(name, e)
     o = outcomes[name]
     assert o.code is not None, f"{name}: still running after {WALL_LIMIT_S} s (killed)"
+    assert o.max_rss_bytes > 0, f"{name}: no peak RSS reported"
     assert "Traceback" not in o.stderr, o.stderr
     assert o.wall_s <= WALL_LIMIT_S
     assert o.max_rss_bytes <= RSS_LIMIT_BYTES, f"{name}: peak RSS {o.max_rss_bytes / 2**20:.0f} MiB"
@@ -120,3 +126,16 @@ def test_hostile_file(outcomes, name):
     else:
         assert o.results, f"{name}: no results written"
         assert {r["status"] for r in o.results} == {e["status"]}, [(r["status"], r["message"]) for r in o.results]
+
+
+def test_the_rss_wrapper_measures_the_child_not_this_process(tmp_path):
+    # truth: a child that touches 300 MiB peaks above it; an idle one stays far below, however big
+    # the test process is
+    ballast = bytearray(400 * 2**20)  # this process grows; the measurement must not see it
+    peaks = []
+    for code in ("b = bytearray(300 * 2**20)", "pass"):
+        rss_file = tmp_path / "rss"
+        subprocess.run([sys.executable, "-c", _WRAPPER, str(rss_file), sys.executable, "-c", code], check=True)
+        peaks.append(int(rss_file.read_text()) * 1024)
+    del ballast
+    assert peaks[0] >= 300 * 2**20 and peaks[1] < 100 * 2**20, peaks
