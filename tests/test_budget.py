@@ -367,3 +367,22 @@ def test_a_long_path_of_poses_stops_at_the_time_limit():
     (r,) = solve_problem(lp)
     assert r.status == Status.TIMEOUT and "path's poses" in r.message
     assert time.perf_counter() - t0 < 0.2 + TIME_LIMIT_GRACE_S
+
+
+def test_visibility_estimate_bounds_the_allocation():
+    from motionkit.planners.mobile import sizes
+    from motionkit.planners.mobile.common import free_region
+    from motionkit.planners.mobile.problem import MobilePlanProblem
+    from motionkit.planners.mobile.visibility import visibility_graph
+    from motionkit.planners.mobile.world import PolygonWorld, disc_obstacle
+
+    discs = tuple(disc_obstacle((2.0 + 3 * (k % 5), 2.0 + 3 * (k // 5)), 0.5, 32) for k in range(20))
+    problem = MobilePlanProblem(world=PolygonWorld((0, 0, 16, 13), discs), start=np.array([0.5, 0.5, 0]),
+                                goal=np.array([15.5, 12.5, 0]), footprint=0.1 * np.array([[-1, -1], [1, -1], [1, 1],
+                                                                                          [-1, 1.0]]))
+    free = free_region(problem)
+    n = sizes.free_vertices(problem)
+    peak = _peak_bytes(lambda: visibility_graph(free, problem.start, problem.goal, True))
+    exact = 2 + sum(len(r.coords) - 1 for p in getattr(free, "geoms", [free]) for r in [p.exterior, *p.interiors])
+    assert exact <= n <= 2.1 * exact + 6  # the quick count is an upper bound, about 2x (closing points)
+    assert peak <= exact * (exact - 1) / 2 * sizes.VISIBILITY_BYTES_PER_PAIR, peak

@@ -13,7 +13,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, field_validator
 
-from ..budget import Deadline
+from ..budget import Deadline, MemoryEstimateError
 from ..registry import PlannerOptions, PlannerSpec, PrecheckFn, UnknownPlannerError, get_planner, register_planner
 from ..result import Result, Status
 from . import sizes
@@ -73,9 +73,12 @@ class VisibilityOptions(PlannerOptions):
 
 
 def _check_visibility(problem: MobilePlanProblem, options: VisibilityOptions) -> None:
-    free = free_region(problem)
-    polys = list(getattr(free, "geoms", [free]))
-    sizes.check_visibility(2 + sum(len(r.coords) - 1 for p in polys for r in [p.exterior, *p.interiors]))
+    try:
+        sizes.check_visibility(sizes.free_vertices(problem))
+    except MemoryEstimateError:  # the quick estimate may be up to 2x high: count exactly before refusing
+        free = free_region(problem)
+        polys = list(getattr(free, "geoms", [free]))
+        sizes.check_visibility(2 + sum(len(r.coords) - 1 for p in polys for r in [p.exterior, *p.interiors]))
 
 
 @_register("mobile.visibility", VisibilityOptions, _check_visibility)
@@ -89,7 +92,7 @@ class VoronoiOptions(PlannerOptions):
 
 
 def _check_voronoi(problem: MobilePlanProblem, options: VoronoiOptions) -> None:
-    sizes.check_voronoi(free_region(problem).boundary.length, options.spacing, "spacing")
+    sizes.check_voronoi(sizes.free_boundary_m(problem), options.spacing, "spacing")
 
 
 @_register("mobile.voronoi", VoronoiOptions, _check_voronoi)
@@ -129,7 +132,7 @@ class QuadtreeOptions(PlannerOptions):
 
 
 def _check_quadtree(problem: MobilePlanProblem, options: QuadtreeOptions) -> None:
-    sizes.check_quadtree(problem, free_region(problem).boundary.length, options.min_cell, "min_cell")
+    sizes.check_quadtree(problem, sizes.free_boundary_m(problem), options.min_cell, "min_cell")
 
 
 @_register("mobile.quadtree", QuadtreeOptions, _check_quadtree)

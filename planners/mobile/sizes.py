@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import math
 
+import shapely
+
 from ..budget import check_memory
 from .problem import MobilePlanProblem
 
@@ -32,6 +34,21 @@ VISIBILITY_BYTES_PER_PAIR = 200
 
 VFH_BYTES_PER_BEAM_ITEM = 64
 """``vfh``: per (beam, segment) and per (beam, sector) pair, the ray-cast and histogram temporaries."""
+
+
+def free_boundary_m(problem: MobilePlanProblem) -> float:
+    """Length (m) of the free region's boundary, estimated without growing the obstacles: the map's
+    perimeter plus the obstacles' outline, plus 2π·r per obstacle for the growth by r."""
+    x0, y0, x1, y1 = problem.world.bounds
+    grow = 2 * math.pi * problem.inflation * len(problem.world.obstacles)
+    return 2 * ((x1 - x0) + (y1 - y0)) + problem.world.obstacle_union.length + grow
+
+
+def free_vertices(problem: MobilePlanProblem) -> int:
+    """Vertices of the free region plus start and goal, estimated from the obstacles' outline: a
+    mitred growth at most doubles a corner (a bevel), the map adds 4."""
+    union = problem.world.obstacle_union
+    return 2 + 4 + 2 * (len(shapely.get_coordinates(union)) if not union.is_empty else 0)
 
 
 def grid_cells(problem: MobilePlanProblem, cell_m: float) -> float:
