@@ -30,9 +30,11 @@ KINDS = ("trajectory", "time_parameterization")
 class TrajectoryOptions(PlannerOptions):
     """Options shared by every trajectory planner."""
 
-    sample_period: float = Field(0.01, gt=0, description="period (s) of the sampled solution")
+    sample_period: float = Field(
+        0.01, ge=1e-4, le=10.0, description="period (s) of the sampled solution, 0.1 ms to 10 s"
+    )
     verify_hz: float = Field(
-        1000.0, gt=0, description="sampling rate (Hz) of the verifier, besides exact extrema"
+        1000.0, gt=0, le=100_000.0, description="sampling rate (Hz) of the verifier, besides exact extrema"
     )
 
 
@@ -44,7 +46,9 @@ class PolynomialOptions(TrajectoryOptions):
     that the tightest limit is met exactly.
     """
 
-    time_scaling: Literal["none", "slow_down", "fit"] = "slow_down"
+    time_scaling: Literal["none", "slow_down", "fit"] = Field(
+        "slow_down", description="none, slow_down or fit (see the class docstring)"
+    )
 
 
 class CubicOptions(PolynomialOptions):
@@ -61,7 +65,7 @@ class LSPBOptions(PolynomialOptions):
     )
     pseudo_vias: bool = Field(False, description="pass exactly through the vias with pseudo-via points")
     max_stretch_steps: int = Field(
-        30, ge=1, description="times the durations may be stretched by 10 % to fit"
+        30, ge=1, le=1000, description="times the durations may be stretched by 10 % to fit"
     )
 
 
@@ -73,15 +77,17 @@ class BlendOptions(TrajectoryOptions):
     """``tolerance`` (rad): how far the motion may pass from each interior via (joint-space
     distance); ``None`` takes the problem's ``via_tolerance`` (1e-6 rad by default: exact)."""
 
-    tolerance: float | None = Field(None, ge=0)
-    max_sweeps: int = Field(60, ge=1)
+    tolerance: float | None = Field(None, ge=0, description="allowed distance from each via (rad)")
+    max_sweeps: int = Field(60, ge=1, le=100_000, description="passes of the via search over all vias")
     max_calls: int | None = Field(
         None,
         ge=1,
         description="Ruckig evaluations of the via search (None: 400 with jerk limits, 2000 without, "
         "per three vias)",
     )
-    time_budget_s: float = Field(1.0, gt=0, description="wall-clock cap of the via-state search (s)")
+    time_budget_s: float = Field(
+        1.0, gt=0, le=3600.0, description="wall-clock cap of the via-state search (s; the time limit also caps it)"
+    )
     seed_offset: int = Field(0, ge=0, description="added to the run seed for the random-perturbation phase")
 
 
@@ -98,10 +104,20 @@ class MinJerkOptions(TrajectoryOptions):
     time_tolerance: float = Field(1e-4, ge=1e-8, le=0.1)
 
 
+TOPPRA_MAX_GRIDPOINTS = 20_000
+"""TOPP-RA's largest grid: one solve is a pass of small LPs per grid point that cannot be
+interrupted; measured under load on 2 cores, about 80-90 µs a point (1e4 points 0.9 s, 1e5
+points 8 s and 250 MB peak), so 2e4 points stay within a couple of seconds."""
+
+
 class ToppraOptions(TrajectoryOptions):
-    gridpoints: int = Field(100, ge=2)
-    repair: Literal["time_scaling", "resolve"] = "time_scaling"
-    max_attempts: int = Field(4, ge=1, description="solves allowed with repair='resolve'")
+    gridpoints: int = Field(
+        100, ge=2, le=TOPPRA_MAX_GRIDPOINTS, description="TOPP-RA grid points along the path (2 to 20000)"
+    )
+    repair: Literal["time_scaling", "resolve"] = Field(
+        "time_scaling", description="how an overshoot between grid points is repaired"
+    )
+    max_attempts: int = Field(4, ge=1, le=100, description="solves allowed with repair='resolve'")
     safety: float = Field(1e-4, ge=0, lt=0.5, description="extra relative margin of a repair")
 
 
@@ -147,6 +163,9 @@ def _finish(
     message: str = "",
     t_start: float | None = None,
 ) -> Result:
+    too_big = _sampling_too_big(traj, options)
+    if too_big:
+        return _failed(problem, too_big)
     report = verify_trajectory(
         traj,
         problem.limits,
@@ -159,6 +178,27 @@ def _finish(
         torque=problem.torque,
     )
     return result_from(report, traj, problem, via_times, options.sample_period, stats, message, t_start)
+
+
+SAMPLE_BYTES_PER_JOINT = 64
+"""A sample of the solution and of the verifier: t, q, q̇, q̈ and their checks, 8 B each, per joint."""
+
+
+def _sampling_too_big(traj: PiecewisePolynomial, options: TrajectoryOptions) -> str:
+    """Why sampling ``traj`` (duration s) every ``sample_period`` and verifying it at ``verify_hz``
+    would exceed the per-run memory budget, or "" (a slow trajectory, e.g. under a 1e-9 rad/s limit,
+    can last 10⁹ s: its samples are refused before they are allocated)."""
+    from ..budget import MemoryEstimateError, check_memory
+
+    rate = max(options.verify_hz, 1.0 / options.sample_period)
+    option = "verify_hz" if options.verify_hz >= 1.0 / options.sample_period else "sample_period"
+    n = traj.duration * rate
+    try:
+        check_memory(option, n * traj.dof * SAMPLE_BYTES_PER_JOINT,
+                     f"{n:.3g} samples of a {traj.duration:.3g} s trajectory")
+    except MemoryEstimateError as exc:
+        return f"{exc} (options.{option})"
+    return ""
 
 
 def result_from(
@@ -442,9 +482,9 @@ def solve_min_jerk(
 class MinTimeOptions(TrajectoryOptions):
     """``intervals``: constant-jerk intervals per segment; ``warm_budget_s``: cap (s) of the warm start."""
 
-    intervals: int = Field(24, ge=2, le=200)
-    max_iter: int = Field(200, ge=1)
-    warm_budget_s: float = Field(1.0, gt=0)
+    intervals: int = Field(24, ge=2, le=200, description="constant-jerk intervals per segment")
+    max_iter: int = Field(200, ge=1, le=100_000, description="Ipopt iterations")
+    warm_budget_s: float = Field(1.0, gt=0, le=3600.0, description="cap (s) of the warm start")
 
 
 @_traj_planner(
