@@ -17,7 +17,6 @@ header) and a ``fixed_frame_transforms`` entry placing ``world`` at the identity
 
 from __future__ import annotations
 
-import re
 import tarfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -630,7 +629,6 @@ def _pose_goal(r: _Reader, gc: dict, where: str) -> MoveItPoseGoal:
 
 # ---- the MotionBenchMaker data --------------------------------------------------------------
 
-_SCENE_RE = re.compile(r"scene(\d+)\.yaml$")
 
 
 def extract_mbm(archive: str | Path, dest: str | Path) -> Path:
@@ -667,15 +665,11 @@ def mbm_problems(root: str | Path, extract_to: str | Path | None = None,
         root = extract_mbm(root, extract_to)
     if not root.is_dir():
         raise ProblemFileNotFoundError("MBM folder not found", file=str(root))
-    out = []
-    for scene in sorted(root.glob(f"**/*_{robot}/scene*.yaml")):
-        m = _SCENE_RE.search(scene.name)
-        request = scene.with_name(f"request{m.group(1)}.yaml")
-        if not request.is_file():
-            raise ProblemFileNotFoundError("request file missing for scene", file=str(request))
-        family = scene.parent.name.removesuffix(f"_{robot}")
-        out.append((family, int(m.group(1)), scene, request))
-    return out
+    from .moveit_import import find_pairs
+
+    suffix = f"_{robot}"
+    return [(p.family.removesuffix(suffix), p.index, p.scene, p.request) for p in find_pairs(root)
+            if p.family.endswith(suffix)]
 
 
 # ---- a whole arm_plan problem from a scene + request pair -----------------------------------

@@ -42,6 +42,8 @@ SKIPPED = {
     "compare": "runs the whole comparison (tests/test_compare_*.py run compare on small suites)",
     "regress": "re-runs the whole built-in suite (tests/test_regress_library.py runs exactly this)",
     "bench": "benchmarks take minutes (bench/*.py are run by hand)",
+    "import-moveit": "reads the MotionBenchMaker data beside the checkout (tests/test_moveit_import.py imports "
+                     "a small folder and archive)",
 }
 
 
@@ -104,7 +106,7 @@ def _classify(words: list[str]) -> str:
         return "pytest"
     if prog.startswith("python") and len(words) > 1 and words[1].startswith("bench/"):
         return "bench"
-    if prog == "motionkit" and len(words) > 1 and words[1] in ("compare", "regress"):
+    if prog == "motionkit" and len(words) > 1 and words[1] in ("compare", "regress", "import-moveit"):
         return words[1]
     if prog == "motionkit":
         return ""
