@@ -26,9 +26,16 @@ class Validation:
     """The final check of a solution.
 
     ``valid`` is True only when every configuration is within limits and the motion is
-    collision-free. ``min_clearance_m`` is the smallest robot–obstacle/self distance seen
-    (m; negative = penetration; ``None`` when not computed). ``checked_at`` says how: e.g.
-    ``"fcl:discrete(0.005 m)+continuous"`` or ``"limits-only"``.
+    collision-free. ``min_clearance_m`` is the smallest robot–obstacle/self signed distance
+    over the validated motion (m; for a path, along every segment, not only at its waypoints;
+    for a colliding one, the deepest penetration found, negative; ``None`` when not computed).
+    Where it occurs: ``min_clearance_segment`` (waypoint i → i + 1), ``min_clearance_fraction``
+    along that segment in [0, 1], ``min_clearance_time_s`` (trajectories: the time of that
+    instant), ``min_clearance_pair`` (the two geometry/obstacle names), and
+    ``min_clearance_bound_m``: no instant of the motion is closer than this (m; the search's
+    certificate, at most the tolerance below ``min_clearance_m``; ``None`` when not certified).
+    Fields that do not apply (a set of configurations, a mobile base) stay ``None``.
+    ``checked_at`` says how: e.g. ``"fcl:discrete(eps=0.005 m)+continuous(...)"`` or ``"limits-only"``.
     """
 
     valid: bool
@@ -37,6 +44,11 @@ class Validation:
     within_limits: bool | None = None
     checked_at: str = ""
     details: dict[str, Any] = field(default_factory=dict)
+    min_clearance_segment: int | None = None
+    min_clearance_fraction: float | None = None
+    min_clearance_time_s: float | None = None
+    min_clearance_pair: list[str] | None = None
+    min_clearance_bound_m: float | None = None
 
 
 def to_jsonable(value: Any) -> Any:

@@ -28,12 +28,32 @@ from pathlib import Path
 
 import fcl
 import numpy as np
-from motionkit.robots.geometry import Box, Capsule, Cylinder, Mesh, Shape, Sphere
+from motionkit.robots.geometry import MAX_EXTENT_M, Box, Capsule, Cylinder, GeometryError, Mesh, Shape, Sphere
 from motionkit.robots.model import ArmModel
 
 
 class SceneError(ValueError):
     """Bad input to a Scene: wrong pose shape, unknown shape type, duplicate name, no robot."""
+
+
+class CollisionUndecidedError(RuntimeError):
+    """FCL gave answers that contradict each other (e.g. "no collision" and a negative distance).
+
+    Raised instead of a verdict: the collision layer never reports a configuration free when
+    FCL cannot decide it. ``pair`` names the two geometries.
+    """
+
+    def __init__(self, message: str, pair: tuple[str, str] = ("", "")) -> None:
+        super().__init__(message)
+        self.pair = pair
+
+
+# Largest mesh file (bytes) ``load_stl`` reads: checked with ``stat`` before reading. 256 MiB is
+# a binary STL of 5.4 million triangles, far beyond any collision mesh; beyond it reading alone
+# takes seconds and gigabytes.
+MAX_MESH_FILE_BYTES = 256 * 2**20
+# Largest distance (m) of an obstacle's origin from the world origin (see robots.geometry.MAX_EXTENT_M).
+MAX_POSITION_M = MAX_EXTENT_M
 
 
 @dataclass(frozen=True)
@@ -50,6 +70,9 @@ class Obstacle:
             raise SceneError(f"obstacle {self.name!r}: pose must be a 4x4 matrix, got shape {pose.shape}")
         if not np.all(np.isfinite(pose)):
             raise SceneError(f"obstacle {self.name!r}: pose has non-finite entries")
+        if np.abs(pose[:3, 3]).max() > MAX_POSITION_M:
+            raise SceneError(f"obstacle {self.name!r}: pose position {pose[:3, 3].tolist()} is beyond "
+                             f"{MAX_POSITION_M:g} m, where FCL's answers are no longer reliable")
         R = pose[:3, :3]
         if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
             raise SceneError(f"obstacle {self.name!r}: pose rotation is not a proper rotation matrix")
@@ -147,9 +170,19 @@ def shape_world_aabb(shape: Shape, pose: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 def load_stl(path: str | Path) -> Mesh:
-    """Read a binary or ASCII STL file into a ``Mesh`` (vertices merged, units as in the file)."""
+    """Read a binary or ASCII STL file into a ``Mesh`` (vertices merged, units as in the file).
+
+    Files larger than ``MAX_MESH_FILE_BYTES`` are refused before reading (``SceneError``
+    naming the file and its size); the mesh is then checked as every ``Mesh`` is
+    (``robots.geometry``: finite vertices within the size cap, a non-degenerate triangle),
+    a failure raised as ``SceneError`` naming the file and the field.
+    """
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_MESH_FILE_BYTES:
+            raise SceneError(f"{path}: STL file of {size} bytes is larger than the cap of "
+                             f"{MAX_MESH_FILE_BYTES} bytes ({MAX_MESH_FILE_BYTES // 2**20} MiB)")
         data = path.read_bytes()
     except OSError as exc:
         raise SceneError(f"cannot read STL file {path}: {exc}") from exc
@@ -176,7 +209,10 @@ def load_stl(path: str | Path) -> Mesh:
     if len(tris) == 0:
         raise SceneError(f"{path}: STL file has no triangles")
     V, inverse = np.unique(tris.reshape(-1, 3), axis=0, return_inverse=True)
-    return Mesh(vertices=V, faces=inverse.reshape(-1, 3).astype(np.int64), source=str(path))
+    try:
+        return Mesh(vertices=V, faces=inverse.reshape(-1, 3).astype(np.int64), source=str(path))
+    except GeometryError as exc:
+        raise SceneError(f"{path}: {exc}") from None
 
 
 def _set_pose(obj: fcl.CollisionObject, T: np.ndarray) -> None:
@@ -327,7 +363,8 @@ class Scene:
                     objects[g].setTranslation(Gp[0, g])
                     placed[g] = True
             # Bounding volumes apart: the pair cannot penetrate, so its distance is FCL's unsigned one.
-            d = _distance(objects[a], other[c]) if lb > _APART else _signed_distance(objects[a], other[c])
+            names = bp.pair_names[c]
+            d = _distance(objects[a], other[c], names) if lb > _APART else _signed_distance(objects[a], other[c], names)
             if d < best:
                 best, pair = d, bp.pair_names[c]
         return float(best), pair
@@ -350,13 +387,13 @@ class Scene:
         _set_pose(obj, pose)
         best, name = np.inf, ""
         for o, wobj in enumerate(self._world.objects):
-            d = _signed_distance(obj, wobj)
+            d = _signed_distance(obj, wobj, ("shape", self.obstacles[o].name))
             if d < best:
                 best, name = d, self.obstacles[o].name
         return float(best), name
 
 
-def _signed_distance(o1: fcl.CollisionObject, o2: fcl.CollisionObject) -> float:
+def _signed_distance(o1: fcl.CollisionObject, o2: fcl.CollisionObject, pair: tuple[str, str] = ("", "")) -> float:
     """Signed distance (m) between two placed FCL objects; negative = penetration.
 
     Separated pairs: FCL's unsigned distance (exact for sphere/box pairs, GJK-accurate to
@@ -365,17 +402,31 @@ def _signed_distance(o1: fcl.CollisionObject, o2: fcl.CollisionObject) -> float:
     capsule–capsule, checked; only an estimate for capsule–box and meshes, at least 1e-9 so
     the sign is always right). FCL's signed-distance mode is not used: it is off by ~1e-4 m
     for separated pairs and hangs (EPA) on degenerate contacts such as a sphere centred on a
-    capsule's axis.
+    capsule's axis. Contradicting answers (no collision but a negative or non-finite distance,
+    or a non-finite depth) raise ``CollisionUndecidedError`` naming ``pair``.
     """
     res = fcl.CollisionResult()
     if fcl.collide(o1, o2, _CONTACTS, res):
-        return -max(_penetration(res), 1e-9)
-    return _distance(o1, o2)
+        depth = _penetration(res)
+        if not np.isfinite(depth):
+            raise CollisionUndecidedError(f"FCL: {pair[0]} and {pair[1]} collide with a non-finite depth", pair)
+        return -max(depth, 1e-9)
+    return _distance(o1, o2, pair)
 
 
-def _distance(o1: fcl.CollisionObject, o2: fcl.CollisionObject) -> float:
-    """FCL's unsigned distance (m) between two placed, separated objects."""
-    return float(fcl.distance(o1, o2, fcl.DistanceRequest(), fcl.DistanceResult()))
+def _distance(o1: fcl.CollisionObject, o2: fcl.CollisionObject, pair: tuple[str, str] = ("", "")) -> float:
+    """FCL's unsigned distance (m) between two placed objects known not to collide.
+
+    FCL returns a negative distance when it finds the objects overlapping; after a collision
+    test that said they do not, that (or a non-finite value) is a contradiction and raises
+    ``CollisionUndecidedError``: neither "free" nor "colliding" can be trusted.
+    """
+    d = float(fcl.distance(o1, o2, fcl.DistanceRequest(), fcl.DistanceResult()))
+    if not d >= 0 or not np.isfinite(d):
+        raise CollisionUndecidedError(
+            f"FCL cannot decide {pair[0]!r} against {pair[1]!r}: no collision reported, yet distance {d!r} "
+            "(inconsistent answers, typically from shapes too large or too far for double precision)", pair)
+    return d
 
 
 # Bounding volumes at least this far apart (m) are certainly disjoint: no collision test needed.
@@ -559,6 +610,24 @@ class _BroadPhase:
         _kernels()[1](LR, Lp, rg.links, rg.offset_table, rg.box, rg.box_radius, grow, W.box, W.box_radius,
                       self.pair, _TOLERANCE, GR, Gp, hit, _NO_GAPS)
         return GR, Gp, hit
+
+    def place_gaps(self, Q: np.ndarray, grow: np.ndarray):
+        """Geometry rotations (N, G, 3, 3), positions (N, G, 3) and every pair's gap (N, C) m for ``Q`` (N, dof).
+
+        The gap of pair c at configuration n is a lower bound on the distance between its two
+        geometries' bounding volumes, each robot geometry's grown by ``grow`` (N, G) m (≤ 0
+        when they overlap; see ``_broad_phase_kernel``).
+        """
+        rg, W = self.robot, self.world
+        LR, Lp = rg.link_frames(Q)
+        N = len(Q)
+        GR = np.empty((N, rg.count, 3, 3))
+        Gp = np.empty((N, rg.count, 3))
+        hit = np.empty((N, len(self.pair)), dtype=np.bool_)
+        gap = np.empty((N, len(self.pair)))
+        _kernels()[1](LR, Lp, rg.links, rg.offset_table, rg.box, rg.box_radius, np.ascontiguousarray(grow, dtype=float),
+                      W.box, W.box_radius, self.pair, _TOLERANCE, GR, Gp, hit, gap)
+        return GR, Gp, gap
 
     def place_one(self, q: np.ndarray, gaps: bool = False):
         """``place`` for one configuration (dof,), into reused buffers (valid until the next call).

@@ -14,23 +14,18 @@ R_{j+1})``. So a joint step Δq moves no point more than ``Σ_j R_j |Δq_j|`` (m
 is sampled with ``ceil(Σ_j R_j |Δq_j| / eps)`` steps: no point moves more than ``eps``
 between two samples (two links approach each other by at most 2·eps).
 
-**Continuous check.** Each segment is cut into sub-segments over which no point moves more
-than ``ccd_step_m`` (default 0.02 m); on each, every robot geometry is swept with
-``fcl.continuousCollide`` (screw motion between its two poses, conservative advancement)
-against the obstacles and the non-allowed robot geometries it may reach (moving pairs are
-swept together). Which pairs may touch is decided by the scene's compiled broad phase with
-every geometry's bounding box and sphere grown by ``geometry_weights · |Δq|``, the bound on
-how far any of its points moves over the sub-segment: a pair is swept only when the grown
-volumes overlap at both ends of the sub-segment (the true motion stays inside both). FCL
-is approximate in two places, handled so:
-(1) the true motion of a link between two configurations is not a screw motion, but over a
-sub-segment both the true and the screw trajectory of every point stay within
-``ccd_step_m`` of its start, and the dense discrete samples (spacing ``eps``) cover the rest;
-(2) FCL's conservative advancement misses rotating BVH meshes (checked: a rotating mesh
-cube crossing a 1 mm wall is reported free with linear and screw motion), so in the
-continuous check every mesh, on the robot or in the world, is replaced by its convex hull
-(``fcl.Convex``), which encloses it: this can only add collisions, never remove one.
-Screw motion was checked to catch a rotating convex body and two crossing moving bodies.
+**Continuous check and clearance along the motion.** ``planners.clearance`` runs a
+branch and bound on FCL's exact distances (the scene's own geometry: meshes as BVH models,
+never replaced by hulls) over every segment and every candidate pair, with the Lipschitz
+constant these same weights give (a pair's distance changes by at most ``gw · |Δq|`` per unit
+of the segment fraction). It finds the smallest signed distance along the whole motion to
+within ``clearance_tol_m`` (``Validation.min_clearance_m``, where it occurs, and a certified
+lower bound), and so decides the continuous motion: free when the bound is positive, colliding
+at an instant only where FCL's exact check at that instant finds a contact. (It replaces
+``fcl.continuousCollide``: conservative advancement missed rotating BVH meshes, and on
+convex hulls, which enclose the meshes, it reported contacts, such as the UR5's forearm
+against its wrist, at instants the exact check finds free.) With ``clearance=False`` the
+search stops at the first contact found (a yes/no continuous check).
 
 Frames and units: the robot base frame, metres, radians. ``Validation.details`` names the
 first failure: ``stage`` ("limits" | "discrete" | "continuous" | "velocity" | …), the
@@ -40,16 +35,15 @@ violated ``joint`` with its value and limit.
 
 from __future__ import annotations
 
-import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
-import fcl
 import numpy as np
 from motionkit.robots.geometry import Box, Capsule, Cylinder, Mesh, Shape, Sphere
 from motionkit.robots.model import ArmModel
 
+from .clearance import CLEARANCE_TOLERANCE_M, motion_clearance
 from .result import Validation
-from .scene import Scene, fcl_geometry, shape_bounding_sphere
+from .scene import Scene, shape_bounding_sphere
 
 
 class ValidationInputError(ValueError):
@@ -292,12 +286,13 @@ def validate_configurations(scene_or_robot, Q, *, clearance: bool = True) -> Val
             "configuration": P[k].tolist(),
             "pairs": scene.contacts(P[k]),
         }
-    min_clear = None
+    min_clear, pair = None, None
     if clearance:
         d = [scene.min_distance(q) for q in P]
         k = int(np.argmin([x[0] for x in d]))
-        min_clear = float(d[k][0])
-        details["closest_pair"] = list(d[k][1])
+        min_clear, pair = float(d[k][0]), list(d[k][1])
+        details["closest_index"] = k
+        _check_consistent(free, min_clear, pair)
     return Validation(
         valid=bool(within and free),
         collision_free=bool(free),
@@ -305,7 +300,18 @@ def validate_configurations(scene_or_robot, Q, *, clearance: bool = True) -> Val
         within_limits=bool(within),
         checked_at="fcl:discrete(configurations)",
         details=details,
+        min_clearance_pair=pair,
     )
+
+
+def _check_consistent(free: bool, clearance: float, pair) -> None:
+    """A "free" verdict with a negative clearance is FCL contradicting itself: raise, never report it."""
+    from .scene import CollisionUndecidedError
+
+    if free and clearance < 0:
+        raise CollisionUndecidedError(
+            f"FCL reports no collision but a distance of {clearance:.6g} m between {pair[0]!r} and {pair[1]!r}: "
+            "its answers are inconsistent (shapes too large or too far for double precision?)", tuple(pair))
 
 
 def validate_path(
@@ -315,30 +321,34 @@ def validate_path(
     eps_m: float = 0.005,
     continuous: bool = True,
     discrete: bool = True,
-    ccd_step_m: float = 0.02,
     clearance: bool = True,
+    clearance_tol_m: float = CLEARANCE_TOLERANCE_M,
 ) -> Validation:
     """Validate the piecewise-linear joint path ``path`` (M, dof); see the module docstring.
 
     ``eps_m`` (m): discrete resolution (no point moves more than this between samples).
-    ``continuous``: FCL continuous collision per sub-segment of at most ``ccd_step_m`` (m)
-    of point motion. ``discrete=False`` runs the continuous check alone (used by tests to
-    show each check on its own). ``min_clearance_m`` is the smallest signed distance at the
-    waypoints (negative at the first colliding sample when the path collides).
+    ``continuous``: the exact-distance branch and bound over the whole motion
+    (``planners.clearance``). ``discrete=False`` runs the continuous check alone (used by tests
+    to show each check on its own). ``clearance``: ``min_clearance_m`` is the smallest signed
+    distance over the whole motion, found to within ``clearance_tol_m`` (m), with where it occurs
+    (``min_clearance_segment``, ``_fraction``, ``_pair``) and the certified ``min_clearance_bound_m``;
+    for a colliding path, the deepest penetration found (negative). Computing it is itself a
+    continuous check: a contact it finds makes the path invalid even with ``continuous=False``.
+    An FCL answer that contradicts itself raises ``scene.CollisionUndecidedError``.
     """
     scene = _as_scene(scene_or_robot)
     robot = scene.robot
     P = _as_path(robot, path)
-    if not eps_m > 0 or not ccd_step_m > 0:
-        raise ValidationInputError(f"eps_m and ccd_step_m must be positive, got {eps_m}, {ccd_step_m}")
+    if not eps_m > 0 or not clearance_tol_m > 0:
+        raise ValidationInputError(f"eps_m and clearance_tol_m must be positive, got {eps_m}, {clearance_tol_m}")
     how = []
     if discrete:
         how.append(f"discrete(eps={eps_m:g} m)")
-    if continuous:
-        how.append(f"continuous(screw, step={ccd_step_m:g} m)")
-    if not how:
+    if continuous or clearance:
+        tol = f", tol={clearance_tol_m:g} m" if clearance else ""
+        how.append(f"continuous(exact distance, Lipschitz bound{tol})")
+    if not discrete and not continuous:
         raise ValidationInputError("validate_path: enable discrete and/or continuous checking")
-    checked_at = "fcl:" + "+".join(how)
     details: dict = {"waypoints": len(P)}
     fail = _limit_failure(robot, P)
     within = fail is None
@@ -358,31 +368,55 @@ def validate_path(
                 "configuration": samples[k].tolist(),
                 "pairs": scene.contacts(samples[k]),
             }
-    if continuous and collision is None and len(P) > 1:
-        collision = _sweeper(scene).first_collision(P, ccd_step_m)
+    where: dict = {}
+    if clearance or (continuous and collision is None):
+        mc = _motion_clearance(scene, P, clearance_tol_m if clearance else None)
+        details["distance_queries"] = mc.evaluations
+        if collision is None and mc.contact is not None:
+            c = mc.contact
+            collision = {"stage": "continuous", "segment": c["segment"], "fraction": c["fraction"],
+                         "configuration": c["configuration"].tolist(), "pair": c["pair"], "pairs": [c["pair"]]}
+        if clearance:
+            where = {"min_clearance_m": mc.distance_m, "min_clearance_segment": mc.segment,
+                     "min_clearance_fraction": mc.fraction, "min_clearance_pair": list(mc.pair),
+                     "min_clearance_bound_m": mc.lower_bound_m if collision is None else None}
     free = collision is None
     if collision:
         details.setdefault("stage", collision["stage"])
         details["collision"] = collision
-    min_clear = None
-    if clearance:
-        if collision is not None and collision["stage"] == "discrete":
-            d, pair = scene.min_distance(np.asarray(collision["configuration"]))
-            min_clear, details["closest_pair"] = float(min(d, 0.0)), list(pair)
-        else:
-            dist, pairs = clearance_profile(scene, P)
-            k = int(np.argmin(dist))
-            min_clear, details["closest_pair"] = float(dist[k]), list(pairs[k])
-            if collision is not None:
-                min_clear = min(min_clear, 0.0)
     return Validation(
         valid=bool(within and free),
         collision_free=bool(free),
-        min_clearance_m=min_clear,
         within_limits=bool(within),
-        checked_at=checked_at,
+        checked_at="fcl:" + "+".join(how),
         details=details,
+        **where,
     )
+
+
+@dataclass(frozen=True)
+class _Clearance:
+    """``clearance.MotionClearance`` fields for a path of one waypoint (no motion)."""
+
+    distance_m: float
+    lower_bound_m: float
+    segment: int | None
+    fraction: float | None
+    pair: tuple[str, str]
+    contact: dict | None
+    evaluations: int
+
+
+def _motion_clearance(scene: Scene, P: np.ndarray, tol_m: float | None):
+    """The motion's clearance search (``tol_m`` None: stop at the first contact)."""
+    if len(P) == 1:
+        d, pair = scene.min_distance(P[0])
+        contact = {"segment": 0, "fraction": 0.0, "pair": pair, "configuration": P[0]} if d <= 0 else None
+        return _Clearance(d, d, 0, 0.0, pair, contact, 1)
+    gw = motion_bound(scene.robot).geometry_weights
+    if tol_m is None:
+        return motion_clearance(scene, P, gw, stop_at_contact=True)
+    return motion_clearance(scene, P, gw, tol_m=tol_m)
 
 
 def validate_trajectory(
@@ -441,19 +475,16 @@ def validate_trajectory(
             }
             break
     v = validate_path(scene, P, eps_m=eps_m, continuous=continuous, clearance=clearance)
+    if v.min_clearance_segment is not None and len(t) > 1:
+        k, f = v.min_clearance_segment, v.min_clearance_fraction
+        v.min_clearance_time_s = float(t[k] + f * (t[k + 1] - t[k]))
     details = dict(v.details)
     within = bool(v.within_limits) and rate_fail is None
     if rate_fail:
         details.setdefault("stage", rate_fail["stage"])
         details["rate_violation"] = rate_fail
-    return Validation(
-        valid=bool(within and v.collision_free),
-        collision_free=v.collision_free,
-        min_clearance_m=v.min_clearance_m,
-        within_limits=within,
-        checked_at=v.checked_at + "+limits(position,rates)",
-        details=details,
-    )
+    return replace(v, valid=bool(within and v.collision_free), within_limits=within,
+                   checked_at=v.checked_at + "+limits(position,rates)", details=details)
 
 
 def clearance_profile(scene: Scene, path) -> tuple[np.ndarray, list[tuple[str, str]]]:
@@ -462,142 +493,3 @@ def clearance_profile(scene: Scene, path) -> tuple[np.ndarray, list[tuple[str, s
     P = _as_path(scene.robot, path)
     out = [scene.min_distance(q) for q in P]
     return np.array([d for d, _ in out]), [pair for _, pair in out]
-
-
-# ---- continuous collision -------------------------------------------------------------------
-
-
-def _hull(shape: Mesh) -> fcl.Convex:
-    """The convex hull of a mesh as an ``fcl.Convex`` (encloses the mesh)."""
-    from scipy.spatial import ConvexHull
-
-    V = np.asarray(shape.vertices, dtype=float)
-    hull = ConvexHull(V)
-    remap = -np.ones(len(V), dtype=int)
-    remap[hull.vertices] = np.arange(len(hull.vertices))
-    faces = remap[hull.simplices]
-    # Outward orientation: FCL's GJK support functions only need the vertices, but keep faces consistent.
-    centre = V[hull.vertices].mean(axis=0)
-    HV = V[hull.vertices]
-    normals = np.cross(HV[faces[:, 1]] - HV[faces[:, 0]], HV[faces[:, 2]] - HV[faces[:, 0]])
-    flip = np.einsum("ij,ij->i", normals, HV[faces[:, 0]] - centre) < 0
-    faces[flip] = faces[flip][:, ::-1]
-    flat = np.hstack([np.full((len(faces), 1), 3), faces]).reshape(-1)
-    return fcl.Convex(HV, len(faces), flat)
-
-
-def _ccd_geometry(shape: Shape):
-    """The geometry swept in continuous checks: primitives as they are, meshes as their hull."""
-    if not isinstance(shape, Mesh):
-        return fcl_geometry(shape)
-    from scipy.spatial import QhullError
-
-    try:
-        return _hull(shape)
-    except QhullError:
-        # A flat or degenerate mesh has no 3-D hull: sweep its (slightly thickened) bounding box.
-        V = np.asarray(shape.vertices, dtype=float)
-        lo, hi = V.min(axis=0) - 1e-6, V.max(axis=0) + 1e-6
-        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-        return _hull(Mesh(vertices=corners, faces=np.zeros((0, 3), dtype=int), source=shape.source))
-
-
-def _transform(T: np.ndarray) -> fcl.Transform:
-    return fcl.Transform(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
-
-
-_SWEEPERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def _sweeper(scene: Scene) -> _Sweeper:
-    s = _SWEEPERS.get(scene)
-    if s is None:
-        s = _SWEEPERS[scene] = _Sweeper(scene)
-    return s
-
-
-class _Sweeper:
-    """Continuous-collision objects of one scene, built once (hulls for meshes).
-
-    The broad phase is the scene's compiled one (``scene._broad``) with every geometry's
-    bounding box and sphere grown by its motion bound over the sub-segment: the true motion
-    keeps every point of geometry g within that bound of both its start and its end position,
-    so a pair is swept only when the grown volumes overlap at both ends. The hulls lie inside
-    the same bounding boxes as the meshes they replace.
-    """
-
-    def __init__(self, scene: Scene) -> None:
-        robot = scene.robot
-        # No reference back to the scene: it keys the weak cache of sweepers.
-        self.bound = motion_bound(robot)
-        self.robot_objects = [fcl.CollisionObject(_ccd_geometry(g.shape)) for g in robot.geometries]
-        self.world_objects = []
-        self.world_end = []
-        for o in scene.obstacles:
-            obj = fcl.CollisionObject(_ccd_geometry(o.shape))
-            obj.setRotation(o.pose[:3, :3])
-            obj.setTranslation(o.pose[:3, 3])
-            self.world_objects.append(obj)
-            self.world_end.append(_transform(o.pose))
-        broad = scene._broad
-        self.broad = broad
-        G, O = len(self.robot_objects), len(self.world_objects)
-        # Per candidate pair c (the scene's pair table): the moving object, and the other side
-        # (a static obstacle with its fixed end transform, or a second moving geometry).
-        self.first = broad.first
-        self.second = broad.second
-        self.other = [self.world_objects[o] for _ in range(G) for o in range(O)]
-        self.other += [self.robot_objects[b] for b in broad.second[G * O :]]
-        self.other_end = [self.world_end[o] for _ in range(G) for o in range(O)] + [None] * (len(broad.second) - G * O)
-        self.request = fcl.ContinuousCollisionRequest(
-            ccd_motion_type=fcl.CCDMotionType.CCDM_SCREW,
-            ccd_solver_type=fcl.CCDSolverType.CCDC_CONSERVATIVE_ADVANCEMENT,
-        )
-
-    def first_collision(self, P: np.ndarray, step_m: float) -> dict | None:
-        """The first contact along path ``P`` (M, dof), or None when every sub-segment sweeps free."""
-        gw = self.bound.geometry_weights  # (G, dof)
-        dq = np.diff(P, axis=0)
-        n_sub = np.maximum(1, np.ceil((np.abs(dq) @ self.bound.weights) / step_m).astype(int))
-        seg = np.repeat(np.arange(len(dq)), n_sub)
-        start = np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
-        f0 = (np.arange(n_sub.sum()) - start) / n_sub[seg]
-        f1 = f0 + 1.0 / n_sub[seg]
-        # Sub-segment s runs from boundary s to boundary s + 1: FK once per boundary.
-        Qb = np.vstack([P[seg] + f0[:, None] * dq[seg], P[-1]])
-        delta = np.abs(np.diff(Qb, axis=0)) @ gw.T  # (S, G): no point of geometry g moves farther on s
-        LR, Lp = self.broad.robot.link_frames(Qb)
-        R0, p0, hit0 = self.broad.place_links(LR[:-1], Lp[:-1], delta)
-        R1, p1, hit1 = self.broad.place_links(LR[1:], Lp[1:], delta)
-        rows, cols = np.nonzero(hit0 & hit1)
-        objects, first, second = self.robot_objects, self.first, self.second
-        other, other_end, request = self.other, self.other_end, self.request
-        placed = [-1] * len(objects)
-        ends: list = [None] * len(objects)
-        for s, c in zip(rows.tolist(), cols.tolist(), strict=True):
-            a, b = first[c], second[c]
-            for g in (a, b) if b >= 0 else (a,):
-                if placed[g] != s:
-                    objects[g].setRotation(R0[s, g])
-                    objects[g].setTranslation(p0[s, g])
-                    ends[g] = fcl.Transform(R1[s, g], p1[s, g])
-                    placed[g] = s
-            res = fcl.ContinuousCollisionResult()
-            fcl.continuousCollide(objects[a], ends[a], other[c], ends[b] if b >= 0 else other_end[c], request, res)
-            if res.is_collide:
-                pair = self.broad.pair_names[c]
-                return self._report(P, seg[s], f0[s], f1[s], float(res.time_of_contact), pair)
-        return None
-
-    @staticmethod
-    def _report(P, seg, f0, f1, toc, pair) -> dict:
-        f = float(f0 + toc * (f1 - f0))
-        q = P[seg] + f * (P[seg + 1] - P[seg])
-        return {
-            "stage": "continuous",
-            "segment": int(seg),
-            "fraction": f,
-            "configuration": q.tolist(),
-            "pair": pair,
-            "pairs": [pair],
-        }

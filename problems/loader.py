@@ -293,16 +293,18 @@ def _obstacle_shape(ob: ObstacleSpec, base_dir: Path, where: str) -> Any:
 
 
 def _load_obstacles(spec: ProblemFile, base_dir: Path) -> list:
-    from motionkit.planners.scene import Obstacle
+    from motionkit.planners.scene import Obstacle, SceneError
+    from motionkit.robots.geometry import GeometryError
 
-    obstacles = [
-        Obstacle(
-            name=ob.name,
-            shape=_obstacle_shape(ob, base_dir, f"scene.obstacles[{i}]"),
-            pose=ob.pose.to_matrix(),
-        )
-        for i, ob in enumerate(spec.scene.obstacles)
-    ]
+    obstacles = []
+    for i, ob in enumerate(spec.scene.obstacles):
+        where = f"scene.obstacles[{i}]"
+        try:
+            shape = _obstacle_shape(ob, base_dir, where)
+            obstacles.append(Obstacle(name=ob.name, shape=shape, pose=ob.pose.to_matrix()))
+        except (GeometryError, SceneError) as exc:  # sizes or positions FCL cannot answer for
+            field = f"{where}.{exc.field}" if isinstance(exc, GeometryError) else f"{where}.pose"
+            raise ProblemValidationError(_one_line(exc), field=field) from None
     if spec.scene.moveit is not None:
         from .moveit import load_moveit_scene
 

@@ -330,12 +330,17 @@ def _primitive_shape(r: _Reader, prim: Any, where: str):
         raise ProblemValidationError(
             "dimensions must be positive", file=r.file, field=f"{where}.dimensions", got=dims.tolist()
         )
-    if ptype == "box":
-        return Box(size=tuple(float(v) for v in dims))
-    if ptype == "sphere":
-        return Sphere(radius=float(dims[0]))
-    # SolidPrimitive cylinder: [height, radius], axis along local z (as python-fcl)
-    return Cylinder(radius=float(dims[1]), length=float(dims[0]))
+    from motionkit.robots.geometry import GeometryError
+
+    try:
+        if ptype == "box":
+            return Box(size=tuple(float(v) for v in dims))
+        if ptype == "sphere":
+            return Sphere(radius=float(dims[0]))
+        # SolidPrimitive cylinder: [height, radius], axis along local z (as python-fcl)
+        return Cylinder(radius=float(dims[1]), length=float(dims[0]))
+    except GeometryError as exc:  # a size beyond what FCL answers for
+        raise ProblemValidationError(str(exc), file=r.file, field=f"{where}.dimensions", got=dims.tolist()) from None
 
 
 def _mesh_shape(r: _Reader, mesh: Any, where: str, source: str):
@@ -361,7 +366,12 @@ def _mesh_shape(r: _Reader, mesh: Any, where: str, source: str):
         F.append(tri.astype(np.int64))
     if not F:
         raise ProblemValidationError("mesh has no triangles", file=r.file, field=f"{where}.triangles")
-    return Mesh(vertices=V, faces=np.array(F, dtype=np.int64), source=source)
+    from motionkit.robots.geometry import GeometryError
+
+    try:
+        return Mesh(vertices=V, faces=np.array(F, dtype=np.int64), source=source)
+    except GeometryError as exc:  # non-finite, too far, or degenerate
+        raise ProblemValidationError(str(exc), file=r.file, field=f"{where}.{exc.field}") from None
 
 
 def load_moveit_scene(path: str | Path, field: str | None = None) -> list:

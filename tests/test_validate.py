@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import fcl
 import numpy as np
 import pytest
 from motionkit.planners.scene import Obstacle, Scene
 from motionkit.planners.validate import (
     ValidationInputError,
-    _ccd_geometry,
     clearance_profile,
     densify_path,
     joint_step_for,
@@ -109,14 +107,15 @@ def test_one_millimetre_wall_between_samples_0p1_rad_apart(arm2r):
     # The naive sampled check at 0.1 rad sees two free samples and calls the edge free.
     assert not scene.in_collision(q0) and not scene.in_collision(q1)
     assert naive_sampled_free(scene, q0, q1, 0.1)
-    for kwargs in ({}, {"continuous": False}, {"discrete": False}):
+    for kwargs in ({}, {"continuous": False, "clearance": False}, {"discrete": False}):
         v = validate_path(scene, [q0, q1], **kwargs)
         assert not v.valid and not v.collision_free and v.within_limits, kwargs
         c = v.details["collision"]
         assert c["segment"] == 0 and ("link2_a", "wall") in c["pairs"]
         # The wall is at 0.35 rad; a capsule of radius 0.05 reaches it ~0.033 rad before.
         assert 0.3 < c["configuration"][0] < 0.35
-        assert v.min_clearance_m <= 0.0
+        assert (v.min_clearance_m is None) == (kwargs.get("clearance") is False)
+        assert v.min_clearance_m is None or v.min_clearance_m < 0.0
 
 
 def test_link_tip_sweeping_through_a_small_sphere(arm2r):
@@ -125,7 +124,7 @@ def test_link_tip_sweeping_through_a_small_sphere(arm2r):
     scene = Scene([ball], arm2r)
     q0, q1 = np.array([0.3, 0.0]), np.array([0.4, 0.0])
     assert naive_sampled_free(scene, q0, q1, 0.1)
-    for kwargs in ({}, {"continuous": False}, {"discrete": False}):
+    for kwargs in ({}, {"continuous": False, "clearance": False}, {"discrete": False}):
         v = validate_path(scene, [q0, q1], **kwargs)
         assert not v.valid, kwargs
         assert ("link2_a", "ball") in v.details["collision"]["pairs"]
@@ -139,7 +138,7 @@ def test_self_collision_only_in_the_middle_of_a_segment():
     qa, qb = np.array([0.0, 2.0, -2.8]), np.array([0.0, 2.0, -4.3])
     assert not scene.in_collision(qa) and not scene.in_collision(qb)
     assert scene.in_collision([0.0, 2.0, -np.pi / 2 - 2.0])
-    for kwargs in ({}, {"continuous": False}, {"discrete": False}):
+    for kwargs in ({}, {"continuous": False, "clearance": False}, {"discrete": False}):
         v = validate_path(scene, [qa, qb], **kwargs)
         assert not v.valid, kwargs
         c = v.details["collision"]
@@ -164,7 +163,7 @@ def test_continuous_check_catches_what_discrete_sampling_at_eps_misses():
     # Samples fall every 0.1/41 rad; the wall sits halfway between samples 20 and 21.
     scene = Scene([wall_across(0.35, 1.9, 2.2, 0.001)], thin)
     path = [[0.3, 0.0], [0.4, 0.0]]
-    discrete = validate_path(scene, path, continuous=False)
+    discrete = validate_path(scene, path, continuous=False, clearance=False)
     both = validate_path(scene, path)
     assert discrete.valid  # a real limitation of sampling, shown here on purpose
     assert not both.valid and both.details["collision"]["stage"] == "continuous"
@@ -188,7 +187,7 @@ def test_panda_sweep_through_a_thin_wall_is_caught_by_each_check():
     R = np.column_stack([n, np.cross([0, 0, 1.0], n), [0, 0, 1.0]])
     scene = Scene([Obstacle("wall", Box((0.001, 0.06, 0.06)), transform(R, mid))], panda)
     assert not scene.in_collision(q0) and not scene.in_collision(q1)
-    for kwargs in ({"continuous": False}, {"discrete": False}):
+    for kwargs in ({"continuous": False, "clearance": False}, {"discrete": False}):
         v = validate_path(scene, [q0, q1], **kwargs)
         assert not v.valid, kwargs
         assert all(b == "wall" for _, b in v.details["collision"]["pairs"])
@@ -198,20 +197,28 @@ def test_panda_sweep_through_a_thin_wall_is_caught_by_each_check():
 
 
 def test_free_path_is_valid_and_clearance_matches_the_closed_form(arm2r):
-    scene = Scene([Obstacle("ball", Sphere(0.1), transform(p=[1.0, 0.8, 0.0]))], arm2r)
-    path = np.column_stack([np.linspace(-0.3, 0.1, 5), np.zeros(5)])
+    # A ball just beyond the tip's reach, passed between two waypoints far from it.
+    c = 2.25 * np.array([np.cos(0.675), np.sin(0.675)])
+    scene = Scene([Obstacle("ball", Sphere(0.1), transform(p=[c[0], c[1], 0.0]))], arm2r)
+    path = np.column_stack([np.linspace(-0.3, 1.3, 3), np.zeros(3)])
     v = validate_path(scene, path)
     assert v.valid and v.collision_free and v.within_limits
     assert "discrete(eps=0.005 m)" in v.checked_at and "continuous" in v.checked_at
     d, pairs = clearance_profile(scene, path)
-    # Closed form: the straight arm is a capsule along (cos q, sin q) from 0 to 2 m.
-    c = np.array([1.0, 0.8])
-    u = np.column_stack([np.cos(path[:, 0]), np.sin(path[:, 0])])
-    t = np.clip(u @ c, 0.0, 2.0)
-    expected = np.linalg.norm(c - t[:, None] * u, axis=1) - 0.05 - 0.1
-    np.testing.assert_allclose(d, expected, atol=2e-4)  # FCL capsule distance: GJK, ~1e-4 m
+
+    def closed_form(q):
+        # The straight arm is a capsule along (cos q, sin q) from 0 to 2 m, radius 0.05.
+        u = np.column_stack([np.cos(q), np.sin(q)])
+        return np.linalg.norm(c - np.clip(u @ c, 0.0, 2.0)[:, None] * u, axis=1) - 0.05 - 0.1
+
+    np.testing.assert_allclose(d, closed_form(path[:, 0]), atol=2e-4)  # FCL capsule distance: GJK, ~1e-4 m
     assert all(p[1] == "ball" for p in pairs)
-    assert v.min_clearance_m == pytest.approx(d.min())
+    # Along the motion (not only at the waypoints): the closed form on a dense grid.
+    along = closed_form(np.linspace(-0.3, 1.3, 16001))
+    assert along.min() < d.min() - 0.05  # the motion passes much closer than any waypoint
+    assert v.min_clearance_m == pytest.approx(along.min(), abs=2e-4)
+    assert v.min_clearance_pair == ["link2_a", "ball"] and v.min_clearance_segment == 1
+    assert v.min_clearance_bound_m <= v.min_clearance_m <= v.min_clearance_bound_m + 1e-4
 
 
 def test_limit_checks_are_inclusive_and_name_the_joint(arm2r):
@@ -276,101 +283,8 @@ def test_zero_thickness_mesh_wall_is_caught_by_each_check(arm2r):
     sheet = Obstacle("sheet", Mesh(vertices=V, faces=np.array([[0, 1, 2], [0, 2, 3]]), source="sheet"))
     scene = Scene([sheet], arm2r)
     assert naive_sampled_free(scene, [0.3, 0.0], [0.4, 0.0], 0.1)
-    for kwargs in ({"continuous": False}, {"discrete": False}):
+    for kwargs in ({"continuous": False, "clearance": False}, {"discrete": False}):
         v = validate_path(scene, [[0.3, 0.0], [0.4, 0.0]], **kwargs)
         assert not v.valid and ("link2_a", "sheet") in v.details["collision"]["pairs"], kwargs
 
 
-# ---- the continuous check's broad phase against sweeping every pair ------------------------------
-
-
-def all_pairs_first_contact(scene, path, step_m: float = 0.02):
-    """(segment, pair) of the first contact when every pair is swept on every sub-segment, or None.
-
-    The same sub-segments and FCL objects (hulls for meshes) as the validator, poses from the
-    robot's own ``link_poses`` (pinocchio), world pairs before self pairs: no broad phase at all.
-    """
-    robot = scene.robot
-    w = motion_bound(robot).weights
-    request = fcl.ContinuousCollisionRequest(
-        ccd_motion_type=fcl.CCDMotionType.CCDM_SCREW,
-        ccd_solver_type=fcl.CCDSolverType.CCDC_CONSERVATIVE_ADVANCEMENT,
-    )
-    names = [g.name for g in robot.geometries]
-    objects = [fcl.CollisionObject(_ccd_geometry(g.shape)) for g in robot.geometries]
-    world = []
-    for o in scene.obstacles:
-        T = fcl.Transform(o.pose[:3, :3], o.pose[:3, 3])
-        world.append((o.name, fcl.CollisionObject(_ccd_geometry(o.shape), T), T))
-    pairs = [(a, b) for a in range(len(names)) for b in range(a + 1, len(names))]
-    pairs = [(a, b) for a, b in pairs if not robot.allowed(names[a], names[b])]
-
-    def poses(q):
-        L = robot.link_poses(q)
-        return [L[g.link] @ g.offset for g in robot.geometries]
-
-    def sweep(obj, T0, T1, other, end) -> bool:
-        obj.setTransform(fcl.Transform(T0[:3, :3], T0[:3, 3]))
-        res = fcl.ContinuousCollisionResult()
-        fcl.continuousCollide(obj, fcl.Transform(T1[:3, :3], T1[:3, 3]), other, end, request, res)
-        return res.is_collide
-
-    P = np.asarray(path, dtype=float)
-    for i in range(len(P) - 1):
-        n = max(1, int(np.ceil(np.abs(P[i + 1] - P[i]) @ w / step_m)))
-        for k in range(n):
-            T0 = poses(P[i] + k / n * (P[i + 1] - P[i]))
-            T1 = poses(P[i] + (k + 1) / n * (P[i + 1] - P[i]))
-            for g, obj in enumerate(objects):
-                for name, other, end in world:
-                    if sweep(obj, T0[g], T1[g], other, end):
-                        return i, (names[g], name)
-            for a, b in pairs:
-                objects[b].setTransform(fcl.Transform(T0[b][:3, :3], T0[b][:3, 3]))
-                if sweep(objects[a], T0[a], T1[a], objects[b], fcl.Transform(T1[b][:3, :3], T1[b][:3, 3])):
-                    return i, (names[a], names[b])
-    return None
-
-
-def test_continuous_broad_phase_matches_sweeping_every_pair():
-    panda = load_robot("panda")
-    obstacles = [
-        Obstacle("shelf", Box((0.4, 0.8, 0.02)), transform(p=[0.55, 0.0, 0.45])),
-        Obstacle("post", Box((0.04, 0.04, 0.9)), transform(rotz(0.3), [0.3, 0.35, 0.45])),
-    ]
-    scene = Scene(obstacles, panda)
-    rng = np.random.default_rng(21)
-    cases = []
-    for _ in range(8):
-        q0 = np.clip(panda.home + rng.normal(scale=0.5, size=7), panda.limits.lower, panda.limits.upper)
-        steps = rng.normal(scale=0.12, size=(3, 7))
-        cases.append((scene, np.clip(q0 + np.vstack([np.zeros(7), np.cumsum(steps, axis=0)]),
-                                     panda.limits.lower, panda.limits.upper)))
-    # The robot alone, from home towards self-colliding configurations.
-    alone = Scene((), panda)
-    Q = panda.limits.sample(rng, 400)
-    for q in Q[alone.in_collision_batch(Q)][:2]:
-        cases.append((alone, np.linspace(panda.home, q, 3)))
-    # A 1 mm plate crossed by the hand between the two ends of a long (1 m step) sub-segment.
-    q1 = panda.home.copy()
-    q1[0] += 1.5
-    hand = alone.geometry_names.index("panda_hand_0")
-    f = 0.5 / np.ceil(motion_bound(panda).displacement(q1 - panda.home) / 1.0)  # mid first sub-segment
-    h0, hm, h1 = (alone.geometry_poses(panda.home + t * (q1 - panda.home))[hand][:3, 3] for t in (0, f, 2 * f))
-    n = (h1 - h0) / np.linalg.norm(h1 - h0)
-    R = np.column_stack([n, np.cross([0, 0, 1.0], n), [0, 0, 1.0]])
-    plate = Scene([Obstacle("plate", Box((0.001, 0.04, 0.04)), transform(R, hm))], panda)
-    cases = [(sc, path, 0.02) for sc, path in cases] + [(plate, np.array([panda.home, q1]), 1.0)]
-    assert not plate.in_collision(panda.home) and not plate.in_collision(panda.home + 2 * f * (q1 - panda.home))
-    outcomes = set()
-    for sc, path, step in cases:
-        v = validate_path(sc, path, discrete=False, clearance=False, ccd_step_m=step)
-        truth = all_pairs_first_contact(sc, path, step)
-        c = v.details.get("collision")
-        assert (c is None) == (truth is None), (c, truth)
-        if c is not None:
-            assert (c["segment"], c["pair"]) == truth
-            outcomes.add("world" if c["pair"][1] in {"shelf", "post", "plate"} else "self")
-        else:
-            outcomes.add("free")
-    assert outcomes == {"free", "world", "self"}, outcomes
