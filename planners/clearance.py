@@ -3,8 +3,15 @@
 The motion is a path ``P`` (M, dof) of straight joint-space segments ``q_s(t) = P[s] + t ΔP_s``,
 ``t ∈ [0, 1]``. For every candidate pair c (a robot geometry against an obstacle, or two robot
 geometries the allowed-collision matrix does not exempt), ``d_c(t)`` is FCL's signed distance at
-``q_s(t)`` on the scene's own geometry (meshes as BVH models, no hulls): the exact distance when the
-two are apart, minus the penetration depth when they touch (``scene._signed_distance``).
+``q_s(t)`` on the real geometry: the exact distance when the two are apart, minus the penetration
+depth when they touch (``scene._signed_distance``).
+
+**Which FCL geometry.** A mesh is evaluated as its convex hull (``fcl.Convex``, GJK: 2–4 µs a
+query against 20–700 µs for the BVH model) only when it *is* convex (``is_convex``: every vertex
+and every face centroid on the hull's boundary within 1 µm, and the hull's volume within 0.1 % of
+the mesh's): then hull and mesh are the same solid. Every other mesh is evaluated as its BVH model,
+with its hull as a cheap first test: the hull contains the mesh, so a hull distance is a lower
+bound on the mesh distance, and a node is settled on hull distances whenever they suffice.
 
 **Why the bound holds.** ``validate.motion_bound`` gives, per geometry g, weights such that a joint
 step Δq moves no point of g more than ``gw[g] · |Δq|`` metres: the constant the validator already
@@ -40,14 +47,21 @@ raises ``CollisionUndecidedError`` rather than calling it free.
 from __future__ import annotations
 
 import heapq
+import weakref
 from dataclasses import dataclass
 
+import fcl
 import numpy as np
+from motionkit.robots.geometry import Mesh
 
 from .scene import CollisionUndecidedError, Scene, _signed_distance
 
 # Intervals over which the pair moves less than this (m) are not split further.
 _MIN_SPLIT_M = 1e-9
+# Pairs with hulls get exact distances on intervals of at most this much pair motion (m), or where
+# the hulls overlap; hull distances (lower bounds) elsewhere. At least twice the default tolerance,
+# so that exact values can settle the minimum to it.
+_EXACT_WIDTH_M = 4e-4
 # An earlier contact than the one reported may exist only within this much pair motion (m) before it.
 _CONTACT_RESOLUTION_M = 1e-4
 # Default tolerance (m) on the minimum: the true minimum lies within it below the reported one.
@@ -76,6 +90,89 @@ class MotionClearance:
     configuration: np.ndarray | None
     contact: dict | None
     evaluations: int
+
+
+def convex_hull(shape: Mesh) -> tuple[fcl.Convex, np.ndarray, float]:
+    """A mesh's convex hull: an ``fcl.Convex``, its facet planes (K, 4) (outward normal, offset), volume (m³)."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    V = np.asarray(shape.vertices, dtype=float)
+    try:
+        hull = ConvexHull(V)
+    except QhullError:
+        # A flat mesh has no 3-D hull: its (slightly thickened) bounding box encloses it.
+        lo, hi = V.min(axis=0) - 1e-6, V.max(axis=0) + 1e-6
+        V = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        hull = ConvexHull(V)
+    remap = -np.ones(len(V), dtype=int)
+    remap[hull.vertices] = np.arange(len(hull.vertices))
+    faces = remap[hull.simplices]
+    HV = V[hull.vertices]
+    # Outward orientation (FCL's GJK needs only the vertices, but keep the faces consistent).
+    normals = np.cross(HV[faces[:, 1]] - HV[faces[:, 0]], HV[faces[:, 2]] - HV[faces[:, 0]])
+    flip = np.einsum("ij,ij->i", normals, HV[faces[:, 0]] - HV.mean(axis=0)) < 0
+    faces[flip] = faces[flip][:, ::-1]
+    flat = np.hstack([np.full((len(faces), 1), 3), faces]).reshape(-1)
+    return fcl.Convex(HV, len(faces), flat), hull.equations, float(hull.volume)
+
+
+def is_convex(shape: Mesh, planes: np.ndarray, hull_volume: float, tol_m: float = 1e-6) -> bool:
+    """Whether the mesh is its own convex hull (see the module docstring for the test)."""
+    V, F = np.asarray(shape.vertices, dtype=float), np.asarray(shape.faces)
+    centroids = V[F].mean(axis=1)
+    for P in (V, centroids):
+        depth = -(P @ planes[:, :3].T + planes[:, 3]).max(axis=1)  # distance inside the hull's boundary
+        if depth.max() > tol_m:
+            return False
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    volume = abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0)
+    return hull_volume > 0 and abs(volume - hull_volume) <= 1e-3 * hull_volume
+
+
+class _Objects:
+    """FCL objects of one scene for distance queries: per geometry the exact one and, for a
+    non-convex mesh, its hull (a lower bound). Robot geometries first, then obstacles."""
+
+    def __init__(self, scene: Scene) -> None:
+        rg = scene._robot
+        exact, proxy = [], []
+        shapes = [g.shape for g in scene.robot.geometries] + [o.shape for o in scene.obstacles]
+        scene_objects = list(rg.objects) + list(scene._world.objects)
+        poses = [None] * rg.count + [o.pose for o in scene.obstacles]
+        for shape, own, pose in zip(shapes, scene_objects, poses, strict=True):
+            e, h = own, None
+            if isinstance(shape, Mesh):
+                hull, planes, volume = convex_hull(shape)
+                obj = fcl.CollisionObject(hull)
+                if pose is not None:
+                    obj.setRotation(pose[:3, :3])
+                    obj.setTranslation(pose[:3, 3])
+                if is_convex(shape, planes, volume):
+                    e = obj
+                else:
+                    h = obj
+            exact.append(e)
+            proxy.append(h)
+        bp, G = scene._broad, rg.count
+        self.count = G
+        second = [G + (c % len(scene.obstacles)) if b < 0 else b for c, b in enumerate(bp.second)]
+        self.first_exact = exact[:G]
+        self.first_proxy = [p if p is not None else e for p, e in zip(proxy[:G], exact[:G], strict=True)]
+        self.other_exact = [exact[k] for k in second]
+        self.other_proxy = [proxy[k] if proxy[k] is not None else exact[k] for k in second]
+        self.second = [b for b in bp.second]
+        # Pairs with a hull on either side have a cheaper lower-bound test.
+        self.has_proxy = [proxy[a] is not None or proxy[k] is not None for a, k in zip(bp.first, second, strict=True)]
+
+
+_OBJECTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _objects(scene: Scene) -> _Objects:
+    hit = _OBJECTS.get(scene)
+    if hit is None:
+        hit = _OBJECTS[scene] = _Objects(scene)
+    return hit
 
 
 def motion_clearance(
@@ -123,6 +220,8 @@ class _Search:
             self.poses[(s, 0.0)] = (GR0[s], Gp0[s])
         self.poses[(len(self.dq) - 1, 1.0)] = (GRl[0], Gpl[0])
         self.values: dict[tuple[int, float, int], float] = {}
+        self.proxy_values: dict[tuple[int, float, int], float] = {}
+        self.objects = _objects(scene)
         self.best = np.inf
         self.best_at: tuple[int, float, int] | None = None
         self.contact_at: tuple[int, float, int] | None = None
@@ -139,6 +238,37 @@ class _Search:
             hit = self.poses[key] = (GR[0], Gp[0])
         return hit
 
+    def _place(self, s: int, t: float, c: int, proxy: bool):
+        """The two FCL objects of pair c placed at fraction t of segment s, and the pose-cache key."""
+        key = self._key(s, t)
+        GR, Gp = self._pose(key)
+        ob, c2 = self.objects, self.objects.second[c]
+        a = self.bp.first[c]
+        first = ob.first_proxy[a] if proxy else ob.first_exact[a]
+        first.setRotation(GR[a])
+        first.setTranslation(Gp[a])
+        other = ob.other_proxy[c] if proxy else ob.other_exact[c]
+        if c2 >= 0:
+            other.setRotation(GR[c2])
+            other.setTranslation(Gp[c2])
+        return first, other, key
+
+    def bound_distance(self, s: int, t: float, c: int) -> float:
+        """A lower bound (m) on pair c's distance at fraction t of segment s: the hull distance
+        (``-inf`` when the hulls overlap), or the exact distance for pairs without hulls."""
+        if not self.objects.has_proxy[c]:
+            return self.distance(s, t, c)
+        key = self._key(s, t)
+        vkey = (key[0], key[1], c)
+        d = self.values.get(vkey, self.proxy_values.get(vkey))
+        if d is not None:
+            return d
+        first, other, _ = self._place(s, t, c, proxy=True)
+        h = float(fcl.distance(first, other, fcl.DistanceRequest(), fcl.DistanceResult()))
+        h = h if h > 0 else -np.inf
+        self.proxy_values[vkey] = h
+        return h
+
     def distance(self, s: int, t: float, c: int) -> float:
         """Signed distance (m) of pair c at fraction t of segment s (cached)."""
         key = self._key(s, t)
@@ -146,13 +276,8 @@ class _Search:
         d = self.values.get(vkey)
         if d is not None:
             return d
-        GR, Gp = self._pose(key)
-        bp, objects = self.bp, self.scene._robot.objects
-        a, b = bp.first[c], bp.second[c]
-        for g in (a, b) if b >= 0 else (a,):
-            objects[g].setRotation(GR[g])
-            objects[g].setTranslation(Gp[g])
-        d = _signed_distance(objects[a], bp.other[c], bp.pair_names[c])
+        first, other, _ = self._place(s, t, c, proxy=False)
+        d = _signed_distance(first, other, self.bp.pair_names[c])
         self.values[vkey] = d
         if d < self.best:
             self.best, self.best_at = d, vkey
@@ -175,23 +300,31 @@ class _Search:
         S, C = self.initial.shape
         if stop_at_contact:
             tol = np.inf
-        heap = [(float(self.initial[s, c]), s, c, 0.0, 1.0) for s in range(S) for c in range(C)]
+        # Nodes: (lower bound, segment, pair, t0, t1, value at t0, value at t1, values exact?).
+        heap = [(float(self.initial[s, c]), s, c, 0.0, 1.0, None, None, False) for s in range(S) for c in range(C)]
         heapq.heapify(heap)
         lower = np.inf  # the smallest bound of every node settled without splitting
+        proxy = self.objects.has_proxy
         while heap:
-            if len(self.values) > max_evaluations:
+            if len(self.values) + len(self.proxy_values) > max_evaluations:
                 break
-            bound, s, c, t0, t1 = heapq.heappop(heap)
-            L = self.lipschitz[s, c]
-            if not self._needed(bound, s, t0, L * (t1 - t0), tol):
+            bound, s, c, t0, t1, d0, d1, exact = heapq.heappop(heap)
+            width = self.lipschitz[s, c] * (t1 - t0)
+            if not self._needed(bound, s, t0, width, tol):
                 lower = min(lower, bound)
                 continue
-            d0, d1 = self.distance(s, t0, c), self.distance(s, t1, c)
-            bound = max(bound, 0.5 * (d0 + d1 - L * (t1 - t0)))
-            if not self._needed(bound, s, t0, L * (t1 - t0), tol):
+            if d0 is None:
+                d0, d1 = self.bound_distance(s, t0, c), self.bound_distance(s, t1, c)
+                exact = not proxy[c]
+            # Hull distances (lower bounds on the mesh's) until the interval is short or the hulls
+            # overlap; then the exact ones.
+            if not exact and (width <= _EXACT_WIDTH_M or min(d0, d1) == -np.inf):
+                d0, d1, exact = self.distance(s, t0, c), self.distance(s, t1, c), True
+            bound = max(bound, 0.5 * (d0 + d1 - width))
+            if not self._needed(bound, s, t0, width, tol):
                 lower = min(lower, bound)
                 continue
-            if L * (t1 - t0) <= _MIN_SPLIT_M:
+            if width <= _MIN_SPLIT_M:
                 if self.contact_at is None and bound <= 0:
                     raise CollisionUndecidedError(
                         f"{self.bp.pair_names[c]} stay within {_MIN_SPLIT_M:g} m of touching on segment {s} "
@@ -199,9 +332,10 @@ class _Search:
                 lower = min(lower, bound)
                 continue
             tm = 0.5 * (t0 + t1)
-            dm = self.distance(s, tm, c)
-            for a, b, da, db in ((t0, tm, d0, dm), (tm, t1, dm, d1)):
-                heapq.heappush(heap, (max(bound, 0.5 * (da + db - L * (b - a))), s, c, a, b))
+            dm = self.distance(s, tm, c) if exact else self.bound_distance(s, tm, c)
+            half = 0.5 * width
+            heapq.heappush(heap, (max(bound, 0.5 * (d0 + dm - half)), s, c, t0, tm, d0, dm, exact))
+            heapq.heappush(heap, (max(bound, 0.5 * (dm + d1 - half)), s, c, tm, t1, dm, d1, exact))
         if heap:
             lower = min(lower, min(node[0] for node in heap))
         if self.contact_at is None and lower <= 0:

@@ -405,13 +405,18 @@ def _signed_distance(o1: fcl.CollisionObject, o2: fcl.CollisionObject, pair: tup
     capsule's axis. Contradicting answers (no collision but a negative or non-finite distance,
     or a non-finite depth) raise ``CollisionUndecidedError`` naming ``pair``.
     """
+    d = float(fcl.distance(o1, o2, fcl.DistanceRequest(), fcl.DistanceResult()))
+    if d > 0 and np.isfinite(d):
+        return d  # apart: FCL's distance routines report overlap as a value <= 0, never > 0
     res = fcl.CollisionResult()
     if fcl.collide(o1, o2, _CONTACTS, res):
         depth = _penetration(res)
         if not np.isfinite(depth):
             raise CollisionUndecidedError(f"FCL: {pair[0]} and {pair[1]} collide with a non-finite depth", pair)
         return -max(depth, 1e-9)
-    return _distance(o1, o2, pair)
+    if d == 0:
+        return 0.0  # touching without overlap: a contact of depth 0
+    return _distance(o1, o2, pair)  # raises: no collision, yet a negative or non-finite distance
 
 
 def _distance(o1: fcl.CollisionObject, o2: fcl.CollisionObject, pair: tuple[str, str] = ("", "")) -> float:
