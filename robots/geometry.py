@@ -45,12 +45,9 @@ class GeometryError(ValueError):
 
 def _length(shape: str, name: str, value, *, zero_ok: bool = False) -> float:
     """``value`` as a float length (m), checked finite, positive (or 0) and at most MAX_EXTENT_M."""
-    if isinstance(value, bool):
-        raise GeometryError(shape, name, f"expected a length in m, got {value!r}")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise GeometryError(shape, name, f"expected a length in m, got {str(value)[:40]!r}") from None
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise GeometryError(shape, name, f"expected a length in m (a number), got {str(value)[:40]!r}")
+    x = float(value)
     low = "non-negative" if zero_ok else "positive"
     if not math.isfinite(x) or x < 0 or (x == 0 and not zero_ok) or x > MAX_EXTENT_M:
         raise GeometryError(shape, name, f"expected a finite {low} length <= {MAX_EXTENT_M:g} m, got {x!r}")

@@ -448,11 +448,14 @@ def build_ur5() -> UrdfArm:
 
     ``tool0`` is the ROS-Industrial flange frame (the URDF also has ``ee_link``, rotated so
     its x axis points out of the flange). Home: shoulder lifted, elbow bent, wrist down.
+    Allowed collisions: the ``disable_collisions`` pairs of example-robot-data's ``ur5.srdf``
+    (adjacent links, and the forearm against wrists 1–3) and shapes on one rigid link.
     """
     share = example_robot_data_share()
     return UrdfArm(
         "ur5", example_robot_data_path("ur_description/urdf/ur5_robot.urdf"),
         ee_frame="tool0", home=UR5_HOME, package_dirs=[share],
+        srdf_path=example_robot_data_path("ur_description/srdf/ur5.srdf"),
         limits_source=("position and velocity: example-robot-data ur5_robot.urdf <limit>; "
                        "acceleration and jerk: not given there, unknown (inf)"),
     )
