@@ -135,3 +135,25 @@ def test_new_fields_round_trip_through_the_result_json(arm2r):
     for name in ("min_clearance_m", "min_clearance_segment", "min_clearance_fraction", "min_clearance_pair",
                  "min_clearance_bound_m"):
         assert getattr(back, name) == pytest.approx(getattr(v, name)), name
+
+
+def test_mobile_base_clearance_along_a_rotation_matches_shapely():
+    # A 2 m bar rotating in place beside a post: its tip passes the post's corner between samples.
+    # Truth: shapely's exact polygon distance at 20,000 poses of the same motion.
+    import shapely
+    from motionkit.planners.mobile import PolygonWorld, box_obstacle, validate_se2_path
+    from shapely.affinity import rotate
+
+    bar = np.array([[-1.0, -0.05], [1.0, -0.05], [1.0, 0.05], [-1.0, 0.05]])
+    post = box_obstacle((0.76364, 0.76364), (0.1, 0.1))  # its corner 8 mm beyond the bar tips' circle
+    world = PolygonWorld((-3, -3, 3, 3), (post,))
+    path = np.array([[0.0, 0.0, -0.3], [0.0, 0.0, 1.5 - 0.3]])
+    yaw = np.linspace(path[0, 2], path[1, 2], 20001)
+    base = shapely.Polygon(bar)
+    edge = shapely.box(*world.bounds).exterior
+    truth = min(min(p.distance(post), p.distance(edge))
+                for p in (rotate(base, a, origin=(0, 0), use_radians=True) for a in yaw))
+    v = validate_se2_path(world, bar, path)
+    assert v.valid and 0.0 < truth < 0.01
+    assert abs(v.min_clearance_m - truth) <= TOL, (v.min_clearance_m, truth)
+    assert v.min_clearance_bound_m <= truth + 1e-9 and v.min_clearance_segment == 0

@@ -128,32 +128,80 @@ class FootprintChecker:
 
 
 def validate_se2_path(world: PolygonWorld, footprint: np.ndarray, path: np.ndarray, *, eps_m: float = 0.01,
-                      continuous: bool = True) -> Validation:
+                      continuous: bool = True, clearance_tol_m: float = 1e-4) -> Validation:
     """Validate an SE2 path (M, 3) for ``footprint`` in ``world`` by FCL.
 
     ``continuous=True``: the swept check (footprint grown by ``eps_m / 2`` at samples ``eps_m`` apart),
     which covers the motion between samples. ``continuous=False``: the exact footprint at the samples
     only (a naive check that thin obstacles between samples can defeat). ``details`` names the first
-    failing segment, its pose and the obstacle; ``min_clearance_m`` is the exact footprint's smallest
-    distance over the samples.
+    failing segment, its pose and the obstacle. ``min_clearance_m`` is the exact footprint's smallest
+    distance to an obstacle or edge along the whole motion, found to within ``clearance_tol_m`` (m)
+    (``clearance_along``), with ``min_clearance_segment``/``_fraction`` and the certified
+    ``min_clearance_bound_m``; for a colliding path, the distance at the first colliding sample.
     """
     path = np.asarray(path, dtype=float)
     if path.ndim != 2 or path.shape[1] != 3 or len(path) < 1 or not np.all(np.isfinite(path)):
         raise WorldError(f"an SE2 path must be a finite (M>=1, 3) array, got shape {path.shape}")
-    if eps_m <= 0:
-        raise ValueError(f"eps_m must be > 0 m, got {eps_m}")
+    if eps_m <= 0 or clearance_tol_m <= 0:
+        raise ValueError(f"eps_m and clearance_tol_m must be > 0 m, got {eps_m}, {clearance_tol_m}")
     chk = FootprintChecker(world, footprint, grow_m=eps_m / 2 if continuous else 0.0)
     dense, seg = interpolate_se2(path, eps_m, chk.radius)
     how = f"fcl:swept(samples {eps_m:g} m, footprint +{eps_m / 2:g} m)" if continuous else \
         f"fcl:discrete({eps_m:g} m)"
-    min_clear = math.inf
-    for pose, s in zip(dense, seg, strict=True):
+    clear = np.empty(len(dense))
+    for k, (pose, s) in enumerate(zip(dense, seg, strict=True)):
         hit = chk.collision(pose)
+        clear[k] = chk.clearance(pose)
         if hit is not None:
-            clear = float(min(min_clear, chk.clearance(pose)))
-            return Validation(valid=False, collision_free=False, min_clearance_m=clear, within_limits=True,
-                              checked_at=how, details={"segment": int(s), "pose": pose.tolist(), "contact": hit,
-                                                       "samples": len(dense)})
-        min_clear = min(min_clear, chk.clearance(pose))
-    return Validation(valid=True, collision_free=True, min_clearance_m=float(min_clear), within_limits=True,
-                      checked_at=how, details={"samples": len(dense), "segments": max(len(path) - 1, 0)})
+            return Validation(valid=False, collision_free=False, min_clearance_m=float(clear[: k + 1].min()),
+                              within_limits=True, checked_at=how,
+                              details={"segment": int(s), "pose": pose.tolist(), "contact": hit,
+                                       "samples": len(dense)})
+    best, bound, k, u = clearance_along(chk, dense, clear, clearance_tol_m)
+    n = np.bincount(seg, minlength=max(len(path) - 1, 1))
+    first = np.concatenate([[0], np.cumsum(n)[:-1]])
+    s = int(seg[k])
+    return Validation(valid=True, collision_free=True, min_clearance_m=best, within_limits=True,
+                      checked_at=how + f"+clearance(tol={clearance_tol_m:g} m)",
+                      details={"samples": len(dense), "segments": max(len(path) - 1, 0)},
+                      min_clearance_segment=s, min_clearance_fraction=float(min((k - first[s] + u) / n[s], 1.0)),
+                      min_clearance_bound_m=bound)
+
+
+def clearance_along(chk: FootprintChecker, dense: np.ndarray, clear: np.ndarray,
+                    tol_m: float) -> tuple[float, float, int, float]:
+    """Smallest exact-footprint distance (m) along the motion through the samples ``dense`` (S, 3).
+
+    ``clear`` (S,): the distances at the samples. Between samples k and k + 1 the pose moves
+    linearly (yaw the short way) and no footprint point moves more than ``L_k = |Δxy| + r |Δyaw|``
+    (r the footprint's circumscribed radius), so the distance is ``L_k``-Lipschitz in the fraction u
+    and ``d ≥ (d_a + d_b − L_k (u_b − u_a)) / 2`` on an interval: a branch and bound on these
+    intervals finds the minimum to within ``tol_m``. Returns (distance, certified lower bound,
+    sample index k, fraction u in [0, 1] towards sample k + 1) of the minimum.
+    """
+    import heapq
+
+    k = int(np.argmin(clear))
+    best, at = float(clear[k]), (k, 0.0)
+    if len(dense) == 1:
+        return best, best, k, 0.0
+    step = np.diff(dense, axis=0)
+    step[:, 2] = (step[:, 2] + math.pi) % (2 * math.pi) - math.pi
+    L = np.linalg.norm(step[:, :2], axis=1) + chk.radius * np.abs(step[:, 2])
+    heap = [(0.5 * (clear[i] + clear[i + 1] - L[i]), i, 0.0, 1.0, clear[i], clear[i + 1]) for i in range(len(L))]
+    heapq.heapify(heap)
+    lower = best
+    while heap and heap[0][0] < best - tol_m:
+        bound, i, u0, u1, d0, d1 = heapq.heappop(heap)
+        if L[i] * (u1 - u0) <= 1e-9:
+            lower = min(lower, bound)
+            continue
+        um = 0.5 * (u0 + u1)
+        dm = chk.clearance(dense[i] + um * step[i])
+        if dm < best:
+            best, at = dm, (i, um)
+        for a, b, da, db in ((u0, um, d0, dm), (um, u1, dm, d1)):
+            heapq.heappush(heap, (max(bound, 0.5 * (da + db - L[i] * (b - a))), i, a, b, da, db))
+    if heap:
+        lower = min(lower, heap[0][0])
+    return float(best), float(min(lower, best)), at[0], at[1]
