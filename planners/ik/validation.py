@@ -82,4 +82,5 @@ def validate_ik(robot, scene, Q, targets, position_tol: float, orientation_tol: 
         ok_lc = within and collision_free is not False
         checked = "fk-recheck+limits" + ("+fcl(scene.in_collision_batch)" if scene is not None else "")
     return Validation(valid=bool(fk_ok.all()) and bool(ok_lc), collision_free=collision_free,
-                      min_clearance_m=clearance, within_limits=within, checked_at=checked, details=details)
+                      min_clearance_m=clearance, within_limits=within, checked_at=checked, details=details,
+                      min_clearance_pair=base.min_clearance_pair if base is not None else None)

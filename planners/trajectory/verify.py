@@ -91,6 +91,10 @@ class TrajectoryReport:
             clearance = self.collision.min_clearance_m
             checked += "+" + self.collision.checked_at
             details["collision"] = self.collision.details
+        # Where: by time (the validator's segments join internal samples, not the user's vias).
+        where = {} if self.collision is None else {
+            k: getattr(self.collision, k) for k in ("min_clearance_time_s", "min_clearance_pair",
+                                                   "min_clearance_bound_m")}
         return Validation(
             valid=self.valid,
             collision_free=collision_free,
@@ -98,6 +102,7 @@ class TrajectoryReport:
             within_limits=self.within_limits,
             checked_at=checked,
             details=details,
+            **where,
         )
 
 
@@ -254,6 +259,9 @@ def verify_trajectory(
             collision = _validate.validate_path(scene, qc, eps_m=eps_m)
         else:
             collision = _validate.validate_path(robot, qc, eps_m=eps_m)
+        if collision.min_clearance_segment is not None and len(tc) > 1:
+            k, f = collision.min_clearance_segment, collision.min_clearance_fraction
+            collision.min_clearance_time_s = float(tc[k] + f * (tc[k + 1] - tc[k]))
     return TrajectoryReport(
         duration=traj.duration,
         max_abs=max_abs,
