@@ -58,6 +58,10 @@ from .scene import CollisionUndecidedError, Scene, _signed_distance
 
 # Intervals over which the pair moves less than this (m) are not split further.
 _MIN_SPLIT_M = 1e-9
+# Sub-intervals of the first (broad-phase) bounds: no point moves more than this (m) over one.
+_SUB_M = 0.02
+# First bounds below this (m) are sorted first (see _Seeds).
+_SEED_SPLIT_M = 0.1
 # Pairs with hulls get exact distances on intervals of at most this much pair motion (m), or where
 # the hulls overlap; hull distances (lower bounds) elsewhere. At least twice the default tolerance,
 # so that exact values can settle the minimum to it.
@@ -194,6 +198,40 @@ def motion_clearance(
     return search.run(tol_m, stop_at_contact, max_evaluations)
 
 
+class _Seeds:
+    """The first nodes, (sub-interval, pair) with their broad-phase bound, handed out in increasing bound.
+
+    Only the bounds below ``_SEED_SPLIT_M`` are sorted at first (the near pairs); the rest are
+    sorted when the search reaches them (for a clearance larger than that), so a typical
+    search sorts a small fraction of them.
+    """
+
+    def __init__(self, gap: np.ndarray, seg: np.ndarray, t0: np.ndarray, t1: np.ndarray, C: int) -> None:
+        self.gap, self.seg, self.t0, self.t1, self.C = gap, seg, t0, t1, C
+        near = np.flatnonzero(gap < _SEED_SPLIT_M)
+        self.order = near[np.argsort(gap[near], kind="stable")]
+        self.rest = np.flatnonzero(gap >= _SEED_SPLIT_M)
+        self.i = 0
+
+    def left(self) -> bool:
+        if self.i < len(self.order):
+            return True
+        if len(self.rest):
+            self.order, self.i = self.rest[np.argsort(self.gap[self.rest], kind="stable")], 0
+            self.rest = self.rest[:0]
+            return True
+        return False
+
+    def peek(self) -> float:
+        return float(self.gap[self.order[self.i]])
+
+    def pop(self) -> tuple:
+        j = int(self.order[self.i])
+        self.i += 1
+        k, c = divmod(j, self.C)
+        return float(self.gap[j]), int(self.seg[k]), c, float(self.t0[k]), float(self.t1[k]), None, None, False
+
+
 class _Search:
     """The branch-and-bound state of one motion (see the module docstring)."""
 
@@ -208,17 +246,28 @@ class _Search:
         # (S, C): the Lipschitz constant of each pair's distance on each segment (m per unit t).
         self.lipschitz = adq @ np.abs(gw[first] - other_w).T
         grow = adq @ gw.T  # (S, G): how far any point of each geometry moves on each segment
-        GR0, Gp0, gap0 = bp.place_gaps(P[:-1], grow)
-        _, _, gap1 = bp.place_gaps(P[1:], grow)
-        gap = np.maximum(gap0, gap1)
+        # First bounds from the compiled broad phase on sub-intervals over which no point moves
+        # more than _SUB_M: most pairs are settled there without one FCL query.
+        n_sub = np.maximum(1, np.ceil(grow.max(axis=1, initial=0.0) / _SUB_M)).astype(int)
+        seg = np.repeat(np.arange(len(self.dq)), n_sub)
+        k = np.arange(len(seg)) - np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
+        t0, t1 = k / n_sub[seg], (k + 1) / n_sub[seg]
+        Q = np.vstack([P[seg] + t0[:, None] * self.dq[seg], P[-1]])
+        # One kernel call on the K + 1 sub-interval ends, each grown by the larger motion of the
+        # (one or two) sub-intervals it ends: its volumes enclose both sweeps.
+        g = grow[seg] / n_sub[seg][:, None]
+        g_end = np.vstack([g, g[-1:]])
+        g_end[1:-1] = np.maximum(g[:-1], g[1:])
+        GR, Gp, gap_end = bp.place_gaps(Q, g_end)
+        gap = np.maximum(gap_end[:-1], gap_end[1:])  # (K, C)
         # Only a positive gap bounds the distance (overlapping volumes say nothing).
-        self.initial = np.where(gap > 0, gap, -np.inf)
-        # Poses at the waypoints (the kernel's, from the first call; the last waypoint added).
-        GRl, Gpl, _ = bp.place_gaps(P[-1:], np.zeros((1, gw.shape[0])))
+        gap = np.where(gap > 0, gap, -np.inf).reshape(-1)
+        C = gap_end.shape[1]
+        self.seed_arrays = (gap, seg, t0, t1, C)
         self.poses: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
-        for s in range(len(self.dq)):
-            self.poses[(s, 0.0)] = (GR0[s], Gp0[s])
-        self.poses[(len(self.dq) - 1, 1.0)] = (GRl[0], Gpl[0])
+        for i in range(len(seg)):
+            self.poses[(int(seg[i]), float(t0[i]))] = (GR[i], Gp[i])
+        self.poses[(len(self.dq) - 1, 1.0)] = (GR[-1], Gp[-1])
         self.values: dict[tuple[int, float, int], float] = {}
         self.proxy_values: dict[tuple[int, float, int], float] = {}
         self.objects = _objects(scene)
@@ -297,18 +346,24 @@ class _Search:
         return (s, t0) < self.contact_at[:2] and width > _CONTACT_RESOLUTION_M
 
     def run(self, tol: float, stop_at_contact: bool, max_evaluations: int) -> MotionClearance:
-        S, C = self.initial.shape
         if stop_at_contact:
             tol = np.inf
-        # Nodes: (lower bound, segment, pair, t0, t1, value at t0, value at t1, values exact?).
-        heap = [(float(self.initial[s, c]), s, c, 0.0, 1.0, None, None, False) for s in range(S) for c in range(C)]
-        heapq.heapify(heap)
+        seeds = _Seeds(*self.seed_arrays)
+        # Nodes being refined: (lower bound, segment, pair, t0, t1, value at t0, value at t1, exact?).
+        heap: list = []
         lower = np.inf  # the smallest bound of every node settled without splitting
         proxy = self.objects.has_proxy
-        while heap:
+        while heap or seeds.left():
             if len(self.values) + len(self.proxy_values) > max_evaluations:
                 break
-            bound, s, c, t0, t1, d0, d1, exact = heapq.heappop(heap)
+            if seeds.left() and (not heap or seeds.peek() < heap[0][0]):
+                node = seeds.pop()
+            else:
+                node = heapq.heappop(heap)
+            bound, s, c, t0, t1, d0, d1, exact = node
+            if bound > 0 and not self._needed(bound, s, t0, 0.0, tol):
+                lower = min(lower, bound)
+                break  # every node left has a bound at least this large: none is needed
             width = self.lipschitz[s, c] * (t1 - t0)
             if not self._needed(bound, s, t0, width, tol):
                 lower = min(lower, bound)
@@ -338,6 +393,8 @@ class _Search:
             heapq.heappush(heap, (max(bound, 0.5 * (dm + d1 - half)), s, c, tm, t1, dm, d1, exact))
         if heap:
             lower = min(lower, min(node[0] for node in heap))
+        if seeds.left():
+            lower = min(lower, seeds.peek())
         if self.contact_at is None and lower <= 0:
             raise CollisionUndecidedError(
                 f"no contact found and none excluded after {len(self.values)} FCL distance queries "
