@@ -24,24 +24,28 @@ points move relative to each other, and joints that move both bodies move them r
                                                                          moving exactly one of them)
 
 and on an interval [t0, t1] with end values d0, d1 the two cones give the Piyavskii–Shubert bound
-``d_c(t) ≥ (d0 + d1 − L_c (t1 − t0)) / 2``. Before any evaluation a pair has the bound of the
-scene's compiled broad phase: the gap between its bounding volumes, each robot geometry's grown
-by its motion over the segment, at either end of the segment (every position of the moving body
-lies inside both grown volumes).
+``d_c(t) ≥ (d0 + d1 − L_c (t1 − t0)) / 2``. A second bound needs no FCL query: each segment is
+cut into 2^m sub-intervals over which no point moves more than ``_SUB_M``, and one call of the
+scene's compiled broad phase gives, per sub-interval and pair, the gap between the two bounding
+volumes with each robot geometry's grown by its motion over the sub-interval, at either end
+(every position of the moving body lies inside both grown volumes, so the gap bounds the
+distance over the whole sub-interval). A min-pyramid of these gives the bound of any dyadic
+interval.
 
-**The search.** A priority queue holds (pair, segment, interval) nodes keyed by their lower
-bound. The lowest is taken; if it could still hold a distance below ``best − tol`` (``best`` the
-smallest distance evaluated so far), or, while ``best > 0``, a contact (bound ≤ 0), its ends are
-evaluated, its bound tightened, and it is split at its middle. The search stops when no node can
-do either. Then ``distance_m`` is an exact FCL distance at an instant of the motion and no
+**The search.** A priority queue holds (pair, segment, dyadic interval) nodes keyed by their
+lower bound, starting from one node per pair and segment. The lowest is taken; if it could still
+hold a distance below ``best − tol`` (``best`` the smallest distance evaluated so far), or, while
+``best > 0``, a contact (bound ≤ 0), its ends are evaluated, its bound tightened, and it is split
+at its middle into two nodes bounded by it and by their own broad-phase bounds. The search stops
+when no node can do either. Then ``distance_m`` is an exact FCL distance at an instant of the motion and no
 instant is closer than ``lower_bound_m ≥ distance_m − tol``, which is ``> 0`` whenever
 ``distance_m > 0``: the motion is certified free between the evaluated instants, and every
 reported contact is an instant where FCL's exact check itself finds a collision. (Penetration
 depths are FCL's: exact for primitive pairs, estimates for meshes, so below zero the minimum is
-the deepest found, not a certified bound.) ``stop_at_contact`` ends the search at the first
-contact found (a yes/no continuous check). Intervals are not split below ``_MIN_SPLIT_M`` of
-motion: a pair that stays within that of touching over it is a graze FCL cannot decide, and
-raises ``CollisionUndecidedError`` rather than calling it free.
+the deepest found within ``_DEPTH_EVALUATIONS`` further queries, not a certified bound.)
+``stop_at_contact`` ends the search at the first contact found (a yes/no continuous check).
+Intervals are not split below ``_MIN_SPLIT_M`` of motion: a pair that stays within that of
+touching over it is a graze FCL cannot decide, and raises ``CollisionUndecidedError`` rather than calling it free.
 """
 
 from __future__ import annotations
@@ -59,7 +63,9 @@ from .scene import CollisionUndecidedError, Scene, _signed_distance
 # Intervals over which the pair moves less than this (m) are not split further.
 _MIN_SPLIT_M = 1e-9
 # Sub-intervals of the first (broad-phase) bounds: no point moves more than this (m) over one.
-_SUB_M = 0.02
+_SUB_M = 0.05
+# At most 2^this many sub-intervals per segment.
+_MAX_SUB_LEVEL = 12
 # First bounds below this (m) are sorted first (see _Seeds).
 _SEED_SPLIT_M = 0.1
 # Pairs with hulls get exact distances on intervals of at most this much pair motion (m), or where
@@ -70,6 +76,9 @@ _EXACT_WIDTH_M = 4e-4
 _CONTACT_RESOLUTION_M = 1e-4
 # Default tolerance (m) on the minimum: the true minimum lies within it below the reported one.
 CLEARANCE_TOLERANCE_M = 1e-4
+# Queries spent looking for the deepest penetration once a contact is found (penetration depths
+# of meshes are FCL estimates, not Lipschitz, so that search need not converge fast).
+_DEPTH_EVALUATIONS = 2000
 # Evaluations allowed per search (each one FCL distance query); enough for a 10 m slide at the tolerance.
 MAX_EVALUATIONS = 400_000
 
@@ -133,6 +142,21 @@ def is_convex(shape: Mesh, planes: np.ndarray, hull_volume: float, tol_m: float 
     return hull_volume > 0 and abs(volume - hull_volume) <= 1e-3 * hull_volume
 
 
+# Hull and convexity of each mesh seen, keyed by its id (the mesh is kept, so the id stays its
+# own): robot meshes are shared by every scene of a catalog robot.
+_HULLS: dict[int, tuple[Mesh, fcl.Convex, bool]] = {}
+
+
+def _hull_of(shape: Mesh) -> tuple[fcl.Convex, bool]:
+    hit = _HULLS.get(id(shape))
+    if hit is None or hit[0] is not shape:
+        hull, planes, volume = convex_hull(shape)
+        if len(_HULLS) > 4096:
+            _HULLS.clear()
+        hit = _HULLS[id(shape)] = (shape, hull, is_convex(shape, planes, volume))
+    return hit[1], hit[2]
+
+
 class _Objects:
     """FCL objects of one scene for distance queries: per geometry the exact one and, for a
     non-convex mesh, its hull (a lower bound). Robot geometries first, then obstacles."""
@@ -146,12 +170,12 @@ class _Objects:
         for shape, own, pose in zip(shapes, scene_objects, poses, strict=True):
             e, h = own, None
             if isinstance(shape, Mesh):
-                hull, planes, volume = convex_hull(shape)
+                hull, convex = _hull_of(shape)
                 obj = fcl.CollisionObject(hull)
                 if pose is not None:
                     obj.setRotation(pose[:3, :3])
                     obj.setTranslation(pose[:3, 3])
-                if is_convex(shape, planes, volume):
+                if convex:
                     e = obj
                 else:
                     h = obj
@@ -199,18 +223,18 @@ def motion_clearance(
 
 
 class _Seeds:
-    """The first nodes, (sub-interval, pair) with their broad-phase bound, handed out in increasing bound.
+    """The root nodes, (segment, pair) with their broad-phase bound, handed out in increasing bound.
 
     Only the bounds below ``_SEED_SPLIT_M`` are sorted at first (the near pairs); the rest are
-    sorted when the search reaches them (for a clearance larger than that), so a typical
-    search sorts a small fraction of them.
+    sorted when the search reaches them (for a clearance larger than that).
     """
 
-    def __init__(self, gap: np.ndarray, seg: np.ndarray, t0: np.ndarray, t1: np.ndarray, C: int) -> None:
-        self.gap, self.seg, self.t0, self.t1, self.C = gap, seg, t0, t1, C
-        near = np.flatnonzero(gap < _SEED_SPLIT_M)
-        self.order = near[np.argsort(gap[near], kind="stable")]
-        self.rest = np.flatnonzero(gap >= _SEED_SPLIT_M)
+    def __init__(self, roots: np.ndarray) -> None:
+        self.C = roots.shape[1]
+        self.gap = roots.reshape(-1)
+        near = np.flatnonzero(self.gap < _SEED_SPLIT_M)
+        self.order = near[np.argsort(self.gap[near], kind="stable")]
+        self.rest = np.flatnonzero(self.gap >= _SEED_SPLIT_M)
         self.i = 0
 
     def left(self) -> bool:
@@ -228,8 +252,8 @@ class _Seeds:
     def pop(self) -> tuple:
         j = int(self.order[self.i])
         self.i += 1
-        k, c = divmod(j, self.C)
-        return float(self.gap[j]), int(self.seg[k]), c, float(self.t0[k]), float(self.t1[k]), None, None, False
+        s, c = divmod(j, self.C)
+        return float(self.gap[j]), s, c, 0, 0, None, None, False
 
 
 class _Search:
@@ -246,12 +270,15 @@ class _Search:
         # (S, C): the Lipschitz constant of each pair's distance on each segment (m per unit t).
         self.lipschitz = adq @ np.abs(gw[first] - other_w).T
         grow = adq @ gw.T  # (S, G): how far any point of each geometry moves on each segment
-        # First bounds from the compiled broad phase on sub-intervals over which no point moves
-        # more than _SUB_M: most pairs are settled there without one FCL query.
-        n_sub = np.maximum(1, np.ceil(grow.max(axis=1, initial=0.0) / _SUB_M)).astype(int)
+        # Bounds from the compiled broad phase on 2^m sub-intervals per segment over which no
+        # point moves more than _SUB_M, kept as a min-pyramid per segment: the bound of a node
+        # (a dyadic interval) is the smallest over the sub-intervals it covers.
+        levels = np.ceil(np.log2(np.maximum(grow.max(axis=1, initial=0.0) / _SUB_M, 1.0))).astype(int)
+        self.levels = np.minimum(levels, _MAX_SUB_LEVEL)
+        n_sub = 2 ** self.levels
         seg = np.repeat(np.arange(len(self.dq)), n_sub)
         k = np.arange(len(seg)) - np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
-        t0, t1 = k / n_sub[seg], (k + 1) / n_sub[seg]
+        t0 = k / n_sub[seg]
         Q = np.vstack([P[seg] + t0[:, None] * self.dq[seg], P[-1]])
         # One kernel call on the K + 1 sub-interval ends, each grown by the larger motion of the
         # (one or two) sub-intervals it ends: its volumes enclose both sweeps.
@@ -261,9 +288,17 @@ class _Search:
         GR, Gp, gap_end = bp.place_gaps(Q, g_end)
         gap = np.maximum(gap_end[:-1], gap_end[1:])  # (K, C)
         # Only a positive gap bounds the distance (overlapping volumes say nothing).
-        gap = np.where(gap > 0, gap, -np.inf).reshape(-1)
-        C = gap_end.shape[1]
-        self.seed_arrays = (gap, seg, t0, t1, C)
+        gap = np.where(gap > 0, gap, -np.inf)
+        self.pyramids = []
+        start = 0
+        for n in n_sub.tolist():
+            level = [gap[start:start + n]]
+            while len(level[-1]) > 1:
+                level.append(np.minimum(level[-1][0::2], level[-1][1::2]))
+            self.pyramids.append(level[::-1])  # pyramids[s][l]: (2^l, C)
+            start += n
+        roots = np.array([p[0][0] for p in self.pyramids]).reshape(len(self.dq), -1)  # (S, C)
+        self.roots = roots
         self.poses: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
         for i in range(len(seg)):
             self.poses[(int(seg[i]), float(t0[i]))] = (GR[i], Gp[i])
@@ -274,6 +309,7 @@ class _Search:
         self.best = np.inf
         self.best_at: tuple[int, float, int] | None = None
         self.contact_at: tuple[int, float, int] | None = None
+        self.contact_spent: int | None = None  # queries made when the first contact was found
 
     def _key(self, s: int, t: float) -> tuple[int, float]:
         # The end of segment s is the start of segment s + 1: one pose, one distance.
@@ -334,6 +370,14 @@ class _Search:
             self.contact_at = vkey
         return d
 
+    def _broad_bound(self, s: int, c: int, level: int, index: int) -> float:
+        """The broad-phase bound of pair c on the dyadic interval [index, index + 1] / 2^level of segment s."""
+        m = int(self.levels[s])
+        if level > m:
+            index >>= level - m
+            level = m
+        return float(self.pyramids[s][level][index, c])
+
     def _needed(self, bound: float, s: int, t0: float, width: float, tol: float) -> bool:
         """Whether a node with this lower bound (m) starting at fraction t0 of segment s must be refined."""
         if bound < self.best - tol:
@@ -348,29 +392,39 @@ class _Search:
     def run(self, tol: float, stop_at_contact: bool, max_evaluations: int) -> MotionClearance:
         if stop_at_contact:
             tol = np.inf
-        seeds = _Seeds(*self.seed_arrays)
-        # Nodes being refined: (lower bound, segment, pair, t0, t1, value at t0, value at t1, exact?).
+        seeds = _Seeds(self.roots)
+        # Nodes: (lower bound, segment, pair, level l, index i: the interval [i, i + 1] / 2^l,
+        # value at its start, value at its end, values exact?).
         heap: list = []
         lower = np.inf  # the smallest bound of every node settled without splitting
         proxy = self.objects.has_proxy
         while heap or seeds.left():
-            if len(self.values) + len(self.proxy_values) > max_evaluations:
+            spent = len(self.values) + len(self.proxy_values)
+            if spent > max_evaluations:
                 break
+            if self.contact_at is not None and self.contact_spent is None:
+                self.contact_spent = spent
+            if self.contact_spent is not None and spent > self.contact_spent + _DEPTH_EVALUATIONS:
+                break  # colliding: the deepest penetration found so far is reported as found
             if seeds.left() and (not heap or seeds.peek() < heap[0][0]):
                 node = seeds.pop()
             else:
                 node = heapq.heappop(heap)
-            bound, s, c, t0, t1, d0, d1, exact = node
-            if bound > 0 and not self._needed(bound, s, t0, 0.0, tol):
+            bound, s, c, lv, i, d0, d1, exact = node
+            if bound > 0 and not self._needed(bound, s, 0.0, 0.0, tol):
                 lower = min(lower, bound)
                 break  # every node left has a bound at least this large: none is needed
+            t0, t1 = i / 2**lv, (i + 1) / 2**lv
             width = self.lipschitz[s, c] * (t1 - t0)
             if not self._needed(bound, s, t0, width, tol):
                 lower = min(lower, bound)
                 continue
-            if d0 is None:
-                d0, d1 = self.bound_distance(s, t0, c), self.bound_distance(s, t1, c)
-                exact = not proxy[c]
+            if d0 is None or d1 is None:
+                # A new node: the missing end (exact if the other one is, else a hull bound first).
+                get = self.distance if exact or not proxy[c] else self.bound_distance
+                d0 = get(s, t0, c) if d0 is None else d0
+                d1 = get(s, t1, c) if d1 is None else d1
+                exact = exact or not proxy[c]
             # Hull distances (lower bounds on the mesh's) until the interval is short or the hulls
             # overlap; then the exact ones.
             if not exact and (width <= _EXACT_WIDTH_M or min(d0, d1) == -np.inf):
@@ -386,11 +440,12 @@ class _Search:
                         f"near fraction {t0:.9f}: FCL cannot decide contact", self.bp.pair_names[c])
                 lower = min(lower, bound)
                 continue
-            tm = 0.5 * (t0 + t1)
-            dm = self.distance(s, tm, c) if exact else self.bound_distance(s, tm, c)
-            half = 0.5 * width
-            heapq.heappush(heap, (max(bound, 0.5 * (d0 + dm - half)), s, c, t0, tm, d0, dm, exact))
-            heapq.heappush(heap, (max(bound, 0.5 * (dm + d1 - half)), s, c, tm, t1, dm, d1, exact))
+            # The children, bounded by the parent and their own broad-phase bound; the middle
+            # value is computed only when one of them is refined.
+            for j in (2 * i, 2 * i + 1):
+                child = max(bound, self._broad_bound(s, c, lv + 1, j))
+                ends = (d0, None) if j == 2 * i else (None, d1)
+                heapq.heappush(heap, (child, s, c, lv + 1, j, *ends, exact))
         if heap:
             lower = min(lower, min(node[0] for node in heap))
         if seeds.left():
@@ -415,5 +470,5 @@ class _Search:
             contact = {"segment": cs, "fraction": ct, "pair": cpair, "configuration": cq}
         return MotionClearance(
             distance_m=float(self.best), lower_bound_m=float(min(lower, self.best)), segment=s, fraction=t,
-            pair=pair, configuration=q, contact=contact, evaluations=len(self.values),
+            pair=pair, configuration=q, contact=contact, evaluations=len(self.values) + len(self.proxy_values),
         )
