@@ -15,8 +15,9 @@ is sampled with ``ceil(Σ_j R_j |Δq_j| / eps)`` steps: no point moves more than
 between two samples (two links approach each other by at most 2·eps).
 
 **Continuous check and clearance along the motion.** ``planners.clearance`` runs a
-branch and bound on FCL's exact distances (the scene's own geometry: meshes as BVH models,
-never replaced by hulls) over every segment and every candidate pair, with the Lipschitz
+branch and bound on FCL's exact distances (the real geometry: a mesh as its BVH model, or as
+its convex hull only where the mesh is convex; hulls of the others serve as cheap lower bounds)
+over every segment and every candidate pair, with the Lipschitz
 constant these same weights give (a pair's distance changes by at most ``gw · |Δq|`` per unit
 of the segment fraction). It finds the smallest signed distance along the whole motion to
 within ``clearance_tol_m`` (``Validation.min_clearance_m``, where it occurs, and a certified
