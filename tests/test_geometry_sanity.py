@@ -175,6 +175,7 @@ def _unchecked_box(size: float) -> Box:
     return box
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered")  # the bounding sphere of a 1e300 box
 @pytest.mark.parametrize("size", [1e300, 1e100])
 def test_contradicting_fcl_answers_are_an_error_not_solved(tmp_path, size):
     # The reproduction of issue 15: a box this large around the planar arm was "solved",
