@@ -14,14 +14,15 @@ with its hull as a cheap first test: the hull contains the mesh, so a hull dista
 bound on the mesh distance, and a node is settled on hull distances whenever they suffice.
 
 **Why the bound holds.** ``validate.motion_bound`` gives, per geometry g, weights such that a joint
-step Δq moves no point of g more than ``gw[g] · |Δq|`` metres: the constant the validator already
-uses for its discrete resolution. A distance between two bodies changes no faster than their
-points move relative to each other, and joints that move both bodies move them rigidly together
-(the distance does not change), so on segment s
+step Δq moves no point of g more than ``gw[g] · |Δq|`` metres (the validator's own resolution
+constant, restricted to g's points: ``gw[g, j]`` bounds their distance to axis j over every
+configuration). A distance between two bodies changes no faster than their points move relative
+to each other, and joints that move both bodies move them rigidly together (the distance does
+not change), so on segment s
 
-    |d_c(t) − d_c(t')| ≤ L_c |t − t'|,   L_c = gw[a] · |ΔP_s|            (obstacle pair)
-                                          L_c = |gw[a] − gw[b]| · |ΔP_s|  (self pair: the joints
-                                                                         moving exactly one of them)
+    |d_c(t) − d_c(t')| ≤ L_c |t − t'|,   L_c = gw[a] · |ΔP_s|                     (obstacle pair)
+                                          L_c = Σ_j |ΔP_s,j| gw[a or b, j]         (self pair: over
+                                          the joints j moving exactly one of them, that one's weight)
 
 and on an interval [t0, t1] with end values d0, d1 the two cones give the Piyavskii–Shubert bound
 ``d_c(t) ≥ (d0 + d1 − L_c (t1 − t0)) / 2``. A second bound needs no FCL query: each segment is
@@ -206,7 +207,7 @@ def _objects(scene: Scene) -> _Objects:
 def motion_clearance(
     scene: Scene,
     path,
-    weights: np.ndarray,
+    bound,
     *,
     tol_m: float = CLEARANCE_TOLERANCE_M,
     stop_at_contact: bool = False,
@@ -214,11 +215,11 @@ def motion_clearance(
 ) -> MotionClearance:
     """The smallest signed distance over the motion along ``path`` (M >= 2, dof) in ``scene``.
 
-    ``weights`` (G, dof): per robot geometry, the motion bound of ``validate.motion_bound``
-    (``geometry_weights``). ``tol_m`` (m): the minimum is found to within it. See the module
+    ``bound``: the robot's ``validate.MotionBound`` (its ``geometry_weights`` and
+    ``geometry_moves``). ``tol_m`` (m): the minimum is found to within it. See the module
     docstring for the search and why it finds the minimum.
     """
-    search = _Search(scene, np.asarray(path, dtype=float), np.asarray(weights, dtype=float))
+    search = _Search(scene, np.asarray(path, dtype=float), bound.geometry_weights, bound.geometry_moves)
     return search.run(tol_m, stop_at_contact, max_evaluations)
 
 
@@ -259,16 +260,19 @@ class _Seeds:
 class _Search:
     """The branch-and-bound state of one motion (see the module docstring)."""
 
-    def __init__(self, scene: Scene, P: np.ndarray, gw: np.ndarray) -> None:
+    def __init__(self, scene: Scene, P: np.ndarray, gw: np.ndarray, moves: np.ndarray) -> None:
         bp = scene._broad
         self.scene, self.P, self.bp = scene, P, bp
         self.dq = np.diff(P, axis=0)
         adq = np.abs(self.dq)
         first = np.asarray(bp.first, dtype=int)
         second = np.asarray(bp.second, dtype=int)
-        other_w = np.where((second >= 0)[:, None], gw[np.maximum(second, 0)], 0.0)
-        # (S, C): the Lipschitz constant of each pair's distance on each segment (m per unit t).
-        self.lipschitz = adq @ np.abs(gw[first] - other_w).T
+        is_self = (second >= 0)[:, None]
+        wb = np.where(is_self, gw[np.maximum(second, 0)], 0.0)
+        ma, mb = moves[first], np.where(is_self, moves[np.maximum(second, 0)], False)
+        # (S, C): the Lipschitz constant of each pair's distance on each segment (m per unit t):
+        # the joints moving exactly one of the two, each at that geometry's reach about its axis.
+        self.lipschitz = adq @ (gw[first] * (ma & ~mb) + wb * (mb & ~ma)).T
         grow = adq @ gw.T  # (S, G): how far any point of each geometry moves on each segment
         # Bounds from the compiled broad phase on 2^m sub-intervals per segment over which no
         # point moves more than _SUB_M, kept as a min-pyramid per segment: the bound of a node

@@ -59,12 +59,14 @@ class MotionBound:
     """Per-joint displacement weights of a robot.
 
     ``weights`` (dof,): a joint step Δq moves no collision-geometry point more than
-    ``weights · |Δq|`` metres. ``geometry_weights`` (G, dof): the same, restricted to the
-    joints that move geometry g (zero for joints that do not move it).
+    ``weights · |Δq|`` metres. ``geometry_weights`` (G, dof): the same for the points of
+    geometry g alone (its largest distance to each axis; zero for joints that do not move it),
+    so never above ``weights``. ``geometry_moves`` (G, dof) bool: joint j moves geometry g.
     """
 
     weights: np.ndarray
     geometry_weights: np.ndarray
+    geometry_moves: np.ndarray
 
     def displacement(self, dq) -> float:
         """Upper bound (m) on how far any point moves for the joint step ``dq`` (dof,)."""
@@ -180,12 +182,43 @@ def _compute_motion_bound(robot: ArmModel) -> MotionBound:
             point_reach[j] = own
         # A revolute joint moves a point at |q̇| times its distance to the axis line.
         weights[j] = own_line if robot.revolute[j] else 1.0
+    moves = np.array([[g.link in moved[j] for j in range(n)] for g in geoms], dtype=bool).reshape(G, n)
     gw = np.zeros((G, n))
-    for i, g in enumerate(geoms):
-        for j in range(n):
-            if g.link in moved[j]:
-                gw[i, j] = weights[j]
-    return MotionBound(weights=weights, geometry_weights=gw)
+    for i in range(G):
+        gw[i] = _geometry_reach(robot, pts[i], moves[i], cands, axis_dir, travel)
+    return MotionBound(weights=weights, geometry_weights=gw, geometry_moves=moves)
+
+
+def _geometry_reach(robot: ArmModel, points, moves: np.ndarray, cands: list, axis_dir: np.ndarray,
+                    travel: np.ndarray) -> np.ndarray:
+    """Per joint j moving one geometry, the largest distance of its points to axis j (m; 1 for prismatic).
+
+    The recursion of ``_compute_motion_bound`` restricted to this geometry's points ``(P, r)``:
+    from the joint of its own body down to the base, through the axis points fixed in the
+    bodies between (a configuration-free bound).
+    """
+    n = len(moves)
+    out = np.zeros(n)
+    if not moves.any():
+        return out
+    P, r = points
+    k = int(np.flatnonzero(moves).max())  # the joint whose body carries the geometry
+    reach = np.linalg.norm(P[None] - cands[k][:, None], axis=2).max(axis=1) + r  # per candidate x_k
+    if robot.revolute[k]:
+        rel = P - cands[k][0]
+        out[k] = float(np.linalg.norm(rel - np.outer(rel @ axis_dir[k], axis_dir[k]), axis=1).max()) + r
+    else:
+        out[k] = 1.0
+    for j in range(k - 1, -1, -1):
+        X, Xn = cands[j], cands[j + 1]
+        if robot.revolute[j]:
+            rel = Xn - X[0]
+            perp = np.linalg.norm(rel - np.outer(rel @ axis_dir[j], axis_dir[j]), axis=1)
+            out[j] = float((perp + travel[j + 1] + reach).min())
+        else:
+            out[j] = 1.0
+        reach = (np.linalg.norm(X[:, None] - Xn[None], axis=2) + travel[j + 1] + reach[None]).min(axis=1)
+    return out
 
 
 def joint_step_for(robot: ArmModel, eps_m: float) -> float:
@@ -414,10 +447,10 @@ def _motion_clearance(scene: Scene, P: np.ndarray, tol_m: float | None):
         d, pair = scene.min_distance(P[0])
         contact = {"segment": 0, "fraction": 0.0, "pair": pair, "configuration": P[0]} if d <= 0 else None
         return _Clearance(d, d, 0, 0.0, pair, contact, 1)
-    gw = motion_bound(scene.robot).geometry_weights
+    bound = motion_bound(scene.robot)
     if tol_m is None:
-        return motion_clearance(scene, P, gw, stop_at_contact=True)
-    return motion_clearance(scene, P, gw, tol_m=tol_m)
+        return motion_clearance(scene, P, bound, stop_at_contact=True)
+    return motion_clearance(scene, P, bound, tol_m=tol_m)
 
 
 def validate_trajectory(

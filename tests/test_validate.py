@@ -82,6 +82,63 @@ def test_no_geometry_point_moves_more_than_the_bound(name):
     assert 0.5 < worst <= 1.0 + 1e-9
 
 
+@pytest.mark.parametrize("name", ["puma560", "ur5", "panda"])
+def test_each_geometry_and_each_pair_moves_within_its_own_bound(name):
+    # The clearance search's Lipschitz constants: per geometry (against the world) and per self
+    # pair (one geometry's points seen from the other's frame), measured by FK on random steps.
+    robot = load_robot(name)
+    bound = motion_bound(robot)
+    gw, moves = bound.geometry_weights, bound.geometry_moves
+    assert np.all(gw <= bound.weights[None] + 1e-12) and np.all((gw > 0) == moves)
+    rng = np.random.default_rng(3)
+
+    def points(q):
+        L = robot.link_poses(q)
+        out = []
+        for g in robot.geometries:
+            T = L[g.link] @ g.offset
+            P = geometry_points_of(g.shape)
+            out.append((P @ T[:3, :3].T + T[:3, 3], T, L[g.link]))
+        return out
+
+    worst_world = worst_self = 0.0
+    for k, q in enumerate(robot.limits.sample(rng, 30)):
+        dq = rng.normal(size=robot.dof) * 0.02
+        if k % 2:
+            dq = np.zeros(robot.dof)
+            dq[k % robot.dof] = 0.02
+        A, B = points(q), points(q + dq)
+        for i in range(len(robot.geometries)):
+            moved = np.linalg.norm(B[i][0] - A[i][0], axis=1).max()
+            if gw[i] @ np.abs(dq) > 0:
+                worst_world = max(worst_world, moved / (gw[i] @ np.abs(dq)))
+            for j in range(len(robot.geometries)):
+                if robot.geometries[i].link >= robot.geometries[j].link:
+                    continue
+                # Points of geometry j in the link frame of geometry i, before and after.
+                La, Lb = A[i][2], B[i][2]
+                pa = (A[j][0] - La[:3, 3]) @ La[:3, :3]
+                pb = (B[j][0] - Lb[:3, 3]) @ Lb[:3, :3]
+                only = moves[j] & ~moves[i]
+                limit = (gw[j] * only) @ np.abs(dq)
+                rel = np.linalg.norm(pb - pa, axis=1).max()
+                assert rel <= limit + 1e-9
+                if limit > 0:
+                    worst_self = max(worst_self, rel / limit)
+    assert 0.3 < worst_world <= 1.0 + 1e-9 and 0.3 < worst_self <= 1.0 + 1e-9
+
+
+def geometry_points_of(s) -> np.ndarray:
+    """Mesh vertices, box corners, capsule/sphere centres of a shape (its frame)."""
+    if isinstance(s, Mesh):
+        return np.asarray(s.vertices)
+    if isinstance(s, Box):
+        return np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * 0.5 * np.array(s.size)
+    if isinstance(s, Sphere):
+        return np.zeros((1, 3))
+    return np.array([[0, 0, -0.5 * s.length], [0, 0, 0.5 * s.length]])
+
+
 def test_densified_path_moves_no_point_more_than_eps():
     robot = load_robot("ur5")
     path = robot.limits.sample(np.random.default_rng(1), 3) * 0.3
