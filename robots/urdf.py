@@ -448,8 +448,8 @@ def build_ur5() -> UrdfArm:
 
     ``tool0`` is the ROS-Industrial flange frame (the URDF also has ``ee_link``, rotated so
     its x axis points out of the flange). Home: shoulder lifted, elbow bent, wrist down.
-    Allowed collisions: example-robot-data's ``ur5.srdf`` (its ``disable_collisions`` pairs,
-    e.g. forearm–wrist_2 and forearm–wrist_3) and shapes on one rigid link.
+    Allowed collisions: the ``disable_collisions`` pairs of example-robot-data's ``ur5.srdf``
+    (adjacent links, and the forearm against wrists 1–3) and shapes on one rigid link.
     """
     from .urdf_loader import load_urdf_robot
 

@@ -348,3 +348,57 @@ def test_a_moveit_pose_constraint_goal_is_planned_through_ik(tmp_path):
     with pytest.raises(ProblemError) as err:
         load_problem_text(_problem_text("panda", "scene.yaml", "request.yaml"), base_dir=tmp_path, file="p.yaml")
     assert err.value.field.endswith("position_constraints[0].link_name")
+
+
+def _shape_points(shape) -> np.ndarray:
+    """Points of a shape in its own frame whose motion bounds the shape's: mesh vertices, box
+    corners, the ends of a cylinder's or capsule's axis (plus rim points), a sphere's centre."""
+    from motionkit.robots.geometry import Box, Mesh, Sphere
+
+    if isinstance(shape, Mesh):
+        return np.asarray(shape.vertices)
+    if isinstance(shape, Box):
+        return np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * 0.5 * np.array(shape.size)
+    if isinstance(shape, Sphere):
+        return np.zeros((1, 3))
+    ends = [[0.0, 0.0, -0.5 * shape.length], [0.0, 0.0, 0.5 * shape.length]]
+    rim = [[shape.radius * np.cos(a), shape.radius * np.sin(a), z] for a in np.linspace(0, 2 * np.pi, 8, endpoint=False)
+           for z in (-0.5 * shape.length, 0.5 * shape.length)]
+    return np.array(ends + rim)
+
+
+@needs_shared
+@pytest.mark.parametrize("robot", ["baxter", "fetch"])
+def test_the_motion_bound_holds_on_a_tree_and_a_prismatic_torso(robot):
+    """No point of any geometry moves more than the validator's bound (whole robot, and each geometry
+    against the world), measured by FK on random steps; Baxter's two arms are separate branches."""
+    from motionkit.planners.validate import motion_bound
+
+    arm = load_urdf_robot(*_urdf_of(robot), GROUPS[robot])
+    bound = motion_bound(arm)
+    rng = np.random.default_rng(5)
+
+    def points(q):
+        L = arm.link_poses(q)
+        out = []
+        for g in arm.geometries:
+            T = L[g.link] @ g.offset
+            out.append(_shape_points(g.shape) @ T[:3, :3].T + T[:3, 3])
+        return out
+
+    worst = 0.0
+    for k, q in enumerate(rng.uniform(arm.limits.lower, arm.limits.upper, size=(20, arm.dof))):
+        dq = rng.normal(size=arm.dof) * 0.02
+        if k % 2:
+            dq = np.zeros(arm.dof)
+            dq[k % arm.dof] = 0.02
+        A, B = points(q), points(q + dq)
+        for i, (a, b) in enumerate(zip(A, B, strict=True)):
+            moved = float(np.linalg.norm(b - a, axis=1).max())
+            assert moved <= bound.geometry_weights[i] @ np.abs(dq) + 1e-9
+            worst = max(worst, moved / bound.displacement(dq))
+    assert worst <= 1.0 + 1e-9
+    if robot == "baxter":
+        left = [j for j, n in enumerate(arm.joint_names) if n.startswith("left")]
+        right_geoms = [i for i, g in enumerate(arm.geometries) if arm.geometry_links[g.name].startswith("right")]
+        assert not bound.geometry_moves[np.ix_(right_geoms, left)].any()  # a left joint moves no right link

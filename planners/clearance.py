@@ -1,0 +1,478 @@
+"""The smallest distance along a joint-space motion, found by Lipschitz branch and bound on FCL distances.
+
+The motion is a path ``P`` (M, dof) of straight joint-space segments ``q_s(t) = P[s] + t ΔP_s``,
+``t ∈ [0, 1]``. For every candidate pair c (a robot geometry against an obstacle, or two robot
+geometries the allowed-collision matrix does not exempt), ``d_c(t)`` is FCL's signed distance at
+``q_s(t)`` on the real geometry: the exact distance when the two are apart, minus the penetration
+depth when they touch (``scene._signed_distance``).
+
+**Which FCL geometry.** A mesh is evaluated as its convex hull (``fcl.Convex``, GJK: 2–4 µs a
+query against 20–700 µs for the BVH model) only when it *is* convex (``is_convex``: every vertex
+and every face centroid on the hull's boundary within 1 µm, and the hull's volume within 0.1 % of
+the mesh's): then hull and mesh are the same solid. Every other mesh is evaluated as its BVH model,
+with its hull as a cheap first test: the hull contains the mesh, so a hull distance is a lower
+bound on the mesh distance, and a node is settled on hull distances whenever they suffice.
+
+**Why the bound holds.** ``validate.motion_bound`` gives, per geometry g, weights such that a joint
+step Δq moves no point of g more than ``gw[g] · |Δq|`` metres (the validator's own resolution
+constant, restricted to g's points: ``gw[g, j]`` bounds their distance to axis j over every
+configuration). A distance between two bodies changes no faster than their points move relative
+to each other, and joints that move both bodies move them rigidly together (the distance does
+not change), so on segment s
+
+    |d_c(t) − d_c(t')| ≤ L_c |t − t'|,   L_c = gw[a] · |ΔP_s|                     (obstacle pair)
+                                          L_c = Σ_j |ΔP_s,j| gw[a or b, j]         (self pair: over
+                                          the joints j moving exactly one of them, that one's weight)
+
+and on an interval [t0, t1] with end values d0, d1 the two cones give the Piyavskii–Shubert bound
+``d_c(t) ≥ (d0 + d1 − L_c (t1 − t0)) / 2``. A second bound needs no FCL query: each segment is
+cut into 2^m sub-intervals over which no point moves more than ``_SUB_M``, and one call of the
+scene's compiled broad phase gives, per sub-interval and pair, the gap between the two bounding
+volumes with each robot geometry's grown by its motion over the sub-interval, at either end
+(every position of the moving body lies inside both grown volumes, so the gap bounds the
+distance over the whole sub-interval). A min-pyramid of these gives the bound of any dyadic
+interval.
+
+**The search.** A priority queue holds (pair, segment, dyadic interval) nodes keyed by their
+lower bound, starting from one node per pair and segment. The lowest is taken; if it could still
+hold a distance below ``best − tol`` (``best`` the smallest distance evaluated so far), or, while
+``best > 0``, a contact (bound ≤ 0), its ends are evaluated, its bound tightened, and it is split
+at its middle into two nodes bounded by it and by their own broad-phase bounds. The search stops
+when no node can do either. Then ``distance_m`` is an exact FCL distance at an instant of the motion and no
+instant is closer than ``lower_bound_m ≥ distance_m − tol``, which is ``> 0`` whenever
+``distance_m > 0``: the motion is certified free between the evaluated instants, and every
+reported contact is an instant where FCL's exact check itself finds a collision. (Penetration
+depths are FCL's: exact for primitive pairs, estimates for meshes, so below zero the minimum is
+the deepest found within ``_DEPTH_EVALUATIONS`` further queries, not a certified bound.)
+``stop_at_contact`` ends the search at the first contact found (a yes/no continuous check).
+Intervals are not split below ``_MIN_SPLIT_M`` of motion: a pair that stays within that of
+touching over it is a graze FCL cannot decide, and raises ``CollisionUndecidedError`` rather than calling it free.
+"""
+
+from __future__ import annotations
+
+import heapq
+import weakref
+from dataclasses import dataclass
+
+import fcl
+import numpy as np
+from motionkit.robots.geometry import Mesh
+
+from .scene import CollisionUndecidedError, Scene, _signed_distance
+
+# Intervals over which the pair moves less than this (m) are not split further.
+_MIN_SPLIT_M = 1e-9
+# Sub-intervals of the first (broad-phase) bounds: no point moves more than this (m) over one.
+_SUB_M = 0.05
+# At most 2^this many sub-intervals per segment.
+_MAX_SUB_LEVEL = 12
+# First bounds below this (m) are sorted first (see _Seeds).
+_SEED_SPLIT_M = 0.1
+# Pairs with hulls get exact distances on intervals of at most this much pair motion (m), or where
+# the hulls overlap; hull distances (lower bounds) elsewhere. At least twice the default tolerance,
+# so that exact values can settle the minimum to it.
+_EXACT_WIDTH_M = 4e-4
+# An earlier contact than the one reported may exist only within this much pair motion (m) before it.
+_CONTACT_RESOLUTION_M = 1e-4
+# Default tolerance (m) on the minimum: the true minimum lies within it below the reported one.
+CLEARANCE_TOLERANCE_M = 1e-4
+# Queries spent looking for the deepest penetration once a contact is found (penetration depths
+# of meshes are FCL estimates, not Lipschitz, so that search need not converge fast).
+_DEPTH_EVALUATIONS = 2000
+# Evaluations allowed per search (each one FCL distance query); enough for a 10 m slide at the tolerance.
+MAX_EVALUATIONS = 400_000
+
+
+@dataclass(frozen=True)
+class MotionClearance:
+    """The smallest signed distance along a motion, where it occurs, and the first contact found.
+
+    ``distance_m``: the smallest signed distance evaluated (m; negative = penetration depth;
+    ``inf`` when no pair exists). ``lower_bound_m``: no instant of the motion is closer than this
+    (m; see the module docstring; ``-inf`` once a contact is found and the search stopped there).
+    ``segment``/``fraction``/``pair``/``configuration`` (dof,): where ``distance_m`` occurs.
+    ``contact``: the earliest contact found (``segment``, ``fraction``, ``pair``, ``configuration``)
+    or None. ``evaluations``: FCL distance queries made.
+    """
+
+    distance_m: float
+    lower_bound_m: float
+    segment: int | None
+    fraction: float | None
+    pair: tuple[str, str]
+    configuration: np.ndarray | None
+    contact: dict | None
+    evaluations: int
+
+
+def convex_hull(shape: Mesh) -> tuple[fcl.Convex, np.ndarray, float]:
+    """A mesh's convex hull: an ``fcl.Convex``, its facet planes (K, 4) (outward normal, offset), volume (m³)."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    V = np.asarray(shape.vertices, dtype=float)
+    try:
+        hull = ConvexHull(V)
+    except QhullError:
+        # A flat mesh has no 3-D hull: its (slightly thickened) bounding box encloses it.
+        lo, hi = V.min(axis=0) - 1e-6, V.max(axis=0) + 1e-6
+        V = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        hull = ConvexHull(V)
+    remap = -np.ones(len(V), dtype=int)
+    remap[hull.vertices] = np.arange(len(hull.vertices))
+    faces = remap[hull.simplices]
+    HV = V[hull.vertices]
+    # Outward orientation (FCL's GJK needs only the vertices, but keep the faces consistent).
+    normals = np.cross(HV[faces[:, 1]] - HV[faces[:, 0]], HV[faces[:, 2]] - HV[faces[:, 0]])
+    flip = np.einsum("ij,ij->i", normals, HV[faces[:, 0]] - HV.mean(axis=0)) < 0
+    faces[flip] = faces[flip][:, ::-1]
+    flat = np.hstack([np.full((len(faces), 1), 3), faces]).reshape(-1)
+    return fcl.Convex(HV, len(faces), flat), hull.equations, float(hull.volume)
+
+
+def is_convex(shape: Mesh, planes: np.ndarray, hull_volume: float, tol_m: float = 1e-6) -> bool:
+    """Whether the mesh is its own convex hull (see the module docstring for the test)."""
+    V, F = np.asarray(shape.vertices, dtype=float), np.asarray(shape.faces)
+    centroids = V[F].mean(axis=1)
+    for P in (V, centroids):
+        depth = -(P @ planes[:, :3].T + planes[:, 3]).max(axis=1)  # distance inside the hull's boundary
+        if depth.max() > tol_m:
+            return False
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    volume = abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0)
+    return hull_volume > 0 and abs(volume - hull_volume) <= 1e-3 * hull_volume
+
+
+# Hull and convexity of each mesh seen, keyed by its id (the mesh is kept, so the id stays its
+# own): robot meshes are shared by every scene of a catalog robot.
+_HULLS: dict[int, tuple[Mesh, fcl.Convex, bool]] = {}
+
+
+def _hull_of(shape: Mesh) -> tuple[fcl.Convex, bool]:
+    hit = _HULLS.get(id(shape))
+    if hit is None or hit[0] is not shape:
+        hull, planes, volume = convex_hull(shape)
+        if len(_HULLS) > 4096:
+            _HULLS.clear()
+        hit = _HULLS[id(shape)] = (shape, hull, is_convex(shape, planes, volume))
+    return hit[1], hit[2]
+
+
+class _Objects:
+    """FCL objects of one scene for distance queries: per geometry the exact one and, for a
+    non-convex mesh, its hull (a lower bound). Robot geometries first, then obstacles."""
+
+    def __init__(self, scene: Scene) -> None:
+        rg = scene._robot
+        exact, proxy = [], []
+        shapes = [g.shape for g in scene.robot.geometries] + [o.shape for o in scene.obstacles]
+        scene_objects = list(rg.objects) + list(scene._world.objects)
+        poses = [None] * rg.count + [o.pose for o in scene.obstacles]
+        for shape, own, pose in zip(shapes, scene_objects, poses, strict=True):
+            e, h = own, None
+            if isinstance(shape, Mesh):
+                hull, convex = _hull_of(shape)
+                obj = fcl.CollisionObject(hull)
+                if pose is not None:
+                    obj.setRotation(pose[:3, :3])
+                    obj.setTranslation(pose[:3, 3])
+                if convex:
+                    e = obj
+                else:
+                    h = obj
+            exact.append(e)
+            proxy.append(h)
+        bp, G = scene._broad, rg.count
+        self.count = G
+        second = [G + (c % len(scene.obstacles)) if b < 0 else b for c, b in enumerate(bp.second)]
+        self.first_exact = exact[:G]
+        self.first_proxy = [p if p is not None else e for p, e in zip(proxy[:G], exact[:G], strict=True)]
+        self.other_exact = [exact[k] for k in second]
+        self.other_proxy = [proxy[k] if proxy[k] is not None else exact[k] for k in second]
+        self.second = [b for b in bp.second]
+        # Pairs with a hull on either side have a cheaper lower-bound test.
+        self.has_proxy = [proxy[a] is not None or proxy[k] is not None for a, k in zip(bp.first, second, strict=True)]
+
+
+_OBJECTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _objects(scene: Scene) -> _Objects:
+    hit = _OBJECTS.get(scene)
+    if hit is None:
+        hit = _OBJECTS[scene] = _Objects(scene)
+    return hit
+
+
+def motion_clearance(
+    scene: Scene,
+    path,
+    bound,
+    *,
+    tol_m: float = CLEARANCE_TOLERANCE_M,
+    stop_at_contact: bool = False,
+    max_evaluations: int = MAX_EVALUATIONS,
+) -> MotionClearance:
+    """The smallest signed distance over the motion along ``path`` (M >= 2, dof) in ``scene``.
+
+    ``bound``: the robot's ``validate.MotionBound`` (its ``geometry_weights`` and
+    ``geometry_moves``). ``tol_m`` (m): the minimum is found to within it. See the module
+    docstring for the search and why it finds the minimum.
+    """
+    search = _Search(scene, np.asarray(path, dtype=float), bound.geometry_weights, bound.geometry_moves)
+    return search.run(tol_m, stop_at_contact, max_evaluations)
+
+
+class _Seeds:
+    """The root nodes, (segment, pair) with their broad-phase bound, handed out in increasing bound.
+
+    Only the bounds below ``_SEED_SPLIT_M`` are sorted at first (the near pairs); the rest are
+    sorted when the search reaches them (for a clearance larger than that).
+    """
+
+    def __init__(self, roots: np.ndarray) -> None:
+        self.C = roots.shape[1]
+        self.gap = roots.reshape(-1)
+        near = np.flatnonzero(self.gap < _SEED_SPLIT_M)
+        self.order = near[np.argsort(self.gap[near], kind="stable")]
+        self.rest = np.flatnonzero(self.gap >= _SEED_SPLIT_M)
+        self.i = 0
+
+    def left(self) -> bool:
+        if self.i < len(self.order):
+            return True
+        if len(self.rest):
+            self.order, self.i = self.rest[np.argsort(self.gap[self.rest], kind="stable")], 0
+            self.rest = self.rest[:0]
+            return True
+        return False
+
+    def peek(self) -> float:
+        return float(self.gap[self.order[self.i]])
+
+    def pop(self) -> tuple:
+        j = int(self.order[self.i])
+        self.i += 1
+        s, c = divmod(j, self.C)
+        return float(self.gap[j]), s, c, 0, 0, None, None, False
+
+
+class _Search:
+    """The branch-and-bound state of one motion (see the module docstring)."""
+
+    def __init__(self, scene: Scene, P: np.ndarray, gw: np.ndarray, moves: np.ndarray) -> None:
+        bp = scene._broad
+        self.scene, self.P, self.bp = scene, P, bp
+        self.dq = np.diff(P, axis=0)
+        adq = np.abs(self.dq)
+        first = np.asarray(bp.first, dtype=int)
+        second = np.asarray(bp.second, dtype=int)
+        is_self = (second >= 0)[:, None]
+        wb = np.where(is_self, gw[np.maximum(second, 0)], 0.0)
+        ma, mb = moves[first], np.where(is_self, moves[np.maximum(second, 0)], False)
+        # (S, C): the Lipschitz constant of each pair's distance on each segment (m per unit t):
+        # the joints moving exactly one of the two, each at that geometry's reach about its axis.
+        self.lipschitz = adq @ (gw[first] * (ma & ~mb) + wb * (mb & ~ma)).T
+        grow = adq @ gw.T  # (S, G): how far any point of each geometry moves on each segment
+        # Bounds from the compiled broad phase on 2^m sub-intervals per segment over which no
+        # point moves more than _SUB_M, kept as a min-pyramid per segment: the bound of a node
+        # (a dyadic interval) is the smallest over the sub-intervals it covers.
+        levels = np.ceil(np.log2(np.maximum(grow.max(axis=1, initial=0.0) / _SUB_M, 1.0))).astype(int)
+        self.levels = np.minimum(levels, _MAX_SUB_LEVEL)
+        n_sub = 2 ** self.levels
+        seg = np.repeat(np.arange(len(self.dq)), n_sub)
+        k = np.arange(len(seg)) - np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
+        t0 = k / n_sub[seg]
+        Q = np.vstack([P[seg] + t0[:, None] * self.dq[seg], P[-1]])
+        # One kernel call on the K + 1 sub-interval ends, each grown by the larger motion of the
+        # (one or two) sub-intervals it ends: its volumes enclose both sweeps.
+        g = grow[seg] / n_sub[seg][:, None]
+        g_end = np.vstack([g, g[-1:]])
+        g_end[1:-1] = np.maximum(g[:-1], g[1:])
+        GR, Gp, gap_end = bp.place_gaps(Q, g_end)
+        gap = np.maximum(gap_end[:-1], gap_end[1:])  # (K, C)
+        # Only a positive gap bounds the distance (overlapping volumes say nothing).
+        gap = np.where(gap > 0, gap, -np.inf)
+        self.pyramids = []
+        start = 0
+        for n in n_sub.tolist():
+            level = [gap[start:start + n]]
+            while len(level[-1]) > 1:
+                level.append(np.minimum(level[-1][0::2], level[-1][1::2]))
+            self.pyramids.append(level[::-1])  # pyramids[s][l]: (2^l, C)
+            start += n
+        roots = np.array([p[0][0] for p in self.pyramids]).reshape(len(self.dq), -1)  # (S, C)
+        self.roots = roots
+        self.poses: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
+        for i in range(len(seg)):
+            self.poses[(int(seg[i]), float(t0[i]))] = (GR[i], Gp[i])
+        self.poses[(len(self.dq) - 1, 1.0)] = (GR[-1], Gp[-1])
+        self.values: dict[tuple[int, float, int], float] = {}
+        self.proxy_values: dict[tuple[int, float, int], float] = {}
+        self.objects = _objects(scene)
+        self.best = np.inf
+        self.best_at: tuple[int, float, int] | None = None
+        self.contact_at: tuple[int, float, int] | None = None
+        self.contact_spent: int | None = None  # queries made when the first contact was found
+
+    def _key(self, s: int, t: float) -> tuple[int, float]:
+        # The end of segment s is the start of segment s + 1: one pose, one distance.
+        return (s + 1, 0.0) if t == 1.0 and s + 1 < len(self.dq) else (s, t)
+
+    def _pose(self, key: tuple[int, float]) -> tuple[np.ndarray, np.ndarray]:
+        hit = self.poses.get(key)
+        if hit is None:
+            s, t = key
+            GR, Gp, _ = self.bp.place(self.P[s][None] + t * self.dq[s][None])
+            hit = self.poses[key] = (GR[0], Gp[0])
+        return hit
+
+    def _place(self, s: int, t: float, c: int, proxy: bool):
+        """The two FCL objects of pair c placed at fraction t of segment s, and the pose-cache key."""
+        key = self._key(s, t)
+        GR, Gp = self._pose(key)
+        ob, c2 = self.objects, self.objects.second[c]
+        a = self.bp.first[c]
+        first = ob.first_proxy[a] if proxy else ob.first_exact[a]
+        first.setRotation(GR[a])
+        first.setTranslation(Gp[a])
+        other = ob.other_proxy[c] if proxy else ob.other_exact[c]
+        if c2 >= 0:
+            other.setRotation(GR[c2])
+            other.setTranslation(Gp[c2])
+        return first, other, key
+
+    def bound_distance(self, s: int, t: float, c: int) -> float:
+        """A lower bound (m) on pair c's distance at fraction t of segment s: the hull distance
+        (``-inf`` when the hulls overlap), or the exact distance for pairs without hulls."""
+        if not self.objects.has_proxy[c]:
+            return self.distance(s, t, c)
+        key = self._key(s, t)
+        vkey = (key[0], key[1], c)
+        d = self.values.get(vkey, self.proxy_values.get(vkey))
+        if d is not None:
+            return d
+        first, other, _ = self._place(s, t, c, proxy=True)
+        h = float(fcl.distance(first, other, fcl.DistanceRequest(), fcl.DistanceResult()))
+        h = h if h > 0 else -np.inf
+        self.proxy_values[vkey] = h
+        return h
+
+    def distance(self, s: int, t: float, c: int) -> float:
+        """Signed distance (m) of pair c at fraction t of segment s (cached)."""
+        key = self._key(s, t)
+        vkey = (key[0], key[1], c)
+        d = self.values.get(vkey)
+        if d is not None:
+            return d
+        first, other, _ = self._place(s, t, c, proxy=False)
+        d = _signed_distance(first, other, self.bp.pair_names[c])
+        self.values[vkey] = d
+        if d < self.best:
+            self.best, self.best_at = d, vkey
+        if d <= 0 and (self.contact_at is None or vkey < self.contact_at):
+            self.contact_at = vkey
+        return d
+
+    def _broad_bound(self, s: int, c: int, level: int, index: int) -> float:
+        """The broad-phase bound of pair c on the dyadic interval [index, index + 1] / 2^level of segment s."""
+        m = int(self.levels[s])
+        if level > m:
+            index >>= level - m
+            level = m
+        return float(self.pyramids[s][level][index, c])
+
+    def _needed(self, bound: float, s: int, t0: float, width: float, tol: float) -> bool:
+        """Whether a node with this lower bound (m) starting at fraction t0 of segment s must be refined."""
+        if bound < self.best - tol:
+            return True  # it may hold a smaller distance than the best so far (never, with tol = inf)
+        if bound > 0:
+            return False
+        if self.contact_at is None:
+            return True  # a contact is possible and none is known: the sign is undecided
+        # An earlier contact than the earliest known may hide in it (down to _CONTACT_RESOLUTION_M).
+        return (s, t0) < self.contact_at[:2] and width > _CONTACT_RESOLUTION_M
+
+    def run(self, tol: float, stop_at_contact: bool, max_evaluations: int) -> MotionClearance:
+        if stop_at_contact:
+            tol = np.inf
+        seeds = _Seeds(self.roots)
+        # Nodes: (lower bound, segment, pair, level l, index i: the interval [i, i + 1] / 2^l,
+        # value at its start, value at its end, values exact?).
+        heap: list = []
+        lower = np.inf  # the smallest bound of every node settled without splitting
+        proxy = self.objects.has_proxy
+        while heap or seeds.left():
+            spent = len(self.values) + len(self.proxy_values)
+            if spent > max_evaluations:
+                break
+            if self.contact_at is not None and self.contact_spent is None:
+                self.contact_spent = spent
+            if self.contact_spent is not None and spent > self.contact_spent + _DEPTH_EVALUATIONS:
+                break  # colliding: the deepest penetration found so far is reported as found
+            if seeds.left() and (not heap or seeds.peek() < heap[0][0]):
+                node = seeds.pop()
+            else:
+                node = heapq.heappop(heap)
+            bound, s, c, lv, i, d0, d1, exact = node
+            if bound > 0 and not self._needed(bound, s, 0.0, 0.0, tol):
+                lower = min(lower, bound)
+                break  # every node left has a bound at least this large: none is needed
+            t0, t1 = i / 2**lv, (i + 1) / 2**lv
+            width = self.lipschitz[s, c] * (t1 - t0)
+            if not self._needed(bound, s, t0, width, tol):
+                lower = min(lower, bound)
+                continue
+            if d0 is None or d1 is None:
+                # A new node: the missing end (exact if the other one is, else a hull bound first).
+                get = self.distance if exact or not proxy[c] else self.bound_distance
+                d0 = get(s, t0, c) if d0 is None else d0
+                d1 = get(s, t1, c) if d1 is None else d1
+                exact = exact or not proxy[c]
+            # Hull distances (lower bounds on the mesh's) until the interval is short or the hulls
+            # overlap; then the exact ones.
+            if not exact and (width <= _EXACT_WIDTH_M or min(d0, d1) == -np.inf):
+                d0, d1, exact = self.distance(s, t0, c), self.distance(s, t1, c), True
+            bound = max(bound, 0.5 * (d0 + d1 - width))
+            if not self._needed(bound, s, t0, width, tol):
+                lower = min(lower, bound)
+                continue
+            if width <= _MIN_SPLIT_M:
+                if self.contact_at is None and bound <= 0:
+                    raise CollisionUndecidedError(
+                        f"{self.bp.pair_names[c]} stay within {_MIN_SPLIT_M:g} m of touching on segment {s} "
+                        f"near fraction {t0:.9f}: FCL cannot decide contact", self.bp.pair_names[c])
+                lower = min(lower, bound)
+                continue
+            # The children, bounded by the parent and their own broad-phase bound; the middle
+            # value is computed only when one of them is refined.
+            for j in (2 * i, 2 * i + 1):
+                child = max(bound, self._broad_bound(s, c, lv + 1, j))
+                ends = (d0, None) if j == 2 * i else (None, d1)
+                heapq.heappush(heap, (child, s, c, lv + 1, j, *ends, exact))
+        if heap:
+            lower = min(lower, min(node[0] for node in heap))
+        if seeds.left():
+            lower = min(lower, seeds.peek())
+        if self.contact_at is None and lower <= 0:
+            raise CollisionUndecidedError(
+                f"no contact found and none excluded after {len(self.values)} FCL distance queries "
+                f"(budget {max_evaluations}): the motion's clearance is undecided")
+        return self._result(lower if self.contact_at is None else -np.inf)
+
+    def _result(self, lower: float) -> MotionClearance:
+        def where(vkey):
+            if vkey is None:
+                return None, None, ("", ""), None
+            s, t, c = vkey
+            return int(s), float(t), self.bp.pair_names[c], self.P[s] + t * self.dq[s]
+
+        s, t, pair, q = where(self.best_at)
+        contact = None
+        if self.contact_at is not None:
+            cs, ct, cpair, cq = where(self.contact_at)
+            contact = {"segment": cs, "fraction": ct, "pair": cpair, "configuration": cq}
+        return MotionClearance(
+            distance_m=float(self.best), lower_bound_m=float(min(lower, self.best)), segment=s, fraction=t,
+            pair=pair, configuration=q, contact=contact, evaluations=len(self.values) + len(self.proxy_values),
+        )
