@@ -127,8 +127,14 @@ class FootprintChecker:
         return float(best)
 
 
+# The mobile clearance is found to 1 mm by default (the arm validator's is 0.1 mm): a base often
+# drives along a wall at a nearly constant distance, where the Lipschitz search needs about
+# (path length) / (2 tol) distance queries; 1 mm keeps a grid planner's validation near 0.1 s.
+MOBILE_CLEARANCE_TOL_M = 1e-3
+
+
 def validate_se2_path(world: PolygonWorld, footprint: np.ndarray, path: np.ndarray, *, eps_m: float = 0.01,
-                      continuous: bool = True, clearance_tol_m: float = 1e-4) -> Validation:
+                      continuous: bool = True, clearance_tol_m: float = MOBILE_CLEARANCE_TOL_M) -> Validation:
     """Validate an SE2 path (M, 3) for ``footprint`` in ``world`` by FCL.
 
     ``continuous=True``: the swept check (footprint grown by ``eps_m / 2`` at samples ``eps_m`` apart),
@@ -148,31 +154,30 @@ def validate_se2_path(world: PolygonWorld, footprint: np.ndarray, path: np.ndarr
     dense, seg = interpolate_se2(path, eps_m, chk.radius)
     how = f"fcl:swept(samples {eps_m:g} m, footprint +{eps_m / 2:g} m)" if continuous else \
         f"fcl:discrete({eps_m:g} m)"
-    clear = np.empty(len(dense))
-    for k, (pose, s) in enumerate(zip(dense, seg, strict=True)):
+    for pose, s in zip(dense, seg, strict=True):
         hit = chk.collision(pose)
-        clear[k] = chk.clearance(pose)
         if hit is not None:
-            return Validation(valid=False, collision_free=False, min_clearance_m=float(clear[: k + 1].min()),
+            return Validation(valid=False, collision_free=False, min_clearance_m=min(chk.clearance(pose), 0.0),
                               within_limits=True, checked_at=how,
                               details={"segment": int(s), "pose": pose.tolist(), "contact": hit,
                                        "samples": len(dense)})
-    best, bound, k, u = clearance_along(chk, dense, clear, clearance_tol_m)
-    n = np.bincount(seg, minlength=max(len(path) - 1, 1))
-    first = np.concatenate([[0], np.cumsum(n)[:-1]])
-    s = int(seg[k])
+    # The clearance search starts from the waypoints, not the dense samples: most of a path is far
+    # from every obstacle, and the Lipschitz bound settles those segments without a query inside.
+    clear = np.array([chk.clearance(p) for p in path])
+    best, bound, k, u = clearance_along(chk, path, clear, clearance_tol_m)
     return Validation(valid=True, collision_free=True, min_clearance_m=best, within_limits=True,
                       checked_at=how + f"+clearance(tol={clearance_tol_m:g} m)",
                       details={"samples": len(dense), "segments": max(len(path) - 1, 0)},
-                      min_clearance_segment=s, min_clearance_fraction=float(min((k - first[s] + u) / n[s], 1.0)),
+                      min_clearance_segment=min(k, max(len(path) - 2, 0)),
+                      min_clearance_fraction=float(u if k < len(path) - 1 else 1.0 if len(path) > 1 else 0.0),
                       min_clearance_bound_m=bound)
 
 
 def clearance_along(chk: FootprintChecker, dense: np.ndarray, clear: np.ndarray,
                     tol_m: float) -> tuple[float, float, int, float]:
-    """Smallest exact-footprint distance (m) along the motion through the samples ``dense`` (S, 3).
+    """Smallest exact-footprint distance (m) along the motion through the poses ``dense`` (S, 3).
 
-    ``clear`` (S,): the distances at the samples. Between samples k and k + 1 the pose moves
+    ``clear`` (S,): the distances at those poses. Between poses k and k + 1 the pose moves
     linearly (yaw the short way) and no footprint point moves more than ``L_k = |Δxy| + r |Δyaw|``
     (r the footprint's circumscribed radius), so the distance is ``L_k``-Lipschitz in the fraction u
     and ``d ≥ (d_a + d_b − L_k (u_b − u_a)) / 2`` on an interval: a branch and bound on these
