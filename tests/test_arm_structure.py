@@ -157,3 +157,21 @@ def test_every_arm_planner_option_is_documented_and_numbers_are_bounded(planner)
         if _numeric(info.annotation) and not any(isinstance(m, Ge | Gt | Le | Lt) for m in info.metadata):
             unbounded.append(name)
     assert not undocumented and not unbounded, (undocumented, unbounded)
+
+
+@pytest.mark.parametrize("planner", ARM_PLANNERS)
+def test_every_nested_number_is_strict_and_finite(planner):
+    """A section's numbers refuse a string, a boolean and NaN, as top-level planner options do."""
+    model = get_planner(planner).options
+    checked = 0
+    for name, info in _sections(model):
+        if "." not in name or not _numeric(info.annotation):
+            continue
+        section, field = name.split(".", 1)
+        if "." in field:
+            continue
+        for bad in ("1", True, float("nan")):
+            with pytest.raises(ValidationError):
+                model(**{section: {field: bad}})
+        checked += 1
+    assert checked > 0

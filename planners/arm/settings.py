@@ -28,7 +28,9 @@ from ..registry import PlannerOptions
 class Settings(BaseModel):
     """Base of one concern's settings: immutable, unknown keys rejected."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # Strict and finite as every planner option (registry.PlannerOptions): "16" is no integer,
+    # true no number, .nan no bound.
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 class CheckerSettings(Settings):

@@ -8,7 +8,7 @@ scene:
   obstacles:
     - {name: disc, type: cylinder, radius: 0.25, length: 0.3, pose: {position: [1.5, 0.6, 0.0], rpy: [0, 0, 0]}}
 planners:
-  - {id: arm.rrt_connect, options: {batch: "16"}}
+  - {id: arm.rrt_connect, options: {search: {batch: "16"}}}
 time_limit: 2.0
 seed: 0
 arm_plan:

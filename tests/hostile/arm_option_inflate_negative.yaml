@@ -8,7 +8,7 @@ scene:
   obstacles:
     - {name: disc, type: cylinder, radius: 0.25, length: 0.3, pose: {position: [1.5, 0.6, 0.0], rpy: [0, 0, 0]}}
 planners:
-  - {id: arm.rrt_connect, options: {checker: spheres, inflate_m: -0.5}}
+  - {id: arm.rrt_connect, options: {checker: {kind: spheres, inflate_m: -0.5}}}
 time_limit: 2.0
 seed: 0
 arm_plan:

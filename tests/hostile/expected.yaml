@@ -25,37 +25,33 @@ arm_moveit_scene_without_world.yaml:
 arm_option_batch_string.yaml:
   class: numbers
   exit: 2
-  field: planners[0].options.batch
+  field: planners[0].options.search.batch
   kind: arm_plan
 arm_option_edge_resolution_zero.yaml:
   class: options
   exit: 2
-  field: planners[0].options.edge_resolution_m
+  field: planners[0].options.checker.edge_resolution_m
   kind: arm_plan
-  needs: arm option bounds
 arm_option_inflate_negative.yaml:
   class: options
   exit: 2
-  field: planners[0].options.inflate_m
+  field: planners[0].options.checker.inflate_m
   kind: arm_plan
-  needs: arm option bounds
 arm_option_nan.yaml:
   class: nan_inf
   exit: 2
-  field: planners[0].options.improve_time_s
+  field: planners[0].options.search.improve_time_s
   kind: arm_plan
 arm_option_range_negative.yaml:
   class: options
   exit: 2
-  field: planners[0].options.range
+  field: planners[0].options.search.range
   kind: arm_plan
-  needs: arm option bounds
 arm_option_range_zero.yaml:
   class: options
   exit: 2
-  field: planners[0].options.range
+  field: planners[0].options.search.range
   kind: arm_plan
-  needs: arm option bounds
 arm_start_outside_limits.yaml:
   class: semantics
   exit: 2
