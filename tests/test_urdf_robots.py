@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers import random_steps, shape_points
 from motionkit.problems.errors import ProblemError
 from motionkit.problems.loader import load_problem, load_problem_text
 from motionkit.robots import load_urdf_robot
@@ -350,23 +351,6 @@ def test_a_moveit_pose_constraint_goal_is_planned_through_ik(tmp_path):
     assert err.value.field.endswith("position_constraints[0].link_name")
 
 
-def _shape_points(shape) -> np.ndarray:
-    """Points of a shape in its own frame whose motion bounds the shape's: mesh vertices, box
-    corners, the ends of a cylinder's or capsule's axis (plus rim points), a sphere's centre."""
-    from motionkit.robots.geometry import Box, Mesh, Sphere
-
-    if isinstance(shape, Mesh):
-        return np.asarray(shape.vertices)
-    if isinstance(shape, Box):
-        return np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * 0.5 * np.array(shape.size)
-    if isinstance(shape, Sphere):
-        return np.zeros((1, 3))
-    ends = [[0.0, 0.0, -0.5 * shape.length], [0.0, 0.0, 0.5 * shape.length]]
-    rim = [[shape.radius * np.cos(a), shape.radius * np.sin(a), z] for a in np.linspace(0, 2 * np.pi, 8, endpoint=False)
-           for z in (-0.5 * shape.length, 0.5 * shape.length)]
-    return np.array(ends + rim)
-
-
 @needs_shared
 @pytest.mark.parametrize("robot", ["baxter", "fetch"])
 def test_the_motion_bound_holds_on_a_tree_and_a_prismatic_torso(robot):
@@ -383,15 +367,11 @@ def test_the_motion_bound_holds_on_a_tree_and_a_prismatic_torso(robot):
         out = []
         for g in arm.geometries:
             T = L[g.link] @ g.offset
-            out.append(_shape_points(g.shape) @ T[:3, :3].T + T[:3, 3])
+            out.append(shape_points(g.shape) @ T[:3, :3].T + T[:3, 3])
         return out
 
     worst = 0.0
-    for k, q in enumerate(rng.uniform(arm.limits.lower, arm.limits.upper, size=(20, arm.dof))):
-        dq = rng.normal(size=arm.dof) * 0.02
-        if k % 2:
-            dq = np.zeros(arm.dof)
-            dq[k % arm.dof] = 0.02
+    for q, dq in random_steps(rng, rng.uniform(arm.limits.lower, arm.limits.upper, size=(20, arm.dof))):
         A, B = points(q), points(q + dq)
         for i, (a, b) in enumerate(zip(A, B, strict=True)):
             moved = float(np.linalg.norm(b - a, axis=1).max())

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import random_steps, shape_points
 from motionkit.planners.scene import Obstacle, Scene
 from motionkit.planners.validate import (
     ValidationInputError,
@@ -71,11 +72,7 @@ def test_no_geometry_point_moves_more_than_the_bound(name):
     rng = np.random.default_rng(7)
     Q = robot.limits.sample(rng, 60)
     worst = 0.0
-    for k, q in enumerate(Q):
-        dq = rng.normal(size=robot.dof) * 0.02
-        if k % 2:
-            dq = np.zeros(robot.dof)
-            dq[k % robot.dof] = 0.02  # single joints: where the bound is tightest
+    for q, dq in random_steps(rng, Q):  # every other step a single joint's: where the bound is tightest
         moved = np.linalg.norm(geometry_points(robot, q + dq) - geometry_points(robot, q), axis=1).max()
         worst = max(worst, moved / bound.displacement(dq))
     # Chord ≤ arc ≤ bound; and the bound is not loose by more than a factor of 2 on single joints.
@@ -97,16 +94,12 @@ def test_each_geometry_and_each_pair_moves_within_its_own_bound(name):
         out = []
         for g in robot.geometries:
             T = L[g.link] @ g.offset
-            P = geometry_points_of(g.shape)
+            P = shape_points(g.shape)
             out.append((P @ T[:3, :3].T + T[:3, 3], T, L[g.link]))
         return out
 
     worst_world = worst_self = 0.0
-    for k, q in enumerate(robot.limits.sample(rng, 30)):
-        dq = rng.normal(size=robot.dof) * 0.02
-        if k % 2:
-            dq = np.zeros(robot.dof)
-            dq[k % robot.dof] = 0.02
+    for q, dq in random_steps(rng, robot.limits.sample(rng, 30)):
         A, B = points(q), points(q + dq)
         for i in range(len(robot.geometries)):
             moved = np.linalg.norm(B[i][0] - A[i][0], axis=1).max()
@@ -126,17 +119,6 @@ def test_each_geometry_and_each_pair_moves_within_its_own_bound(name):
                 if limit > 0:
                     worst_self = max(worst_self, rel / limit)
     assert 0.3 < worst_world <= 1.0 + 1e-9 and 0.3 < worst_self <= 1.0 + 1e-9
-
-
-def geometry_points_of(s) -> np.ndarray:
-    """Mesh vertices, box corners, capsule/sphere centres of a shape (its frame)."""
-    if isinstance(s, Mesh):
-        return np.asarray(s.vertices)
-    if isinstance(s, Box):
-        return np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * 0.5 * np.array(s.size)
-    if isinstance(s, Sphere):
-        return np.zeros((1, 3))
-    return np.array([[0, 0, -0.5 * s.length], [0, 0, 0.5 * s.length]])
 
 
 def test_densified_path_moves_no_point_more_than_eps():
