@@ -16,6 +16,27 @@ import time
 
 import numpy as np
 
+# Modules whose numba kernels are compiled with cache=True (relative to the planners package).
+KERNEL_MODULES = ("_sphere_kernel.py", "arm/_rrt_kernel.py", "arm/_shortcut_kernel.py", "ik/numeric.py",
+                  "mobile/wavefront.py", "scene.py")
+
+
+def kernel_cache_present() -> bool:
+    """True when every kernel module has a numba cache index beside it (``__pycache__/<module>.*.nbi``),
+    i.e. this install has compiled its kernels before. With ``NUMBA_CACHE_DIR`` set the cache lives
+    elsewhere and is assumed present. A cache of another CPU still misses; that is not detected."""
+    import os
+    from pathlib import Path
+
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return True
+    root = Path(__file__).resolve().parent
+    for rel in KERNEL_MODULES:
+        module = root / rel
+        if not any((module.parent / "__pycache__").glob(f"{module.stem}.*.nbi")):
+            return False
+    return True
+
 
 def warm_up() -> float:
     """Compile (or load from the cache) every compiled kernel; returns the seconds it took."""

@@ -165,6 +165,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         )
     if args.view is not None:
         _viewable(loaded, args.view)  # bad input before the planners run, not after
+    _compile_kernels_once()
     results = solve_problem(loaded, planner_id=args.planner, seed=args.seed, time_limit=args.time_limit)
     print(f"{loaded.name} ({loaded.kind}, {path})")
     for r in results:
@@ -257,6 +258,18 @@ def plot_results(loaded, results: list, out: Path) -> Path:
     finally:
         plt.close(fig)
     return out
+
+
+def _compile_kernels_once() -> None:
+    """On a fresh install, compile the numba kernels before any planner's clock starts: inside a
+    time limit, seconds of compilation would turn a solvable problem into a time-out. Later runs
+    find the cache and skip this (loading it costs each kernel's first call well under a second)."""
+    from motionkit.planners.warmup import kernel_cache_present, warm_up
+
+    if not kernel_cache_present():
+        print("motionkit: compiling the numba kernels once for this install (tens of seconds; later runs "
+              "load them from the cache)", file=sys.stderr)
+        warm_up()
 
 
 def summarize_result(r) -> str:
