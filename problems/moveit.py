@@ -685,6 +685,33 @@ def mbm_problems(root: str | Path, extract_to: str | Path | None = None,
 # ---- a whole arm_plan problem from a scene + request pair -----------------------------------
 
 
+def arm_plan_mapping(name: str, scene: str | Path, request: str | Path, *, robot: str | dict = "panda",
+                     planners=("arm.rrt_connect",), time_limit: float = 5.0, seed: int = 0) -> dict:
+    """The problem-file mapping of an ``arm_plan`` problem for one MoveIt (scene, request) pair.
+
+    Paths are written as given (relative ones are relative to wherever the mapping is loaded).
+    ``planners``: ids, or ``(id, options)`` pairs; ``robot``: a catalog name or a ``robot:``
+    mapping. The loader reads the request as MoveIt does (its group planned, its start state
+    holding the other joints, e.g. the catalog Panda's fingers), so the robot is named as it is.
+    """
+    entries = []
+    for p in planners:
+        pid, options = (p, {}) if isinstance(p, str) else (p[0], dict(p[1]))
+        entries.append({"id": pid, "options": options})
+    return {
+        "format_version": 1,
+        "name": name,
+        "kind": "arm_plan",
+        "description": f"MoveIt scene {Path(scene).name} with request {Path(request).name}",
+        "robot": robot,
+        "scene": {"moveit": str(scene)},
+        "planners": entries,
+        "time_limit": float(time_limit),
+        "seed": int(seed),
+        "arm_plan": {"moveit_request": str(request)},
+    }
+
+
 def moveit_problem_data(
     scene_path: str | Path,
     request_path: str | Path,
@@ -694,34 +721,14 @@ def moveit_problem_data(
     seed: int = 0,
     robot: str | dict = "panda",
 ) -> dict:
-    """The problem-file mapping of an ``arm_plan`` problem for a MoveIt scene + request pair.
-
-    ``planners``: ids, or ``(id, options)`` pairs. ``time_limit`` defaults to the request's
-    ``allowed_planning_time``. Paths are stored absolute, so the mapping loads from anywhere.
-    """
+    """``arm_plan_mapping`` with absolute paths, so the mapping loads from anywhere; ``time_limit``
+    defaults to the request's ``allowed_planning_time``."""
     scene_path, request_path = Path(scene_path).resolve(), Path(request_path).resolve()
     if time_limit is None:
         time_limit = load_moveit_request(request_path).planning_time
-    # The loader reads the request as MoveIt does: its start state holds the joints outside the
-    # group (the catalog Panda's fingers), so the robot is named here as it is.
-    robot_spec: str | dict = robot
-    entries = []
-    for p in planners:
-        pid, options = (p, {}) if isinstance(p, str) else (p[0], dict(p[1]))
-        entries.append({"id": pid, "options": options})
-    return {
-        "format_version": 1,
-        "name": name
-        or f"{scene_path.parent.name.removesuffix('_panda')}/{scene_path.stem.removeprefix('scene')}",
-        "kind": "arm_plan",
-        "description": f"MoveIt scene {scene_path.name} with request {request_path.name}",
-        "robot": robot_spec,
-        "scene": {"moveit": str(scene_path)},
-        "planners": entries,
-        "time_limit": float(time_limit),
-        "seed": int(seed),
-        "arm_plan": {"moveit_request": str(request_path)},
-    }
+    name = name or f"{scene_path.parent.name.removesuffix('_panda')}/{scene_path.stem.removeprefix('scene')}"
+    return arm_plan_mapping(name, scene_path, request_path, robot=robot, planners=planners,
+                            time_limit=time_limit, seed=seed)
 
 
 def load_moveit_problem(scene_path: str | Path, request_path: str | Path, **kwargs):

@@ -26,6 +26,7 @@ from pathlib import Path
 import yaml
 
 from .errors import ProblemError, ProblemFileNotFoundError
+from .moveit import arm_plan_mapping
 
 _SCENE = re.compile(r"^scene(\d+)\.yaml$")
 _ARCHIVES = (".tar", ".tar.bz2", ".tbz2", ".tar.gz", ".tgz", ".tar.xz")
@@ -88,13 +89,9 @@ def write_problems(pairs: list[MoveItPair], out: Path, robot: str | dict, planne
         path = folder / f"{pair.family}_{pair.index:04d}.yaml"
         spec = robot if isinstance(robot, str) else {k: _rel(v, folder, out) if k in ("urdf", "srdf") else v
                                                      for k, v in robot.items()}
-        data = {
-            "format_version": 1, "name": f"{pair.family}/{pair.index:04d}", "kind": "arm_plan",
-            "description": f"MoveIt scene {pair.scene.name} with request {pair.request.name}",
-            "robot": spec, "scene": {"moveit": _rel(pair.scene, folder)},
-            "planners": [{"id": p} for p in planners], "time_limit": float(time_limit), "seed": int(seed),
-            "arm_plan": {"moveit_request": _rel(pair.request, folder)},
-        }
+        data = arm_plan_mapping(f"{pair.family}/{pair.index:04d}", _rel(pair.scene, folder),
+                                _rel(pair.request, folder), robot=spec, planners=planners,
+                                time_limit=time_limit, seed=seed)
         path.write_text(yaml.safe_dump(data, sort_keys=False))
         files.append(path)
     return files

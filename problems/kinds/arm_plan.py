@@ -232,19 +232,10 @@ def moveit_problem_yaml(name: str, scene_file: str | Path, request_file: str | P
     """
     import yaml
 
-    robot_spec: str | dict = robot
-    data = {
-        "format_version": 1,
-        "name": name,
-        "kind": "arm_plan",
-        "description": f"MoveIt scene {Path(scene_file).name} with request {Path(request_file).name}",
-        "robot": robot_spec,
-        "scene": {"moveit": str(scene_file)},
-        "planners": [{"id": p} for p in planners],
-        "time_limit": float(time_limit),
-        "seed": int(seed),
-        "arm_plan": {"moveit_request": str(request_file)},
-    }
+    from ..moveit import arm_plan_mapping
+
+    data = arm_plan_mapping(name, scene_file, request_file, robot=robot, planners=planners,
+                            time_limit=time_limit, seed=seed)
     return yaml.safe_dump(data, sort_keys=False)
 
 
