@@ -89,23 +89,25 @@ class MoveItRequest:
         """Start values (n,) in the order of ``joint_names``; extra names (fingers) are not used."""
         return _ordered(self.start, joint_names, "start_state.joint_state", self.file, allow_extra=True)
 
-    def start_within_bounds(self, joint_names, lower, upper) -> tuple[np.ndarray, list[str]]:
+    def start_within_bounds(self, joint_names, lower, upper, continuous=()) -> tuple[np.ndarray, list[str]]:
         """The start (n,) as MoveIt plans from it for joint bounds ``lower``/``upper`` (n,), and a note
         per value that reading moved.
 
         MoveIt's ``FixStartStateBounds`` planning-request adapter moves a start joint that lies
         outside its bounds by at most ``start_state_max_bounds_error`` (default 0.05) onto the
         bound; one further out is left as it is (and the planner then rejects it). MBM's Fetch
-        starts at ±π where the URDF bound is ±3.14159 (2.65e-6 rad beyond it).
+        starts at ±π where the URDF bound is ±3.14159 (2.65e-6 rad beyond it). A ``continuous``
+        joint's value is first wrapped into [−π, π] (the same angle), with a note.
         """
         names = tuple(joint_names)
-        q = self.start_vector(names)
+        q, notes = _wrap_continuous(self.start_vector(names)[None], names, continuous, "start_state")
+        q = q[0]
         lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
         fixed = np.clip(q, lo, hi)
         moved = (fixed != q) & (np.abs(fixed - q) <= START_STATE_MAX_BOUNDS_ERROR)
-        notes = [f"start_state: {names[j]} = {q[j]:.8g} is beyond its bound {fixed[j]:.8g} by "
-                 f"{abs(q[j] - fixed[j]):.3g}; moved onto the bound, as MoveIt's FixStartStateBounds does"
-                 for j in np.flatnonzero(moved)]
+        notes += [f"start_state: {names[j]} = {q[j]:.8g} is beyond its bound {fixed[j]:.8g} by "
+                  f"{abs(q[j] - fixed[j]):.3g}; moved onto the bound, as MoveIt's FixStartStateBounds does"
+                  for j in np.flatnonzero(moved)]
         return np.where(moved, fixed, q), notes
 
     def goal_vectors(self, joint_names) -> np.ndarray:
@@ -120,7 +122,7 @@ class MoveItRequest:
             ]
         ).reshape(len(self.goals), len(tuple(joint_names)))
 
-    def joint_goals(self, joint_names, lower, upper) -> tuple[np.ndarray, list[str]]:
+    def joint_goals(self, joint_names, lower, upper, continuous=()) -> tuple[np.ndarray, list[str]]:
         """Joint goals (G, n) as MoveIt reads them for a robot with joint bounds ``lower``/``upper`` (n,),
         and one note per goal value that reading changed.
 
@@ -129,22 +131,41 @@ class MoveItRequest:
         tolerance with the bound itself ("Assuming maximum bounds instead"); within the tolerance
         the position is kept and the bound side of the tolerance band is still acceptable. Both
         come to the value clipped into the bounds, which satisfies the request as MoveIt plans
-        it. Infinite bounds (continuous joints) leave a value as it is.
+        it. Infinite bounds leave a value as it is; a ``continuous`` joint's value is first wrapped
+        into [−π, π] (the same angle), with a note.
         """
         names = tuple(joint_names)
-        G = self.goal_vectors(names)
+        G, notes = _wrap_continuous(self.goal_vectors(names), names, continuous, "goal_constraints")
         lo = np.asarray(lower, dtype=float).reshape(-1)
         hi = np.asarray(upper, dtype=float).reshape(-1)
         if lo.shape != (len(names),) or hi.shape != (len(names),):
             raise ValueError(f"joint bounds must have {len(names)} values, got {lo.shape} and {hi.shape}")
         clipped = np.clip(G, lo, hi)
-        notes = []
         for i, j in zip(*np.nonzero(clipped != G), strict=True):
             side = "maximum" if G[i, j] > hi[j] else "minimum"
             notes.append(f"goal_constraints[{i}]: {names[j]} = {G[i, j]:.6g} is beyond its {side} bound "
                          f"{clipped[i, j]:.6g} by {abs(G[i, j] - clipped[i, j]):.3g}; the bound is used, "
                          f"as MoveIt does")
         return clipped, notes
+
+
+def _wrap_continuous(Q: np.ndarray, names: tuple[str, ...], continuous, where: str) -> tuple[np.ndarray, list[str]]:
+    """``Q`` (G, n) with the columns of ``continuous`` joints wrapped into [−π, π], and a note per change."""
+    from motionkit.robots.urdf import wrap_continuous
+
+    Q = np.array(Q, dtype=float)
+    notes = []
+    for j, name in enumerate(names):
+        if name not in continuous:
+            continue
+        for i in range(Q.shape[0]):
+            w = wrap_continuous(Q[i, j])
+            if w != Q[i, j]:
+                label = f"{where}[{i}]" if where == "goal_constraints" else where
+                notes.append(f"{label}: {name} = {Q[i, j]:.8g} is a continuous joint; read as {w:.8g} "
+                             f"(the same angle in [-pi, pi])")
+                Q[i, j] = w
+    return Q, notes
 
 
 def _ordered(values: dict[str, float], joint_names, where: str, file: str, allow_extra: bool) -> np.ndarray:

@@ -87,7 +87,8 @@ def _urdf_robot(spec: RobotSpec, base_dir: Path, hints: RobotHints) -> Any:
             # The file may leave the SRDF out on purpose; FORMATS.md documents the default.
             warnings.simplefilter("ignore", NoSrdfWarning)
             return load_urdf_robot(urdf, srdf, group, package_dirs=dirs, joint_values=hints.joint_values,
-                                   ee_frame=spec.ee_frame or hints.ee_frame)
+                                   ee_frame=spec.ee_frame or hints.ee_frame,
+                                   base_pose=None if spec.base_pose is None else spec.base_pose.to_matrix())
     except SrdfError as exc:
         field_name = "robot.group" if group is not None and "group" in str(exc) else "robot.srdf"
         raise ProblemValidationError(_one_line(exc), field=field_name) from None

@@ -62,7 +62,8 @@ def _numeric_params(params: dict[str, Any]) -> dict[str, Any]:
 class RobotSpec(StrictModel):
     """The robot: a catalog one (``name`` as in ``motionkit list robots``, ``params`` passed to
     ``load_robot``) or any URDF (``urdf``, optional ``srdf``, ``group``, ``package_dirs``,
-    ``ee_frame``; paths relative to the problem file), loaded by ``robots.load_urdf_robot``.
+    ``ee_frame``, ``base_pose``: the URDF root's pose in the world frame, in which the scene and
+    pose goals are then given; paths relative to the problem file), loaded by ``robots.load_urdf_robot``.
     ``params``: each a strict number or a list of them; the robot's builder checks names and ranges.
     """
 
@@ -73,12 +74,13 @@ class RobotSpec(StrictModel):
     group: Name | None = None
     package_dirs: list[Name] = Field(default_factory=list)
     ee_frame: Name | None = None
+    base_pose: PoseSpec | None = None
 
     @model_validator(mode="after")
     def _one_source(self) -> RobotSpec:
         if (self.name is None) == (self.urdf is None):
             raise PydanticCustomError("robot_source", "give exactly one of 'name' (a catalog robot) or 'urdf'")
-        urdf_only = [k for k in ("srdf", "group", "ee_frame") if getattr(self, k) is not None]
+        urdf_only = [k for k in ("srdf", "group", "ee_frame", "base_pose") if getattr(self, k) is not None]
         if self.package_dirs:
             urdf_only.append("package_dirs")
         if self.name is not None and urdf_only:

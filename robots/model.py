@@ -21,7 +21,8 @@ class ArmModel(ABC):
     Attributes set by subclasses: ``name``, ``joint_names``, ``link_names``, ``limits``,
     ``home`` (a configuration inside the limits and free of self-collision), ``ee_frame``,
     ``geometries``, ``allowed_collisions`` (set of frozenset({geom_a, geom_b}) never checked),
-    ``revolute`` (bool (dof,)).
+    ``revolute`` (bool (dof,)). ``continuous_joints``: names of joints the robot description
+    calls continuous (planned as revolute in [−π, π]; values read for them are wrapped).
 
     Symbolic kinematics (every catalog arm has both; casadi is imported on first use):
     ``fk_expression(q)`` is the end-effector pose as a casadi 4x4 expression of a symbolic
@@ -40,6 +41,7 @@ class ArmModel(ABC):
     geometries: tuple[CollisionGeometry, ...]
     allowed_collisions: frozenset[frozenset[str]]
     revolute: np.ndarray
+    continuous_joints: tuple[str, ...] = ()
 
     @property
     def dof(self) -> int:

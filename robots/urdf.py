@@ -137,6 +137,116 @@ def _chain_joint(model, j: int) -> _ChainJoint:
     )
 
 
+CONTINUOUS_BOUND = np.pi  # rad: a continuous joint is planned in [−π, π]
+
+
+def urdf_text_without_continuous(urdf_path: str) -> tuple[str | None, tuple[str, ...], tuple[str, ...]]:
+    """The URDF's XML with every ``continuous`` joint written as a revolute one bounded to ±π,
+    the names of those joints, and of those among them with no velocity bound (urdfdom needs one
+    on a revolute joint: 0 is written and ``build_pinocchio_models`` restores inf); ``(None, (), ())``
+    when the URDF has no continuous joint (it is then loaded from its file unchanged)."""
+    try:
+        root = ET.parse(urdf_path).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise RobotDataNotFoundError(f"cannot read URDF {urdf_path}: {exc}") from None
+    joints = [j for j in root.iter("joint") if j.get("type") == "continuous"]
+    if not joints:
+        return None, (), ()
+    unbounded = []
+    for joint in joints:
+        joint.set("type", "revolute")
+        limit = joint.find("limit")
+        if limit is None:
+            limit = ET.SubElement(joint, "limit")
+        if limit.get("velocity") is None:
+            unbounded.append(joint.get("name"))
+        for key, value in (("effort", "0"), ("velocity", "0")):
+            limit.set(key, limit.get(key, value))
+        limit.set("lower", repr(-CONTINUOUS_BOUND))
+        limit.set("upper", repr(CONTINUOUS_BOUND))
+    return ET.tostring(root, encoding="unicode"), tuple(j.get("name") for j in joints), tuple(unbounded)
+
+
+def load_pinocchio_model(urdf_path: str):
+    """The pinocchio model of a URDF file, continuous joints as revolute ±π (see ``UrdfArm``)."""
+    import pinocchio as pin
+
+    text, _, unbounded = urdf_text_without_continuous(urdf_path)
+    try:
+        model = pin.buildModelFromUrdf(urdf_path) if text is None else pin.buildModelFromXML(text)
+    except (RuntimeError, ValueError, OSError) as exc:
+        raise RobotDataNotFoundError(str(exc)) from None
+    _unbound_velocities(model, unbounded)
+    return model
+
+
+def build_pinocchio_models(name: str, urdf_path: str, package_dirs: list[str]):
+    """(model, collision geometry model, continuous joint names) of a URDF file."""
+    import pinocchio as pin
+
+    text, continuous, unbounded = urdf_text_without_continuous(urdf_path)
+    try:
+        if text is None:
+            model, geom = pin.buildModelsFromUrdf(urdf_path, package_dirs=package_dirs,
+                                                  geometry_types=pin.GeometryType.COLLISION)
+        else:
+            model = pin.buildModelFromXML(text)
+            geom = pin.buildGeomFromUrdfString(model, text, pin.GeometryType.COLLISION, package_dirs=package_dirs)
+    except (RuntimeError, ValueError, OSError) as exc:
+        raise RobotDataNotFoundError(f"{name}: cannot load URDF {urdf_path}: {exc}") from None
+    if isinstance(geom, tuple | list):
+        geom = geom[0]
+    _unbound_velocities(model, unbounded)
+    return model, geom, continuous
+
+
+def _unbound_velocities(model, joint_names: tuple[str, ...]) -> None:
+    v = np.array(model.velocityLimit)
+    for jname in joint_names:
+        v[model.joints[model.getJointId(jname)].idx_v] = np.inf
+    model.velocityLimit = v
+
+
+def wrap_continuous(value: float) -> float:
+    """A continuous joint's angle (rad) as the same angle in [−π, π]."""
+    value = float(value)
+    if -CONTINUOUS_BOUND <= value <= CONTINUOUS_BOUND:
+        return value
+    wrapped = (value + np.pi) % (2.0 * np.pi) - np.pi
+    return CONTINUOUS_BOUND if wrapped == -np.pi and value > 0 else wrapped
+
+
+def _checked_base_pose(base_pose, name: str) -> np.ndarray:
+    B = np.array(base_pose, dtype=float)
+    if B.shape != (4, 4) or not np.all(np.isfinite(B)) or not np.allclose(B[3], [0, 0, 0, 1]):
+        raise ValueError(f"{name}: base_pose must be a finite homogeneous transform (4, 4)")
+    if not np.allclose(B[:3, :3] @ B[:3, :3].T, np.eye(3), atol=1e-9) or np.linalg.det(B[:3, :3]) < 0:
+        raise ValueError(f"{name}: base_pose's rotation is not a rotation matrix")
+    return B
+
+
+def _place_base(model, geom, B: np.ndarray) -> None:
+    """Put the URDF root at world pose ``B``: joints, frames and shapes hanging from the universe
+    (pinocchio joint 0) are moved by ``B``; everything else is relative to them."""
+    import pinocchio as pin
+
+    if np.array_equal(B, np.eye(4)):
+        return
+    M = pin.SE3(B[:3, :3].copy(), B[:3, 3].copy())
+    for j in range(1, model.njoints):
+        if model.parents[j] == 0:
+            model.jointPlacements[j] = M * model.jointPlacements[j]
+    for i in range(1, len(model.frames)):
+        frame = model.frames[i]
+        if frame.parentJoint == 0:
+            frame.placement = M * frame.placement
+            model.frames[i] = frame
+    for i, g in enumerate(geom.geometryObjects):
+        if g.parentJoint == 0:
+            g.placement = M * g.placement
+            geom.geometryObjects[i] = g
+
+
 def _skew(w: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
@@ -154,7 +264,13 @@ class UrdfArm(ArmModel):
     ``velocity``/``acceleration``/``jerk`` (dof,) overriding the URDF (which has velocity
     only; missing bounds are inf); ``limits_source`` cites them; ``srdf_path`` whose
     ``disable_collisions`` pairs are allowed (plus shapes on the same rigid link; without
-    an SRDF, shapes on adjacent links are allowed too).
+    an SRDF, shapes on adjacent links are allowed too); ``base_pose`` (4, 4), the pose of the
+    URDF's root link in the world frame (default identity): every frame, link pose and Jacobian
+    this arm returns is then in the world frame.
+
+    A ``continuous`` joint is modelled as a revolute joint bounded to [−π, π] (``CONTINUOUS_BOUND``,
+    the bounds MoveIt's OMPL interface samples a continuous joint in); ``continuous_joints`` names
+    them, so a reader can wrap their values into that range (``wrap_continuous``).
     """
 
     def __init__(
@@ -171,6 +287,7 @@ class UrdfArm(ArmModel):
         acceleration=None,
         jerk=None,
         limits_source: str = "",
+        base_pose=None,
     ) -> None:
         import pinocchio as pin
 
@@ -178,17 +295,12 @@ class UrdfArm(ArmModel):
             ee_frame=ee_frame, home=np.array(home, dtype=float), package_dirs=list(package_dirs or []),
             locked_joints=dict(locked_joints or {}), srdf_path=srdf_path, velocity=velocity,
             acceleration=acceleration, jerk=jerk, limits_source=limits_source,
+            base_pose=None if base_pose is None else np.array(base_pose, dtype=float),
         ))
         self.name = name
         self.urdf_path = urdf_path
         self.srdf_path = srdf_path
-        try:
-            full, geom = pin.buildModelsFromUrdf(urdf_path, package_dirs=package_dirs or [],
-                                                 geometry_types=pin.GeometryType.COLLISION)
-        except (RuntimeError, ValueError, OSError) as exc:
-            raise RobotDataNotFoundError(f"{name}: cannot load URDF {urdf_path}: {exc}") from None
-        if isinstance(geom, tuple | list):
-            geom = geom[0]
+        full, geom, self.continuous_joints = build_pinocchio_models(name, urdf_path, package_dirs or [])
         locked_joints = dict(locked_joints or {})
         if locked_joints:
             q_ref = pin.neutral(full)
@@ -202,6 +314,8 @@ class UrdfArm(ArmModel):
             model, geom = pin.buildReducedModel(full, geom, ids, q_ref)
         else:
             model = full
+        self.base_pose = np.eye(4) if base_pose is None else _checked_base_pose(base_pose, name)
+        _place_base(model, geom, self.base_pose)
         self.locked_joints = MappingProxyType(locked_joints)
         self.pin_model = model
         self.pin_data = model.createData()

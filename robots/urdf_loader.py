@@ -3,8 +3,10 @@
 The planning group's joints are the arm's configuration; every other movable joint is locked
 (``pin.buildReducedModel``) at the value given for it in ``joint_values`` (a MoveIt request's
 start state), else at 0 clipped into its bounds. A mimic joint outside the group follows its
-driving joint's value (``multiplier · q_driver + offset``), as MoveIt holds it. Continuous
-joints and mimic joints inside a group are refused (``UnsupportedUrdfError``).
+driving joint's value (``multiplier · q_driver + offset``), as MoveIt holds it. A continuous
+joint is a revolute joint bounded to [−π, π] (the bounds MoveIt's OMPL interface gives it; values
+read for it are wrapped into that range). Mimic joints inside a group are refused
+(``UnsupportedUrdfError``).
 
 Mesh URIs: pinocchio looks ``package://a/b.stl`` and ``a/b.stl`` up as ``<d>/a/b.stl`` for every
 package dir ``d``; the URDF's own folder and its parent are always tried after the caller's dirs,
@@ -29,7 +31,14 @@ import numpy as np
 
 from .catalog import freeze_model_arrays
 from .srdf import Srdf, SrdfError, group_joint_names, group_tip_link, read_srdf
-from .urdf import RobotDataNotFoundError, UnsupportedUrdfError, UrdfArm
+from .urdf import (
+    RobotDataNotFoundError,
+    UnsupportedUrdfError,
+    UrdfArm,
+    load_pinocchio_model,
+    urdf_text_without_continuous,
+    wrap_continuous,
+)
 
 
 class NoSrdfWarning(UserWarning):
@@ -46,6 +55,7 @@ def load_urdf_robot(
     ee_frame: str | None = None,
     name: str | None = None,
     home: Sequence[float] | None = None,
+    base_pose=None,
     **limits,
 ) -> UrdfArm:
     """An ``UrdfArm`` of ``urdf`` planning ``group`` (all movable joints when None).
@@ -54,6 +64,8 @@ def load_urdf_robot(
     names, e.g. joints the URDF does not have, are ignored, as MoveIt ignores them). ``ee_frame``
     defaults to the group's chain tip or end-effector parent link from the SRDF, else the child
     link of the group's last joint. ``home`` defaults to 0 clipped into each joint's bounds.
+    ``base_pose`` (4, 4): the URDF root's pose in the world frame (MoveIt's fixed virtual joint;
+    default identity). A continuous joint is planned in [−π, π]; its held value is wrapped into it.
     ``limits``: ``velocity``, ``acceleration``, ``jerk`` (dof,) and ``limits_source``, passed to
     ``UrdfArm``. Raises ``RobotDataNotFoundError`` (missing file, URDF that does not parse, mesh
     not found), ``SrdfError`` (bad SRDF, unknown group/link) or ``UnsupportedUrdfError``.
@@ -63,6 +75,8 @@ def load_urdf_robot(
         raise RobotDataNotFoundError(f"URDF file not found: {urdf}")
     if srdf is not None and not Path(srdf).is_file():
         raise SrdfError(f"SRDF file not found: {srdf}")
+    if base_pose is not None:
+        limits = {**limits, "base_pose": np.asarray(base_pose, dtype=float)}
     key = _cache_key(urdf, srdf, group, package_dirs, joint_values, ee_frame, name, home, limits)
     with _lock:
         arm = _cache.get(key)
@@ -96,19 +110,19 @@ def _cache_key(urdf, srdf, group, package_dirs, joint_values, ee_frame, name, ho
 
 def _build(urdf: Path, srdf, group, package_dirs, joint_values: dict[str, float], ee_frame, name, home,
            limits) -> UrdfArm:
-    import pinocchio as pin
-
     _check_xml(urdf)
     try:
-        full = pin.buildModelFromUrdf(str(urdf))
-    except (RuntimeError, ValueError, OSError) as exc:
+        full = load_pinocchio_model(str(urdf))
+    except RobotDataNotFoundError as exc:
         raise RobotDataNotFoundError(f"cannot parse URDF {urdf}: {_first_line(exc)}") from None
+    continuous = urdf_text_without_continuous(str(urdf))[1]
     info = _read_srdf_or_warn(srdf, urdf)
     if group is not None and info is None:
         raise SrdfError(f"group {group!r} given without an SRDF to define it")
     planned = (group_joint_names(info, group, full) if group is not None
                else tuple(full.names[j] for j in range(1, full.njoints) if full.names[j] not in _mimics(urdf)))
-    locked = _locked_values(full, urdf, planned, joint_values)
+    held = {k: wrap_continuous(v) if k in continuous else v for k, v in joint_values.items()}
+    locked = _locked_values(full, urdf, planned, held)
     dirs = [str(d) for d in package_dirs] + [str(urdf.parent), str(urdf.parent.parent)]
     frame = ee_frame or _default_ee_frame(info, group, full, planned)
     arm = UrdfArm(

@@ -154,7 +154,8 @@ def _request_goal(req, robot, ctx: BuildContext):
         raise ProblemValidationError("the MoveIt request has no goal constraints",
                                      field="arm_plan.moveit_request", file=ctx.file)
     # Errors name the request file and its field (goal_constraints[i].joint_constraints).
-    goals, notes = req.joint_goals(robot.joint_names, robot.limits.lower, robot.limits.upper)
+    goals, notes = req.joint_goals(robot.joint_names, robot.limits.lower, robot.limits.upper,
+                                   robot.continuous_joints)
     return JointGoal(goals), notes
 
 
@@ -184,7 +185,8 @@ def build(section: ArmPlanSection, ctx: BuildContext):
             _require_joints(req.start, robot, where, ctx.file)
             # As MoveIt's FixStartStateBounds: a joint within 0.05 of its bound is moved onto it; then
             # every planned joint must lie within its limits.
-            q, start_notes = req.start_within_bounds(robot.joint_names, robot.limits.lower, robot.limits.upper)
+            q, start_notes = req.start_within_bounds(robot.joint_names, robot.limits.lower, robot.limits.upper,
+                                                     robot.continuous_joints)
             start = _from_names({**req.start, **dict(zip(robot.joint_names, q, strict=True))}, robot, where,
                                 ctx.file)
             if start_notes:
