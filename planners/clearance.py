@@ -130,32 +130,77 @@ def convex_hull(shape: Mesh) -> tuple[fcl.Convex, np.ndarray, float]:
     return fcl.Convex(HV, len(faces), flat), hull.equations, float(hull.volume)
 
 
-def is_convex(shape: Mesh, planes: np.ndarray, hull_volume: float, tol_m: float = 1e-6) -> bool:
-    """Whether the mesh is its own convex hull (see the module docstring for the test)."""
+# Plane tests are made on blocks of points so that a block's (points x facets) matrix stays
+# below this many entries (8 MB of float64) whatever the mesh and hull sizes.
+_PLANE_BLOCK_ENTRIES = 1 << 20
+
+
+def mesh_volume(shape: Mesh) -> float:
+    """The enclosed volume (m³) of a closed, consistently oriented triangle mesh (divergence theorem:
+    the sum of the signed tetrahedra from the origin to each face); meaningless for an open mesh."""
     V, F = np.asarray(shape.vertices, dtype=float), np.asarray(shape.faces)
-    centroids = V[F].mean(axis=1)
-    for P in (V, centroids):
-        depth = -(P @ planes[:, :3].T + planes[:, 3]).max(axis=1)  # distance inside the hull's boundary
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    return abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0)
+
+
+def _on_boundary(P: np.ndarray, planes: np.ndarray, tol_m: float) -> bool:
+    """Whether every point of ``P`` (N, 3) lies within ``tol_m`` (m) of the boundary of the hull
+    with facet planes ``planes`` (K, 4), (outward unit normal, offset), tested block by block."""
+    block = max(1, _PLANE_BLOCK_ENTRIES // max(len(planes), 1))
+    normals, offsets = planes[:, :3].T, planes[:, 3]
+    for i in range(0, len(P), block):
+        # A point's distance inside the boundary is minus its largest signed facet distance.
+        depth = -(P[i:i + block] @ normals + offsets).max(axis=1)
         if depth.max() > tol_m:
             return False
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    volume = abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0)
-    return hull_volume > 0 and abs(volume - hull_volume) <= 1e-3 * hull_volume
+    return True
 
 
-# Hull and convexity of each mesh seen, keyed by its id (the mesh is kept, so the id stays its
-# own): robot meshes are shared by every scene of a catalog robot.
-_HULLS: dict[int, tuple[Mesh, fcl.Convex, bool]] = {}
+def is_convex(shape: Mesh, planes: np.ndarray, hull_volume: float, tol_m: float = 1e-6) -> bool:
+    """Whether the mesh is its own convex hull (see the module docstring for the test).
+
+    ``planes`` (K, 4) and ``hull_volume`` (m³) as ``convex_hull`` returns them. The volume
+    comparison comes first: it costs one pass over the faces and rejects nearly every
+    non-convex mesh at once; the plane test (bounded memory, see ``_on_boundary``) runs only on
+    meshes that pass it. The answer is the conjunction of both, so the order changes no answer.
+    """
+    if not hull_volume > 0 or abs(mesh_volume(shape) - hull_volume) > 1e-3 * hull_volume:
+        return False
+    V, F = np.asarray(shape.vertices, dtype=float), np.asarray(shape.faces)
+    return _on_boundary(V, planes, tol_m) and _on_boundary(V[F].mean(axis=1), planes, tol_m)
+
+
+# Hull and convexity per mesh content (a hash of its vertices and faces), so every scene and
+# every load of a robot shares one computation per process; the id map skips re-hashing a mesh
+# object already seen (the mesh is kept, so its id stays its own).
+_HULLS: dict[bytes, tuple[fcl.Convex, bool]] = {}
+_BY_ID: dict[int, tuple[Mesh, bytes]] = {}
+
+
+def mesh_key(shape: Mesh) -> bytes:
+    """A digest of the mesh's content (vertex coordinates and faces): equal meshes, equal keys."""
+    import hashlib
+
+    h = hashlib.blake2b(digest_size=20)
+    h.update(np.ascontiguousarray(shape.vertices, dtype=float).tobytes())
+    h.update(np.ascontiguousarray(shape.faces, dtype=np.int64).tobytes())
+    return h.digest()
 
 
 def _hull_of(shape: Mesh) -> tuple[fcl.Convex, bool]:
-    hit = _HULLS.get(id(shape))
-    if hit is None or hit[0] is not shape:
+    """The mesh's hull as an ``fcl.Convex`` and whether the mesh is convex (computed once per content)."""
+    seen = _BY_ID.get(id(shape))
+    if seen is None or seen[0] is not shape:
+        if len(_BY_ID) > 4096:
+            _BY_ID.clear()
+        seen = _BY_ID[id(shape)] = (shape, mesh_key(shape))
+    hit = _HULLS.get(seen[1])
+    if hit is None:
         hull, planes, volume = convex_hull(shape)
         if len(_HULLS) > 4096:
             _HULLS.clear()
-        hit = _HULLS[id(shape)] = (shape, hull, is_convex(shape, planes, volume))
-    return hit[1], hit[2]
+        hit = _HULLS[seen[1]] = (hull, is_convex(shape, planes, volume))
+    return hit
 
 
 class _Objects:
