@@ -78,3 +78,71 @@ class Deadline:
         """``PlannerTimeout`` naming ``where`` (the loop) once the deadline has passed."""
         if time.perf_counter() > self.end:
             raise PlannerTimeout(f"time limit of {self.time_limit_s:g} s reached in {where}")
+
+
+class ValidationTimeout(PlannerTimeout):
+    """The final validation could not finish before the run's deadline.
+
+    Nothing is called solved on an unfinished check: a planner turns this into a ``timeout``
+    Result (``PlannerSpec.solve`` does so too, as for any ``PlannerTimeout``). ``checked``
+    says how far the validation got (e.g. ``"discrete: 512 of 2210 samples"``).
+    """
+
+    def __init__(self, checked: str) -> None:
+        self.checked = checked
+        super().__init__(f"the time limit was reached during the final FCL validation ({checked})")
+
+
+# The share of a run's time limit the search leaves for what follows it (shortcutting, the final
+# validation, time parameterization), within these bounds (s). Measured warm on the MBM robots:
+# shortcutting 0-0.4 s, validation 0.01-0.6 s, timing 0.01-0.05 s.
+POST_SEARCH_SHARE = 0.1
+POST_SEARCH_MIN_S = 0.02
+POST_SEARCH_MAX_S = 1.0
+# A run's stages after set-up end within the time limit plus this (s): the longest step that
+# cannot be interrupted (one compiled search call, one FCL query batch, one TOPP-RA solve).
+TIME_LIMIT_MARGIN_S = 0.25
+
+
+class RunClock:
+    """The time budget of one planner run after its set-up, on the ``time.perf_counter`` clock (s).
+
+    ``end``: the run's deadline (``start + time_limit_s``; ``inf`` for an infinite limit). The
+    search stops ``reserve_s()`` before it, so that a path it finds can still be shortcut,
+    validated and timed; shortcutting stops at half the reserve before it; validation runs to
+    ``end`` and raises ``ValidationTimeout`` past it. ``observe_validation`` widens the reserve to
+    twice the longest validation seen in the run (at most half the limit), so repairs of a path
+    whose validation is slow leave room for it.
+    """
+
+    def __init__(self, time_limit_s: float, start: float | None = None) -> None:
+        limit = float(time_limit_s)
+        if limit != limit:
+            raise ValueError("time limit is NaN")
+        self.time_limit_s = max(limit, 0.0)
+        self.start = time.perf_counter() if start is None else float(start)
+        self.end = self.start + self.time_limit_s
+        share = min(POST_SEARCH_SHARE * self.time_limit_s, POST_SEARCH_MAX_S)
+        self._base = min(max(share, POST_SEARCH_MIN_S), 0.5 * self.time_limit_s)
+        self._longest_validation_s = 0.0
+
+    def reserve_s(self) -> float:
+        """Seconds the search leaves before ``end`` (see the class docstring)."""
+        seen = min(2.0 * self._longest_validation_s, 0.5 * self.time_limit_s)
+        return max(self._base, seen)
+
+    def search_end(self) -> float:
+        """When a search must stop (``perf_counter`` value)."""
+        return self.end - self.reserve_s()
+
+    def simplify_end(self) -> float:
+        """When shortcutting must stop (``perf_counter`` value)."""
+        return self.end - 0.5 * self.reserve_s()
+
+    def observe_validation(self, seconds: float) -> None:
+        """Record one validation's duration (s)."""
+        self._longest_validation_s = max(self._longest_validation_s, float(seconds))
+
+    def remaining(self) -> float:
+        """Seconds left before ``end`` (negative once past)."""
+        return self.end - time.perf_counter()

@@ -52,6 +52,7 @@ touching over it is a graze FCL cannot decide, and raises ``CollisionUndecidedEr
 from __future__ import annotations
 
 import heapq
+import time
 import weakref
 from dataclasses import dataclass
 
@@ -59,6 +60,7 @@ import fcl
 import numpy as np
 from motionkit.robots.geometry import Mesh
 
+from .budget import ValidationTimeout
 from .scene import CollisionUndecidedError, Scene, _signed_distance
 
 # Intervals over which the pair moves less than this (m) are not split further.
@@ -80,6 +82,8 @@ CLEARANCE_TOLERANCE_M = 1e-4
 # Queries spent looking for the deepest penetration once a contact is found (penetration depths
 # of meshes are FCL estimates, not Lipschitz, so that search need not converge fast).
 _DEPTH_EVALUATIONS = 2000
+# The deadline is read once per this many nodes (a node costs at most a few FCL queries).
+_DEADLINE_EVERY = 16
 # Evaluations allowed per search (each one FCL distance query); enough for a 10 m slide at the tolerance.
 MAX_EVALUATIONS = 400_000
 
@@ -257,14 +261,18 @@ def motion_clearance(
     tol_m: float = CLEARANCE_TOLERANCE_M,
     stop_at_contact: bool = False,
     max_evaluations: int = MAX_EVALUATIONS,
+    deadline: float | None = None,
 ) -> MotionClearance:
     """The smallest signed distance over the motion along ``path`` (M >= 2, dof) in ``scene``.
 
     ``bound``: the robot's ``validate.MotionBound`` (its ``geometry_weights`` and
     ``geometry_moves``). ``tol_m`` (m): the minimum is found to within it. See the module
-    docstring for the search and why it finds the minimum.
+    docstring for the search and why it finds the minimum. ``deadline``: a ``time.perf_counter``
+    value past which the search raises ``budget.ValidationTimeout`` (read every
+    ``_DEADLINE_EVERY`` nodes) rather than return an unfinished answer.
     """
     search = _Search(scene, np.asarray(path, dtype=float), bound.geometry_weights, bound.geometry_moves)
+    search.deadline = deadline
     return search.run(tol_m, stop_at_contact, max_evaluations)
 
 
@@ -359,6 +367,15 @@ class _Search:
         self.best_at: tuple[int, float, int] | None = None
         self.contact_at: tuple[int, float, int] | None = None
         self.contact_spent: int | None = None  # queries made when the first contact was found
+        self.deadline: float | None = None
+        self.nodes = 0
+
+    def _check_deadline(self) -> None:
+        """``ValidationTimeout`` once the deadline has passed (checked every ``_DEADLINE_EVERY`` nodes)."""
+        self.nodes += 1
+        if self.deadline is not None and self.nodes % _DEADLINE_EVERY == 0 and time.perf_counter() > self.deadline:
+            spent = len(self.values) + len(self.proxy_values)
+            raise ValidationTimeout(f"continuous: unfinished after {spent} FCL distance queries")
 
     def _key(self, s: int, t: float) -> tuple[int, float]:
         # The end of segment s is the start of segment s + 1: one pose, one distance.
@@ -448,6 +465,7 @@ class _Search:
         lower = np.inf  # the smallest bound of every node settled without splitting
         proxy = self.objects.has_proxy
         while heap or seeds.left():
+            self._check_deadline()
             spent = len(self.values) + len(self.proxy_values)
             if spent > max_evaluations:
                 break

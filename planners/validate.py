@@ -36,12 +36,17 @@ violated ``joint`` with its value and limit.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import time
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
 import numpy as np
 from motionkit.robots.geometry import Box, Capsule, Cylinder, Mesh, Shape, Sphere
 from motionkit.robots.model import ArmModel
 
+from .budget import ValidationTimeout
 from .clearance import CLEARANCE_TOLERANCE_M, motion_clearance
 from .result import Validation
 from .scene import Scene, shape_bounding_sphere
@@ -49,6 +54,24 @@ from .scene import Scene, shape_bounding_sphere
 
 class ValidationInputError(ValueError):
     """A path, trajectory or configuration batch of the wrong shape, or non-finite values."""
+
+
+# The deadline (``time.perf_counter`` value) of the validations run inside ``validation_deadline``.
+_DEADLINE: contextvars.ContextVar[float | None] = contextvars.ContextVar("validation_deadline", default=None)
+# Discrete samples checked per kernel call between two reads of the deadline.
+_DISCRETE_CHUNK = 2048
+
+
+@contextlib.contextmanager
+def validation_deadline(deadline: float | None) -> Iterator[None]:
+    """Every ``validate_path`` (and ``validate_trajectory``) call inside the block that is given no
+    ``deadline`` of its own uses this one: a stage that validates through code it does not own
+    (time parameterization) still ends with the run. The innermost block wins."""
+    token = _DEADLINE.set(deadline)
+    try:
+        yield
+    finally:
+        _DEADLINE.reset(token)
 
 
 # ---- motion bound from the robot -----------------------------------------------------------
@@ -377,6 +400,7 @@ def validate_path(
     discrete: bool = True,
     clearance: bool = True,
     clearance_tol_m: float = CLEARANCE_TOLERANCE_M,
+    deadline: float | None = None,
 ) -> Validation:
     """Validate the piecewise-linear joint path ``path`` (M, dof); see the module docstring.
 
@@ -389,7 +413,11 @@ def validate_path(
     for a colliding path, the deepest penetration found (negative). Computing it is itself a
     continuous check: a contact it finds makes the path invalid even with ``continuous=False``.
     An FCL answer that contradicts itself raises ``scene.CollisionUndecidedError``.
+    ``deadline`` (a ``time.perf_counter`` value; None: the enclosing ``validation_deadline``'s,
+    if any): past it the check stops and raises ``budget.ValidationTimeout``, never a verdict.
     """
+    if deadline is None:
+        deadline = _DEADLINE.get()
     scene = _as_scene(scene_or_robot)
     robot = scene.robot
     P = _as_path(robot, path)
@@ -412,9 +440,8 @@ def validate_path(
     if discrete:
         samples, seg, frac = densify_path(robot, P, eps_m)
         details["samples"] = len(samples)
-        hits = scene.in_collision_batch(samples)
-        if hits.any():
-            k = int(np.flatnonzero(hits)[0])
+        k = _first_discrete_hit(scene, samples, deadline)
+        if k is not None:
             collision = {
                 "stage": "discrete",
                 "segment": int(seg[k]),
@@ -424,7 +451,7 @@ def validate_path(
             }
     where: dict = {}
     if clearance or (continuous and collision is None):
-        mc = _motion_clearance(scene, P, clearance_tol_m if clearance else None)
+        mc = _motion_clearance(scene, P, clearance_tol_m if clearance else None, deadline)
         details["distance_queries"] = mc.evaluations
         if collision is None and mc.contact is not None:
             c = mc.contact
@@ -461,7 +488,19 @@ class _Clearance:
     evaluations: int
 
 
-def _motion_clearance(scene: Scene, P: np.ndarray, tol_m: float | None):
+def _first_discrete_hit(scene: Scene, samples: np.ndarray, deadline: float | None) -> int | None:
+    """Index of the first colliding sample of ``samples`` (K, dof), None when all are free; checked
+    in chunks of ``_DISCRETE_CHUNK`` with the deadline read between them."""
+    for i in range(0, len(samples), _DISCRETE_CHUNK):
+        if deadline is not None and time.perf_counter() > deadline:
+            raise ValidationTimeout(f"discrete: {i} of {len(samples)} samples checked")
+        hits = scene.in_collision_batch(samples[i:i + _DISCRETE_CHUNK])
+        if hits.any():
+            return i + int(np.flatnonzero(hits)[0])
+    return None
+
+
+def _motion_clearance(scene: Scene, P: np.ndarray, tol_m: float | None, deadline: float | None = None):
     """The motion's clearance search (``tol_m`` None: stop at the first contact)."""
     if len(P) == 1:
         d, pair = scene.min_distance(P[0])
@@ -469,8 +508,8 @@ def _motion_clearance(scene: Scene, P: np.ndarray, tol_m: float | None):
         return _Clearance(d, d, 0, 0.0, pair, contact, 1)
     bound = motion_bound(scene.robot)
     if tol_m is None:
-        return motion_clearance(scene, P, bound, stop_at_contact=True)
-    return motion_clearance(scene, P, bound, tol_m=tol_m)
+        return motion_clearance(scene, P, bound, stop_at_contact=True, deadline=deadline)
+    return motion_clearance(scene, P, bound, tol_m=tol_m, deadline=deadline)
 
 
 def validate_trajectory(

@@ -25,6 +25,9 @@ time parameterization   ``timing.time_parameterize``               ``TimedPath``
    resolution plus continuous). A path that fails is never reported: the edge step is halved and
    the segment the validator names is re-planned (fresh random stream) and spliced in, while time
    and attempts remain; the last failure's segment and contact pair are reported otherwise.
+   The clock (``budget.RunClock``, from the end of set-up) holds for every stage: the search
+   stops early enough to leave a reserve for shortcutting, validation and timing; a validation
+   the deadline interrupts makes the run a ``timeout`` (no unfinished check is called solved).
 4. The validated path is time-parameterized (``timing``); the geometric path is the solution
    either way, the trajectory is added only when it passed (the reason is in
    ``stats["trajectory"]`` otherwise).
@@ -37,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..budget import RunClock, ValidationTimeout
 from ..result import Result, Status, Validation
 from .checkers import motion_checker
 from .endpoints import SphereFreeEnds, check_endpoints, infeasible, sphere_free_ends
@@ -47,7 +51,7 @@ from .repair import Candidate, SegmentRepair, plan_repair, validate
 from .search import Search, SearchRequest, SearchStats
 from .settings import ArmPlannerOptions
 from .shortcut import path_length, shortcut_path
-from .timing import TimedPath, time_parameterize
+from .timing import TimedPath, Untimed, time_parameterize
 
 
 @dataclass
@@ -110,7 +114,31 @@ def _prepared_checker(problem: ArmPlanProblem, options: ArmPlannerOptions) -> tu
     checker = motion_checker(problem, options.checker)
     checker.edges_valid(problem.start[None], problem.start[None])
     problem.scene.in_collision(problem.start)
+    if options.timing.enabled:
+        _warm_timing(problem)
     return checker, time.perf_counter() - ts
+
+
+_TIMING_WARM = False
+
+
+def _warm_timing(problem: ArmPlanProblem) -> None:
+    """TOPP-RA's first call in a process costs about a second (its imports and solver set-up),
+    a one-time cost like numba's start-up: pay it in set-up, not inside a run's clock."""
+    global _TIMING_WARM
+    lim = problem.robot.limits
+    if _TIMING_WARM or not (np.all(np.isfinite(lim.velocity)) and np.all(np.isfinite(lim.acceleration))):
+        return
+    from ..trajectory.piecewise import TrajectoryError
+    from ..trajectory.toppra_param import toppra_parameterize
+
+    span = np.asarray(lim.upper, dtype=float) - np.asarray(lim.lower, dtype=float)
+    path = np.vstack([problem.start, problem.start + 0.01 * np.where(np.isfinite(span), span, 1.0)])
+    try:
+        toppra_parameterize(path, lim.velocity, lim.acceleration).trajectory.sample(0.01)
+    except TrajectoryError:
+        pass  # a failed warm-up only leaves the one-time cost inside the first run
+    _TIMING_WARM = True
 
 
 def _choose_checker(problem: ArmPlanProblem, options: ArmPlannerOptions, checker: MotionChecker,
@@ -146,8 +174,8 @@ def solve_with(search: Search, problem: ArmPlanProblem, options: ArmPlannerOptio
     """Run the shared flow with ``search`` as the path finder; ``name`` goes into messages."""
     checker, setup_s = _prepared_checker(problem, options)
     t0 = time.perf_counter()
-    deadline = t0 + float(time_limit)
-    goals = goal_configurations(problem, seed=seed, deadline=deadline)
+    clock = RunClock(time_limit, start=t0)
+    goals = goal_configurations(problem, seed=seed, deadline=clock.end)
     t_goals = time.perf_counter()
     if len(goals) == 0:
         return infeasible("no goal configuration: IK found no solution for the pose goal", "goal", problem.name)
@@ -161,27 +189,32 @@ def solve_with(search: Search, problem: ArmPlanProblem, options: ArmPlannerOptio
     first = _sphere_first(problem, search, options, checker, label, goals, seed)
     if first is not None:
         log.sphere_first_escapes = first.ends.escapes
-    attempts = _Attempts(search, problem, options, goals, first, seed, deadline, log)
+    attempts = _Attempts(search, problem, options, goals, first, seed, clock, log)
     solved = attempts.run(checker)
     log.checkers.append(attempts.checker)  # the checker in use at the end (the halved ones are in already)
+    if attempts.timed_out is not None:
+        return _timed_out(problem, name, time_limit, t0, log, attempts.timed_out)
     if solved is None:
         return _failed(problem, name, time_limit, t0, log, attempts.last_failure)
-    return _solved(problem, options, name, t0, log, first, goals, *solved)
+    return _solved(problem, options, name, clock, log, first, goals, *solved)
 
 
 class _Attempts:
     """The attempt loop of one run: fresh searches, and repairs of the segment a validation rejected.
 
     Attempt k draws its search seed and its shortcutting stream from the k-th child of the run's
-    ``SeedSequence``, so a run's answer depends on the seed alone.
+    ``SeedSequence``, so a run's answer depends on the seed alone (and on where the clock stops it).
+    Searches stop at ``clock.search_end()``, shortcutting at ``clock.simplify_end()``, validation at
+    ``clock.end``; a validation the deadline interrupts ends the loop (``timed_out``).
     """
 
     def __init__(self, search: Search, problem: ArmPlanProblem, options: ArmPlannerOptions, goals: np.ndarray,
-                 first: SphereFirst | None, seed: int, deadline: float, log: RunLog) -> None:
+                 first: SphereFirst | None, seed: int, clock: RunClock, log: RunLog) -> None:
         self.search, self.problem, self.options, self.goals = search, problem, options, goals
-        self.first, self.deadline, self.log = first, deadline, log
+        self.first, self.clock, self.log = first, clock, log
         self.streams = np.random.SeedSequence(seed).spawn(options.validation.max_attempts)
         self.last_failure: Validation | None = None
+        self.timed_out: ValidationTimeout | None = None
         self.checker: MotionChecker | None = None
 
     def run(self, checker: MotionChecker) -> tuple[Candidate, Validation] | None:
@@ -190,16 +223,16 @@ class _Attempts:
         self.checker = checker
         pending: SegmentRepair | None = None
         for attempt in range(self.options.validation.max_attempts):
-            if time.perf_counter() >= self.deadline:
+            if time.perf_counter() >= self.clock.search_end():
                 break
             self.log.attempts = attempt + 1
             candidate = self._repair(pending, attempt) if pending is not None else self._fresh(attempt)
             pending = None
             if candidate is None:
                 continue
-            ts = time.perf_counter()
-            validation = validate(self.problem, candidate.path, self.options.validation.eps_m)
-            self.log.validation_time_s += time.perf_counter() - ts
+            validation = self._validate(candidate)
+            if validation is None:
+                return None
             if validation.valid:
                 return candidate, validation
             self.last_failure = validation
@@ -210,6 +243,21 @@ class _Attempts:
             self.log.edge_resolution_m = self.checker.step
             pending = plan_repair(self.problem, candidate, validation, self.checker)
         return None
+
+    def _validate(self, candidate: Candidate) -> Validation | None:
+        """The final validation of ``candidate``, to the run's deadline; None (and ``timed_out``
+        set) when the deadline interrupted it."""
+        ts = time.perf_counter()
+        try:
+            validation = validate(self.problem, candidate.path, self.options.validation.eps_m, self.clock.end)
+        except ValidationTimeout as exc:
+            self.timed_out = exc
+            return None
+        finally:
+            spent = time.perf_counter() - ts
+            self.log.validation_time_s += spent
+            self.clock.observe_validation(spent)
+        return validation
 
     def _seed(self, attempt: int) -> int:
         return int(self.streams[attempt].generate_state(1)[0])
@@ -246,7 +294,7 @@ class _Attempts:
         first = self.first if attempt == 0 else None
         checker = first.checker if first else self.checker
         start, goals = (first.ends.start, first.ends.goals) if first else (self.problem.start, self.goals)
-        raw = self._search(SearchRequest(start, goals, checker, self._seed(attempt), self.deadline,
+        raw = self._search(SearchRequest(start, goals, checker, self._seed(attempt), self.clock.search_end(),
                                          self._budget(attempt, first is not None)))
         if first:
             self.log.sphere_first = "found" if raw is not None else "not found"
@@ -254,9 +302,8 @@ class _Attempts:
             self.log.restarts += 1
             return None
         raw = _snap_endpoints(raw, start, goals)
-        cap = self.options.simplify.time_s
-        path = self._simplify(raw, checker, attempt,
-                              self.deadline if cap is None else min(self.deadline, time.perf_counter() + cap))
+        cap, end = self.options.simplify.time_s, self.clock.simplify_end()
+        path = self._simplify(raw, checker, attempt, end if cap is None else min(end, time.perf_counter() + cap))
         if first:
             # Back to the real ends along the escape edges (FCL accepted them).
             head, tail = _escape_edges(first.ends, self.problem.start, self.goals, path[-1])
@@ -267,11 +314,11 @@ class _Attempts:
         """Re-plan the segment ``pending`` names (at the halved edge step) and splice it in."""
         budgets = self.search.budgets
         a, b = pending.path[pending.lo], pending.path[pending.hi][None]
-        sub = self._search(SearchRequest(a, b, self.checker, self._seed(attempt), self.deadline,
+        sub = self._search(SearchRequest(a, b, self.checker, self._seed(attempt), self.clock.search_end(),
                                          (budgets.restart or None) if budgets else None, segment_repair=True))
         if sub is None:
             return None
-        sub = self._simplify(_snap_endpoints(sub, a, b), self.checker, attempt, self.deadline)
+        sub = self._simplify(_snap_endpoints(sub, a, b), self.checker, attempt, self.clock.simplify_end())
         self.log.segment_repairs += 1
         return pending.splice(sub)
 
@@ -298,12 +345,13 @@ def _escape_edges(ends: SphereFreeEnds, start: np.ndarray, goals: np.ndarray,
     return head, tail
 
 
-def _solved(problem: ArmPlanProblem, options: ArmPlannerOptions, name: str, t0: float, log: RunLog,
+def _solved(problem: ArmPlanProblem, options: ArmPlannerOptions, name: str, clock: RunClock, log: RunLog,
             first: SphereFirst | None, goals: np.ndarray, candidate: Candidate, validation: Validation) -> Result:
-    """The solved Result: the validated path, and its timed trajectory when that validates too."""
+    """The solved Result: the validated path, and its timed trajectory when that validates too
+    before the run's deadline."""
     path = candidate.path
     stats = log.as_dict()
-    stats.update(planning_time_s=time.perf_counter() - t0, path_length_rad=path_length(path),
+    stats.update(planning_time_s=time.perf_counter() - clock.start, path_length_rad=path_length(path),
                  raw_path_length_rad=path_length(candidate.raw), waypoints=len(path),
                  sphere_first_states=first.checker.states if first is not None else 0)
     goal = goals[int(np.argmin(np.linalg.norm(goals - path[-1], axis=1)))]
@@ -311,7 +359,7 @@ def _solved(problem: ArmPlanProblem, options: ArmPlannerOptions, name: str, t0: 
                 "time_parameterized": False}
     if options.timing.enabled:
         ts = time.perf_counter()
-        timed = time_parameterize(problem, path, options.timing, options.validation.eps_m)
+        timed = _timing(problem, options, path, clock)
         if isinstance(timed, TimedPath):
             solution.update(timed.solution_entries())
             stats.update(trajectory_attempts=timed.attempts, trajectory=f"{timed.method}, validated",
@@ -321,6 +369,31 @@ def _solved(problem: ArmPlanProblem, options: ArmPlannerOptions, name: str, t0: 
         stats["trajectory_time_s"] = time.perf_counter() - ts
     return Result(status=Status.SOLVED, planner=name, message="path found and validated", solution=solution,
                   validation=validation, stats=stats, problem=problem.name)
+
+
+def _timing(problem: ArmPlanProblem, options: ArmPlannerOptions, path: np.ndarray,
+            clock: RunClock) -> TimedPath | Untimed:
+    """The timed trajectory, its validation bounded by the run's deadline (the geometric path is
+    the solution either way: a trajectory the clock cut short is left out, with the reason)."""
+    from ..validate import validation_deadline
+
+    if clock.remaining() <= 0:
+        return Untimed("skipped: the time limit was reached before time parameterization")
+    try:
+        with validation_deadline(clock.end):
+            return time_parameterize(problem, path, options.timing, options.validation.eps_m)
+    except ValidationTimeout as exc:
+        return Untimed(f"left out: {exc}")
+
+
+def _timed_out(problem: ArmPlanProblem, name: str, time_limit: float, t0: float, log: RunLog,
+               exc: ValidationTimeout) -> Result:
+    """The timeout Result of a run whose final validation the deadline interrupted."""
+    stats = log.as_dict()
+    stats["planning_time_s"] = time.perf_counter() - t0
+    message = (f"{name}: a path was found but not validated within the time limit of {time_limit:.3g} s "
+               f"({exc.checked}); it is not reported")
+    return Result(status=Status.TIMEOUT, planner=name, message=message, stats=stats, problem=problem.name)
 
 
 def _failed(problem: ArmPlanProblem, name: str, time_limit: float, t0: float, log: RunLog,

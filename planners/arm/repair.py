@@ -44,11 +44,14 @@ class SegmentRepair:
         return Candidate(path, self.raw, (self.lo, self.lo + len(sub) - 1))
 
 
-def validate(problem: ArmPlanProblem, path: np.ndarray, eps_m: float) -> Validation:
-    """The final check: limits, FCL discrete at ``eps_m`` (m) and continuous per segment."""
+def validate(problem: ArmPlanProblem, path: np.ndarray, eps_m: float, deadline: float | None = None) -> Validation:
+    """The final check: limits, FCL discrete at ``eps_m`` (m) and continuous per segment.
+
+    ``deadline`` (``time.perf_counter`` value): past it ``budget.ValidationTimeout`` is raised
+    instead of a verdict."""
     from ..validate import validate_path
 
-    return validate_path(problem.scene, path, eps_m=eps_m, continuous=True)
+    return validate_path(problem.scene, path, eps_m=eps_m, continuous=True, deadline=deadline)
 
 
 def failed_segment(validation: Validation) -> int | None:
