@@ -326,12 +326,16 @@ class _Search:
         # (S, C): the Lipschitz constant of each pair's distance on each segment (m per unit t):
         # the joints moving exactly one of the two, each at that geometry's reach about its axis.
         self.lipschitz = adq @ (gw[first] * (ma & ~mb) + wb * (mb & ~ma)).T
+        # Python floats for the search loop: numpy scalars would make every bound a numpy scalar,
+        # several times slower in the loop's arithmetic and heap comparisons (same IEEE values).
+        self._lipschitz = self.lipschitz.tolist()
         grow = adq @ gw.T  # (S, G): how far any point of each geometry moves on each segment
         # Bounds from the compiled broad phase on 2^m sub-intervals per segment over which no
         # point moves more than _SUB_M, kept as a min-pyramid per segment: the bound of a node
         # (a dyadic interval) is the smallest over the sub-intervals it covers.
         levels = np.ceil(np.log2(np.maximum(grow.max(axis=1, initial=0.0) / _SUB_M, 1.0))).astype(int)
         self.levels = np.minimum(levels, _MAX_SUB_LEVEL)
+        self._levels = self.levels.tolist()
         n_sub = 2 ** self.levels
         seg = np.repeat(np.arange(len(self.dq)), n_sub)
         k = np.arange(len(seg)) - np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
@@ -356,10 +360,10 @@ class _Search:
             start += n
         roots = np.array([p[0][0] for p in self.pyramids]).reshape(len(self.dq), -1)  # (S, C)
         self.roots = roots
+        # Poses at the sub-interval ends are rows of (GR, Gp): row first[s] + k is fraction k / n_sub[s]
+        # of segment s (the last row the path's end); others are computed when first needed.
+        self.grid = (GR, Gp, (np.cumsum(n_sub) - n_sub).tolist(), n_sub.tolist())
         self.poses: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
-        for i in range(len(seg)):
-            self.poses[(int(seg[i]), float(t0[i]))] = (GR[i], Gp[i])
-        self.poses[(len(self.dq) - 1, 1.0)] = (GR[-1], Gp[-1])
         self.values: dict[tuple[int, float, int], float] = {}
         self.proxy_values: dict[tuple[int, float, int], float] = {}
         self.objects = _objects(scene)
@@ -382,11 +386,19 @@ class _Search:
         return (s + 1, 0.0) if t == 1.0 and s + 1 < len(self.dq) else (s, t)
 
     def _pose(self, key: tuple[int, float]) -> tuple[np.ndarray, np.ndarray]:
+        """Geometry rotations (G, 3, 3) and positions (G, 3) at fraction t of segment s (cached)."""
         hit = self.poses.get(key)
         if hit is None:
             s, t = key
-            GR, Gp, _ = self.bp.place(self.P[s][None] + t * self.dq[s][None])
-            hit = self.poses[key] = (GR[0], Gp[0])
+            GR, Gp, first, n_sub = self.grid
+            k = t * n_sub[s]  # exact: t is dyadic, n_sub a power of two
+            if k == int(k):
+                row = first[s] + int(k)
+                hit = (GR[row], Gp[row])
+            else:
+                GR1, Gp1, _ = self.bp.place_one(self.P[s] + t * self.dq[s])  # reused buffers: copy
+                hit = (GR1[0].copy(), Gp1[0].copy())
+            self.poses[key] = hit
         return hit
 
     def _place(self, s: int, t: float, c: int, proxy: bool):
@@ -438,11 +450,11 @@ class _Search:
 
     def _broad_bound(self, s: int, c: int, level: int, index: int) -> float:
         """The broad-phase bound of pair c on the dyadic interval [index, index + 1] / 2^level of segment s."""
-        m = int(self.levels[s])
+        m = self._levels[s]
         if level > m:
             index >>= level - m
             level = m
-        return float(self.pyramids[s][level][index, c])
+        return self.pyramids[s][level].item(index, c)
 
     def _needed(self, bound: float, s: int, t0: float, width: float, tol: float) -> bool:
         """Whether a node with this lower bound (m) starting at fraction t0 of segment s must be refined."""
@@ -482,7 +494,7 @@ class _Search:
                 lower = min(lower, bound)
                 break  # every node left has a bound at least this large: none is needed
             t0, t1 = i / 2**lv, (i + 1) / 2**lv
-            width = self.lipschitz[s, c] * (t1 - t0)
+            width = self._lipschitz[s][c] * (t1 - t0)
             if not self._needed(bound, s, t0, width, tol):
                 lower = min(lower, bound)
                 continue

@@ -149,7 +149,10 @@ def test_enclosed_goal_fails_at_the_time_limit_and_really_has_no_path():
     assert labels[cell(problem.start)] != labels[cell(goal)]
     result = solve_problem(loaded, time_limit=0.3)[0]
     assert result.status == Status.FAILED and "time limit" in result.message
-    assert result.solve_time_s >= 0.3
+    # The search used its whole share of the clock: all but the reserve kept for validation.
+    from motionkit.planners.budget import RunClock
+
+    assert result.solve_time_s >= 0.3 - RunClock(0.3).reserve_s()
 
 
 def test_sphere_filter_with_fcl_confirmation_gives_fcls_answers():

@@ -195,7 +195,7 @@ def solve_with(search: Search, problem: ArmPlanProblem, options: ArmPlannerOptio
     if attempts.timed_out is not None:
         return _timed_out(problem, name, time_limit, t0, log, attempts.timed_out)
     if solved is None:
-        return _failed(problem, name, time_limit, t0, log, attempts.last_failure)
+        return _failed(problem, name, clock, log, attempts.last_failure)
     return _solved(problem, options, name, clock, log, first, goals, *solved)
 
 
@@ -396,14 +396,15 @@ def _timed_out(problem: ArmPlanProblem, name: str, time_limit: float, t0: float,
     return Result(status=Status.TIMEOUT, planner=name, message=message, stats=stats, problem=problem.name)
 
 
-def _failed(problem: ArmPlanProblem, name: str, time_limit: float, t0: float, log: RunLog,
+def _failed(problem: ArmPlanProblem, name: str, clock: RunClock, log: RunLog,
             last_failure: Validation | None) -> Result:
     """The failed Result: the last validation failure, or the time limit."""
     stats = log.as_dict()
-    stats["planning_time_s"] = time.perf_counter() - t0
+    stats["planning_time_s"] = time.perf_counter() - clock.start
     if last_failure is not None:
         message = f"{name}: every path found failed final FCL validation: {last_failure.details}"
     else:
-        message = f"{name}: no path found within the time limit of {time_limit:.3g} s"
+        message = (f"{name}: no path found within the time limit of {clock.time_limit_s:.3g} s (the search "
+                   f"stops {clock.reserve_s():.3g} s before it, kept for shortcutting and validation)")
     return Result(status=Status.FAILED, planner=name, message=message, validation=last_failure, stats=stats,
                   problem=problem.name)
