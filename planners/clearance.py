@@ -82,6 +82,8 @@ CLEARANCE_TOLERANCE_M = 1e-4
 # Queries spent looking for the deepest penetration once a contact is found (penetration depths
 # of meshes are FCL estimates, not Lipschitz, so that search need not converge fast).
 _DEPTH_EVALUATIONS = 2000
+# The search's set-up reads the deadline once per this many sub-intervals or segments.
+_INIT_CHUNK = 4096
 # The deadline is read once per this many nodes (a node costs at most a few FCL queries).
 _DEADLINE_EVERY = 16
 # Evaluations allowed per search (each one FCL distance query); enough for a 10 m slide at the tolerance.
@@ -246,6 +248,11 @@ class _Objects:
 _OBJECTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
+def prepare_objects(scene: Scene) -> None:
+    """Build (and cache for the scene's lifetime) the scene's FCL objects for distance queries."""
+    _objects(scene)
+
+
 def _objects(scene: Scene) -> _Objects:
     hit = _OBJECTS.get(scene)
     if hit is None:
@@ -271,8 +278,7 @@ def motion_clearance(
     value past which the search raises ``budget.ValidationTimeout`` (read every
     ``_DEADLINE_EVERY`` nodes) rather than return an unfinished answer.
     """
-    search = _Search(scene, np.asarray(path, dtype=float), bound.geometry_weights, bound.geometry_moves)
-    search.deadline = deadline
+    search = _Search(scene, np.asarray(path, dtype=float), bound.geometry_weights, bound.geometry_moves, deadline)
     return search.run(tol_m, stop_at_contact, max_evaluations)
 
 
@@ -313,8 +319,10 @@ class _Seeds:
 class _Search:
     """The branch-and-bound state of one motion (see the module docstring)."""
 
-    def __init__(self, scene: Scene, P: np.ndarray, gw: np.ndarray, moves: np.ndarray) -> None:
+    def __init__(self, scene: Scene, P: np.ndarray, gw: np.ndarray, moves: np.ndarray,
+                 deadline: float | None = None) -> None:
         bp = scene._broad
+        self.deadline = deadline
         self.scene, self.P, self.bp = scene, P, bp
         self.dq = np.diff(P, axis=0)
         adq = np.abs(self.dq)
@@ -326,9 +334,6 @@ class _Search:
         # (S, C): the Lipschitz constant of each pair's distance on each segment (m per unit t):
         # the joints moving exactly one of the two, each at that geometry's reach about its axis.
         self.lipschitz = adq @ (gw[first] * (ma & ~mb) + wb * (mb & ~ma)).T
-        # Python floats for the search loop: numpy scalars would make every bound a numpy scalar,
-        # several times slower in the loop's arithmetic and heap comparisons (same IEEE values).
-        self._lipschitz = self.lipschitz.tolist()
         grow = adq @ gw.T  # (S, G): how far any point of each geometry moves on each segment
         # Bounds from the compiled broad phase on 2^m sub-intervals per segment over which no
         # point moves more than _SUB_M, kept as a min-pyramid per segment: the bound of a node
@@ -346,13 +351,15 @@ class _Search:
         g = grow[seg] / n_sub[seg][:, None]
         g_end = np.vstack([g, g[-1:]])
         g_end[1:-1] = np.maximum(g[:-1], g[1:])
-        GR, Gp, gap_end = bp.place_gaps(Q, g_end)
+        GR, Gp, gap_end = self._place_gaps(Q, g_end)
         gap = np.maximum(gap_end[:-1], gap_end[1:])  # (K, C)
         # Only a positive gap bounds the distance (overlapping volumes say nothing).
         gap = np.where(gap > 0, gap, -np.inf)
         self.pyramids = []
         start = 0
-        for n in n_sub.tolist():
+        for s, n in enumerate(n_sub.tolist()):
+            if s % _INIT_CHUNK == 0:
+                self._init_deadline(f"continuous: set-up, {s} of {len(n_sub)} segments")
             level = [gap[start:start + n]]
             while len(level[-1]) > 1:
                 level.append(np.minimum(level[-1][0::2], level[-1][1::2]))
@@ -371,8 +378,20 @@ class _Search:
         self.best_at: tuple[int, float, int] | None = None
         self.contact_at: tuple[int, float, int] | None = None
         self.contact_spent: int | None = None  # queries made when the first contact was found
-        self.deadline: float | None = None
         self.nodes = 0
+
+    def _init_deadline(self, where: str) -> None:
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise ValidationTimeout(where)
+
+    def _place_gaps(self, Q: np.ndarray, grow: np.ndarray):
+        """``bp.place_gaps`` in chunks of ``_INIT_CHUNK`` rows, the deadline read between them (a
+        long timed trajectory has tens of thousands of rows; each row's answer is its own)."""
+        parts = []
+        for i in range(0, len(Q), _INIT_CHUNK):
+            self._init_deadline(f"continuous: set-up, {i} of {len(Q)} sub-intervals placed")
+            parts.append(self.bp.place_gaps(Q[i:i + _INIT_CHUNK], grow[i:i + _INIT_CHUNK]))
+        return tuple(np.concatenate(x) for x in zip(*parts, strict=True))
 
     def _check_deadline(self) -> None:
         """``ValidationTimeout`` once the deadline has passed (checked every ``_DEADLINE_EVERY`` nodes)."""
@@ -494,7 +513,7 @@ class _Search:
                 lower = min(lower, bound)
                 break  # every node left has a bound at least this large: none is needed
             t0, t1 = i / 2**lv, (i + 1) / 2**lv
-            width = self._lipschitz[s][c] * (t1 - t0)
+            width = self.lipschitz.item(s, c) * (t1 - t0)  # a Python float: faster in the loop
             if not self._needed(bound, s, t0, width, tol):
                 lower = min(lower, bound)
                 continue

@@ -336,6 +336,18 @@ def _limit_failure(robot: ArmModel, P: np.ndarray, label: str = "waypoint") -> d
 # ---- public validators ----------------------------------------------------------------------
 
 
+def prepare_validation(scene: Scene) -> None:
+    """Build what every validation of ``scene`` reuses: the robot's motion bound and the scene's
+    FCL objects for distance queries (mesh hulls and their convexity, once per mesh content).
+    Planners call it in their set-up, before their clock starts; a validation without it builds
+    the same objects on first use."""
+    from .clearance import prepare_objects
+
+    scene = _as_scene(scene)
+    motion_bound(scene.robot)
+    prepare_objects(scene)
+
+
 def validate_configurations(scene_or_robot, Q, *, clearance: bool = True) -> Validation:
     """Limits and collision of each configuration of ``Q`` (N, dof) (or one (dof,)).
 

@@ -136,3 +136,16 @@ def test_small_limits_on_the_ur5_with_its_gripper_meshes_hold_end_to_end(limit):
         assert r.status in (Status.SOLVED, Status.FAILED, Status.TIMEOUT)
         if r.status == Status.SOLVED:
             assert r.validation.valid and validate_path(problem.scene, r.solution["path"]).valid
+
+
+def test_a_long_trajectory_validation_stops_at_its_deadline():
+    # 60 000 waypoints (a timed trajectory TOPP-RA stretched to minutes, sampled every 10 ms):
+    # set-up and search of the continuous check both read the deadline.
+    scene, path = _panda_past_a_plate()
+    s = np.linspace(0.0, 1.0, 60_000)[:, None]
+    long = path[0] + s * (path[-1] - path[0])
+    for kw in ({"clearance": False}, {"discrete": False}, {}):
+        t = time.perf_counter()
+        with pytest.raises(ValidationTimeout):
+            validate_path(scene, long, deadline=t + 0.1, **kw)
+        assert time.perf_counter() - t <= 0.1 + TIME_LIMIT_MARGIN_S

@@ -108,12 +108,15 @@ class SphereFirst:
 
 def _prepared_checker(problem: ArmPlanProblem, options: ArmPlannerOptions) -> tuple[MotionChecker, float]:
     """The checker, built and exercised once before the clock starts (as OMPL's ``setup()``): the
-    sphere tree, and numba's start-up or, on a fresh install, its one-time compilation; and the
-    seconds that took."""
+    sphere tree, and numba's start-up or, on a fresh install, its one-time compilation; the
+    validator's motion bound and FCL hulls; and the seconds that took."""
     ts = time.perf_counter()
     checker = motion_checker(problem, options.checker)
     checker.edges_valid(problem.start[None], problem.start[None])
     problem.scene.in_collision(problem.start)
+    from ..validate import prepare_validation
+
+    prepare_validation(problem.scene)
     if options.timing.enabled:
         _warm_timing(problem)
     return checker, time.perf_counter() - ts
@@ -272,7 +275,8 @@ class _Attempts:
     def _simplify(self, path: np.ndarray, checker: MotionChecker, attempt: int, deadline: float) -> np.ndarray:
         ts = time.perf_counter()
         s = self.options.simplify
-        if s.method == "shortcut":
+        # Past its share of the clock the raw path goes on as it is: validation needs the rest.
+        if s.method == "shortcut" and ts < deadline:
             path = shortcut_path(path, checker, np.random.default_rng(self.streams[attempt]), rounds=s.rounds,
                                  candidates=s.candidates, deadline=deadline)
         self.log.simplify_time_s += time.perf_counter() - ts
