@@ -333,8 +333,10 @@ class _Search:
         ma, mb = moves[first], np.where(is_self, moves[np.maximum(second, 0)], False)
         # (S, C): the Lipschitz constant of each pair's distance on each segment (m per unit t):
         # the joints moving exactly one of the two, each at that geometry's reach about its axis.
-        self.lipschitz = adq @ (gw[first] * (ma & ~mb) + wb * (mb & ~ma)).T
-        grow = adq @ gw.T  # (S, G): how far any point of each geometry moves on each segment
+        W = (gw[first] * (ma & ~mb) + wb * (mb & ~ma)).T
+        self.lipschitz = self._by_segments(lambda rows: adq[rows] @ W, len(adq), "Lipschitz constants")
+        # (S, G): how far any point of each geometry moves on each segment
+        grow = self._by_segments(lambda rows: adq[rows] @ gw.T, len(adq), "motion bounds")
         # Bounds from the compiled broad phase on 2^m sub-intervals per segment over which no
         # point moves more than _SUB_M, kept as a min-pyramid per segment: the bound of a node
         # (a dyadic interval) is the smallest over the sub-intervals it covers.
@@ -383,6 +385,15 @@ class _Search:
     def _init_deadline(self, where: str) -> None:
         if self.deadline is not None and time.perf_counter() > self.deadline:
             raise ValidationTimeout(where)
+
+    def _by_segments(self, rows_of, n: int, what: str) -> np.ndarray:
+        """``rows_of(slice)`` over the rows 0 … n-1 in blocks of ``_INIT_CHUNK``, concatenated; the
+        deadline read between blocks (a timed trajectory has tens of thousands of segments)."""
+        parts = []
+        for i in range(0, n, _INIT_CHUNK):
+            self._init_deadline(f"continuous: set-up, {what} of {i} of {n} segments")
+            parts.append(rows_of(slice(i, i + _INIT_CHUNK)))
+        return np.concatenate(parts)
 
     def _place_gaps(self, Q: np.ndarray, grow: np.ndarray):
         """``bp.place_gaps`` in chunks of ``_INIT_CHUNK`` rows, the deadline read between them (a
