@@ -52,6 +52,7 @@ touching over it is a graze FCL cannot decide, and raises ``CollisionUndecidedEr
 from __future__ import annotations
 
 import heapq
+import time
 import weakref
 from dataclasses import dataclass
 
@@ -59,6 +60,7 @@ import fcl
 import numpy as np
 from motionkit.robots.geometry import Mesh
 
+from .budget import ValidationTimeout
 from .scene import CollisionUndecidedError, Scene, _signed_distance
 
 # Intervals over which the pair moves less than this (m) are not split further.
@@ -80,6 +82,10 @@ CLEARANCE_TOLERANCE_M = 1e-4
 # Queries spent looking for the deepest penetration once a contact is found (penetration depths
 # of meshes are FCL estimates, not Lipschitz, so that search need not converge fast).
 _DEPTH_EVALUATIONS = 2000
+# The search's set-up reads the deadline once per this many sub-intervals or segments.
+_INIT_CHUNK = 4096
+# The deadline is read once per this many nodes (a node costs at most a few FCL queries).
+_DEADLINE_EVERY = 16
 # Evaluations allowed per search (each one FCL distance query); enough for a 10 m slide at the tolerance.
 MAX_EVALUATIONS = 400_000
 
@@ -130,32 +136,77 @@ def convex_hull(shape: Mesh) -> tuple[fcl.Convex, np.ndarray, float]:
     return fcl.Convex(HV, len(faces), flat), hull.equations, float(hull.volume)
 
 
-def is_convex(shape: Mesh, planes: np.ndarray, hull_volume: float, tol_m: float = 1e-6) -> bool:
-    """Whether the mesh is its own convex hull (see the module docstring for the test)."""
+# Plane tests are made on blocks of points so that a block's (points x facets) matrix stays
+# below this many entries (8 MB of float64) whatever the mesh and hull sizes.
+_PLANE_BLOCK_ENTRIES = 1 << 20
+
+
+def mesh_volume(shape: Mesh) -> float:
+    """The enclosed volume (m³) of a closed, consistently oriented triangle mesh (divergence theorem:
+    the sum of the signed tetrahedra from the origin to each face); meaningless for an open mesh."""
     V, F = np.asarray(shape.vertices, dtype=float), np.asarray(shape.faces)
-    centroids = V[F].mean(axis=1)
-    for P in (V, centroids):
-        depth = -(P @ planes[:, :3].T + planes[:, 3]).max(axis=1)  # distance inside the hull's boundary
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    return abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0)
+
+
+def _on_boundary(P: np.ndarray, planes: np.ndarray, tol_m: float) -> bool:
+    """Whether every point of ``P`` (N, 3) lies within ``tol_m`` (m) of the boundary of the hull
+    with facet planes ``planes`` (K, 4), (outward unit normal, offset), tested block by block."""
+    block = max(1, _PLANE_BLOCK_ENTRIES // max(len(planes), 1))
+    normals, offsets = planes[:, :3].T, planes[:, 3]
+    for i in range(0, len(P), block):
+        # A point's distance inside the boundary is minus its largest signed facet distance.
+        depth = -(P[i:i + block] @ normals + offsets).max(axis=1)
         if depth.max() > tol_m:
             return False
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    volume = abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0)
-    return hull_volume > 0 and abs(volume - hull_volume) <= 1e-3 * hull_volume
+    return True
 
 
-# Hull and convexity of each mesh seen, keyed by its id (the mesh is kept, so the id stays its
-# own): robot meshes are shared by every scene of a catalog robot.
-_HULLS: dict[int, tuple[Mesh, fcl.Convex, bool]] = {}
+def is_convex(shape: Mesh, planes: np.ndarray, hull_volume: float, tol_m: float = 1e-6) -> bool:
+    """Whether the mesh is its own convex hull (see the module docstring for the test).
+
+    ``planes`` (K, 4) and ``hull_volume`` (m³) as ``convex_hull`` returns them. The volume
+    comparison comes first: it costs one pass over the faces and rejects nearly every
+    non-convex mesh at once; the plane test (bounded memory, see ``_on_boundary``) runs only on
+    meshes that pass it. The answer is the conjunction of both, so the order changes no answer.
+    """
+    if not hull_volume > 0 or abs(mesh_volume(shape) - hull_volume) > 1e-3 * hull_volume:
+        return False
+    V, F = np.asarray(shape.vertices, dtype=float), np.asarray(shape.faces)
+    return _on_boundary(V, planes, tol_m) and _on_boundary(V[F].mean(axis=1), planes, tol_m)
+
+
+# Hull and convexity per mesh content (a hash of its vertices and faces), so every scene and
+# every load of a robot shares one computation per process; the id map skips re-hashing a mesh
+# object already seen (the mesh is kept, so its id stays its own).
+_HULLS: dict[bytes, tuple[fcl.Convex, bool]] = {}
+_BY_ID: dict[int, tuple[Mesh, bytes]] = {}
+
+
+def mesh_key(shape: Mesh) -> bytes:
+    """A digest of the mesh's content (vertex coordinates and faces): equal meshes, equal keys."""
+    import hashlib
+
+    h = hashlib.blake2b(digest_size=20)
+    h.update(np.ascontiguousarray(shape.vertices, dtype=float).tobytes())
+    h.update(np.ascontiguousarray(shape.faces, dtype=np.int64).tobytes())
+    return h.digest()
 
 
 def _hull_of(shape: Mesh) -> tuple[fcl.Convex, bool]:
-    hit = _HULLS.get(id(shape))
-    if hit is None or hit[0] is not shape:
+    """The mesh's hull as an ``fcl.Convex`` and whether the mesh is convex (computed once per content)."""
+    seen = _BY_ID.get(id(shape))
+    if seen is None or seen[0] is not shape:
+        if len(_BY_ID) > 4096:
+            _BY_ID.clear()
+        seen = _BY_ID[id(shape)] = (shape, mesh_key(shape))
+    hit = _HULLS.get(seen[1])
+    if hit is None:
         hull, planes, volume = convex_hull(shape)
         if len(_HULLS) > 4096:
             _HULLS.clear()
-        hit = _HULLS[id(shape)] = (shape, hull, is_convex(shape, planes, volume))
-    return hit[1], hit[2]
+        hit = _HULLS[seen[1]] = (hull, is_convex(shape, planes, volume))
+    return hit
 
 
 class _Objects:
@@ -197,6 +248,11 @@ class _Objects:
 _OBJECTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
+def prepare_objects(scene: Scene) -> None:
+    """Build (and cache for the scene's lifetime) the scene's FCL objects for distance queries."""
+    _objects(scene)
+
+
 def _objects(scene: Scene) -> _Objects:
     hit = _OBJECTS.get(scene)
     if hit is None:
@@ -212,14 +268,17 @@ def motion_clearance(
     tol_m: float = CLEARANCE_TOLERANCE_M,
     stop_at_contact: bool = False,
     max_evaluations: int = MAX_EVALUATIONS,
+    deadline: float | None = None,
 ) -> MotionClearance:
     """The smallest signed distance over the motion along ``path`` (M >= 2, dof) in ``scene``.
 
     ``bound``: the robot's ``validate.MotionBound`` (its ``geometry_weights`` and
     ``geometry_moves``). ``tol_m`` (m): the minimum is found to within it. See the module
-    docstring for the search and why it finds the minimum.
+    docstring for the search and why it finds the minimum. ``deadline``: a ``time.perf_counter``
+    value past which the search raises ``budget.ValidationTimeout`` (read every
+    ``_DEADLINE_EVERY`` nodes) rather than return an unfinished answer.
     """
-    search = _Search(scene, np.asarray(path, dtype=float), bound.geometry_weights, bound.geometry_moves)
+    search = _Search(scene, np.asarray(path, dtype=float), bound.geometry_weights, bound.geometry_moves, deadline)
     return search.run(tol_m, stop_at_contact, max_evaluations)
 
 
@@ -260,8 +319,10 @@ class _Seeds:
 class _Search:
     """The branch-and-bound state of one motion (see the module docstring)."""
 
-    def __init__(self, scene: Scene, P: np.ndarray, gw: np.ndarray, moves: np.ndarray) -> None:
+    def __init__(self, scene: Scene, P: np.ndarray, gw: np.ndarray, moves: np.ndarray,
+                 deadline: float | None = None) -> None:
         bp = scene._broad
+        self.deadline = deadline
         self.scene, self.P, self.bp = scene, P, bp
         self.dq = np.diff(P, axis=0)
         adq = np.abs(self.dq)
@@ -272,13 +333,16 @@ class _Search:
         ma, mb = moves[first], np.where(is_self, moves[np.maximum(second, 0)], False)
         # (S, C): the Lipschitz constant of each pair's distance on each segment (m per unit t):
         # the joints moving exactly one of the two, each at that geometry's reach about its axis.
-        self.lipschitz = adq @ (gw[first] * (ma & ~mb) + wb * (mb & ~ma)).T
-        grow = adq @ gw.T  # (S, G): how far any point of each geometry moves on each segment
+        W = (gw[first] * (ma & ~mb) + wb * (mb & ~ma)).T
+        self.lipschitz = self._by_segments(lambda rows: adq[rows] @ W, len(adq), "Lipschitz constants")
+        # (S, G): how far any point of each geometry moves on each segment
+        grow = self._by_segments(lambda rows: adq[rows] @ gw.T, len(adq), "motion bounds")
         # Bounds from the compiled broad phase on 2^m sub-intervals per segment over which no
         # point moves more than _SUB_M, kept as a min-pyramid per segment: the bound of a node
         # (a dyadic interval) is the smallest over the sub-intervals it covers.
         levels = np.ceil(np.log2(np.maximum(grow.max(axis=1, initial=0.0) / _SUB_M, 1.0))).astype(int)
         self.levels = np.minimum(levels, _MAX_SUB_LEVEL)
+        self._levels = self.levels.tolist()
         n_sub = 2 ** self.levels
         seg = np.repeat(np.arange(len(self.dq)), n_sub)
         k = np.arange(len(seg)) - np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
@@ -289,13 +353,15 @@ class _Search:
         g = grow[seg] / n_sub[seg][:, None]
         g_end = np.vstack([g, g[-1:]])
         g_end[1:-1] = np.maximum(g[:-1], g[1:])
-        GR, Gp, gap_end = bp.place_gaps(Q, g_end)
+        GR, Gp, gap_end = self._place_gaps(Q, g_end)
         gap = np.maximum(gap_end[:-1], gap_end[1:])  # (K, C)
         # Only a positive gap bounds the distance (overlapping volumes say nothing).
         gap = np.where(gap > 0, gap, -np.inf)
         self.pyramids = []
         start = 0
-        for n in n_sub.tolist():
+        for s, n in enumerate(n_sub.tolist()):
+            if s % _INIT_CHUNK == 0:
+                self._init_deadline(f"continuous: set-up, {s} of {len(n_sub)} segments")
             level = [gap[start:start + n]]
             while len(level[-1]) > 1:
                 level.append(np.minimum(level[-1][0::2], level[-1][1::2]))
@@ -303,10 +369,10 @@ class _Search:
             start += n
         roots = np.array([p[0][0] for p in self.pyramids]).reshape(len(self.dq), -1)  # (S, C)
         self.roots = roots
+        # Poses at the sub-interval ends are rows of (GR, Gp): row first[s] + k is fraction k / n_sub[s]
+        # of segment s (the last row the path's end); others are computed when first needed.
+        self.grid = (GR, Gp, (np.cumsum(n_sub) - n_sub).tolist(), n_sub.tolist())
         self.poses: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
-        for i in range(len(seg)):
-            self.poses[(int(seg[i]), float(t0[i]))] = (GR[i], Gp[i])
-        self.poses[(len(self.dq) - 1, 1.0)] = (GR[-1], Gp[-1])
         self.values: dict[tuple[int, float, int], float] = {}
         self.proxy_values: dict[tuple[int, float, int], float] = {}
         self.objects = _objects(scene)
@@ -314,17 +380,55 @@ class _Search:
         self.best_at: tuple[int, float, int] | None = None
         self.contact_at: tuple[int, float, int] | None = None
         self.contact_spent: int | None = None  # queries made when the first contact was found
+        self.nodes = 0
+
+    def _init_deadline(self, where: str) -> None:
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise ValidationTimeout(where)
+
+    def _by_segments(self, rows_of, n: int, what: str) -> np.ndarray:
+        """``rows_of(slice)`` over the rows 0 … n-1 in blocks of ``_INIT_CHUNK``, concatenated; the
+        deadline read between blocks (a timed trajectory has tens of thousands of segments)."""
+        parts = []
+        for i in range(0, n, _INIT_CHUNK):
+            self._init_deadline(f"continuous: set-up, {what} of {i} of {n} segments")
+            parts.append(rows_of(slice(i, i + _INIT_CHUNK)))
+        return np.concatenate(parts)
+
+    def _place_gaps(self, Q: np.ndarray, grow: np.ndarray):
+        """``bp.place_gaps`` in chunks of ``_INIT_CHUNK`` rows, the deadline read between them (a
+        long timed trajectory has tens of thousands of rows; each row's answer is its own)."""
+        parts = []
+        for i in range(0, len(Q), _INIT_CHUNK):
+            self._init_deadline(f"continuous: set-up, {i} of {len(Q)} sub-intervals placed")
+            parts.append(self.bp.place_gaps(Q[i:i + _INIT_CHUNK], grow[i:i + _INIT_CHUNK]))
+        return tuple(np.concatenate(x) for x in zip(*parts, strict=True))
+
+    def _check_deadline(self) -> None:
+        """``ValidationTimeout`` once the deadline has passed (checked every ``_DEADLINE_EVERY`` nodes)."""
+        self.nodes += 1
+        if self.deadline is not None and self.nodes % _DEADLINE_EVERY == 0 and time.perf_counter() > self.deadline:
+            spent = len(self.values) + len(self.proxy_values)
+            raise ValidationTimeout(f"continuous: unfinished after {spent} FCL distance queries")
 
     def _key(self, s: int, t: float) -> tuple[int, float]:
         # The end of segment s is the start of segment s + 1: one pose, one distance.
         return (s + 1, 0.0) if t == 1.0 and s + 1 < len(self.dq) else (s, t)
 
     def _pose(self, key: tuple[int, float]) -> tuple[np.ndarray, np.ndarray]:
+        """Geometry rotations (G, 3, 3) and positions (G, 3) at fraction t of segment s (cached)."""
         hit = self.poses.get(key)
         if hit is None:
             s, t = key
-            GR, Gp, _ = self.bp.place(self.P[s][None] + t * self.dq[s][None])
-            hit = self.poses[key] = (GR[0], Gp[0])
+            GR, Gp, first, n_sub = self.grid
+            k = t * n_sub[s]  # exact: t is dyadic, n_sub a power of two
+            if k == int(k):
+                row = first[s] + int(k)
+                hit = (GR[row], Gp[row])
+            else:
+                GR1, Gp1, _ = self.bp.place_one(self.P[s] + t * self.dq[s])  # reused buffers: copy
+                hit = (GR1[0].copy(), Gp1[0].copy())
+            self.poses[key] = hit
         return hit
 
     def _place(self, s: int, t: float, c: int, proxy: bool):
@@ -376,11 +480,11 @@ class _Search:
 
     def _broad_bound(self, s: int, c: int, level: int, index: int) -> float:
         """The broad-phase bound of pair c on the dyadic interval [index, index + 1] / 2^level of segment s."""
-        m = int(self.levels[s])
+        m = self._levels[s]
         if level > m:
             index >>= level - m
             level = m
-        return float(self.pyramids[s][level][index, c])
+        return self.pyramids[s][level].item(index, c)
 
     def _needed(self, bound: float, s: int, t0: float, width: float, tol: float) -> bool:
         """Whether a node with this lower bound (m) starting at fraction t0 of segment s must be refined."""
@@ -403,6 +507,7 @@ class _Search:
         lower = np.inf  # the smallest bound of every node settled without splitting
         proxy = self.objects.has_proxy
         while heap or seeds.left():
+            self._check_deadline()
             spent = len(self.values) + len(self.proxy_values)
             if spent > max_evaluations:
                 break
@@ -419,7 +524,7 @@ class _Search:
                 lower = min(lower, bound)
                 break  # every node left has a bound at least this large: none is needed
             t0, t1 = i / 2**lv, (i + 1) / 2**lv
-            width = self.lipschitz[s, c] * (t1 - t0)
+            width = self.lipschitz.item(s, c) * (t1 - t0)  # a Python float: faster in the loop
             if not self._needed(bound, s, t0, width, tol):
                 lower = min(lower, bound)
                 continue
