@@ -242,3 +242,28 @@ def test_random_shortcuts_never_add_a_waypoint_between_an_edges_samples_in_colli
         assert not wall(out[1:-1]).any()
         shortened += len(out) != len(path) or not np.array_equal(out, path)
     assert shortened > 100  # the test exercises shortcuts, not an untouched path
+
+
+def test_reduce_vertices_stops_at_its_deadline_and_keeps_a_valid_path():
+    """A passed deadline keeps the rest of the path as it was (its edges are valid already); a
+    far one gives exactly the all-pairs answer."""
+    import time as _time
+
+    rng = np.random.default_rng(2)
+    path = np.cumsum(rng.normal(size=(30, 3)) * 0.2, axis=0)
+
+    class Counting:
+        calls = 0
+
+        def edges_valid(self, a, b):
+            Counting.calls += 1
+            # Free exactly when the edge stays inside the ball of radius 1.5 around the origin.
+            mid = 0.5 * (np.asarray(a) + np.asarray(b))
+            return np.linalg.norm(mid, axis=1) < 1.5
+
+    checker = Counting()
+    expired = reduce_vertices(path, checker, deadline=_time.perf_counter() - 1.0)
+    np.testing.assert_array_equal(expired, path)
+    assert Counting.calls == 0
+    far = reduce_vertices(path[:20], checker, deadline=_time.perf_counter() + 60.0)
+    np.testing.assert_array_equal(far, reduce_vertices(path[:20], checker))

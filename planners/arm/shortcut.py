@@ -30,19 +30,22 @@ def path_length(path: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if len(path) > 1 else 0.0
 
 
-def reduce_vertices(path: np.ndarray, checker: MotionChecker, all_pairs_max: int = 24) -> np.ndarray:
+def reduce_vertices(path: np.ndarray, checker: MotionChecker, all_pairs_max: int = 24,
+                    deadline: float | None = None) -> np.ndarray:
     """Drop waypoints that can be skipped with a valid straight edge, (M', dof) with M' <= M.
 
-    From each kept waypoint, jump to the farthest later waypoint it reaches directly. Paths of
-    at most ``all_pairs_max`` waypoints have every pair (i, j > i + 1) checked in ONE batched
-    call (a checker's fixed cost per call dominates small checks); longer ones one call per
-    kept waypoint.
+    From each kept waypoint, jump to the farthest later waypoint it reaches directly. Without a
+    ``deadline``, paths of at most ``all_pairs_max`` waypoints have every pair (i, j > i + 1)
+    checked in ONE batched call (a checker's fixed cost per call dominates small checks); longer
+    ones, and every path with a deadline (``time.perf_counter()`` s), one call per kept waypoint,
+    the deadline read between calls: once it has passed, the rest of the path is kept as it is
+    (its edges are valid already). Both ways keep the same waypoints when the deadline is not hit.
     """
     path = np.asarray(path, dtype=float)
     M = len(path)
     if M <= 2:
         return path
-    if M <= all_pairs_max:
+    if M <= all_pairs_max and deadline is None:
         i_idx, j_idx = np.triu_indices(M, k=2)
         reach = np.zeros((M, M), dtype=bool)
         reach[i_idx, j_idx] = checker.edges_valid(path[i_idx], path[j_idx])
@@ -55,6 +58,8 @@ def reduce_vertices(path: np.ndarray, checker: MotionChecker, all_pairs_max: int
     keep = [0]
     i = 0
     while i < M - 1:
+        if deadline is not None and time.perf_counter() > deadline:
+            return np.concatenate([path[keep], path[i + 1:]])
         cand = np.arange(i + 1, M)
         ok = checker.edges_valid(np.broadcast_to(path[i], (len(cand), path.shape[1])), path[cand])
         # i -> i+1 is an existing valid edge, so at least that one is accepted.
@@ -143,6 +148,6 @@ def shortcut_path(path: np.ndarray, checker: MotionChecker, rng: np.random.Gener
         checker.calls += 1
         return _shortcut_kernel.shortcut_path(np.ascontiguousarray(path, dtype=float), U, PATIENCE, MIN_GAIN,
                                               checker.sphere_search.rule(checker.step), tables)
-    path = reduce_vertices(path, checker)
+    path = reduce_vertices(path, checker, deadline=deadline)
     path = random_shortcuts(path, checker, rng, rounds=rounds, candidates=candidates, deadline=deadline)
-    return reduce_vertices(path, checker)
+    return reduce_vertices(path, checker, deadline=deadline)
