@@ -272,4 +272,8 @@ def test_potential_and_vfh_are_deterministic_for_a_seed():
     opts = {"resolution": 0.1, "escape": "random_walk", "max_escapes": 1}
     a = get_planner("mobile.potential").solve(prob, opts, seed=4)
     b = get_planner("mobile.potential").solve(prob, opts, seed=4)
-    assert a.stats == b.stats
+    untimed = [{k: v for k, v in r.stats.items() if not k.endswith("_time_s")} for r in (a, b)]
+    assert untimed[0] == untimed[1] and "search_time_s" in a.stats
+    assert a.status == b.status and a.solution.keys() == b.solution.keys()
+    for key in a.solution:
+        np.testing.assert_array_equal(a.solution[key], b.solution[key])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
@@ -13,8 +15,17 @@ from .validate import validate_se2_path
 
 
 def free_region(problem: MobilePlanProblem) -> Polygon | MultiPolygon:
-    """Free space of the reference point: obstacles grown by the footprint's radius + margin."""
-    return problem.world.free_space(problem.inflation)
+    """Free space of the reference point: obstacles grown by the footprint's radius + margin.
+
+    Computed once per world and growth (shapely geometries are immutable): the planners of one
+    problem share it."""
+    cache = problem.world.__dict__.setdefault("_free", {})
+    r = problem.inflation
+    if r not in cache:
+        if len(cache) > 8:
+            cache.clear()
+        cache[r] = problem.world.free_space(r)
+    return cache[r]
 
 
 def endpoint_problem(problem: MobilePlanProblem, free: Polygon | MultiPolygon) -> str | None:
@@ -43,8 +54,10 @@ def finish(problem: MobilePlanProblem, *, xy: np.ndarray | None = None, se2: np.
             raise ValueError("finish() needs xy or se2")
         se2 = with_headings(np.asarray(xy, dtype=float), float(problem.start[2]), float(problem.goal[2]))
     se2 = np.asarray(se2, dtype=float)
+    t0 = time.perf_counter()
     v = validate_se2_path(problem.world, problem.footprint, se2, eps_m=eps_m)
-    stats = {"path_length_m": path_length(se2), "waypoints": len(se2), **stats}
+    stats = {"path_length_m": path_length(se2), "waypoints": len(se2), **stats,
+             "validation_time_s": time.perf_counter() - t0}
     status = Status.SOLVED if v.valid else Status.FAILED
     msg = "" if v.valid else f"path failed FCL validation at segment {v.details.get('segment')}"
     return Result(status=status, planner="", message=msg, solution={"path": se2}, validation=v, stats=stats,

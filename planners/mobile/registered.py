@@ -8,6 +8,7 @@ the segments. OMPL planners check the exact footprint. Every path is validated b
 from __future__ import annotations
 
 import math
+import time
 from typing import Literal
 
 import numpy as np
@@ -57,11 +58,16 @@ def mobile_planner(planner_id: str) -> PlannerSpec:
 
 
 def _point_planner(problem: MobilePlanProblem, plan) -> Result:
+    """Free region (set-up, timed as ``setup_time_s``), ``plan(free)`` (``search_time_s``), validation."""
+    t0 = time.perf_counter()
     free = free_region(problem)
     msg = endpoint_problem(problem, free)
+    setup = time.perf_counter() - t0
     if msg:
-        return fail(Status.INFEASIBLE, msg)
+        return fail(Status.INFEASIBLE, msg, setup_time_s=setup)
+    t0 = time.perf_counter()
     path, stats = plan(free)
+    stats.update(setup_time_s=setup, search_time_s=time.perf_counter() - t0)
     if path is None:
         unreachable = stats.pop("unreachable", False)
         stats.pop("partial_path", None)
@@ -175,8 +181,15 @@ def _grid_resolution(problem: MobilePlanProblem, resolution: float | None) -> fl
 
 
 def _grid(problem: MobilePlanProblem, resolution: float | None):
-    """The occupancy grid of the grown obstacles that the grid planners search (``_grid_resolution``)."""
-    return grid_from_world(problem.world, _grid_resolution(problem, resolution), problem.inflation)
+    """The occupancy grid of the grown obstacles that the grid planners search (``_grid_resolution``),
+    rasterized once per world, cell and growth (the planners of one problem share it; nothing writes it)."""
+    key = (_grid_resolution(problem, resolution), problem.inflation)
+    cache = problem.world.__dict__.setdefault("_rasters", {})
+    if key not in cache:
+        if len(cache) > 8:
+            cache.clear()
+        cache[key] = grid_from_world(problem.world, *key)
+    return cache[key]
 
 
 def _check_raster(problem: MobilePlanProblem, options: WavefrontOptions | PotentialOptions) -> None:
@@ -203,16 +216,22 @@ class WavefrontOptions(PlannerOptions):
 @_register("mobile.wavefront", WavefrontOptions, lambda p, o: _check_raster(p, o))
 def solve_wavefront(problem: MobilePlanProblem, options: WavefrontOptions, seed: int, time_limit: float) -> Result:
     """Wavefront (BFS distance transform from the goal) and steepest descent."""
+    t0 = time.perf_counter()
     grid = _grid(problem, options.resolution)
     s, g, msg = _grid_endpoints(grid, problem)
+    setup = time.perf_counter() - t0
     if msg:
-        return fail(Status.INFEASIBLE, msg)
+        return fail(Status.INFEASIBLE, msg, setup_time_s=setup)
+    t0 = time.perf_counter()
     dist = wavefront_distances(grid.occ, tuple(g), options.connectivity)
     cells = descend(dist, tuple(s), options.connectivity)
+    search = time.perf_counter() - t0
     if cells is None:
-        return fail(Status.INFEASIBLE, "goal not reachable from the start on the grid")
+        return fail(Status.INFEASIBLE, "goal not reachable from the start on the grid", setup_time_s=setup,
+                    search_time_s=search)
     xy = np.vstack([problem.start[:2], grid.center_of(cells), problem.goal[:2]])
-    return finish(problem, xy=xy, grid_moves=int(dist[s[0], s[1]]), resolution_m=grid.resolution)
+    return finish(problem, xy=xy, grid_moves=int(dist[s[0], s[1]]), resolution_m=grid.resolution,
+                  setup_time_s=setup, search_time_s=search)
 
 
 class PotentialOptions(PlannerOptions):
@@ -231,14 +250,18 @@ class PotentialOptions(PlannerOptions):
 @_register("mobile.potential", PotentialOptions, lambda p, o: _check_raster(p, o))
 def solve_potential(problem: MobilePlanProblem, options: PotentialOptions, seed: int, time_limit: float) -> Result:
     """Potential field (attractive + repulsive or rotational) with local-minimum detection and escape."""
+    t0 = time.perf_counter()
     grid = _grid(problem, options.resolution)
     _, _, msg = _grid_endpoints(grid, problem)
+    setup = time.perf_counter() - t0
     if msg:
-        return fail(Status.INFEASIBLE, msg)
+        return fail(Status.INFEASIBLE, msg, setup_time_s=setup)
     prm = FieldParams(k_att=options.k_att, k_rep=options.k_rep, rho0=options.rho0, rotational=options.rotational,
                       step=options.step or grid.resolution / 2, escape=options.escape, max_steps=options.max_steps,
                       max_escapes=options.max_escapes)
+    t0 = time.perf_counter()
     path, stats = plan_potential(grid, problem.start, problem.goal, prm, seed, Deadline(time_limit))
+    stats.update(setup_time_s=setup, search_time_s=time.perf_counter() - t0)
     if path is None:
         return fail(Status.FAILED, f"stuck in local minima {stats['local_minima']}", **stats)
     return finish(problem, xy=path, **stats)
@@ -321,9 +344,10 @@ def solve_dwa(problem: MobilePlanProblem, options: DWAOptions, seed: int, time_l
     msg = endpoint_problem(problem, free)
     if msg:
         return fail(Status.INFEASIBLE, msg)
+    t0 = time.perf_counter()
     traj = plan_dwa(problem.world, problem.inflation, problem.start, problem.goal,
                     DWAParams(**options.model_dump()), base=base, time_limit=time_limit)
-    stats = {"control_periods": len(traj.controls),
+    stats = {"search_time_s": time.perf_counter() - t0, "control_periods": len(traj.controls),
              "goal_error_m": float(np.hypot(*(traj.states[-1, :2] - problem.goal[:2]))),
              "duration_s": float(traj.t[-1])}
     if not traj.reached:
@@ -346,8 +370,10 @@ def _ompl_geometric(space: str):
     def solve(problem: MobilePlanProblem, options: OmplGeometricOptions, seed: int, time_limit: float) -> Result:
         from .ompl_se2 import plan_geometric
 
+        t0 = time.perf_counter()
         path, stats = plan_geometric(problem, space, options.planner, time_limit, seed, options.resolution,
                                      options.simplify, options.step_m)
+        stats["search_time_s"] = time.perf_counter() - t0
         if path is None:
             return fail(Status.TIMEOUT, stats["reason"], **stats)
         return finish(problem, se2=path, **stats)
@@ -375,8 +401,10 @@ def solve_ompl_control(problem: MobilePlanProblem, options: OmplControlOptions, 
     """OMPL control-based RRT with the unicycle (differential-drive) model."""
     from .ompl_se2 import plan_control
 
+    t0 = time.perf_counter()
     path, stats = plan_control(problem, time_limit, seed, options.v_max, options.v_min, options.w_max,
                                options.step_s, options.goal_tolerance)
+    stats["search_time_s"] = time.perf_counter() - t0
     if path is None:
         return fail(Status.TIMEOUT, stats["reason"], **stats)
     return finish(problem, se2=path, **stats)

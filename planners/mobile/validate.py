@@ -34,6 +34,7 @@ import threading
 
 import fcl
 import numpy as np
+import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
@@ -69,28 +70,20 @@ def _tf(pose: np.ndarray) -> fcl.Transform:
     return fcl.Transform(_rotz(float(pose[2])), np.array([pose[0], pose[1], 0.0]))
 
 
-def _placed(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    """Robot-frame points (n, 2) placed at ``pose`` (x m, y m, yaw rad): world points (n, 2)."""
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-    return xy @ np.array([[c, s], [-s, c]]) + pose[:2]
+def _placed(xy: np.ndarray, poses: np.ndarray) -> np.ndarray:
+    """Robot-frame points (n, 2) placed at each of ``poses`` (K, 3) (x m, y m, yaw rad): world points (K·n, 2)."""
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    x = c * xy[:, 0] - s * xy[:, 1] + poses[:, :1]
+    y = s * xy[:, 0] + c * xy[:, 1] + poses[:, 1:2]
+    return np.column_stack([x.ravel(), y.ravel()])
 
 
 def _hull_ccw(pts: np.ndarray) -> np.ndarray:
-    """Convex hull (K, 2) of points (n, 2), counter-clockwise (Andrew's monotone chain)."""
-    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
-
-    def half(seq):
-        out: list = []
-        for q in seq:
-            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (q[1] - out[-2][1])
-                                     - (out[-1][1] - out[-2][1]) * (q[0] - out[-2][0])) <= 0:
-                out.pop()
-            out.append(q)
-        return out
-
-    rows = pts.tolist()
-    lower, upper = half(rows), half(rows[::-1])
-    return np.array(lower[:-1] + upper[:-1])
+    """Convex hull (K, 2) of points (n, 2) with positive area, counter-clockwise (GEOS)."""
+    ring = shapely.get_coordinates(shapely.convex_hull(shapely.multipoints(pts)))[:-1]
+    # A convex ring turns one way at every vertex: the first corner tells which.
+    (ax, ay), (bx, by), (cx, cy) = ring[:3].tolist()
+    return ring if (bx - ax) * (cy - by) - (by - ay) * (cx - bx) > 0 else ring[::-1]
 
 
 # A contact is located to this much motion (m) of any footprint point; a graze that FCL cannot
@@ -119,7 +112,9 @@ class FootprintChecker:
         self._exact = [fcl.CollisionObject(_prism(v, -0.25, 0.25), fcl.Transform()) for v in self._pieces]
         grown = exact.buffer(grow_m, join_style="mitre", mitre_limit=10.0) if grow_m > 0 else exact
         self._robot = self._robot_objects(grown) if grow_m > 0 else self._exact
-        self._obstacles, self._names = _world_objects(world)
+        self._obstacles, self._names, self._outlines = _world_objects(world)
+        self._lo = np.array([v.min(axis=0) for v in self._outlines])  # (K, 2) boxes of the outlines
+        self._hi = np.array([v.max(axis=0) for v in self._outlines])
         self._manager = fcl.DynamicAABBTreeCollisionManager()
         self._manager.registerObjects(self._obstacles)
         self._manager.setup()
@@ -155,54 +150,92 @@ class FootprintChecker:
 
     def clearance(self, pose: np.ndarray) -> float:
         """Distance (m) from the exact footprint at ``pose`` to the nearest obstacle or edge (≤ 0 if touching)."""
-        tf = _tf(pose)
-        best = math.inf
-        for o in self._exact:
-            o.setTransform(tf)
-            best = min(best, self._distance(o))
-        return float(best)
+        return self.clearance_bounds(pose)[0]
 
-    def _sweep_objects(self, a: np.ndarray, b: np.ndarray) -> list[tuple[fcl.CollisionObject, float]]:
-        """Per piece: its hull placed at poses ``a`` and ``b`` (an FCL object) and the excess (m) of the
-        turn, ``r_P Δ² / 8`` (the module docstring)."""
-        turn = (float(b[2] - a[2]) + math.pi) % (2 * math.pi) - math.pi
+    def clearance_bounds(self, pose: np.ndarray) -> tuple[float, float]:
+        """FCL's distance (m) of the exact footprint at ``pose`` (3,) and a certified lower bound on it
+        (``certified_distance``)."""
+        tf = _tf(pose)
+        pose = np.asarray(pose, dtype=float)[None]
+        est, low = math.inf, math.inf
+        for o, v in zip(self._exact, self._pieces, strict=True):
+            o.setTransform(tf)
+            e, lo = self.certified_distance(o, _placed(v, pose))
+            est, low = min(est, e), min(low, lo)
+        return float(est), float(low)
+
+    def certified_distance(self, o: fcl.CollisionObject, outline: np.ndarray) -> tuple[float, float]:
+        """(FCL's distance, a certified lower bound) (m) from the placed convex prism ``o``, whose outline
+        is ``outline`` (n, 2) (world frame), to the nearest obstacle or edge; both ≤ 0 when touching.
+
+        FCL's GJK distance is the gap between two points of the shapes, so never below the true one,
+        but it can stop above it (2e-5 m seen on hulls with nearly parallel edges). The bound: the
+        pieces in increasing order of their bounding-box gap (a lower bound), each certified by the
+        slab between the two outlines across FCL's nearest-point direction n (any unit n gives
+        ``min n·b − max n·a ≤`` the distance), until the next box gap is above the smallest bound.
+        """
+        self.queries += 1
+        lo, hi = outline.min(axis=0), outline.max(axis=0)
+        gap = np.hypot(np.maximum(0.0, np.maximum(self._lo[:, 0] - hi[0], lo[0] - self._hi[:, 0])),
+                       np.maximum(0.0, np.maximum(self._lo[:, 1] - hi[1], lo[1] - self._hi[:, 1])))
+        est = low = math.inf
+        req = fcl.DistanceRequest(enable_nearest_points=True)
+        for k in np.argsort(gap, kind="stable"):
+            if gap[k] >= low:
+                break
+            res = fcl.DistanceResult()
+            d = float(fcl.distance(o, self._obstacles[k], req, res))
+            if d <= 0:
+                return d, d
+            n = np.asarray(res.nearest_points[1][:2]) - np.asarray(res.nearest_points[0][:2])
+            norm = math.hypot(n[0], n[1])
+            slab = (float(np.min(self._outlines[k] @ n)) - float(np.max(outline @ n))) / norm if norm > 0 else 0.0
+            est, low = min(est, d), min(low, max(slab, float(gap[k])))
+        return est, min(low, est)
+
+    def _sweep_objects(self, poses: np.ndarray, turn2: float) -> list[tuple[fcl.CollisionObject, float]]:
+        """Per piece: the hull of the piece placed at every pose (K, 3) (an FCL object) and the excess (m)
+        ``r_P · turn2 / 8``, ``turn2`` the largest squared yaw change (rad²) of a segment between them."""
         out = []
         for v, r in zip(self._pieces, self._piece_radius, strict=True):
-            hull = _hull_ccw(np.vstack([_placed(v, a), _placed(v, b)]))
-            out.append((fcl.CollisionObject(_prism(hull, -0.25, 0.25), fcl.Transform()), r * turn * turn / 8))
+            hull = _hull_ccw(_placed(v, np.asarray(poses, dtype=float)))
+            out.append((fcl.CollisionObject(_prism(hull, -0.25, 0.25), fcl.Transform()), r * turn2 / 8, hull))
         return out
 
     def sweep_bound(self, a: np.ndarray, b: np.ndarray) -> float:
         """A lower bound (m) on the exact footprint's distance to every obstacle and edge over the straight
         SE2 motion from pose ``a`` to pose ``b`` (3,) (yaw the short way); exact for a translation.
         ``> 0`` proves the motion free; ``≤ 0`` proves nothing for a turn."""
+        turn = (float(b[2] - a[2]) + math.pi) % (2 * math.pi) - math.pi
+        return self.hull_bound(np.array([a, b]), turn * turn)
+
+    def hull_bound(self, poses: np.ndarray, turn2: float) -> float:
+        """A lower bound (m) on the exact footprint's distance over a motion through the poses (K, 3),
+        straight between consecutive ones with squared yaw changes ≤ ``turn2`` (rad²): every position
+        of a piece lies in the hull of its placements at the poses, grown by ``r_P · turn2 / 8``."""
         best = math.inf
-        for o, excess in self._sweep_objects(a, b):
-            d = self._distance(o)
-            best = min(best, d - excess if d > 0 else min(d, 0.0) - excess)
+        for o, excess, hull in self._sweep_objects(poses, turn2):
+            d = self.certified_distance(o, hull)[1]
+            best = min(best, (d if d > 0 else min(d, 0.0)) - excess)
         return float(best)
 
     def sweep_contact(self, a: np.ndarray, b: np.ndarray) -> str:
         """The obstacle or edge nearest to (or touching) the swept hulls of the motion from ``a`` to ``b``."""
-        objs = [o for o, _ in self._sweep_objects(a, b)]
-        d = [self._distance(o) for o in objs]
-        return self._name_of(objs[int(np.argmin(d))])
-
-    def _distance(self, o: fcl.CollisionObject) -> float:
-        """FCL distance (m) from the placed object ``o`` to the nearest obstacle or edge (≤ 0: touching)."""
-        self.queries += 1
-        data = fcl.DistanceData()
-        self._manager.distance(o, data, fcl.defaultDistanceCallback)
-        return float(data.result.min_distance)
+        objs = self._sweep_objects(np.array([a, b]), 0.0)
+        d = [self.certified_distance(o, hull)[0] for o, _, hull in objs]
+        return self._name_of(objs[int(np.argmin(d))][0])
 
 
-def _world_objects(world: PolygonWorld) -> tuple[list[fcl.CollisionObject], list[str]]:
-    """FCL prisms of the obstacles' convex pieces and four walls along the map edges, with their names."""
+def _world_objects(world: PolygonWorld) -> tuple[list[fcl.CollisionObject], list[str], list[np.ndarray]]:
+    """FCL prisms of the obstacles' convex pieces and four walls along the map edges, with their names
+    and outlines (n, 2) (m, world frame)."""
     objects: list[fcl.CollisionObject] = []
     names: list[str] = []
+    outlines: list[np.ndarray] = []
     for k, ob in enumerate(world.obstacles):
         for piece in convex_decomposition(ob):
-            objects.append(fcl.CollisionObject(_prism(_ccw(piece), -1.0, 1.0), fcl.Transform()))
+            outlines.append(_ccw(piece))
+            objects.append(fcl.CollisionObject(_prism(outlines[-1], -1.0, 1.0), fcl.Transform()))
             names.append(f"obstacle[{k}]")
     x0, y0, x1, y1 = world.bounds
     t = max(1.0, world.size)
@@ -213,7 +246,9 @@ def _world_objects(world: PolygonWorld) -> tuple[list[fcl.CollisionObject], list
     for name, (cx, cy, sx, sy) in walls.items():
         objects.append(fcl.CollisionObject(fcl.Box(sx, sy, 2.0), fcl.Transform(np.array([cx, cy, 0.0]))))
         names.append(name)
-    return objects, names
+        outlines.append(np.array([[cx - sx / 2, cy - sy / 2], [cx + sx / 2, cy - sy / 2], [cx + sx / 2, cy + sy / 2],
+                                  [cx - sx / 2, cy + sy / 2]]))
+    return objects, names, outlines
 
 
 def checker_for(world: PolygonWorld, footprint: np.ndarray) -> FootprintChecker:
@@ -246,20 +281,113 @@ def _segment_steps(path: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndar
     return step, np.linalg.norm(step[:, :2], axis=1) + radius * np.abs(step[:, 2])
 
 
-def first_contact(chk: FootprintChecker, a: np.ndarray, step: np.ndarray, length_m: float) -> float | None:
-    """The earliest fraction u ∈ [0, 1] of the motion ``a + u · step`` where the footprint may touch an
-    obstacle (to ``CONTACT_RESOLUTION_M`` of motion; ``length_m`` bounds any point's motion over it),
-    or None when ``sweep_bound`` proves it free. Depth first, earlier halves first."""
-    stack = [(0.0, 1.0)]
-    while stack:
-        u0, u1 = stack.pop()
-        if chk.sweep_bound(a + u0 * step, a + u1 * step) > 0:
-            continue
-        if length_m * (u1 - u0) <= CONTACT_RESOLUTION_M:
-            return u1
-        um = 0.5 * (u0 + u1)
-        stack += [(um, u1), (u0, um)]
-    return None
+class PathSearch:
+    """Bounds on the motion along an SE2 path (M >= 2, 3), over intervals of the path parameter
+    τ ∈ [0, M − 1] (τ = segment index + fraction of it).
+
+    An interval's bound is ``hull_bound`` of the poses at its ends and at the waypoints inside it (the
+    largest squared turn of the parts of segments it covers), cached: an interval spanning several
+    waypoints is split at its middle waypoint, one inside a segment at its midpoint, so a run of the
+    path far from every obstacle is settled by one query however many waypoints it has.
+    """
+
+    def __init__(self, chk: FootprintChecker, path: np.ndarray) -> None:
+        self.chk, self.path = chk, path
+        self.step, self.length = _segment_steps(path, chk.radius)
+        self.turn2 = self.step[:, 2] ** 2
+        self._bounds: dict[tuple[float, float], float] = {}
+        self._clear: dict[float, float] = {}
+
+    def pose(self, tau: float) -> np.ndarray:
+        s = min(int(tau), len(self.step) - 1)
+        return self.path[s] + (tau - s) * self.step[s]
+
+    def where(self, tau: float) -> tuple[int, float]:
+        """(segment, fraction) of τ."""
+        s = min(int(tau), len(self.step) - 1)
+        return s, float(tau - s)
+
+    def width(self, t0: float, t1: float) -> float:
+        """A bound (m) on how far any footprint point moves over [t0, t1]."""
+        s0, s1 = self.where(t0), self.where(t1)
+        if s0[0] == s1[0]:
+            return float(self.length[s0[0]] * (s1[1] - s0[1]))
+        inner = float(self.length[s0[0] + 1:s1[0]].sum())
+        return float(self.length[s0[0]] * (1 - s0[1]) + inner + self.length[s1[0]] * s1[1])
+
+    def split(self, t0: float, t1: float) -> float:
+        """The middle waypoint strictly inside (t0, t1), else the midpoint."""
+        k0, k1 = math.floor(t0) + 1, math.ceil(t1) - 1
+        return float((k0 + k1) // 2) if k0 <= k1 else 0.5 * (t0 + t1)
+
+    def bound(self, t0: float, t1: float) -> float:
+        """``hull_bound`` (m) of the motion over [t0, t1] (cached)."""
+        key = (t0, t1)
+        hit = self._bounds.get(key)
+        if hit is None:
+            k0, k1 = math.floor(t0) + 1, math.ceil(t1) - 1
+            poses = [self.pose(t0), *self.path[k0:k1 + 1], self.pose(t1)]
+            (s0, u0), (s1, u1) = self.where(t0), self.where(t1)
+            # The squared turn of each (part of a) segment covered: a fraction f of a segment turns f Δ.
+            frac = np.ones(s1 - s0 + 1)
+            frac[0] -= u0
+            frac[-1] -= 1.0 - u1  # (when s0 == s1 this leaves u1 - u0)
+            parts = self.turn2[s0:s1 + 1] * frac**2
+            hit = self._bounds[key] = self.chk.hull_bound(np.array(poses), float(parts.max(initial=0.0)))
+        return hit
+
+    def clearance(self, tau: float) -> tuple[float, float]:
+        """The exact footprint's distance (m) at τ and a certified lower bound on it (cached)."""
+        hit = self._clear.get(tau)
+        if hit is None:
+            hit = self._clear[tau] = self.chk.clearance_bounds(self.pose(tau))
+        return hit
+
+    def first_contact(self) -> float | None:
+        """The earliest τ where the footprint may touch an obstacle (to ``CONTACT_RESOLUTION_M`` of motion),
+        or None when the bounds prove the whole motion free. Depth first, earlier halves first."""
+        stack = [(0.0, float(len(self.step)))]
+        while stack:
+            t0, t1 = stack.pop()
+            if self.bound(t0, t1) > 0:
+                continue
+            if self.split(t0, t1) == 0.5 * (t0 + t1) and self.width(t0, t1) <= CONTACT_RESOLUTION_M:
+                return t1
+            tm = self.split(t0, t1)
+            stack += [(tm, t1), (t0, tm)]
+        return None
+
+    def min_clearance(self, tol_m: float) -> tuple[float, float, float]:
+        """(distance, certified lower bound, τ of the distance): the smallest exact-footprint distance (m)
+        along the motion, to within ``tol_m``, by branch and bound on intervals keyed by the larger of
+        their hull bound and the Lipschitz bound ``(d(t0) + d(t1) − width) / 2`` (distance is
+        1-Lipschitz in the motion of the footprint's points). Call after ``first_contact`` found none."""
+        import heapq
+
+        end = float(len(self.step))
+        (d0, c0), (d1, c1) = self.clearance(0.0), self.clearance(end)
+        best, at = (d0, 0.0) if d0 <= d1 else (d1, end)
+        # Nodes: (lower bound, t0, t1, certified d(t0), certified d(t1), hull bound included?).
+        heap = [(self.bound(0.0, end), 0.0, end, c0, c1, True)]
+        lower = math.inf  # the smallest bound of the nodes settled without splitting
+        while heap and heap[0][0] < best - tol_m:
+            b, t0, t1, e0, e1, hulled = heapq.heappop(heap)
+            if not hulled:  # the hull bound only for the nodes the search reaches
+                heapq.heappush(heap, (max(b, self.bound(t0, t1)), t0, t1, e0, e1, True))
+                continue
+            if self.width(t0, t1) <= 1e-9:
+                lower = min(lower, b)
+                continue
+            tm = self.split(t0, t1)
+            dm, em = self.clearance(tm)
+            if dm < best:
+                best, at = dm, tm
+            for a, c, ea, ec in ((t0, tm, e0, em), (tm, t1, em, e1)):
+                lip = 0.5 * (ea + ec - self.width(a, c))
+                heapq.heappush(heap, (max(b, lip), a, c, ea, ec, False))
+        if heap:
+            lower = min(lower, heap[0][0])
+        return float(best), float(min(lower, best)), at
 
 
 def validate_se2_path(world: PolygonWorld, footprint: np.ndarray, path: np.ndarray, *, eps_m: float = 0.01,
@@ -285,26 +413,26 @@ def validate_se2_path(world: PolygonWorld, footprint: np.ndarray, path: np.ndarr
     if not continuous:
         return _validate_sampled(chk, path, eps_m)
     how = f"fcl:swept-hull(exact footprint, contact to {CONTACT_RESOLUTION_M:g} m)"
-    step, length = _segment_steps(path, chk.radius)
-    roots = np.array([chk.sweep_bound(path[i], path[i + 1]) for i in range(len(step))])
-    hit = chk.collision(path[0]) if len(path) == 1 else None
-    if hit is not None:
-        return _invalid(chk, how, 0, path[0], hit, len(path))
-    for i in np.flatnonzero(roots <= 0):
-        u = first_contact(chk, path[i], step[i], float(length[i]))
-        if u is not None:
-            pose = path[i] + u * step[i]
-            near = max(0.0, u - CONTACT_RESOLUTION_M / max(float(length[i]), 1e-300))
-            return _invalid(chk, how, int(i), pose, chk.sweep_contact(path[i] + near * step[i], pose), len(path))
-    # The clearance search starts from the waypoints: the hull bounds settle most segments unsplit.
-    clear = np.array([chk.clearance(p) for p in path])
-    best, bound, k, u = clearance_along(chk, path, clear, clearance_tol_m, roots)
+    if len(path) == 1:
+        hit = chk.collision(path[0])
+        if hit is not None:
+            return _invalid(chk, how, 0, path[0], hit, 1)
+        d = chk.clearance(path[0])
+        return Validation(valid=True, collision_free=True, min_clearance_m=d, within_limits=True,
+                          checked_at=how + f"+clearance(tol={clearance_tol_m:g} m)", details={"segments": 0},
+                          min_clearance_segment=0, min_clearance_fraction=0.0, min_clearance_bound_m=d)
+    search = PathSearch(chk, path)
+    tau = search.first_contact()
+    if tau is not None:
+        s, u = search.where(tau)
+        back = search.pose(max(float(s), tau - CONTACT_RESOLUTION_M / max(float(search.length[s]), 1e-300)))
+        return _invalid(chk, how, s, search.pose(tau), chk.sweep_contact(back, search.pose(tau)), len(path))
+    best, bound, tau = search.min_clearance(clearance_tol_m)
+    s, u = search.where(tau)
     return Validation(valid=True, collision_free=True, min_clearance_m=best, within_limits=True,
                       checked_at=how + f"+clearance(tol={clearance_tol_m:g} m)",
-                      details={"segments": max(len(path) - 1, 0), "evaluations": chk.queries - spent},
-                      min_clearance_segment=min(k, max(len(path) - 2, 0)),
-                      min_clearance_fraction=float(u if k < len(path) - 1 else 1.0 if len(path) > 1 else 0.0),
-                      min_clearance_bound_m=bound)
+                      details={"segments": len(path) - 1, "evaluations": chk.queries - spent},
+                      min_clearance_segment=s, min_clearance_fraction=u, min_clearance_bound_m=bound)
 
 
 def _invalid(chk: FootprintChecker, how: str, segment: int, pose: np.ndarray, contact: str, n: int) -> Validation:
@@ -325,49 +453,3 @@ def _validate_sampled(chk: FootprintChecker, path: np.ndarray, eps_m: float) -> 
     clear = min(chk.clearance(p) for p in dense)
     return Validation(valid=True, collision_free=True, min_clearance_m=float(clear), within_limits=True,
                       checked_at=how, details={"samples": len(dense), "segments": max(len(path) - 1, 0)})
-
-
-def clearance_along(chk: FootprintChecker, dense: np.ndarray, clear: np.ndarray, tol_m: float,
-                    roots: np.ndarray | None = None) -> tuple[float, float, int, float]:
-    """Smallest exact-footprint distance (m) along the motion through the poses ``dense`` (S, 3).
-
-    ``clear`` (S,): the distances at those poses; ``roots`` (S-1,): each segment's ``sweep_bound``
-    (computed here when None). Between poses k and k + 1 the pose moves linearly (yaw the short way)
-    and no footprint point moves more than ``L_k = |Δxy| + r |Δyaw|`` (r the footprint's circumscribed
-    radius), so the distance is ``L_k``-Lipschitz in the fraction u and ``d ≥ (d_a + d_b − L_k (u_b − u_a)) / 2``
-    on an interval; the interval's ``sweep_bound`` is a second lower bound (exact for translations). A
-    branch and bound on intervals keyed by the larger of the two finds the minimum to within ``tol_m``.
-    Returns (distance, certified lower bound, sample index k, fraction u in [0, 1] towards sample k + 1).
-    """
-    import heapq
-
-    k = int(np.argmin(clear))
-    best, at = float(clear[k]), (k, 0.0)
-    if len(dense) == 1:
-        return best, best, k, 0.0
-    step, L = _segment_steps(dense, chk.radius)
-    if roots is None:
-        roots = np.array([chk.sweep_bound(dense[i], dense[i + 1]) for i in range(len(L))])
-    # Nodes: (lower bound, segment, u0, u1, d(u0), d(u1), sweep bound included?).
-    heap = [(max(roots[i], 0.5 * (clear[i] + clear[i + 1] - L[i])), i, 0.0, 1.0, clear[i], clear[i + 1], True)
-            for i in range(len(L))]
-    heapq.heapify(heap)
-    lower = best
-    while heap and heap[0][0] < best - tol_m:
-        bound, i, u0, u1, d0, d1, swept = heapq.heappop(heap)
-        if not swept:  # the hull bound only for the nodes the search reaches
-            b = max(bound, chk.sweep_bound(dense[i] + u0 * step[i], dense[i] + u1 * step[i]))
-            heapq.heappush(heap, (b, i, u0, u1, d0, d1, True))
-            continue
-        if L[i] * (u1 - u0) <= 1e-9:
-            lower = min(lower, bound)
-            continue
-        um = 0.5 * (u0 + u1)
-        dm = chk.clearance(dense[i] + um * step[i])
-        if dm < best:
-            best, at = dm, (i, um)
-        for a, b, da, db in ((u0, um, d0, dm), (um, u1, dm, d1)):
-            heapq.heappush(heap, (max(bound, 0.5 * (da + db - L[i] * (b - a))), i, a, b, da, db, False))
-    if heap:
-        lower = min(lower, heap[0][0])
-    return float(best), float(min(lower, best)), at[0], at[1]

@@ -36,6 +36,10 @@ class PolygonWorld:
         object.__setattr__(self, "bounds", b)
         object.__setattr__(self, "obstacles", tuple(as_polygon(o) for o in self.obstacles))
 
+    def __getstate__(self) -> dict:
+        # Derived caches kept on the world (FCL checkers, free regions, rasters: "_" keys) stay behind.
+        return {k: v for k, v in self.__dict__.items() if not k.startswith("_")}
+
     @cached_property
     def obstacle_union(self) -> Polygon | MultiPolygon:
         return unary_union(self.obstacles) if self.obstacles else Polygon()
