@@ -138,8 +138,24 @@ def grid_from_world(world: PolygonWorld, resolution: float, radius: float = 0.0)
     return OccupancyGrid(occ, resolution, (x0, y0))
 
 
+# Polygon worlds of the grids seen, by their cells, cell size and origin (a map is converted once per
+# process: ``compare --repeat`` and the planners of a problem file share it, and so the FCL checker and
+# free regions kept on the world). The world is immutable, so sharing it is safe.
+_GRID_WORLDS: dict[tuple, PolygonWorld] = {}
+
+
 def world_from_grid(grid: OccupancyGrid) -> PolygonWorld:
-    """Polygon world whose obstacles are the occupied cells (row runs merged, then united)."""
+    """Polygon world whose obstacles are the occupied cells (row runs merged, then united); cached per map."""
+    key = (grid.occ.shape, grid.occ.tobytes(), float(grid.resolution), tuple(map(float, grid.origin)))
+    hit = _GRID_WORLDS.get(key)
+    if hit is None:
+        if len(_GRID_WORLDS) >= 32:
+            _GRID_WORLDS.clear()
+        hit = _GRID_WORLDS[key] = _world_from_grid(grid)
+    return hit
+
+
+def _world_from_grid(grid: OccupancyGrid) -> PolygonWorld:
     occ = grid.occ
     h, w = occ.shape
     padded = np.zeros((h, w + 2), np.int8)
