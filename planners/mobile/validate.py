@@ -281,6 +281,11 @@ def _segment_steps(path: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndar
     return step, np.linalg.norm(step[:, :2], axis=1) + radius * np.abs(step[:, 2])
 
 
+# A turning interval's hull takes placements at most this far apart in yaw (rad), up to _MAX_SUB_POSES.
+_SUB_TURN_RAD = 0.05
+_MAX_SUB_POSES = 32
+
+
 class PathSearch:
     """Bounds on the motion along an SE2 path (M >= 2, 3), over intervals of the path parameter
     τ ∈ [0, M − 1] (τ = segment index + fraction of it).
@@ -333,7 +338,14 @@ class PathSearch:
             frac[0] -= u0
             frac[-1] -= 1.0 - u1  # (when s0 == s1 this leaves u1 - u0)
             parts = self.turn2[s0:s1 + 1] * frac**2
-            hit = self._bounds[key] = self.chk.hull_bound(np.array(poses), float(parts.max(initial=0.0)))
+            turn2 = float(parts.max(initial=0.0))
+            if s0 == s1 and turn2 > _SUB_TURN_RAD**2:
+                # Within one turning segment: the hull of placements every _SUB_TURN_RAD or less of it, so
+                # the excess r Δ² / 8 is that of the sub-steps (more hull vertices cost GJK almost nothing).
+                m = min(_MAX_SUB_POSES, math.ceil(math.sqrt(turn2) / _SUB_TURN_RAD))
+                poses = [self.pose(t) for t in np.linspace(t0, t1, m + 1)]
+                turn2 /= m * m
+            hit = self._bounds[key] = self.chk.hull_bound(np.array(poses), turn2)
         return hit
 
     def clearance(self, tau: float) -> tuple[float, float]:
