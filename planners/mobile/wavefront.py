@@ -4,17 +4,28 @@ Both loops are compiled with numba (``@njit(cache=True)``): the BFS is a plain F
 O(cells), and the descent walks one cell per step. numba is imported, and the kernels compiled (or loaded
 from the on-disk cache), on the first call, so importing this module stays light.
 
+Where the user waits: in a process where numba has not run yet (``motionkit solve`` of a mobile
+problem), that first call costs 0.7–1.7 s (numba's import and target set-up) for a search of
+0.1 ms on the library's grids. There, grids up to ``NUMPY_MAX_CELLS`` are searched by the same BFS
+level by level in numpy (1.7 ms on 100x100, 0.15 s on 1000x1000) and descended by the kernel's
+plain-Python code; once numba is set up (any kernel has run: ``warm_up``, compare workers, arm
+planners), the compiled kernels serve. BFS distances are unique, so both give the same field and
+path.
+
 Distances count moves: every move, straight or diagonal, costs 1 (the 8-connected distance is the
 chessboard metric around obstacles, not the Euclidean one).
 """
 
 from __future__ import annotations
 
+import sys
 from functools import cache
 
 import numpy as np
 
 UNREACHED = -1
+# Grids up to this many cells are searched in numpy while numba is not set up in the process.
+NUMPY_MAX_CELLS = 4_000_000
 
 # (drow, dcol) moves; the first four are the 4-connected ones. The order is the descent's tie-break.
 _MOVES = np.array([(0, 1), (0, -1), (1, 0), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1)], np.int64)
@@ -69,6 +80,42 @@ def _descend_kernel(dist, start_r, start_c, moves, out):
     return out.shape[0]
 
 
+def _bfs_levels(open_, goal, offsets, dist):
+    """``_bfs_kernel`` in numpy, one BFS level (all cells at the same distance) per step: the same field."""
+    open_[goal] = 0
+    dist[goal] = 0
+    front = np.array([goal], np.int64)
+    stamp = np.empty(open_.size, np.int64)  # dedupes a level without sorting (np.unique imports numpy.ma)
+    level = 0
+    while front.size:
+        level += 1
+        nb = (front[:, None] + offsets[None, :]).ravel()
+        nb = nb[open_[nb] != 0]
+        order = np.arange(nb.size)
+        stamp[nb] = order  # a cell reached twice keeps one of its entries: the one written last
+        nb = nb[stamp[nb] == order]
+        open_[nb] = 0
+        dist[nb] = level
+        front = nb
+
+
+def _compiled_ready() -> bool:
+    """Whether the compiled kernels are cheap to call now: loaded already, or numba's CPU target set up
+    by some other kernel (then loading these from the cache takes ~10 ms, not ~1 s)."""
+    if _kernels.cache_info().currsize:
+        return True
+    registry = sys.modules.get("numba.core.registry")
+    return registry is not None and "_toplevel_target_context" in vars(registry.cpu_target)
+
+
+def _engines(cells: int):
+    """(bfs, descend): the compiled kernels, or while numba is not set up and the grid is at most
+    ``NUMPY_MAX_CELLS``, the numpy BFS and the descent's plain-Python code."""
+    if cells > NUMPY_MAX_CELLS or _compiled_ready():
+        return _kernels()
+    return _bfs_levels, _descend_kernel
+
+
 @cache
 def _kernels():
     """The compiled (bfs, descend) pair; numba is imported here, on first use."""
@@ -101,7 +148,7 @@ def wavefront_distances(occ: np.ndarray, goal_rc: tuple[int, int], connectivity:
     np.logical_not(occ, out=open_[1:-1, 1:-1].view(bool))
     dist = np.full((h + 2, pw), UNREACHED, np.int32)
     offsets = moves[:, 0] * pw + moves[:, 1]
-    _kernels()[0](open_.ravel(), (r + 1) * pw + (c + 1), offsets, dist.ravel())
+    _engines(open_.size)[0](open_.ravel(), (r + 1) * pw + (c + 1), offsets, dist.ravel())
     return dist[1:-1, 1:-1].copy()
 
 
@@ -117,7 +164,7 @@ def descend(dist: np.ndarray, start_rc: tuple[int, int], connectivity: int = 4) 
     if dist[r, c] == UNREACHED:
         return None
     out = np.empty((int(dist[r, c]) + 1, 2), np.int64)
-    n = _kernels()[1](dist, r, c, moves, out)
+    n = _engines(dist.size)[1](dist, r, c, moves, out)
     if n < len(out):
         stuck = (int(out[n - 1, 0]), int(out[n - 1, 1]))
         raise ValueError(f"not a {connectivity}-connected wavefront field: cell {stuck} at distance {dist[stuck]} "
