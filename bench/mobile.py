@@ -79,9 +79,26 @@ def wavefront_plan(occ: np.ndarray, start_xy, goal_xy, conn: int) -> np.ndarray:
     return cells[:, ::-1].astype(float)  # (x, y) cell indices, as rtb reports them
 
 
+def numpy_wavefront_plan(occ: np.ndarray, goal_rc, start_rc, conn: int) -> np.ndarray:
+    """wavefront_distances + descend with the numpy engine (the one a fresh process runs)."""
+    from motionkit.planners.mobile import wavefront as wf
+
+    h, w = occ.shape
+    pw = w + 2
+    open_ = np.zeros((h + 2, pw), np.uint8)
+    np.logical_not(occ, out=open_[1:-1, 1:-1].view(bool))
+    dist = np.full((h + 2, pw), wf.UNREACHED, np.int32)
+    moves = wf._MOVES[:conn]
+    wf._bfs_levels(open_.ravel(), (goal_rc[0] + 1) * pw + goal_rc[1] + 1, moves[:, 0] * pw + moves[:, 1], dist.ravel())
+    d = np.ascontiguousarray(dist[1:-1, 1:-1])
+    out = np.empty((int(d[start_rc]) + 1, 2), np.int64)
+    wf._descend_kernel(d, start_rc[0], start_rc[1], moves, out)
+    return out
+
+
 def wavefront_cold_start_ms() -> float:
-    """The first wavefront plan on the issue's grid in a fresh interpreter (ms): numba import + loading the
-    compiled kernels from the on-disk cache (compiling them if the cache is missing), paid once per process."""
+    """The first wavefront plan on the issue's grid in a fresh interpreter (ms), as ``motionkit solve`` makes
+    it: numba is not set up there, so the numpy engine runs (planners/mobile/wavefront.py)."""
     import subprocess
     import sys
     from pathlib import Path
@@ -223,7 +240,11 @@ def grid_rows(G: np.ndarray, rtb: dict, rep: int, tmp: Path) -> list[tuple]:
         rows.append(e2e_row(case, label, text, t, r, target, rep, tmp))
     t_conv, _ = best_of(lambda: mobile_world._world_from_grid(OccupancyGrid(G, 1.0)), rep)
     rows.append((case, "  grid -> polygons (in e2e)", t_conv, None, None, None, "-", "-", ""))
-    rows.append((case, "wavefront 1st call (numba load)", wavefront_cold_start_ms(), None, None, None, "-", "-", ""))
+    rows.append((case, "wavefront 1st call, fresh process", wavefront_cold_start_ms(), None, None, None, "-", "-", ""))
+    for conn in (8, 4):  # the engine a fresh process (a CLI solve) uses, on the same grid
+        gd = (g[1], g[0])
+        t, _ = best_of(lambda conn=conn, gd=gd: numpy_wavefront_plan(G, gd, (s[1], s[0]), conn), 10 * rep)
+        rows.append((case, f"  wavefront {conn}-conn, numpy engine", t, None, None, None, "-", "-", ""))
     rows.append((case, "D* (rtb only)", math.nan, None, None, None, ref("dstar"), "-", ""))
     rows.append((case, "PRM 200 points (rtb only)", math.nan, None, None, None, ref("prm"), "-", ""))
     return rows
@@ -329,7 +350,10 @@ def main() -> None:
     rep = 10 if args.full else 3
     G = issue_grid()
     rtb = rtb_rows(args.rtb_python, rep)
-    solve_problem(load_problem(LIBRARY / "wavefront_grid.yaml"))  # numba kernels and imports, once
+    solve_problem(load_problem(LIBRARY / "wavefront_grid.yaml"))  # imports, once
+    from motionkit.planners.mobile.wavefront import _kernels
+
+    _kernels()  # the compiled wavefront for the algorithm rows (a fresh CLI process uses the numpy engine)
     with tempfile.TemporaryDirectory() as d:
         rows = grid_rows(G, rtb, rep, Path(d)) + polygon_rows(rep, Path(d)) + scaling_rows(G, rep, Path(d))
     if not args.no_library:

@@ -434,6 +434,7 @@ def solve_smooth(problem: MobilePlanProblem, options: SmoothOptions, seed: int, 
     from .smoothing import smooth_path
 
     spec = MOBILE_PLANNERS.get(options.base_planner) or get_planner(options.base_planner)
+    t0 = time.perf_counter()
     ref = spec.solve(problem, None, seed, time_limit)
     if not ref.solved:
         return fail(ref.status, f"base planner {options.base_planner} failed: {ref.message}")
@@ -444,7 +445,9 @@ def solve_smooth(problem: MobilePlanProblem, options: SmoothOptions, seed: int, 
                            n_intervals=options.n_intervals)
     except RuntimeError as e:
         return fail(Status.FAILED, str(e))
+    # search: the base plan (with its own validation) and the smoothing, everything before the final check
     out = finish(problem, se2=traj.dense, duration_s=float(traj.t[-1]), max_speed=traj.max_speed,
-                 max_curvature=traj.max_curvature, ipopt_status=traj.solver_status)
+                 max_curvature=traj.max_curvature, ipopt_status=traj.solver_status,
+                 search_time_s=time.perf_counter() - t0)
     out.solution.update({"t": traj.t, "states": traj.states, "controls": traj.controls})
     return out
