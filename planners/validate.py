@@ -536,6 +536,7 @@ def validate_trajectory(
     continuous: bool = True,
     rate_tolerance: float = 1e-6,
     clearance: bool = True,
+    geometry: bool = True,
 ) -> Validation:
     """Validate a timed trajectory sampled at ``times`` (K,) s with ``positions`` (K, dof).
 
@@ -544,6 +545,8 @@ def validate_trajectory(
     velocity is checked by finite differences of the positions (which bound the mean speed
     between samples, so sample densely). The positions are then validated as a path (straight
     segments between samples) with ``validate_path``. Times must increase strictly.
+    ``geometry=False`` leaves out that FCL pass (position and rate limits only): only for a
+    trajectory that stays on the segments of a path already validated (a trapezoid per segment).
     """
     scene = _as_scene(scene_or_robot)
     robot = scene.robot
@@ -579,7 +582,12 @@ def validate_trajectory(
                 "limit": float(bound[j]),
             }
             break
-    v = validate_path(scene, P, eps_m=eps_m, continuous=continuous, clearance=clearance)
+    if not geometry:
+        fail = _limit_failure(robot, P, "sample")
+        v = Validation(valid=fail is None, within_limits=fail is None, details=fail or {},
+                       checked_at="")
+    else:
+        v = validate_path(scene, P, eps_m=eps_m, continuous=continuous, clearance=clearance)
     if v.min_clearance_segment is not None and len(t) > 1:
         k, f = v.min_clearance_segment, v.min_clearance_fraction
         v.min_clearance_time_s = float(t[k] + f * (t[k + 1] - t[k]))
@@ -588,8 +596,11 @@ def validate_trajectory(
     if rate_fail:
         details.setdefault("stage", rate_fail["stage"])
         details["rate_violation"] = rate_fail
-    return replace(v, valid=bool(within and v.collision_free), within_limits=within,
-                   checked_at=v.checked_at + "+limits(position,rates)", details=details)
+    free = v.collision_free if geometry else True
+    return replace(v, valid=bool(within and free), within_limits=within,
+                   checked_at=(v.checked_at + "+limits(position,rates)" if geometry
+                               else "limits(position,rates); geometry: the validated path it stays on"),
+                   details=details)
 
 
 def clearance_profile(scene: Scene, path) -> tuple[np.ndarray, list[tuple[str, str]]]:

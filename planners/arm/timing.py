@@ -3,9 +3,10 @@
 First TOPP-RA (``trajectory.toppra_param``: a cubic spline through the waypoints, rest to rest,
 under the robot's velocity and acceleration limits). The spline leaves the straight segments at
 the corners, so the sampled trajectory is validated again (FCL, continuous, plus the rate
-limits); when that fails, each straight segment is timed rest to rest by the closed-form
-time-optimal trapezoid (``lspb_straight_line``), which stays on the validated path, and that is
-validated in turn.
+limits); when that fails, or when TOPP-RA's trajectory is no faster than stopping at every
+waypoint, each straight segment is timed rest to rest by the closed-form time-optimal trapezoid
+(``lspb_straight_line``). That stays on the validated path's segments, so the path's FCL check
+covers its geometry and only its position and rate limits are checked again.
 """
 
 from __future__ import annotations
@@ -80,13 +81,24 @@ def time_parameterize(problem: ArmPlanProblem, path: np.ndarray, settings: Timin
     if not (np.all(np.isfinite(lim.velocity)) and np.all(np.isfinite(lim.acceleration))):
         return Untimed("skipped: the robot has no finite velocity and acceleration limits")
     check = None
+    try:
+        trapezoid = _timed(path, lim, 1)
+    except TrajectoryError as exc:
+        return Untimed(f"no rest-to-rest timing along the path: {exc}")
     for method in range(len(METHODS)):
         try:
-            traj, waypoint_times = _timed(path, lim, method)
+            traj, waypoint_times = _timed(path, lim, method) if method == 0 else trapezoid
         except TrajectoryError as exc:
             return Untimed(f"TOPP-RA failed: {exc}")
+        if method == 0 and traj.duration >= trapezoid[0].duration:
+            # Stopping at every waypoint is no slower: TOPP-RA's answer is poor (seen: a 554 s
+            # trajectory for a 4.8 rad path whose trapezoids take 5 s), so take the trapezoids.
+            continue
         t, q, qd, qdd = traj.sample(settings.period_s)
-        check = validate_trajectory(problem.scene, t, q, qd, qdd, eps_m=eps_m, continuous=True, clearance=False)
+        # The trapezoids stay on the path's straight segments, which the path's own FCL check
+        # (discrete + continuous) has validated: only the limits are left to check.
+        check = validate_trajectory(problem.scene, t, q, qd, qdd, eps_m=eps_m, continuous=True, clearance=False,
+                                    geometry=method == 0)
         if check.valid:
             return TimedPath(t, q, qd, qdd, waypoint_times, float(traj.duration), METHODS[method], method + 1)
     return Untimed(f"the timed trajectory failed validation: {check.details.get('stage')}")
