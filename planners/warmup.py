@@ -8,6 +8,12 @@ limit that would turn a solvable problem into a time-out; later processes load t
 well under a second. ``warm_up`` makes those first calls on a tiny Panda problem. The
 comparison runner calls it in the parent before it forks its workers (which then inherit the
 compiled code), the test suite once per session.
+
+``prepare_robot`` does the per-robot work a run would otherwise repeat (the robot's sphere
+cover, its motion bound, the convex hulls of its meshes, and the kernels' signatures for its
+arrays): the comparison runner calls it in the parent for every problem's robot, so forked
+runs inherit it; each is computed once per robot object, whatever the scene, and the caches
+are keyed so that a run gets the same values it would have computed itself.
 """
 
 from __future__ import annotations
@@ -59,7 +65,9 @@ def warm_up() -> float:
     pose = np.eye(4)
     pose[:3, 3] = (0.6, 0.0, 0.4)
     scene = Scene([Obstacle("warm_up_box", Box((0.1, 0.1, 0.1)), pose)], robot)
-    q0 = np.asarray(robot.home, dtype=float)
+    # A writable copy: numba compiles one signature per array flag, and planners pass their own
+    # (writable) arrays; the read-only ``robot.home`` would compile a signature no run uses.
+    q0 = np.array(robot.home, dtype=float)
     q1 = q0 + 0.05
     scene.in_collision(q0)
     scene.in_collision_batch(np.vstack([q0, q1]))
@@ -81,3 +89,46 @@ def warm_up() -> float:
     for connectivity in (4, 8):
         descend(wavefront_distances(free, (0, 0), connectivity), (2, 2), connectivity)
     return time.perf_counter() - t0
+
+
+_PREPARED: dict[int, tuple] = {}
+
+
+def prepare_robot(robot) -> bool:
+    """Compute once per robot (object, keyed by its geometry tuple, which the catalog's copies of
+    one model share) what every arm run on it builds first: the default sphere checker's robot
+    model and kernel signatures, the motion bound and the mesh hulls the validator reads. Works
+    on an obstacle-free scene, so nothing of any problem's scene is done ahead of its run.
+    Returns True when it did the work now, False when it was done before (or the object is not
+    an arm with collision geometry)."""
+    geometries = getattr(robot, "geometries", None)
+    if not geometries or getattr(robot, "dof", 0) < 1:
+        return False
+    hit = _PREPARED.get(id(geometries))
+    if hit is not None and hit[0] is geometries:
+        return False
+    from .arm.checkers import motion_checker
+    from .arm.problem import ArmPlanProblem, JointGoal
+    from .arm.settings import CheckerSettings
+    from .scene import Scene
+    from .validate import validate_path
+
+    scene = Scene([], robot)
+    q0 = np.array(robot.home, dtype=float)
+    q1 = np.clip(q0 + 0.01, robot.limits.lower, robot.limits.upper)
+    problem = ArmPlanProblem(robot, scene, q0, JointGoal(q1[None]))
+    checker = motion_checker(problem, CheckerSettings())
+    checker.edges_valid(q0[None], q1[None])
+    scene.in_collision(q0)
+    validate_path(scene, np.vstack([q0, q1]), continuous=True)
+    _PREPARED[id(geometries)] = (geometries,)
+    return True
+
+
+def prepare_problem(problem) -> bool:
+    """``prepare_robot`` of an arm problem's robot (``problem.robot`` with a ``problem.scene``);
+    False for other problems."""
+    robot = getattr(problem, "robot", None)
+    if robot is None or getattr(problem, "scene", None) is None:
+        return False
+    return prepare_robot(robot)

@@ -759,6 +759,12 @@ def _prepare(task: RunTask) -> tuple[Any, dict[str, Any] | None]:
         record = result.to_dict()
         record["run"] = run_metadata(task, 0.0, t0, None)
         return None, record
+    with contextlib.suppress(Exception):
+        # Per-robot work (sphere cover, motion bound, mesh hulls, kernel signatures) once in this
+        # process, inherited by every forked run; a robot it fails on is the run's to report.
+        from motionkit.planners.warmup import prepare_problem
+
+        prepare_problem(loaded.problem)
     return loaded, None
 
 

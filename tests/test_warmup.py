@@ -26,3 +26,64 @@ def test_every_module_with_cached_kernels_is_listed():
     root = Path(warmup.__file__).resolve().parent
     cached = {str(p.relative_to(root)) for p in root.rglob("*.py") if re.search(r"njit\(cache=True", p.read_text())}
     assert cached == set(warmup.KERNEL_MODULES)
+
+
+def _signatures() -> dict[str, set[str]]:
+    """Every compiled numba dispatcher of motionkit and its compiled signatures."""
+    import gc
+
+    from numba.core.registry import CPUDispatcher
+
+    out: dict[str, set[str]] = {}
+    for obj in gc.get_objects():
+        if type(obj) is CPUDispatcher and obj.py_func.__module__.startswith("motionkit"):
+            out[f"{obj.py_func.__module__}.{obj.py_func.__qualname__}"] = set(map(str, obj.signatures))
+    return out
+
+
+def test_a_run_after_prepare_problem_compiles_nothing_and_refits_nothing():
+    """What ``compare``'s parent does per robot leaves a run no compilation and no sphere fit:
+    truth, the numba dispatchers' signature lists and the sphere-model cache before and after.
+    The robot (fingers 0.021 m open) is one no other test and not ``warm_up`` builds."""
+    import numpy as np
+    from motionkit.planners import spheres
+    from motionkit.planners.arm.problem import ArmPlanProblem, JointGoal
+    from motionkit.planners.registry import get_planner
+    from motionkit.planners.scene import Obstacle, Scene
+    from motionkit.robots.catalog import load_robot
+    from motionkit.robots.geometry import Box
+
+    def problem():
+        robot = load_robot("panda", finger_opening=0.021)
+        pose = np.eye(4)
+        pose[:3, 3] = (0.5, 0.0, 0.5)
+        q0 = np.array(robot.home, dtype=float)
+        goal = q0.copy()
+        goal[0] += 1.5
+        return ArmPlanProblem(robot, Scene([Obstacle("box", Box((0.2, 0.2, 0.2)), pose)], robot), q0,
+                              JointGoal(goal[None]))
+
+    first = problem()
+    assert warmup.prepare_problem(first) is True
+    assert warmup.prepare_problem(first) is False  # once per robot model
+    second = problem()
+    assert second.robot is not first.robot and warmup.prepare_problem(second) is False  # copies share it
+    models, before = dict(spheres._MODELS), _signatures()
+    planner = get_planner("arm.rrt_connect")
+    result = planner.solve(second, seed=0, time_limit=10.0)
+    assert result.status.value == "solved"
+    after = _signatures()
+    assert {k: v - before.get(k, set()) for k, v in after.items() if v - before.get(k, set())} == {}
+    assert spheres._MODELS.keys() == models.keys()
+    # The same answer as on a model nothing prepared ahead (a fresh robot object of its own).
+    np.testing.assert_array_equal(result.solution["path"], planner.solve(problem(), seed=0, time_limit=10.0)
+                                  .solution["path"])
+
+
+def test_prepare_problem_skips_problems_without_an_arm():
+    class NoRobot:
+        robot = None
+        scene = None
+
+    assert warmup.prepare_problem(NoRobot()) is False
+    assert warmup.prepare_robot(object()) is False
