@@ -115,6 +115,11 @@ _PLANNER_MODULES = (
     "motionkit.planners.arm",
 )
 _loaded = False
+# The package that registers the planners of an id's first component: ``get_planner`` imports only
+# that one (a solve of an arm problem need not import shapely, casadi or the mobile planners).
+_PREFIX_MODULES = {"ik": "motionkit.planners.ik", "traj": "motionkit.planners.trajectory",
+                   "cspace": "motionkit.planners.cspace", "mobile": "motionkit.planners.mobile",
+                   "arm": "motionkit.planners.arm"}
 
 
 def register_planner(id: str, kinds: tuple[str, ...] | list[str], options: type[PlannerOptions],
@@ -144,7 +149,16 @@ def _load_all() -> None:
 
 
 def get_planner(id: str) -> PlannerSpec:
-    _load_all()
+    """The planner registered as ``id``; ``UnknownPlannerError`` (listing every id) otherwise.
+
+    Imports only the package of the id's prefix (``_PREFIX_MODULES``) when that registers it,
+    every planner package otherwise."""
+    if id not in _REGISTRY:
+        prefix = id.split(".", 1)[0] if isinstance(id, str) else None
+        if prefix in _PREFIX_MODULES:
+            import_module(_PREFIX_MODULES[prefix])
+    if id not in _REGISTRY:
+        _load_all()
     try:
         return _REGISTRY[id]
     except KeyError:

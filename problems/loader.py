@@ -444,19 +444,21 @@ def resolve_planner(planner_id: str, kind: str, field: str = "planner") -> Any:
     planners for ``kind``) when it is not registered or does not accept ``kind``."""
     from motionkit.planners.registry import UnknownPlannerError, get_planner, list_planners
 
-    for_kind = [p.id for p in list_planners(kind)]
-    listing = ", ".join(for_kind) if for_kind else f"none registered for kind {kind!r}"
+    def listing() -> str:  # every planner package is imported for the message only
+        for_kind = [p.id for p in list_planners(kind)]
+        return ", ".join(for_kind) if for_kind else f"none registered for kind {kind!r}"
+
     try:
         planner = get_planner(planner_id)
     except UnknownPlannerError:
         raise UnknownPlannerIdError(
-            f"unknown planner {planner_id!r}", field=field, expected="one of " + listing, got=planner_id
+            f"unknown planner {planner_id!r}", field=field, expected="one of " + listing(), got=planner_id
         ) from None
     if kind not in planner.kinds:
         raise UnknownPlannerIdError(
             f"planner {planner_id!r} does not accept {kind} problems (it accepts {', '.join(planner.kinds)})",
             field=field,
-            expected="one of " + listing,
+            expected="one of " + listing(),
             got=planner_id,
         )
     return planner
