@@ -22,57 +22,86 @@ import time
 
 import numpy as np
 
-# Modules whose numba kernels are compiled with cache=True (relative to the planners package).
-KERNEL_MODULES = ("_sphere_kernel.py", "arm/_rrt_kernel.py", "arm/_shortcut_kernel.py", "ik/numeric.py",
-                  "mobile/wavefront.py", "scene.py")
+# Modules whose numba kernels are compiled with cache=True (relative to the planners package), by
+# the group of planners that call them; ``warm_up`` compiles a group's kernels together.
+KERNEL_GROUPS: dict[str, tuple[str, ...]] = {
+    "scene": ("scene.py",),  # URDF link poses and the FCL broad phase: every scene of a URDF arm
+    "arm": ("_sphere_kernel.py", "arm/_rrt_kernel.py", "arm/_shortcut_kernel.py"),  # sampling planners
+    "ik": ("ik/numeric.py",),  # numeric IK: ik planners, pose goals, Cartesian paths
+    "mobile": ("mobile/wavefront.py",),
+}
+KERNEL_MODULES = tuple(m for group in KERNEL_GROUPS.values() for m in group)
+
+# The groups a problem kind's planners may call (a kind not listed: every group).
+KIND_GROUPS: dict[str, tuple[str, ...]] = {
+    "arm_plan": ("scene", "arm", "ik"),
+    "ik": ("scene", "ik"),
+    "trajectory": ("scene", "ik"),
+    "time_parameterization": ("scene", "ik"),
+    "cspace": ("scene",),
+    "mobile_plan": ("mobile",),
+}
 
 
-def kernel_cache_present() -> bool:
-    """True when every kernel module has a numba cache index beside it (``__pycache__/<module>.*.nbi``),
-    i.e. this install has compiled its kernels before. With ``NUMBA_CACHE_DIR`` set the cache lives
-    elsewhere and is assumed present. A cache of another CPU still misses; that is not detected."""
+def groups_for_kind(kind: str) -> tuple[str, ...]:
+    """The kernel groups (``KERNEL_GROUPS`` keys) the planners of problem kind ``kind`` may call."""
+    return KIND_GROUPS.get(kind, tuple(KERNEL_GROUPS))
+
+
+def kernel_cache_present(groups=None) -> bool:
+    """True when every kernel module of ``groups`` (default: all) has a numba cache index beside it
+    (``__pycache__/<module>.*.nbi``), i.e. this install has compiled those kernels before. With
+    ``NUMBA_CACHE_DIR`` set the cache lives elsewhere and is assumed present. A cache of another
+    CPU still misses; that is not detected."""
     import os
     from pathlib import Path
 
     if os.environ.get("NUMBA_CACHE_DIR"):
         return True
     root = Path(__file__).resolve().parent
-    for rel in KERNEL_MODULES:
+    names = tuple(KERNEL_GROUPS) if groups is None else tuple(groups)
+    for rel in (m for g in names for m in KERNEL_GROUPS[g]):
         module = root / rel
         if not any((module.parent / "__pycache__").glob(f"{module.stem}.*.nbi")):
             return False
     return True
 
 
-def warm_up() -> float:
-    """Compile (or load from the cache) every compiled kernel; returns the seconds it took."""
-    t0 = time.perf_counter()
+def _tiny_panda():
+    """The Panda, a scene with one box and two nearby writable configurations (numba compiles one
+    signature per array flag, and planners pass their own writable arrays, not ``robot.home``)."""
     from motionkit.robots.catalog import load_robot
     from motionkit.robots.geometry import Box
 
-    from .arm.checkers import motion_checker
-    from .arm.problem import ArmPlanProblem, JointGoal
-    from .arm.rrt_connect import plan_rrt_connect
-    from .arm.settings import CheckerSettings
-    from .arm.shortcut import shortcut_path
-    from .ik.numeric import solve_ik_numeric
-    from .mobile.wavefront import descend, wavefront_distances
     from .scene import Obstacle, Scene
-    from .spheres import SphereChecker
-    from .validate import validate_path
 
     robot = load_robot("panda")
     pose = np.eye(4)
     pose[:3, 3] = (0.6, 0.0, 0.4)
     scene = Scene([Obstacle("warm_up_box", Box((0.1, 0.1, 0.1)), pose)], robot)
-    # A writable copy: numba compiles one signature per array flag, and planners pass their own
-    # (writable) arrays; the read-only ``robot.home`` would compile a signature no run uses.
     q0 = np.array(robot.home, dtype=float)
-    q1 = q0 + 0.05
+    return robot, scene, q0, q0 + 0.05
+
+
+def _warm_scene() -> None:
+    from .validate import validate_path
+
+    _, scene, q0, q1 = _tiny_panda()
     scene.in_collision(q0)
     scene.in_collision_batch(np.vstack([q0, q1]))
     scene.min_distance(q0)
     validate_path(scene, np.vstack([q0, q1]), continuous=True)
+
+
+def _warm_arm() -> None:
+    from .arm.checkers import motion_checker
+    from .arm.problem import ArmPlanProblem, JointGoal
+    from .arm.rrt_connect import plan_rrt_connect
+    from .arm.settings import CheckerSettings
+    from .arm.shortcut import shortcut_path
+    from .spheres import SphereChecker
+
+    robot, scene, q0, q1 = _tiny_panda()
     spheres = SphereChecker(scene)
     spheres.in_collision_batch(q0[None])
     spheres.edges_free(q0[None], q1[None], 0.05, swept=True)
@@ -84,10 +113,32 @@ def warm_up() -> float:
         plan_rrt_connect(q0, q1[None], checker, np.random.default_rng(0), time.perf_counter() + 5.0,
                          try_direct=False, max_iterations=1)
         shortcut_path(np.vstack([q0, 0.5 * (q0 + q1), q1]), checker, np.random.default_rng(0), rounds=2, candidates=2)
+
+
+def _warm_ik() -> None:
+    from .ik.numeric import solve_ik_numeric
+
+    robot, _, _, q1 = _tiny_panda()
     solve_ik_numeric(robot, robot.fk(q1), time_limit=5.0)
+
+
+def _warm_mobile() -> None:
+    from .mobile.wavefront import descend, wavefront_distances
+
     free = np.zeros((3, 3), dtype=bool)
     for connectivity in (4, 8):
         descend(wavefront_distances(free, (0, 0), connectivity), (2, 2), connectivity)
+
+
+_WARMERS = {"scene": _warm_scene, "arm": _warm_arm, "ik": _warm_ik, "mobile": _warm_mobile}
+
+
+def warm_up(groups=None) -> float:
+    """Compile (or load from the cache) the kernels of ``groups`` (``KERNEL_GROUPS`` keys; default:
+    every group); returns the seconds it took."""
+    t0 = time.perf_counter()
+    for name in KERNEL_GROUPS if groups is None else groups:
+        _WARMERS[name]()
     return time.perf_counter() - t0
 
 

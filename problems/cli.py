@@ -86,6 +86,9 @@ def _build_parser() -> argparse.ArgumentParser:
     copy.add_argument("patterns", nargs="*", metavar="NAME", help="library names or globs (default: all)")
     copy.add_argument("--force", action="store_true", help="overwrite files that exist in DIR")
 
+    warm = sub.add_parser("warmup", help="compile the numba kernels into their on-disk cache (once per install)")
+    warm.add_argument("--groups", nargs="+", metavar="GROUP", help="only these kernel groups (default: all)")
+
     sub.add_parser("compare", help="compare planners on a suite (motionkit compare --help)", add_help=False)
     sub.add_parser(
         "regress", help="check results against baselines (motionkit regress --help)", add_help=False
@@ -107,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
             # compare / regress parse their own arguments
             return _dispatch(argv[first], argv[first + 1 :])
         args = _build_parser().parse_args(argv)
-        handler = {"solve": _cmd_solve, "list": _cmd_list, "show": _cmd_show, "library": _cmd_library}[
+        handler = {"solve": _cmd_solve, "list": _cmd_list, "show": _cmd_show, "library": _cmd_library,
+                   "warmup": _cmd_warmup}[
             args.command
         ]
         return handler(args)
@@ -165,7 +169,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         )
     if args.view is not None:
         _viewable(loaded, args.view)  # bad input before the planners run, not after
-    _compile_kernels_once()
+    _compile_kernels_once(loaded.kind)
     results = solve_problem(loaded, planner_id=args.planner, seed=args.seed, time_limit=args.time_limit)
     print(f"{loaded.name} ({loaded.kind}, {path})")
     for r in results:
@@ -260,16 +264,35 @@ def plot_results(loaded, results: list, out: Path) -> Path:
     return out
 
 
-def _compile_kernels_once() -> None:
-    """On a fresh install, compile the numba kernels before any planner's clock starts: inside a
-    time limit, seconds of compilation would turn a solvable problem into a time-out. Later runs
-    find the cache and skip this (loading it costs each kernel's first call well under a second)."""
-    from motionkit.planners.warmup import kernel_cache_present, warm_up
+def _compile_kernels_once(kind: str) -> None:
+    """On a fresh install, compile the numba kernels the planners of problem kind ``kind`` may call
+    (``warmup.groups_for_kind``) before any planner's clock starts: inside a time limit, seconds
+    of compilation would turn a solvable problem into a time-out. Groups already in the cache are
+    skipped (loading one costs its kernels' first calls well under a second); ``motionkit warmup``
+    compiles every group ahead, e.g. right after installing."""
+    from motionkit.planners.warmup import groups_for_kind, kernel_cache_present, warm_up
 
-    if not kernel_cache_present():
-        print("motionkit: compiling the numba kernels once for this install (tens of seconds; later runs "
-              "load them from the cache)", file=sys.stderr)
-        warm_up()
+    missing = [g for g in groups_for_kind(kind) if not kernel_cache_present([g])]
+    if missing:
+        print(f"motionkit: compiling the numba kernels of {', '.join(missing)} once for this install (seconds "
+              "to tens of seconds; later runs load them from the cache; 'motionkit warmup' compiles all ahead)",
+              file=sys.stderr)
+        warm_up(missing)
+
+
+def _cmd_warmup(args: argparse.Namespace) -> int:
+    """Compile (or load) the kernels of ``--groups`` (default: all) and say how long it took."""
+    from motionkit.planners.warmup import KERNEL_GROUPS, kernel_cache_present, warm_up
+
+    groups = list(args.groups or KERNEL_GROUPS)
+    unknown = [g for g in groups if g not in KERNEL_GROUPS]
+    if unknown:
+        raise BadInput(f"unknown kernel group(s) {', '.join(unknown)}: expected {', '.join(KERNEL_GROUPS)}")
+    cached = [g for g in groups if kernel_cache_present([g])]
+    seconds = warm_up(groups)
+    print(f"kernels ready: {', '.join(groups)} in {seconds:.1f} s"
+          + (f" ({', '.join(cached)} loaded from the cache)" if cached else ""))
+    return EXIT_SOLVED
 
 
 def summarize_result(r) -> str:

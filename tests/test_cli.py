@@ -380,3 +380,28 @@ def test_show_plots_a_mobile_problem_in_the_plane(capsys, tmp_path):
     png = tmp_path / "mobile.png"
     code, out, _ = _run(capsys, "show", str(path), "--plot", str(png))
     assert code == 0 and "mobile_demo" in out and png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_warmup_compiles_the_named_groups_and_refuses_unknown_ones(capsys, monkeypatch):
+    from motionkit.planners import warmup
+
+    calls = []
+    real = warmup.warm_up
+    monkeypatch.setattr(warmup, "warm_up", lambda groups=None: calls.append(list(groups)) or real(groups))
+    code, out, _ = _run(capsys, "warmup", "--groups", "mobile", "scene")
+    assert code == 0 and calls == [["mobile", "scene"]]
+    assert "kernels ready: mobile, scene" in out
+    assert warmup.kernel_cache_present(["mobile", "scene"])
+    code, _, err = _run(capsys, "warmup", "--groups", "nope")
+    assert code == 2
+    _assert_one_line_error(err, "nope", "scene, arm, ik, mobile")
+
+
+def test_solve_compiles_only_the_kernel_groups_of_its_kind(capsys, monkeypatch):
+    from motionkit.planners import warmup
+
+    asked = []
+    monkeypatch.setattr(warmup, "kernel_cache_present", lambda groups=None: asked.append(tuple(groups)) or True)
+    code, _, _ = _run(capsys, "solve", "mobile/come_here.yaml")
+    assert code == 0
+    assert asked == [("mobile",)]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
 from motionkit.planners import warmup
 
 
@@ -16,8 +17,9 @@ def test_the_cache_is_present_after_the_warm_up_and_missing_for_an_uncompiled_mo
         module = root / rel
         assert module.is_file() and "cache=True" in module.read_text()
     assert warmup.kernel_cache_present()  # conftest warmed every kernel up
-    monkeypatch.setattr(warmup, "KERNEL_MODULES", (*warmup.KERNEL_MODULES, "registry.py"))
+    monkeypatch.setitem(warmup.KERNEL_GROUPS, "none", ("registry.py",))
     assert not warmup.kernel_cache_present()  # registry.py has no kernels, so no cache index
+    assert not warmup.kernel_cache_present(["none"]) and warmup.kernel_cache_present(["scene", "arm"])
     monkeypatch.setenv("NUMBA_CACHE_DIR", "/nonexistent")
     assert warmup.kernel_cache_present()  # a cache elsewhere is taken on trust
 
@@ -87,3 +89,44 @@ def test_prepare_problem_skips_problems_without_an_arm():
 
     assert warmup.prepare_problem(NoRobot()) is False
     assert warmup.prepare_robot(object()) is False
+
+
+_KIND_RUN = """
+import json, sys
+from motionkit.planners import warmup
+from motionkit.problems.loader import load_problem
+from motionkit.problems.run import solve_problem
+sys.path.insert(0, sys.argv[2])
+from test_warmup import _signatures
+loaded = load_problem(sys.argv[1])
+warmup.warm_up(warmup.groups_for_kind(loaded.kind))
+before = _signatures()
+results = solve_problem(loaded)
+after = _signatures()
+new = sorted(k for k, v in after.items() if v - before.get(k, set()))
+print(json.dumps({"kind": loaded.kind, "new": new, "status": [r.status.value for r in results]}))
+"""
+
+
+@pytest.mark.parametrize("name", ["arm/panda_table_moveit.yaml", "ik/panda_four_boxes.yaml", "mobile/come_here.yaml",
+                                  "trajectory/ur5_cartesian_line.yaml", "cspace/planar2r_disc_box.yaml"])
+def test_a_kinds_kernel_groups_hold_every_kernel_its_planners_call(name):
+    """After ``warm_up(groups_for_kind(kind))`` in a fresh process, solving a library problem of that
+    kind compiles or loads no further kernel (truth: the dispatchers' signature lists)."""
+    import json
+    import subprocess
+    import sys
+
+    from motionkit.problems.executor import library_root
+
+    out = subprocess.run([sys.executable, "-c", _KIND_RUN, str(library_root() / name), str(Path(__file__).parent)],
+                         capture_output=True, text=True, check=True)
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert got["new"] == [], got
+
+
+def test_kind_groups_name_known_groups_and_an_unknown_kind_gets_all():
+    for groups in warmup.KIND_GROUPS.values():
+        assert set(groups) <= set(warmup.KERNEL_GROUPS)
+    assert warmup.groups_for_kind("no_such_kind") == tuple(warmup.KERNEL_GROUPS)
+    assert warmup.groups_for_kind("mobile_plan") == ("mobile",)
