@@ -256,7 +256,9 @@ def toppra_parameterize(
     spline, s_way = path_spline(W)
     path = _spline_path(spline, s_way)
     grid = np.unique(np.concatenate([np.linspace(0.0, s_way[-1], gridpoints), s_way]))
-    logging.getLogger("toppra").setLevel(logging.ERROR)
+    toppra_log = logging.getLogger("toppra")
+    if toppra_log.level != logging.ERROR:  # setLevel clears every logger's cache: ~1 ms a call
+        toppra_log.setLevel(logging.ERROR)
     scale = 1.0
     attempts = 0
     while True:
