@@ -92,3 +92,27 @@ def test_toppra_planner_refuses_jerk_limits_and_bad_input():
     assert r.status.value == "failed" and "jerk" in r.message
     with pytest.raises(TrajectoryError):
         toppra_parameterize(np.array([[0.0, 0.0], [0.0, 0.0]]), 1.0, 1.0)
+
+
+def test_toppra_is_imported_without_matplotlib_and_its_plt_still_works():
+    """toppra's plotting import is deferred (``toppra_param._toppra_algorithm``). Truth: a fresh
+    interpreter's ``sys.modules`` after a TOPP-RA solve, and toppra's own ``plt`` drawing a figure."""
+    import subprocess
+    import sys
+
+    code = """
+import sys
+import numpy as np
+from motionkit.planners.trajectory import toppra_parameterize
+res = toppra_parameterize(np.array([[0.0, 0.0], [1.0, 0.5], [1.5, -0.5]]), [1.0, 1.0], [2.0, 2.0])
+assert res.trajectory.duration > 0
+print("matplotlib" in sys.modules, "matplotlib.pyplot" in sys.modules)
+import matplotlib
+matplotlib.use("Agg")
+import toppra.algorithm.algorithm as alg
+fig = alg.plt.figure()
+import matplotlib.pyplot as plt
+print(type(fig).__name__, alg.plt.gcf() is plt.gcf(), type(sys.modules["matplotlib.pyplot"]).__name__)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["False", "False", "Figure", "True", "module"]

@@ -13,7 +13,10 @@ solved again with scaled limits; the safety scaling and achieved margin are repo
 from __future__ import annotations
 
 import functools
+import importlib
 import logging
+import sys
+import types
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,8 +61,42 @@ def path_spline(waypoints: np.ndarray):
     return CubicSpline(s, W, axis=0, bc_type="clamped"), s
 
 
+class _Deferred(types.ModuleType):
+    """Stands in for a module while toppra is imported; the real module is imported on the first
+    attribute read (by then the stand-in is out of ``sys.modules``)."""
+
+    def __getattr__(self, attr: str):
+        return getattr(importlib.import_module(self.__name__), attr)
+
+
+def _toppra_algorithm():
+    """``toppra.algorithm``, imported without importing matplotlib.
+
+    toppra imports ``matplotlib.pyplot`` at import time for its plotting helpers only, which we
+    never call; that import is most of toppra's (0.5-1 s of a CLI solve). While toppra is
+    imported, ``matplotlib`` and ``matplotlib.pyplot`` are ``_Deferred`` stand-ins (removed from
+    ``sys.modules`` right after), so toppra's ``plt`` still works: it imports the real pyplot on
+    first use. When matplotlib is already imported, toppra gets the real one."""
+    algo = sys.modules.get("toppra.algorithm")
+    if algo is not None:
+        return algo
+    if "matplotlib" in sys.modules:
+        return importlib.import_module("toppra.algorithm")
+    mpl, plt = _Deferred("matplotlib"), _Deferred("matplotlib.pyplot")
+    mpl.pyplot = plt  # ``import matplotlib.pyplot as plt`` reads the attribute off the package
+    stand_ins = {"matplotlib": mpl, "matplotlib.pyplot": plt}
+    sys.modules.update(stand_ins)
+    try:
+        return importlib.import_module("toppra.algorithm")
+    finally:
+        for name, module in stand_ins.items():
+            if sys.modules.get(name) is module:
+                del sys.modules[name]
+
+
 def _spline_path(spline, s_way: np.ndarray):
     """A toppra geometric path on our own spline (toppra's SplineInterpolator would build a second one)."""
+    _toppra_algorithm()
     from toppra.interpolator import AbstractGeometricPath
 
     knots = spline.x
@@ -97,6 +134,7 @@ def _spline_path(spline, s_way: np.ndarray):
 @functools.lru_cache(maxsize=32)
 def _constraints(vmax: tuple[float, ...], amax: tuple[float, ...]):
     """toppra's joint velocity/acceleration constraints, cached: building them formats arrays (slow)."""
+    _toppra_algorithm()
     import toppra.constraint as constraint
 
     v = np.asarray(vmax)
@@ -241,8 +279,7 @@ def toppra_parameterize(
     overshoot between gridpoints, repaired by the uniform time stretch that bounds them
     (``torque.time_scale_for_torque``).
     """
-    import toppra.algorithm as algo
-
+    algo = _toppra_algorithm()
     W = np.asarray(waypoints, dtype=float)
     vmax = np.broadcast_to(np.asarray(vmax, dtype=float), (W.shape[1],))
     amax = np.broadcast_to(np.asarray(amax, dtype=float), (W.shape[1],))
