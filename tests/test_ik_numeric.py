@@ -426,3 +426,29 @@ def test_dh_chain_table_follows_a_replaced_tool():
     dp, _ = pose_errors(robot.fk(s.configurations[0]), T)
     assert dp <= TOL and robot.limits.within(s.configurations[0])
     assert np.allclose(_chain_fk_jacobian(_chain_of(robot), q)[1], T[:3, 3], atol=1e-12)
+
+
+def test_the_seed_tables_sobol_points_are_scipys_and_cached_on_disk(tmp_path, monkeypatch):
+    """Truth: ``scipy.stats.qmc`` itself; the cached file is read back (a fresh interpreter then
+    solves IK without importing scipy.stats), and a damaged entry is recomputed."""
+    import subprocess
+    import sys
+
+    from motionkit.planners.ik.numeric import sobol_unit_points
+    from scipy.stats import qmc
+
+    monkeypatch.setenv("MOTIONKIT_CACHE_DIR", str(tmp_path))
+    want = qmc.Sobol(d=7, scramble=True, seed=7).random(8192)
+    np.testing.assert_array_equal(sobol_unit_points(7, 8192, 7), want)
+    (entry,) = (tmp_path / "seed_tables").iterdir()
+    np.testing.assert_array_equal(np.load(entry), want)
+    np.testing.assert_array_equal(sobol_unit_points(7, 8192, 7), want)  # from the file
+    entry.write_bytes(b"not an array")
+    np.testing.assert_array_equal(sobol_unit_points(7, 8192, 7), want)
+    code = ("import sys\nfrom motionkit.robots.catalog import load_robot\n"
+            "from motionkit.planners.ik.numeric import solve_ik_numeric\n"
+            "r = load_robot('panda')\nq = np.array(r.home) + 0.1\n"
+            "s = solve_ik_numeric(r, r.fk(q), time_limit=5.0)\nprint(s.success, 'scipy.stats' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", "import numpy as np\n" + code], capture_output=True, text=True,
+                         check=True, env={**__import__("os").environ, "MOTIONKIT_CACHE_DIR": str(tmp_path)})
+    assert out.stdout.split() == ["True", "False"]

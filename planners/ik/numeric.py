@@ -574,6 +574,41 @@ SEED_TABLE_TRIES = 32  # restarts taken from the table (nearest poses first) bef
 SEED_TABLE_ANGLE_WEIGHT = 0.5
 
 
+def sobol_unit_points(dof: int, n: int, seed: int) -> np.ndarray:
+    """``qmc.Sobol(d=dof, scramble=True, seed=seed).random(n)``: (n, dof) points in [0, 1).
+
+    Cached on disk (``$MOTIONKIT_CACHE_DIR`` or ``~/.cache/motionkit``, ``seed_tables/``, keyed by
+    the arguments and the scipy and numpy versions, which fix the points): importing
+    ``scipy.stats`` costs 0.5-1 s per process, inside the first IK call's time limit. An entry
+    that cannot be read or has the wrong shape is recomputed; an unwritable cache is skipped."""
+    import os
+    import tempfile
+
+    import scipy
+
+    from .._cover_cache import cache_dir
+
+    path = cache_dir() / "seed_tables" / f"sobol_d{dof}_n{n}_s{seed}_scipy{scipy.__version__}_np{np.__version__}.npy"
+    try:
+        u = np.load(path, allow_pickle=False)
+        if u.shape == (n, dof) and u.dtype == np.float64:
+            return u
+    except (OSError, ValueError):
+        pass
+    from scipy.stats import qmc
+
+    u = qmc.Sobol(d=dof, scramble=True, seed=seed).random(n)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+        with os.fdopen(fd, "wb") as f:
+            np.save(f, u, allow_pickle=False)
+        os.replace(tmp, path)
+    except OSError:
+        pass  # a read-only home: the points are still right, only recomputed next time
+    return u
+
+
 class _SeedTable:
     """A fixed, well-spread set of configurations with their end-effector poses.
 
@@ -583,10 +618,8 @@ class _SeedTable:
     """
 
     def __init__(self, robot, lo: np.ndarray, hi: np.ndarray) -> None:
-        from scipy.stats import qmc
-
         self.source = robot.limits
-        u = qmc.Sobol(d=robot.dof, scramble=True, seed=7).random(SEED_TABLE_SIZE)
+        u = sobol_unit_points(robot.dof, SEED_TABLE_SIZE, 7)
         self.Q = lo + u * (hi - lo)
         T = robot.fk_batch(self.Q)
         # Features f = (p, w·vec R): ‖f − f*‖² = ‖p − p*‖² + w²‖R − R*‖_F², so a ranking costs one
