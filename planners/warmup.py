@@ -48,6 +48,18 @@ def groups_for_kind(kind: str) -> tuple[str, ...]:
     return KIND_GROUPS.get(kind, tuple(KERNEL_GROUPS))
 
 
+def groups_for_problem(kind: str, problem=None) -> tuple[str, ...]:
+    """``groups_for_kind``, without numeric IK for an arm problem with joint goals (only pose goals
+    call IK)."""
+    groups = groups_for_kind(kind)
+    if kind == "arm_plan" and problem is not None:
+        from .arm.problem import JointGoal
+
+        if isinstance(getattr(problem, "goal", None), JointGoal):
+            groups = tuple(g for g in groups if g != "ik")
+    return groups
+
+
 def kernel_cache_present(groups=None) -> bool:
     """True when every kernel module of ``groups`` (default: all) has a numba cache index beside it
     (``__pycache__/<module>.*.nbi``), i.e. this install has compiled those kernels before. With

@@ -169,7 +169,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         )
     if args.view is not None:
         _viewable(loaded, args.view)  # bad input before the planners run, not after
-    _compile_kernels_once(loaded.kind)
+    _prepare_kernels(loaded)
     results = solve_problem(loaded, planner_id=args.planner, seed=args.seed, time_limit=args.time_limit)
     print(f"{loaded.name} ({loaded.kind}, {path})")
     for r in results:
@@ -264,20 +264,22 @@ def plot_results(loaded, results: list, out: Path) -> Path:
     return out
 
 
-def _compile_kernels_once(kind: str) -> None:
-    """On a fresh install, compile the numba kernels the planners of problem kind ``kind`` may call
-    (``warmup.groups_for_kind``) before any planner's clock starts: inside a time limit, seconds
-    of compilation would turn a solvable problem into a time-out. Groups already in the cache are
-    skipped (loading one costs its kernels' first calls well under a second); ``motionkit warmup``
-    compiles every group ahead, e.g. right after installing."""
-    from motionkit.planners.warmup import groups_for_kind, kernel_cache_present, warm_up
+def _prepare_kernels(loaded) -> None:
+    """Compile, or load from the cache, the numba kernels the planners of the problem may call
+    (``warmup.groups_for_problem``) before any planner's clock starts, as ``compare`` does in
+    its parent: on a fresh install compilation takes seconds, and a planner's first call would
+    otherwise also pay numba's start-up and the cache loads (about a second) inside its time
+    limit. Groups already in the cache are loaded, not compiled; ``motionkit warmup`` compiles
+    every group ahead, e.g. right after installing."""
+    from motionkit.planners.warmup import groups_for_problem, kernel_cache_present, warm_up
 
-    missing = [g for g in groups_for_kind(kind) if not kernel_cache_present([g])]
+    groups = groups_for_problem(loaded.kind, loaded.problem)
+    missing = [g for g in groups if not kernel_cache_present([g])]
     if missing:
         print(f"motionkit: compiling the numba kernels of {', '.join(missing)} once for this install (seconds "
               "to tens of seconds; later runs load them from the cache; 'motionkit warmup' compiles all ahead)",
               file=sys.stderr)
-        warm_up(missing)
+    warm_up(groups)
 
 
 def _cmd_warmup(args: argparse.Namespace) -> int:

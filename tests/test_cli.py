@@ -397,11 +397,19 @@ def test_warmup_compiles_the_named_groups_and_refuses_unknown_ones(capsys, monke
     _assert_one_line_error(err, "nope", "scene, arm, ik, mobile")
 
 
-def test_solve_compiles_only_the_kernel_groups_of_its_kind(capsys, monkeypatch):
+def test_solve_prepares_only_the_kernel_groups_of_its_problem(capsys, monkeypatch):
+    """The groups ``solve`` compiles (when missing) and loads before the planners' clocks: the
+    kind's, without numeric IK for joint goals (truth: ``warmup.KIND_GROUPS`` and the goal type)."""
     from motionkit.planners import warmup
 
-    asked = []
+    asked, warmed = [], []
     monkeypatch.setattr(warmup, "kernel_cache_present", lambda groups=None: asked.append(tuple(groups)) or True)
-    code, _, _ = _run(capsys, "solve", "mobile/come_here.yaml")
-    assert code == 0
-    assert asked == [("mobile",)]
+    monkeypatch.setattr(warmup, "warm_up", lambda groups=None: warmed.append(tuple(groups)) or 0.0)
+    assert _run(capsys, "solve", "mobile/come_here.yaml")[0] == 0
+    assert asked == [("mobile",)] and warmed == [("mobile",)]
+    asked.clear(), warmed.clear()
+    assert _run(capsys, "solve", "arm/panda_table_joint_goal.yaml", "--planner", "arm.rrt_connect")[0] == 0
+    assert warmed == [("scene", "arm")] and asked == [("scene",), ("arm",)]
+    asked.clear(), warmed.clear()
+    assert _run(capsys, "solve", "ik/panda_four_boxes.yaml", "--planner", "ik.numeric")[0] == 0
+    assert warmed == [warmup.KIND_GROUPS["ik"]]

@@ -99,7 +99,7 @@ from motionkit.problems.run import solve_problem
 sys.path.insert(0, sys.argv[2])
 from test_warmup import _signatures
 loaded = load_problem(sys.argv[1])
-warmup.warm_up(warmup.groups_for_kind(loaded.kind))
+warmup.warm_up(warmup.groups_for_problem(loaded.kind, loaded.problem))
 before = _signatures()
 results = solve_problem(loaded)
 after = _signatures()
@@ -108,11 +108,12 @@ print(json.dumps({"kind": loaded.kind, "new": new, "status": [r.status.value for
 """
 
 
-@pytest.mark.parametrize("name", ["arm/panda_table_moveit.yaml", "ik/panda_four_boxes.yaml", "mobile/come_here.yaml",
+@pytest.mark.parametrize("name", ["arm/panda_table_moveit.yaml", "arm/planar3r_pose_goal.yaml",
+                                  "ik/panda_four_boxes.yaml", "mobile/come_here.yaml",
                                   "trajectory/ur5_cartesian_line.yaml", "cspace/planar2r_disc_box.yaml"])
 def test_a_kinds_kernel_groups_hold_every_kernel_its_planners_call(name):
-    """After ``warm_up(groups_for_kind(kind))`` in a fresh process, solving a library problem of that
-    kind compiles or loads no further kernel (truth: the dispatchers' signature lists)."""
+    """After ``warm_up(groups_for_problem(kind, problem))`` in a fresh process, solving a library
+    problem of that kind compiles or loads no further kernel (truth: the dispatchers' signature lists)."""
     import json
     import subprocess
     import sys
