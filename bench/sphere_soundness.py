@@ -1,0 +1,122 @@
+"""Soundness of the sphere checker against FCL on MotionBenchMaker scenes, one row per robot.
+
+    python bench/sphere_soundness.py                      # every robot, >= 10,000 configurations each
+    python bench/sphere_soundness.py --robots ur5,fetch --configs 2000 --cover standard
+
+For each robot, problem files of every MBM family are loaded through the problem-file loader
+(``load_problem``, as ``motionkit solve`` loads them; default: the imported files under
+/tmp/mk/imp/<robot>/), and configurations are drawn in each scene: half uniform within the
+joint limits, half near the request's start and goal (Gaussian, sigma 0.3 rad, clipped to the
+limits), since planners spend most of their checks there. Each configuration is tested by the
+sphere checker the planner uses (``SphereChecker``, cover ``fine`` by default) and by FCL
+(``Scene.in_collision_batch``: world and self, the SRDF's disabled pairs honoured by both).
+
+Columns: configurations, sphere-free, FCL-free, false-free (sphere-free but FCL colliding: must
+be 0), false-colliding % (share of the FCL-free configurations the spheres flag), and the same
+two for self-collision alone (the robot in an empty scene). The run fails (exit 1) on any
+false-free configuration.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROBOTS = ("panda", "cpanda", "ur5", "fetch", "baxter")
+
+
+def problem_files(root: Path, robot: str, per_family: int) -> list[Path]:
+    """The first ``per_family`` problem files of every family folder of ``robot`` under ``root``
+    (``root/<robot>/<family>_<robot>/*.yaml``; Baxter's families are its own)."""
+    files = []
+    for folder in sorted(p for p in (root / robot).iterdir() if p.is_dir()):
+        files.extend(sorted(folder.glob("*.yaml"))[:per_family])
+    return files
+
+
+def sample_configs(problem, n: int, rng: np.random.Generator, sigma: float = 0.3) -> np.ndarray:
+    """(n, dof) configurations: half uniform within the limits, half near the start and the joint goals."""
+    lim = problem.robot.limits
+    lo = np.where(np.isfinite(lim.lower), lim.lower, -np.pi)
+    hi = np.where(np.isfinite(lim.upper), lim.upper, np.pi)
+    uniform = rng.uniform(lo, hi, size=(n - n // 2, problem.dof))
+    anchors = [problem.start]
+    goal = getattr(problem.goal, "configurations", None)
+    if goal is not None:
+        anchors.extend(np.atleast_2d(goal))
+    A = np.asarray(anchors)[rng.integers(0, len(anchors), size=n // 2)]
+    near = np.clip(A + sigma * rng.normal(size=A.shape), lo, hi)
+    return np.vstack([uniform, near])
+
+
+def compare(problem, Q: np.ndarray, cover: str) -> dict:
+    """Sphere vs FCL answers for ``Q`` in the problem's scene and, self-collision alone, in an empty one."""
+    from motionkit.planners.scene import Scene
+    from motionkit.planners.spheres import SphereChecker
+
+    out = {}
+    for tag, scene in (("all", problem.scene), ("self", Scene((), robot=problem.robot))):
+        spheres = SphereChecker(scene, cover=cover).in_collision_batch(Q)
+        fcl = scene.in_collision_batch(Q)
+        out[tag] = (spheres, fcl)
+    return out
+
+
+def robot_row(robot: str, root: Path, configs: int, per_family: int, cover: str, seed: int) -> dict:
+    """The counts of one robot over its sampled scenes."""
+    from motionkit.problems.loader import load_problem
+
+    files = problem_files(root, robot, per_family)
+    if not files:
+        raise SystemExit(f"no problem files for {robot} under {root}")
+    per_scene = int(np.ceil(configs / len(files)))
+    rng = np.random.default_rng(seed)
+    tot = {k: 0 for k in ("n", "sfree", "ffree", "false_free", "false_coll", "self_ffree", "self_false_free",
+                          "self_false_coll")}
+    for f in files:
+        problem = load_problem(f).problem
+        Q = sample_configs(problem, per_scene, rng)
+        res = compare(problem, Q, cover)
+        s, c = res["all"]
+        ss, sc = res["self"]
+        tot["n"] += len(Q)
+        tot["sfree"] += int((~s).sum())
+        tot["ffree"] += int((~c).sum())
+        tot["false_free"] += int((~s & c).sum())
+        tot["false_coll"] += int((s & ~c).sum())
+        tot["self_ffree"] += int((~sc).sum())
+        tot["self_false_free"] += int((~ss & sc).sum())
+        tot["self_false_coll"] += int((ss & ~sc).sum())
+    tot["scenes"] = len(files)
+    return tot
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robots", default=",".join(ROBOTS))
+    ap.add_argument("--configs", type=int, default=10_000, help="configurations per robot (at least)")
+    ap.add_argument("--per-family", type=int, default=3, help="scenes per MBM family")
+    ap.add_argument("--root", type=Path, default=Path("/tmp/mk/imp"), help="imported problem files")
+    ap.add_argument("--cover", default="fine", choices=("standard", "fine", "tight"))
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    head = (f"{'robot':8} {'scenes':>6} {'configs':>8} {'sph-free':>8} {'FCL-free':>8} {'false-free':>10} "
+            f"{'false-coll %':>12} {'self false-free':>15} {'self false-coll %':>17}")
+    print(f"sphere cover {args.cover!r}, configurations half uniform, half near start/goal")
+    print(head)
+    bad = 0
+    for robot in args.robots.split(","):
+        t = robot_row(robot, args.root, args.configs, args.per_family, args.cover, args.seed)
+        fc = 100.0 * t["false_coll"] / max(t["ffree"], 1)
+        sfc = 100.0 * t["self_false_coll"] / max(t["self_ffree"], 1)
+        print(f"{robot:8} {t['scenes']:>6} {t['n']:>8} {t['sfree']:>8} {t['ffree']:>8} {t['false_free']:>10} "
+              f"{fc:>12.1f} {t['self_false_free']:>15} {sfc:>17.1f}", flush=True)
+        bad += t["false_free"] + t["self_false_free"]
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
