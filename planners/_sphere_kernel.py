@@ -149,7 +149,7 @@ def _body_centres(FR, Fp, n_f, n_i, Wb):
 
 @njit(cache=True, fastmath=_FMA)
 def _world_hit(bodies, grow, FR, Fp, Wb, n_f, n_i, o_f, o_cyl, o_ball, near, stack):
-    """True when a leaf sphere under ``bodies`` (radii + ``grow``) touches an obstacle; stops at the first.
+    """True when a leaf sphere under ``bodies`` (radii + ``grow[body]``) touches an obstacle; stops at the first.
 
     ``Wb`` (NB, 3) holds the bodies' world centres (``_body_centres``); ``o_ball`` (4, O) the
     obstacles' bounding balls by column (centre, radius) for a vectorized broad phase; ``near``
@@ -159,7 +159,8 @@ def _world_hit(bodies, grow, FR, Fp, Wb, n_f, n_i, o_f, o_cyl, o_ball, near, sta
     for bi in range(bodies.shape[0]):
         root = bodies[bi]
         f = n_i[root, 0]
-        x, y, z, rb = Wb[root, 0], Wb[root, 1], Wb[root, 2], n_f[root, 3] + grow
+        g = grow[root]
+        x, y, z, rb = Wb[root, 0], Wb[root, 1], Wb[root, 2], n_f[root, 3] + g
         for o in range(n_o):  # every obstacle at once (SIMD): the body's ball against its bounding ball
             dx, dy, dz, reach = x - o_ball[0, o], y - o_ball[1, o], z - o_ball[2, o], rb + o_ball[3, o]
             near[o] = dx * dx + dy * dy + dz * dz <= reach * reach
@@ -171,7 +172,7 @@ def _world_hit(bodies, grow, FR, Fp, Wb, n_f, n_i, o_f, o_cyl, o_ball, near, sta
             v = root
             top = 0
             while True:
-                r = n_f[v, 3] + grow
+                r = n_f[v, 3] + g
                 reach = r + o_f[o, 17]  # the obstacle's bounding ball first (cheap)
                 if v == root or dx * dx + dy * dy + dz * dz <= reach * reach:
                     lx = o_f[o, 0] * dx + o_f[o, 3] * dy + o_f[o, 6] * dz
@@ -211,17 +212,19 @@ def _segment_gap2(px, py, pz, ax, ay, az, bx, by, bz):
 
 @njit(cache=True, fastmath=_FMA)
 def _self_hit(grow, FR, Fp, Wb, n_f, n_i, c_f, bp_i, gp, stack_a, stack_b):
-    """True when two leaf spheres of a listed group pair (radii + ``grow``) overlap; stops at the first.
+    """True when two leaf spheres of a listed group pair overlap, radii grown by ``grow[NB + p]``
+    in all for body pair p (NB = ``Wb.shape[0]``); stops at the first.
 
     ``Wb`` (NB, 3) holds the bodies' world centres (``_body_centres``). Nodes below
     ``c_f.shape[0]`` (bodies and groups) also have an enclosing capsule ``c_f`` (end a (3), end b
     (3), radius): a pair whose spheres meet is still dropped when one node's capsule misses the
     other node's sphere (both are enclosing, so either test alone is a valid necessary condition).
     """
-    g2 = 2.0 * grow
     n_caps = c_f.shape[0]
+    n_bodies = Wb.shape[0]
     for p in range(bp_i.shape[0]):
         A, B = bp_i[p, 0], bp_i[p, 1]
+        g2 = grow[n_bodies + p]
         dx, dy, dz = Wb[A, 0] - Wb[B, 0], Wb[A, 1] - Wb[B, 1], Wb[A, 2] - Wb[B, 2]
         reach = n_f[A, 3] + n_f[B, 3] + g2
         if dx * dx + dy * dy + dz * dz > reach * reach:
@@ -282,7 +285,7 @@ def _self_hit(grow, FR, Fp, Wb, n_f, n_i, c_f, bp_i, gp, stack_a, stack_b):
 
 
 @njit(cache=True)
-def _scratch(n_frames, n_bodies, n_obstacles, stack_size):
+def _scratch(n_frames, n_bodies, n_obstacles, stack_size, n_pairs):
     Wb = np.empty((n_bodies, 3))
     near = np.empty(n_obstacles, dtype=np.bool_)
     FR = np.zeros((n_frames, 3, 3))
@@ -292,7 +295,8 @@ def _scratch(n_frames, n_bodies, n_obstacles, stack_size):
     stack = np.empty(stack_size, dtype=np.int64)
     stack_a = np.empty(stack_size, dtype=np.int64)
     stack_b = np.empty(stack_size, dtype=np.int64)
-    return FR, Fp, Wb, near, stack, stack_a, stack_b
+    # Sphere growth per body (world test) then per body pair (self test): none unless swept.
+    return FR, Fp, Wb, near, stack, stack_a, stack_b, np.zeros(n_bodies + n_pairs)
 
 
 @njit(cache=True)
@@ -301,7 +305,8 @@ def configs_hit(Q, world_bodies, check_self, n_bodies, stack_size, j_f, j_i, n_f
     """(N,) bool: configuration Q[n] (N, J) has a sphere under ``world_bodies`` touching an obstacle
     or, with ``check_self``, two spheres of a listed group pair overlapping. Nodes 0 … ``n_bodies`` − 1
     are the bodies; ``stack_size`` bounds the traversal stacks (see ``spheres.SphereChecker``)."""
-    FR, Fp, Wb, near, stack, stack_a, stack_b = _scratch(j_i.shape[0] + 1, n_bodies, o_f.shape[0], stack_size)
+    FR, Fp, Wb, near, stack, stack_a, stack_b, none = _scratch(j_i.shape[0] + 1, n_bodies, o_f.shape[0], stack_size,
+                                                               bp_i.shape[0])
     out = np.zeros(Q.shape[0], dtype=np.bool_)
     S, C = np.empty_like(Q), np.empty_like(Q)
     fill_sincos(Q, S, C)  # all at once: a vector loop
@@ -309,26 +314,30 @@ def configs_hit(Q, world_bodies, check_self, n_bodies, stack_size, j_f, j_i, n_f
         body_poses(Q, n, S, C, j_f, j_i, FR, Fp)
         _body_centres(FR, Fp, n_f, n_i, Wb)
         # Self first: on random configurations it flags more of them per unit time than the world test.
-        hit = check_self and _self_hit(0.0, FR, Fp, Wb, n_f, n_i, c_f, bp_i, gp, stack_a, stack_b)
+        hit = check_self and _self_hit(none, FR, Fp, Wb, n_f, n_i, c_f, bp_i, gp, stack_a, stack_b)
         if not hit:
-            hit = _world_hit(world_bodies, 0.0, FR, Fp, Wb, n_f, n_i, o_f, o_cyl, o_ball, near, stack)
+            hit = _world_hit(world_bodies, none, FR, Fp, Wb, n_f, n_i, o_f, o_cyl, o_ball, near, stack)
         out[n] = hit
     return out
 
 
 @njit(cache=True)
-def edges_free(A, B, step, counts, swept, weights, world_bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i, c_f, o_f,
-               o_cyl, o_ball, bp_i, gp):
+def edges_free(A, B, step, counts, swept, growth_weights, world_bodies, n_bodies, stack_size, j_f, j_i, n_f, n_i,
+               c_f, o_f, o_cyl, o_ball, bp_i, gp):
     """(E,) bool: every sample of the edge A[e] → B[e] (E, J) is free.
 
     An edge of max-norm length d gets n = max(1, ceil(d / step − 1e-9)) steps (or ``counts[e]``
     when ``counts`` holds one count per edge), samples
     t_k = k / n for k = 0 … n, tested end first, then start, then midpoints breadth-first
-    (bisection order), stopping at the first hit. With ``swept`` every sphere grows by half
-    ``weights · |B[e] − A[e]| / n``, the bound on any point's motion between two samples.
+    (bisection order), stopping at the first hit. With ``swept``, ``growth_weights`` (NB + BP, J)
+    m/rad: against the world the spheres of body b grow by half ``growth_weights[b] · |B[e] − A[e]|
+    / n``, the bound on the motion of any point of that body's geometry between two samples; the
+    spheres of body pair p by half ``growth_weights[NB + p] · |B[e] − A[e]| / n`` in all, the bound
+    on the two bodies' relative motion (the joints that move both move them rigidly together).
     """
     J = A.shape[1]
-    FR, Fp, Wb, near, stack, stack_a, stack_b = _scratch(J + 1, n_bodies, o_f.shape[0], stack_size)
+    FR, Fp, Wb, near, stack, stack_a, stack_b, grow = _scratch(J + 1, n_bodies, o_f.shape[0], stack_size,
+                                                               bp_i.shape[0])
     out = np.ones(A.shape[0], dtype=np.bool_)
     q, S, C = np.empty((1, J)), np.empty((1, J)), np.empty((1, J))
     dq = np.empty(J)
@@ -347,13 +356,14 @@ def edges_free(A, B, step, counts, swept, weights, world_bodies, n_bodies, stack
     hi = np.empty(2 * n_max + 1, dtype=np.int64)
     for e in range(A.shape[0]):
         n = steps[e]
-        grow = 0.0
         for j in range(J):
             dq[j] = B[e, j] - A[e, j]
         if swept:
-            for j in range(J):
-                grow += weights[j] * abs(dq[j] / n)
-            grow *= 0.5
+            for b in range(grow.shape[0]):
+                g = 0.0
+                for j in range(J):
+                    g += growth_weights[b, j] * abs(dq[j] / n)
+                grow[b] = 0.5 * g
         inv = 1.0 / n
         # Bisection order: a queue of intervals (lo, hi) whose interior is still untested.
         head, tail = 0, 1
@@ -395,7 +405,8 @@ def edges_first_hit(A, B, counts, world_bodies, n_bodies, stack_size, j_f, j_i, 
     0 … n − 1 whose sample A + ((k + 1) / n)(B − A) has a contact, or n when none has (the start
     itself is not tested). Samples in order from the start, so the valid prefix is exact."""
     J = A.shape[1]
-    FR, Fp, Wb, near, stack, stack_a, stack_b = _scratch(J + 1, n_bodies, o_f.shape[0], stack_size)
+    FR, Fp, Wb, near, stack, stack_a, stack_b, none = _scratch(J + 1, n_bodies, o_f.shape[0], stack_size,
+                                                               bp_i.shape[0])
     out = np.empty(A.shape[0], dtype=np.int64)
     q, S, C = np.empty((1, J)), np.empty((1, J)), np.empty((1, J))
     for e in range(A.shape[0]):
@@ -408,8 +419,8 @@ def edges_first_hit(A, B, counts, world_bodies, n_bodies, stack_size, j_f, j_i, 
             fill_sincos(q, S, C)
             body_poses(q, 0, S, C, j_f, j_i, FR, Fp)
             _body_centres(FR, Fp, n_f, n_i, Wb)
-            if _world_hit(world_bodies, 0.0, FR, Fp, Wb, n_f, n_i, o_f, o_cyl, o_ball, near, stack) or _self_hit(
-                0.0, FR, Fp, Wb, n_f, n_i, c_f, bp_i, gp, stack_a, stack_b
+            if _world_hit(world_bodies, none, FR, Fp, Wb, n_f, n_i, o_f, o_cyl, o_ball, near, stack) or _self_hit(
+                none, FR, Fp, Wb, n_f, n_i, c_f, bp_i, gp, stack_a, stack_b
             ):
                 out[e] = k
                 break

@@ -22,8 +22,14 @@ used for meshes (``MESH_COVERS``): h = 8 mm (margin h/√3 = 4.6 mm) and, for th
 cover, slack 15 mm and a 15 mm grid of interior centres (the Panda: 270 spheres, about 5 %
 false collisions on random MBM configurations), for the "fine" cover slack 6 mm and a 10 mm
 grid (874 spheres, about 3.7 %, each test about a third slower: the planners' choice, since
-a tighter model leaves narrow passages open); primitives: slack 5 mm on capsules/cylinders,
-box cells of at least 1 cm.
+a tighter model leaves narrow passages open), for the "tight" cover h = 5 mm, slack 3 mm and a
+6 mm grid (``REFINED_COVER``; about 2.3 times the fine cover's spheres, fitting takes minutes once).
+In every cover, the meshes of near-permanent neighbours (non-allowed pairs whose covers overlap on
+30 % of random configurations or more: the UR5's base and upper arm, 17 mm apart in every pose,
+and its forearm and second wrist link) are refitted tight; with the fine cover alone the UR5's
+self test flagged about 90 % of the FCL-free configurations in MBM scenes, refitted 11 %
+(``bench/sphere_soundness.py``). Primitives: slack 5 mm on capsules/cylinders, box cells of at
+least 1 cm.
 
 **Checking.** A compiled kernel (numba, ``_sphere_kernel``, imported when the first checker is
 built) walks a sphere tree per configuration: bodies (the spheres one rigid frame carries) →
@@ -38,7 +44,10 @@ one vector loop), then the non-allowed body pairs → group pairs → cluster an
 (bounding-ball broad phase, then one exact point–core distance formula for boxes, spheres,
 capsules and cylinders; meshes as their box), stopping at the first contact. Bodies that
 provably cannot reach any obstacle (a distance bound along the chain) skip the world test,
-except on swept edges, whose spheres grow. A subtree is entered
+except on swept edges, whose spheres grow: each body's by its own motion bound against the world,
+and each self pair's by the bound on the two bodies' relative motion (the joints that move one of
+them and not the other; ``_growth_weights``), so the base never grows and a forearm and wrist move
+together under the shoulder joints. A subtree is entered
 only when its enclosing volume touches, tested exactly, so the answer is that of testing every
 sphere against every obstacle and every non-allowed sphere pair: as conservative as the
 covering. ``edges_free`` samples each edge in bisection order and stops it at its first hit.
@@ -173,8 +182,19 @@ def cover_mesh(
     return centres, radii + surface_step_m / np.sqrt(3.0)
 
 
-MESH_COVERS = {"standard": {"slack_m": 0.015, "grid_m": 0.015}, "fine": {"slack_m": 0.006, "grid_m": 0.010}}
+REFINED_COVER = {"surface_step_m": 0.005, "slack_m": 0.003, "grid_m": 0.006}
+"""``cover_mesh`` parameters of the "tight" cover, also used for the meshes of near-permanent
+neighbours in every cover (``_neighbour_geometries``): margin h/√3 = 2.9 mm and slack 3 mm, so a
+cover reaches at most about 6 mm beyond its mesh (the fine cover about 11 mm)."""
+
+MESH_COVERS = {"standard": {"slack_m": 0.015, "grid_m": 0.015}, "fine": {"slack_m": 0.006, "grid_m": 0.010},
+               "tight": REFINED_COVER}
 """``cover_mesh`` parameters of the named robot covers (see the module docstring)."""
+
+NEIGHBOUR_RATE = 0.3
+"""A non-allowed pair of geometries whose covers overlap on at least this share of random
+configurations is a near-permanent neighbour (the UR5's base and upper arm, 17 mm apart in every
+pose, overlap on 70 %): its meshes get ``REFINED_COVER``."""
 
 
 def _check_cover(cover: str) -> None:
@@ -249,9 +269,23 @@ _MODELS: dict[tuple[str, int, str], tuple[tuple, SphereModel]] = {}
 
 
 def _fit_robot(robot: ArmModel, cover: str) -> SphereModel:
+    """The robot's sphere model with the ``cover`` meshes, the meshes of near-permanent neighbour
+    pairs (``_neighbour_geometries``) refitted with ``REFINED_COVER`` (each cover still contains
+    its geometry, so the model stays conservative; only its false contacts drop)."""
+    model = _fit_geometries(robot, cover, refined=frozenset())
+    refined = _neighbour_geometries(robot, model)
+    return _fit_geometries(robot, cover, refined) if refined else model
+
+
+def _fit_geometries(robot: ArmModel, cover: str, refined: frozenset[int]) -> SphereModel:
     links, centres, radii, owner = [], [], [], []
     for i, g in enumerate(robot.geometries):
-        C, r = cover_shape(g.shape, cover=cover)
+        if i in refined and isinstance(g.shape, Mesh):
+            from ._cover_cache import cached_cover
+
+            C, r = cached_cover(cover_mesh, g.shape.vertices, g.shape.faces, **REFINED_COVER)
+        else:
+            C, r = cover_shape(g.shape, cover=cover)
         off = np.asarray(g.offset, dtype=float)
         centres.append(C @ off[:3, :3].T + off[:3, 3])
         radii.append(r + _ROUNDING_MARGIN)
@@ -265,6 +299,53 @@ def _fit_robot(robot: ArmModel, cover: str) -> SphereModel:
         radius=np.concatenate(radii),
         geometry=np.concatenate(owner).astype(int),
     )
+
+
+def _neighbour_geometries(robot: ArmModel, model: SphereModel, samples: int = 64) -> frozenset[int]:
+    """Mesh geometries (indices) of the non-allowed pairs on different links whose covers overlap
+    on at least ``NEIGHBOUR_RATE`` of ``samples`` configurations drawn with a fixed seed within the
+    limits (±π where a joint is unbounded): the same set on every build."""
+    lim = robot.limits
+    lo = np.where(np.isfinite(lim.lower), lim.lower, -np.pi)
+    hi = np.where(np.isfinite(lim.upper), lim.upper, np.pi)
+    Q = lo + np.random.default_rng(0).random((samples, robot.dof)) * (hi - lo)
+    C = model.centres_world(np.asarray(robot.link_poses_batch(Q)))  # (N, S, 3)
+    geoms, names = robot.geometries, model.geometry_names
+    idx = [np.flatnonzero(model.geometry == g) for g in range(len(geoms))]
+    # A bounding ball per geometry and configuration prunes the pairs that are far apart.
+    ball_c = np.stack([C[:, i].mean(axis=1) for i in idx], axis=1)
+    ball_r = np.stack([(np.linalg.norm(C[:, i] - ball_c[:, g, None], axis=2) + model.radius[i]).max(axis=1)
+                       for g, i in enumerate(idx)], axis=1)
+    need = int(np.ceil(NEIGHBOUR_RATE * samples))
+    out: set[int] = set()
+    for a in range(len(geoms)):
+        for b in range(a + 1, len(geoms)):
+            if geoms[a].link == geoms[b].link or robot.allowed(names[a], names[b]):
+                continue
+            if not (isinstance(geoms[a].shape, Mesh) or isinstance(geoms[b].shape, Mesh)):
+                continue
+            near = np.flatnonzero(np.linalg.norm(ball_c[:, a] - ball_c[:, b], axis=1) <= ball_r[:, a] + ball_r[:, b])
+            if len(near) < need:
+                continue
+            if _overlaps(C[near], ball_c[near], ball_r[near], model.radius, idx, a, b) >= need:
+                out.update(g for g in (a, b) if isinstance(geoms[g].shape, Mesh))
+    return frozenset(out)
+
+
+def _overlaps(C: np.ndarray, ball_c: np.ndarray, ball_r: np.ndarray, radius: np.ndarray, idx: list[np.ndarray],
+              a: int, b: int) -> int:
+    """In how many of the configurations (centres ``C`` (K, S, 3)) the covers of geometries a and b
+    overlap; each side first pruned to its spheres that reach the other's bounding ball."""
+    hits = 0
+    ra, rb = radius[idx[a]], radius[idx[b]]
+    for k in range(len(C)):
+        A, B = C[k, idx[a]], C[k, idx[b]]
+        ka = np.linalg.norm(A - ball_c[k, b], axis=1) <= ra + ball_r[k, b]
+        kb = np.linalg.norm(B - ball_c[k, a], axis=1) <= rb + ball_r[k, a]
+        if ka.any() and kb.any():
+            gap = np.linalg.norm(A[ka][:, None] - B[kb][None], axis=2) - ra[ka][:, None] - rb[kb]
+            hits += bool((gap <= 0).any())
+    return hits
 
 
 # ---- obstacles as flat arrays: one distance formula for every primitive ------------------------
@@ -568,6 +649,26 @@ def _can_reach(screws: _Screws, robot: ArmModel, body: np.ndarray, frame: np.nda
     return (gap <= reach[:, None] + T[None, :, 16] + 1e-6).any(axis=1)
 
 
+def _growth_weights(bound, geometry_body: np.ndarray, n_bodies: int, bp_i: np.ndarray) -> np.ndarray:
+    """(NB + BP, J) m/rad, the swept edges' growth rates (``_sphere_kernel.edges_free``).
+
+    Row b < NB: per joint, the largest motion bound of body b's geometries
+    (``validate.MotionBound.geometry_weights`` (G, J); ``geometry_body`` (G,) their bodies), so a
+    joint step Δq moves no point of body b more than ``W[b] · |Δq|``. Row NB + p, body pair
+    ``bp_i[p]`` = (a, b): the relative pose of b in a's frame depends only on the joints that move
+    one of them and not the other (a joint moving both carries them rigidly), so a point of one
+    moves relative to the other by at most the sum over those joints of its own body's rate.
+    """
+    J = bound.geometry_weights.shape[1]
+    W = np.zeros((n_bodies, J))
+    moves = np.zeros((n_bodies, J), dtype=bool)
+    np.maximum.at(W, geometry_body, bound.geometry_weights)
+    np.logical_or.at(moves, geometry_body, bound.geometry_moves)
+    a, b = bp_i[:, 0], bp_i[:, 1]
+    pair = W[a] * (moves[a] & ~moves[b]) + W[b] * (moves[b] & ~moves[a])
+    return np.vstack([W, pair])
+
+
 class SphereChecker:
     """Conservative collision checks of a robot's sphere model against a scene (compiled, numba).
 
@@ -644,9 +745,13 @@ class SphereChecker:
         # The kernels' trailing arguments, bound once (a call re-validates nothing of them).
         self._dof = robot.dof
         self._config_args = (reaching, True, NB, self._stack_size, *self._tables)
-        weights = as_f(motion_bound(robot).weights)
-        self._edge_args = (weights, reaching, NB, self._stack_size, *self._tables)
-        self._swept_edge_args = (weights, moving, NB, self._stack_size, *self._tables)
+        bound = motion_bound(robot)
+        # Swept edges grow each body's spheres by its own motion bound, each self pair's by their
+        # relative motion's (see ``_growth_weights``).
+        body_w = as_f(_growth_weights(bound, np.searchsorted(frames, g_frame[geo_group]), NB, bp_i))
+        self._weights = as_f(bound.weights)
+        self._edge_args = (body_w, reaching, NB, self._stack_size, *self._tables)
+        self._swept_edge_args = (body_w, moving, NB, self._stack_size, *self._tables)
         # Fixed bodies against the world, once and exactly (FCL): their pose is the same in every
         # configuration, and their spheres would flag every configuration of a robot standing on
         # a floor flush with its base. FCL free: the kernel leaves them out of the world test.
@@ -736,11 +841,13 @@ class SphereChecker:
         included, with n = max(1, ceil(‖B − A‖_∞ / step)) so samples are at most ``step`` (rad or
         m, max-norm) apart. Samples are tested far end first, then the start, then midpoints in
         bisection order, and an edge stops at its first colliding sample. With ``swept=True``
-        every sphere is grown by half the largest point motion between two samples
-        (``validate.motion_bound(robot).displacement((B − A) / n)``), which makes the answer
-        conservative for the continuous motion too: any point between two samples is within
-        that distance of one of them. ``counts`` (E,) int >= 1 instead of ``step``: the number of
-        steps n of each edge, for callers that space samples by another measure.
+        spheres grow by half the largest motion between two samples: against the world each
+        body's by its own bound, between two bodies by the bound on their relative motion
+        (``_growth_weights``, from ``validate.motion_bound(robot).geometry_weights``), which
+        makes the answer conservative for the continuous motion too: any point between two
+        samples is within that distance of where it is at the nearer one. ``counts`` (E,) int >= 1
+        instead of ``step``: the number of steps n of each edge, for callers that space samples by
+        another measure.
         """
         A = self._check_batch(A, "edge starts")
         B = self._check_batch(B, "edge ends")
@@ -779,13 +886,13 @@ class SphereChecker:
 
     def search_tables(self, swept: bool) -> tuple | None:
         """The compiled kernels' tables for a search that runs them itself (``arm._rrt_kernel``):
-        (weights, edge bodies, reaching bodies, body count, stack size, *tree and obstacle
-        tables), edges screened ``swept`` or not as ``edges_free`` does; None when a fixed body
-        touches the world (every configuration collides)."""
+        (weights, body weights, edge bodies, reaching bodies, body count, stack size, *tree and
+        obstacle tables), edges screened ``swept`` or not as ``edges_free`` does; None when a fixed
+        body touches the world (every configuration collides)."""
         if self._static_hit:
             return None
         args = self._swept_edge_args if swept else self._edge_args
-        return (args[0], args[1], self._config_args[0], *args[2:])
+        return (self._weights, args[0], args[1], self._config_args[0], *args[2:])
 
     def _check_batch(self, Q, what: str) -> np.ndarray:
         Q = np.ascontiguousarray(Q, dtype=float)

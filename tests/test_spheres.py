@@ -166,13 +166,17 @@ def core_distance(shape, pose: np.ndarray, X: np.ndarray) -> np.ndarray:
 
 
 def brute_force_hits(scene: Scene, Q: np.ndarray, *, inflate: float = 0.0, grow: float = 0.0,
-                     cover: str = "standard") -> np.ndarray:
+                     cover: str = "standard", geometry_grow: tuple | None = None) -> np.ndarray:
     """(N,) bool: some sphere of the robot's model (radius + inflate + grow) touches an obstacle, or
-    the spheres of two geometries the robot does not allow to collide overlap. No hierarchy."""
+    the spheres of two geometries the robot does not allow to collide overlap. No hierarchy.
+
+    ``geometry_grow`` = (world (G,), pair (G, G)) m replaces ``grow`` by a growth per geometry
+    against the world and per geometry pair (in all) against each other."""
     robot = scene.robot
     model = SphereModel.for_robot(robot, cover)
     X = model.centres_world(robot.link_poses_batch(Q))  # (N, S, 3), the robot's own FK
-    r = model.radius + inflate + grow
+    g_world = np.full(model.count, grow) if geometry_grow is None else geometry_grow[0][model.geometry]
+    r = model.radius + inflate + g_world
     hit = np.zeros(len(Q), dtype=bool)
     for o in scene.obstacles:
         hit |= (core_distance(o.shape, np.asarray(o.pose), X) <= r).any(axis=1)
@@ -181,11 +185,30 @@ def brute_force_hits(scene: Scene, Q: np.ndarray, *, inflate: float = 0.0, grow:
     i, j = np.triu_indices(model.count, 1)
     keep = bad[model.geometry[i], model.geometry[j]]
     i, j = i[keep], j[keep]
-    reach2 = (r[i] + r[j]) ** 2
+    if geometry_grow is None:
+        reach2 = (r[i] + r[j]) ** 2
+    else:
+        base = model.radius + inflate
+        reach2 = (base[i] + base[j] + geometry_grow[1][model.geometry[i], model.geometry[j]]) ** 2
     for s in range(0, len(Q), 64):
         D = X[s : s + 64, i] - X[s : s + 64, j]  # (≤64, pairs, 3)
         hit[s : s + 64] |= (np.einsum("npk,npk->np", D, D) <= reach2).any(axis=1)
     return hit
+
+
+def relative_growth(robot, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Half the motion bound per geometry (G,) and, per geometry pair (G, G), half the bound on their
+    relative motion (the joints that move exactly one of the two) for the joint step ``dq``, from
+    ``validate.motion_bound`` per geometry: the growth a swept edge needs at least."""
+    from motionkit.planners.validate import motion_bound
+
+    mb = motion_bound(robot)
+    w, moves = mb.geometry_weights, mb.geometry_moves
+    step = np.abs(dq)
+    world = 0.5 * w @ step
+    only = moves[:, None, :] & ~moves[None, :, :]  # (G, G, J): joint moves g but not h
+    pair = 0.5 * ((w[:, None, :] * only + w[None, :, :] * only.transpose(1, 0, 2)) @ step)
+    return world, pair
 
 
 @pytest.fixture(scope="module")
@@ -392,14 +415,26 @@ def test_edges_free_equals_single_edges_and_a_dense_sample_check(panda, swept):
     got = checker.edges_free(A, B, step, swept=swept)
     assert 0.1 < got.mean() < 0.9
     np.testing.assert_array_equal(got, [checker.edge_free(a, b, step, swept=swept) for a, b in zip(A, B, strict=True)])
-    dense = []
+    dense, loose = [], []
     for a, b in zip(A, B, strict=True):
         S = edge_samples(a, b, step)
-        grow = 0.5 * motion_bound(panda).displacement((b - a) / (len(S) - 1)) if swept else 0.0
-        dense.append(not brute_force_hits(scene, S, inflate=0.01, grow=grow).any())
-        if not swept:
+        if swept:
+            # Per body (the world) and per body pair (relative motion) the kernel's growth lies
+            # between the per-geometry bounds and the whole robot's bound (one rate for every sphere).
+            dq = (b - a) / (len(S) - 1)
+            grow = 0.5 * motion_bound(panda).displacement(dq)
+            loose.append(not brute_force_hits(scene, S, inflate=0.01, grow=grow).any())
+            dense.append(not brute_force_hits(scene, S, inflate=0.01,
+                                              geometry_grow=relative_growth(panda, dq)).any())
+        else:
+            dense.append(not brute_force_hits(scene, S, inflate=0.01).any())
             assert dense[-1] == (not checker.in_collision_batch(S).any())
-    np.testing.assert_array_equal(got, dense)
+    if swept:
+        assert not (np.array(loose) & ~got).any()  # free with the robot-wide growth: free here
+        assert not (got & ~np.array(dense)).any()  # free here: free with the per-geometry growth
+        assert np.sum(got) > np.sum(loose)  # and tighter than one rate for every sphere
+    else:
+        np.testing.assert_array_equal(got, dense)
     # Deterministic and independent of the batch: same answers twice and for a reversed batch.
     np.testing.assert_array_equal(checker.edges_free(A, B, step, swept=swept), got)
     np.testing.assert_array_equal(checker.edges_free(A[::-1], B[::-1], step, swept=swept), got[::-1])
@@ -454,8 +489,8 @@ def test_bad_queries_raise_typed_errors(panda):
         checker.edges_free(np.zeros((2, 3)), np.ones((2, 3)), 0.1)
     with pytest.raises(SceneError, match="inflate_m"):
         SphereChecker(Scene([], panda), inflate_m=-0.01)
-    with pytest.raises(SceneError, match="unknown sphere cover 'tight'"):
-        SphereChecker(Scene([], panda), cover="tight")
+    with pytest.raises(SceneError, match="unknown sphere cover 'coarse'"):
+        SphereChecker(Scene([], panda), cover="coarse")
 
 
 # ---- conservative against FCL on the MBM scenes ------------------------------------------------------

@@ -382,3 +382,101 @@ def test_the_motion_bound_holds_on_a_tree_and_a_prismatic_torso(robot):
         left = [j for j, n in enumerate(arm.joint_names) if n.startswith("left")]
         right_geoms = [i for i, g in enumerate(arm.geometries) if arm.geometry_links[g.name].startswith("right")]
         assert not bound.geometry_moves[np.ix_(right_geoms, left)].any()  # a left joint moves no right link
+
+
+# ---- the sphere checker on the MBM robots (issue 13) ------------------------------------------
+
+
+def _mbm_problem(mbm, robot: str, family: str, i: int, dest: Path):
+    """The MBM pair as a problem file through the loader (as ``motionkit solve`` builds it)."""
+    urdf, srdf = _urdf_of(robot)
+    scene, request = _copy_pair(mbm, robot, family, i, dest)
+    return load_problem_text(_problem_text({"urdf": str(urdf), "srdf": str(srdf)}, scene, request),
+                             base_dir=dest, file="p.yaml").problem
+
+
+def _near_and_uniform(problem, n: int, rng: np.random.Generator) -> np.ndarray:
+    lim = problem.robot.limits
+    anchors = np.vstack([problem.start, problem.goal.configurations])
+    near = anchors[rng.integers(0, len(anchors), n // 2)] + 0.3 * rng.normal(size=(n // 2, problem.dof))
+    return np.clip(np.vstack([rng.uniform(lim.lower, lim.upper, (n - n // 2, problem.dof)), near]),
+                   lim.lower, lim.upper)
+
+
+@needs_shared
+@pytest.mark.parametrize("robot,family", [("ur5", "cage"), ("ur5", "bookshelf_small"), ("fetch", "bookshelf_small"),
+                                          ("fetch", "table_under_pick"), ("baxter", "bookshelf_tall_both_arms_hard")])
+def test_the_sphere_checker_never_calls_free_what_fcl_calls_colliding(robot, family, mbm, tmp_path):
+    """0 false-free against FCL (world and self, SRDF pairs honoured by both) on 600 configurations
+    per scene, half uniform, half near the request's start and goal (bench/sphere_soundness.py runs
+    the same on >= 10,000 per robot)."""
+    from motionkit.planners.scene import Scene
+    from motionkit.planners.spheres import SphereChecker
+
+    problem = _mbm_problem(mbm, robot, family, 1, tmp_path)
+    Q = _near_and_uniform(problem, 600, np.random.default_rng(0))
+    for scene in (problem.scene, Scene((), robot=problem.robot)):
+        fcl = scene.in_collision_batch(Q)
+        spheres = SphereChecker(scene, cover="fine").in_collision_batch(Q)
+        assert fcl.any() and (~fcl).any()  # both kinds occur: the comparison means something
+        assert not (fcl & ~spheres).any(), f"{robot}: {(fcl & ~spheres).sum()} configurations falsely free"
+
+
+@needs_shared
+def test_the_ur5s_near_permanent_neighbours_get_the_tight_cover(tmp_path):
+    """The UR5's base and upper arm are about 17 mm apart in every pose, less than the fine cover's
+    reach beyond the two meshes: refitted tight, the self test no longer flags nearly every
+    configuration (FCL the truth), and the refitted covers still contain their meshes (points
+    sampled on every triangle, an independent check of the construction)."""
+    from motionkit.planners.scene import Scene
+    from motionkit.planners.spheres import SphereChecker, SphereModel, _fit_geometries
+
+    urdf, srdf = _urdf_of("ur5")
+    robot = load_urdf_robot(urdf, srdf, GROUPS["ur5"])
+    model = SphereModel.for_robot(robot, "fine")
+    plain = _fit_geometries(robot, "fine", frozenset())
+    names = [g.name for g in robot.geometries]
+    refined = {names[i] for i in range(len(names)) if (model.geometry == i).sum() != (plain.geometry == i).sum()}
+    assert {"base_link_0", "upper_arm_link_0"} <= refined
+    rng = np.random.default_rng(1)
+    for i, g in enumerate(robot.geometries):
+        if g.name not in refined:
+            continue
+        V, F = np.asarray(g.shape.vertices), np.asarray(g.shape.faces)
+        w = rng.dirichlet(np.ones(3), size=len(F) * 4)
+        P = np.einsum("pk,pkd->pd", w, V[np.repeat(F, 4, axis=0)])
+        P = P @ np.asarray(g.offset)[:3, :3].T + np.asarray(g.offset)[:3, 3]
+        k = model.geometry == i
+        d = np.linalg.norm(P[:, None] - model.centre[k][None], axis=2) - model.radius[k]
+        assert (d.min(axis=1) <= 0).all(), g.name
+    scene = Scene((), robot=robot)
+    lim = robot.limits
+    Q = rng.uniform(lim.lower, lim.upper, (400, robot.dof))
+    fcl = scene.in_collision_batch(Q)
+    spheres = SphereChecker(scene, cover="fine").in_collision_batch(Q)
+    assert not (fcl & ~spheres).any()
+    false_colliding = (spheres & ~fcl).sum() / (~fcl).sum()
+    assert false_colliding < 0.3, false_colliding  # 0.9 with the fine cover alone
+
+
+@needs_shared
+@pytest.mark.parametrize("robot,family", [("ur5", "cage"), ("fetch", "bookshelf_small")])
+def test_swept_sphere_edges_are_free_for_fcl_all_along(robot, family, mbm, tmp_path):
+    """An edge the swept sphere screen clears (each body's spheres grown by its own motion bound, each
+    self pair's by their relative motion's) is FCL-free at samples ten times denser (the truth of
+    the continuous motion up to 5 mm of displacement)."""
+    from motionkit.planners.spheres import SphereChecker
+    from motionkit.planners.validate import motion_bound
+
+    problem = _mbm_problem(mbm, robot, family, 1, tmp_path)
+    rng = np.random.default_rng(2)
+    A = _near_and_uniform(problem, 200, rng)
+    lim = problem.robot.limits
+    B = np.clip(A + rng.uniform(-0.4, 0.4, A.shape), lim.lower, lim.upper)
+    w = motion_bound(problem.robot).weights
+    counts = np.maximum(1, np.ceil(np.abs(B - A) @ w / 0.05)).astype(int)
+    free = SphereChecker(problem.scene, cover="fine").edges_free(A, B, counts=counts, swept=True)
+    assert free.sum() >= 20  # enough cleared edges for the check to mean something
+    for a, b, n in zip(A[free], B[free], counts[free], strict=True):
+        S = a + np.linspace(0.0, 1.0, 10 * n + 1)[:, None] * (b - a)
+        assert not problem.scene.in_collision_batch(S).any()

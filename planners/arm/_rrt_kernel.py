@@ -58,7 +58,7 @@ def edge_steps(a, b, weights, resolution):
 @njit(cache=True)
 def _edge_free(A, B, counts, rule, t):
     """The whole-edge screen of the single edge A[0] → B[0] (``_sphere_kernel.edges_free``)."""
-    return edges_free(A, B, 1.0, counts, rule.swept, t.weights, t.edge_bodies, t.n_bodies, t.stack_size, t.j_f,
+    return edges_free(A, B, 1.0, counts, rule.swept, t.body_weights, t.edge_bodies, t.n_bodies, t.stack_size, t.j_f,
                       t.j_i, t.n_f, t.n_i, t.c_f, t.o_f, t.o_cyl, t.o_ball, t.bp_i, t.gp)[0]
 
 

@@ -30,7 +30,7 @@ def _edge_ok(a, b, rule, t):
         B[0, j] = b[j]
     counts = np.empty(1, dtype=np.int64)
     counts[0] = edge_steps(a, b, t.weights, rule.resolution)
-    return edges_free(A, B, 1.0, counts, rule.swept, t.weights, t.edge_bodies, t.n_bodies, t.stack_size, t.j_f,
+    return edges_free(A, B, 1.0, counts, rule.swept, t.body_weights, t.edge_bodies, t.n_bodies, t.stack_size, t.j_f,
                       t.j_i, t.n_f, t.n_i, t.c_f, t.o_f, t.o_cyl, t.o_ball, t.bp_i, t.gp)[0]
 
 

@@ -15,7 +15,8 @@ import numpy as np
 class SphereTables(NamedTuple):
     """The sphere model of one scene as the sphere kernel reads it (layout: ``planners/_sphere_kernel``).
 
-    ``weights`` (J,) the validator's motion bound (m/rad); ``edge_bodies`` the body nodes the
+    ``weights`` (J,) the validator's motion bound (m/rad), which spaces the samples; ``body_weights``
+    (NB, J) the same per body, which grows each body's spheres on swept edges; ``edge_bodies`` the body nodes the
     whole-edge screen tests against the world (every moving body when edges are swept);
     ``reach_bodies`` the bodies that can reach an obstacle at all (the unswept first-hit test);
     ``n_bodies`` body-node count; ``stack_size`` the tree walk's stack depth; then the kinematics
@@ -24,6 +25,7 @@ class SphereTables(NamedTuple):
     """
 
     weights: np.ndarray
+    body_weights: np.ndarray
     edge_bodies: np.ndarray
     reach_bodies: np.ndarray
     n_bodies: int

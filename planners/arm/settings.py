@@ -38,8 +38,9 @@ class CheckerSettings(Settings):
 
     kind: Literal["spheres", "spheres_fcl", "fcl"] = Field(
         "spheres_fcl", description="spheres screening + FCL deciding what they flag; spheres alone; or FCL")
-    sphere_cover: Literal["standard", "fine"] = Field(
-        "fine", description="sphere cover of the robot's meshes (spheres.MESH_COVERS; fine: fewer false contacts)")
+    sphere_cover: Literal["standard", "fine", "tight"] = Field(
+        "fine", description="sphere cover of the robot's meshes (spheres.MESH_COVERS; fine: fewer false contacts "
+        "than standard; tight: fewer still, about 2.3 times the spheres)")
     inflate_m: float = Field(
         0.0, ge=0.0, description="grow the robot's spheres by this much (m) for a clearance; kind spheres only")
     edge_resolution_m: float = Field(
