@@ -65,8 +65,11 @@ class RRTConnectSearchSettings(Settings):
     try_direct: bool = Field(True, description="test the straight start-goal edges first")
     batch: int = Field(16, ge=1, le=1024,
                        description="extensions and greedy connects per iteration, checked in one call")
+    # 2048 (32k compiled samples): on the MBM UR5 cages the sphere model alone finds the way out
+    # in 0.7-0.9 s where 256 never did; a search it finds early is the same (samples come in
+    # blocks of 256 from one stream).
     sphere_first_iterations: int = Field(
-        256, ge=0, description="iterations of the first search on the sphere model alone (0: none)")
+        2048, ge=0, description="iterations of the first search on the sphere model alone (0: none)")
     restart_iterations: int = Field(
         200, ge=0, description="iterations before a restart, doubling at each (0: one search to the deadline)")
 
