@@ -148,7 +148,7 @@ def urdf_text_without_continuous(urdf_path: str) -> tuple[str | None, tuple[str,
     try:
         root = ET.parse(urdf_path).getroot()
     except (ET.ParseError, OSError) as exc:
-        raise RobotDataNotFoundError(f"cannot read URDF {urdf_path}: {exc}") from None
+        raise RobotDataNotFoundError(f"cannot load URDF {urdf_path}: {exc}") from None
     joints = [j for j in root.iter("joint") if j.get("type") == "continuous"]
     if not joints:
         return None, (), ()
