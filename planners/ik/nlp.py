@@ -102,6 +102,23 @@ def obstacle_primitives(scene) -> tuple[np.ndarray, np.ndarray, list[str]]:
     return (np.array(boxes).reshape(-1, _BOX_PARAMS), np.array(spheres).reshape(-1, _SPHERE_PARAMS), notes)
 
 
+def nlp_parameters(n: int, T, current, weights, nominal, position_tol, orientation_tol, boxes, spheres) -> np.ndarray:
+    """P (12 + 3 n + 2 + 15 B + 4 S,): target p, R (column-major), current, weights, nominal (dof
+    each), the two tolerances, then the box (B, 15) and sphere (S, 4) obstacle parameters."""
+    P = np.empty(14 + 3 * n + boxes.size + spheres.size)
+    P[0:3] = T[:3, 3]
+    P[3:12] = T[:3, :3].reshape(-1, order="F")
+    P[12:12 + n] = current
+    P[12 + n:12 + 2 * n] = weights
+    P[12 + 2 * n:12 + 3 * n] = nominal
+    P[12 + 3 * n] = position_tol
+    P[13 + 3 * n] = orientation_tol
+    off = 14 + 3 * n
+    P[off:off + boxes.size] = boxes.reshape(-1)
+    P[off + boxes.size:] = spheres.reshape(-1)
+    return P
+
+
 class NLPIKSolver:
     """The casadi/Ipopt IK program of one robot for a fixed obstacle count and formulation.
 
@@ -235,6 +252,7 @@ class NLPIKSolver:
         x = ca.vertcat(q, slack)
         gg = ca.vertcat(*g)
         self.solver = ca.nlpsol("ik_nlp", solver, {"x": x, "p": P, "f": f, "g": gg}, opts)
+        self.cost_f = ca.Function("ik_nlp_cost", [x, P], [f])  # the objective, for polished starts
         self.collision_rows = slice(gg.shape[0] - self.n_collision, gg.shape[0])
         self.collision_g = ca.Function("collision_g", [q, P], [gg[self.collision_rows]])
         self.lbg = np.array(lbg, dtype=float)
@@ -249,19 +267,8 @@ class NLPIKSolver:
         self.solves = 0
 
     def parameters(self, T, current, weights, nominal, position_tol, orientation_tol, boxes, spheres) -> np.ndarray:
-        n = self.n
-        P = np.empty(self.npar)
-        P[0:3] = T[:3, 3]
-        P[3:12] = T[:3, :3].reshape(-1, order="F")
-        P[12:12 + n] = current
-        P[12 + n:12 + 2 * n] = weights
-        P[12 + 2 * n:12 + 3 * n] = nominal
-        P[12 + 3 * n] = position_tol
-        P[13 + 3 * n] = orientation_tol
-        off = 14 + 3 * n
-        P[off:off + boxes.size] = boxes.reshape(-1)
-        P[off + boxes.size:] = spheres.reshape(-1)
-        return P
+        """The parameter vector P of this program (``nlp_parameters``)."""
+        return nlp_parameters(self.n, T, current, weights, nominal, position_tol, orientation_tol, boxes, spheres)
 
     def solve(self, x0, P, *, start_is_free: bool = False) -> NLPOutcome:
         """One Ipopt run from ``x0`` (dof,) with parameters ``P``.
@@ -344,6 +351,30 @@ def _in_collision(scene, robot, q) -> bool:
     return bool(sc.in_collision(q))
 
 
+def _polished(cost_kind: str, cost_f, x0, T, P, scene, robot, k: int) -> NLPOutcome | None:
+    """The NLP's answer from an isolated feasible start without the solver (``isolated_polish``):
+    the Newton-polished start when it stays within the limits and, with a ``scene``, is
+    collision-free by FCL; None otherwise (the solver then runs from ``x0``). The cost is the
+    NLP's objective at the optimal slacks |Δᵢ|: numpy for weighted and nominal, ``cost_f()``
+    (the built solver's objective Function) for manipulability."""
+    t0 = time.perf_counter()
+    r = isolated_polish(robot, x0, T)
+    if r is None or not robot.limits.within(r[0]) or (scene is not None and _in_collision(scene, robot, r[0])):
+        return None
+    q, steps = r
+    n = q.shape[0]
+    d = np.abs(q - P[12:12 + n])
+    w, nom = P[12 + n:12 + 2 * n], P[12 + 2 * n:12 + 3 * n]
+    if cost_kind == "weighted":
+        cost = float(w @ d)
+    elif cost_kind == "nominal":
+        cost = float(w @ (q - nom) ** 2 + 1e-9 * d.sum())
+    else:
+        cost = float(cost_f()(np.concatenate([q, d]), P))
+    return NLPOutcome(q=q, success=True, status=f"isolated start polished ({steps} Newton steps)",
+                      iterations=steps, cost=cost, time_s=time.perf_counter() - t0, start=k)
+
+
 def _run(solver: NLPIKSolver, x0, P, free: bool, scene, robot, k: int) -> NLPOutcome:
     """One solve from ``x0``; with a ``scene``, a success in collision by FCL is turned into a failure."""
     out = solver.solve(x0, P, start_is_free=free)
@@ -352,6 +383,49 @@ def _run(solver: NLPIKSolver, x0, P, free: bool, scene, robot, k: int) -> NLPOut
         out.status += " (rejected: in collision by FCL)"
     out.start = k
     return out
+
+
+# The NLP's own feasibility tolerance on the pose rows (Ipopt's constr_viol_tol): a polished
+# isolated start is accepted when its residual is this small, as an Ipopt answer would be.
+_POLISH_TOL = 1e-10
+_ISOLATED_START_TOL = 1e-5  # m, rad: starts farther off the pose go to the solver
+_ISOLATED_MIN_SIGMA = 1e-3  # smallest singular value of J (6, 6) for the root to count as isolated
+
+
+def isolated_polish(robot, x0, T, *, max_steps: int = 4) -> tuple[np.ndarray, int] | None:
+    """``x0`` (dof,) polished onto pose ``T`` (4, 4) by Newton steps, when it is an isolated root.
+
+    For a 6-DoF arm with the full pose as an equality, the pose fixes q locally wherever the
+    Jacobian J (6, 6; [v; ω], base axes) is nonsingular: the feasible set near such a start is
+    the single point q*, so q* is a strict local minimiser of the NLP whatever the cost, and the
+    solver started there can only refine it. Here Newton's method refines it directly.
+
+    Returns (q (dof,), steps) with the position error (m) and sin of the orientation error (rad)
+    ≤ 1e-10, or None: wrong dof, the start farther than 1e-5 from the pose, J nearly singular
+    (σ_min < 1e-3), or Newton not converging. Limits and collisions are the caller's to check.
+    """
+    if robot.dof != 6:
+        return None
+    q = np.array(x0, dtype=float)
+    Rt, pt = T[:3, :3], T[:3, 3]
+    for step in range(max_steps + 1):
+        Tq = robot.fk(q)
+        Re = Rt @ Tq[:3, :3].T  # the rotation still to apply, base axes
+        # e: [pt - p; sin θ · axis of Re]: zero at the root, with J as its Jacobian there.
+        e = np.concatenate([pt - Tq[:3, 3], 0.5 * np.array([Re[2, 1] - Re[1, 2], Re[0, 2] - Re[2, 0],
+                                                            Re[1, 0] - Re[0, 1]])])
+        err = np.abs(e).max()
+        if step == 0 and (err > _ISOLATED_START_TOL or np.trace(Re) < 1.0):
+            return None
+        J = robot.jacobian(q)
+        if step == 0 and np.linalg.svd(J, compute_uv=False)[-1] < _ISOLATED_MIN_SIGMA:
+            return None  # near a singularity the root need not be isolated: leave it to the solver
+        if err <= _POLISH_TOL * 1e-2:
+            return q, step
+        if step == max_steps:
+            break
+        q = q + np.linalg.solve(J, e)
+    return (q, max_steps) if err <= _POLISH_TOL else None
 
 
 def numeric_starts(robot, T, *, q0=None, scene=None, seed: int = 0, time_limit: float = 0.005, count: int = 1,
@@ -390,7 +464,7 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
                  collision: bool = True, margin: float = 0.01, starts=None, restarts: int = 4, seed: int = 0,
                  time_limit: float = 1.0, max_iter: int = 200, warm_start: bool = False,
                  solver: str = "ipopt", solver_options: dict | None = None,
-                 starts_free=None, fallback_solver: str | None = None) -> NLPSolutions:
+                 starts_free=None, fallback_solver: str | None = None, polish_isolated: bool = True) -> NLPSolutions:
     """Solve the IK NLP for pose ``T`` (4, 4) from one or more initial guesses.
 
     ``current`` (dof,): the displacement reference (default home); ``starts`` (k, dof): initial
@@ -405,6 +479,10 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
     already known to be collision-free by FCL (saves re-checking it). ``fallback_solver``
     (e.g. "ipopt" behind a fast "sqpmethod"): when no run succeeded, the same initial guesses
     are tried again with that solver (its runs are marked in their status), within ``time_limit``.
+    ``polish_isolated`` (6-DoF arm, pose as an equality): a guess already on the pose (1e-5),
+    at a nonsingular Jacobian and collision-free by FCL is an isolated feasible point, hence a
+    local minimiser whatever the cost; it is Newton-polished (``isolated_polish``) instead of
+    handing it to the solver, which would return the same point after its iterations.
     """
     T = check_pose(T)
     n = robot.dof
@@ -412,19 +490,28 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
     w = default_weights(n) if weights is None else np.asarray(weights, dtype=float)
     nom = robot.limits.middle if nominal is None else np.asarray(nominal, dtype=float)
     boxes, sph, notes = obstacle_primitives(scene if collision else None)
-    t0 = time.perf_counter()
-    primary = nlp_solver_for(robot, boxes.shape[0], sph.shape[0], cost=cost, pose_constraint=pose_constraint,
-                             margin=margin, max_iter=max_iter, warm_start=warm_start, solver=solver,
-                             options=_freeze(solver_options))
-    build = time.perf_counter() - t0 if primary.solves == 0 else 0.0
-    solver = primary
-    P = solver.parameters(T, current, w, nom, position_tol, orientation_tol, boxes, sph)
+    built: list[NLPIKSolver] = []
+    build = 0.0
+
+    def primary() -> NLPIKSolver:
+        # Built (or fetched from the cache) on first use: polished starts need no solver.
+        nonlocal build
+        if not built:
+            t0 = time.perf_counter()
+            built.append(nlp_solver_for(robot, boxes.shape[0], sph.shape[0], cost=cost,
+                                        pose_constraint=pose_constraint, margin=margin, max_iter=max_iter,
+                                        warm_start=warm_start, solver=solver, options=_freeze(solver_options)))
+            build = time.perf_counter() - t0 if built[0].solves == 0 else 0.0
+        return built[0]
+
+    P = nlp_parameters(n, T, current, w, nom, position_tol, orientation_tol, boxes, sph)
     rng = np.random.default_rng(seed)
     # Given starts (e.g. numeric IK solutions, already on the pose) go first; then the current one.
     guesses = ([] if starts is None else list(np.atleast_2d(starts))) + [current]
     runs: list[NLPOutcome] = []
     deadline = time.perf_counter() + time_limit
     check = scene is not None and collision
+    polish = polish_isolated and pose_constraint == "equality" and n == 6
     tried: list[tuple[np.ndarray, bool]] = []  # (initial guess, collision-free by FCL)
     k = 0
     while True:
@@ -439,16 +526,20 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
         else:
             free = check and robot.limits.within(x0) and not _in_collision(scene, robot, x0)
         tried.append((x0, free))
-        out = _run(solver, x0, P, free, scene if check else None, robot, k)
+        out = None
+        if polish and (free or not check):
+            out = _polished(cost, lambda: primary().cost_f, x0, T, P, scene if check else None, robot, k)
+        if out is None:
+            out = _run(primary(), x0, P, free, scene if check else None, robot, k)
         runs.append(out)
         k += 1
         if out.success or time.perf_counter() > deadline:
             break
     if fallback_solver and not any(r.success for r in runs) and time.perf_counter() <= deadline:
-        solver = nlp_solver_for(robot, boxes.shape[0], sph.shape[0], cost=cost, pose_constraint=pose_constraint,
-                                margin=margin, max_iter=max_iter, warm_start=warm_start, solver=fallback_solver)
+        fallback = nlp_solver_for(robot, boxes.shape[0], sph.shape[0], cost=cost, pose_constraint=pose_constraint,
+                                  margin=margin, max_iter=max_iter, warm_start=warm_start, solver=fallback_solver)
         for k, (x0, free) in enumerate(tried):
-            out = _run(solver, x0, P, free, scene if check else None, robot, k)
+            out = _run(fallback, x0, P, free, scene if check else None, robot, k)
             out.status = f"{fallback_solver} fallback: {out.status}"
             runs.append(out)
             if out.success or time.perf_counter() > deadline:
