@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from motionkit.robots.dh import dh_transform
 
-from .angles import TWO_PI, _copy_range, copies_within_limits, wrap_to_pi
+from .angles import TWO_PI, _copy_range, wrap_to_pi
 from .closed_form_common import (
     ELBOW,
     FOLDED,
@@ -281,6 +281,30 @@ def _dedupe(Q: np.ndarray, tol: float = 1e-8) -> list[int]:
     return [int(i) for i in np.flatnonzero(~dup)]
 
 
+def _branch_copies(Q: np.ndarray, kmin: np.ndarray, kmax: np.ndarray, lim, revolute) -> tuple[np.ndarray, np.ndarray]:
+    """Every 2π copy inside the limits of every branch Q (k, dof) at once: (copies (M, dof),
+    branch row (M,)), row by row in ``copies_within_limits``' order (the last joint's turn
+    varies fastest). ``kmin``/``kmax`` (k, dof) from ``_copy_range``, kmax ≥ kmin everywhere.
+
+    The same values as ``copies_within_limits`` per branch: free-turning joints are wrapped
+    when a branch has several copies (a single copy keeps q + 2πk as it is); clipped onto the
+    limits within the copy tolerance.
+    """
+    lo = np.asarray(lim.lower, dtype=float)
+    hi = np.asarray(lim.upper, dtype=float)
+    free = np.asarray(revolute, dtype=bool) & ~(np.isfinite(lo) & np.isfinite(hi))
+    counts = kmax - kmin + 1
+    per_row = counts.prod(axis=1)
+    row_of = np.repeat(np.arange(Q.shape[0]), per_row)
+    first = np.cumsum(per_row) - per_row
+    local = np.arange(row_of.shape[0]) - first[row_of]  # copy index within its branch
+    # Mixed-radix digits of the copy index: joint j's stride is the product of the later counts.
+    stride = np.concatenate([np.cumprod(counts[:, :0:-1], axis=1)[:, ::-1], np.ones((Q.shape[0], 1), int)], axis=1)
+    turns = kmin[row_of] + (local[:, None] // stride[row_of]) % counts[row_of]
+    base = np.where(free & (per_row > 1)[:, None], wrap_to_pi(Q), Q)
+    return np.clip(base[row_of] + TWO_PI * turns, lo, hi), row_of
+
+
 def solve_ik_analytic(robot, T, *, within_limits: bool = True, nominal=None) -> IKSolutions:
     """All closed-form solutions of one pose ``T`` (4, 4) (base frame, m / rad).
 
@@ -303,39 +327,38 @@ def solve_ik_analytic(robot, T, *, within_limits: bool = True, nominal=None) -> 
         return IKSolutions(configurations=np.zeros((0, robot.dof)), status="infeasible", reason=reason, notes=notes)
     idx = [int(i) for i in np.flatnonzero(valid)]
     idx = [idx[k] for k in _dedupe(out.q[0, idx])]
-    configs, branches, singular, rejected = [], [], [], []
+    rejected, names_of = [], []
     lim = robot.limits
     revolute = _revolute(robot)
     Qc = out.q[0, idx]
     # The 2π-copy ranges of every branch in one vectorized pass: (k, dof) turn counts.
     kmin, kmax = _copy_range(Qc, lim.lower, lim.upper, revolute, _COPY_TOL)
+    keep = np.ones(len(idx), dtype=bool)
     for row, i in enumerate(idx):
         q = Qc[row]
         bits = int(out.singular[0, i])
-        names = singular_names(bits)
+        names_of.append(singular_names(bits))
         if bits:
             for note in _singular_notes(solver.kind, bits, q, nom):
                 if note not in notes:
                     notes.append(note)
-        if not within_limits:
-            copies = q[None]
-        elif np.any(kmax[row] < kmin[row]):
+        if within_limits and np.any(kmax[row] < kmin[row]):
             bad = [f"joint {j + 1} = {q[j]:.4f}: no 2π copy inside [{lim.lower[j]:.4f}, {lim.upper[j]:.4f}]"
                    for j in np.flatnonzero(kmax[row] < kmin[row])]
             rejected.append({"branch": out.branches[i], "configuration": q, "reason": "; ".join(bad)})
-            continue
-        elif np.array_equal(kmin[row], kmax[row]):
-            copies = np.clip(q + TWO_PI * kmin[row], lim.lower, lim.upper)[None]
-        else:
-            copies = copies_within_limits(q, lim.lower, lim.upper, revolute, _COPY_TOL)
-        for c in copies:
-            configs.append(c)
-            branches.append(out.branches[i])
-            singular.append(names)
-    if not configs:
+            keep[row] = False
+    rows = np.flatnonzero(keep)
+    if within_limits:
+        configs, row_of = _branch_copies(Qc[rows], kmin[rows], kmax[rows], lim, revolute)
+        row_of = rows[row_of]
+    else:
+        configs, row_of = Qc, np.arange(len(idx))
+    branches = [out.branches[idx[r]] for r in row_of.tolist()]
+    singular = [names_of[r] for r in row_of.tolist()]
+    if not len(configs):
         return IKSolutions(configurations=np.zeros((0, robot.dof)), status="infeasible",
                            reason="no solution within the joint limits", notes=notes, rejected=rejected)
-    return IKSolutions(configurations=np.array(configs), branches=branches, singular=singular, notes=notes,
+    return IKSolutions(configurations=configs, branches=branches, singular=singular, notes=notes,
                        rejected=rejected)
 
 
