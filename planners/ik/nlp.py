@@ -230,7 +230,10 @@ class NLPIKSolver:
         if solver == "ipopt":
             opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
                     "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10, "ipopt.acceptable_tol": 1e-8,
-                    "ipopt.acceptable_constr_viol_tol": 1e-9}
+                    "ipopt.acceptable_constr_viol_tol": 1e-9,
+                    # MUMPS' scaling and ordering passes cost more than they save on these tiny
+                    # KKT systems (~15 % of a Panda solve; same iterates to 1e-14 on 60 poses).
+                    "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0, "ipopt.mumps_pivot_order": 0}
             if warm_start:
                 opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
                              "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9})
