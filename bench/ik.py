@@ -25,6 +25,8 @@ Rows:
   seeded by numeric solutions (``nlp.numeric_starts``, as ``ik.nlp`` does: one numeric solution,
   a few more when it collides, collision-free ones first; the time includes the seeding);
   success also requires FCL collision-freedom.
+- NLP (UR5 over a table, 6 DoF): ``ik.nlp``'s seeding with the isolated-start polish (default)
+  against Ipopt from every start.
 - roboticstoolbox-python ``Puma560().ikine_a`` (8 calls) when it is importable.
 """
 
@@ -205,6 +207,33 @@ def nlp_rows(n: int, rng) -> list[Row]:
     return rows
 
 
+def nlp_ur5_rows(n: int, rng) -> list[Row]:
+    """UR5 over a table (6 DoF: the pose fixes q locally), seeded as ``ik.nlp`` does: the default
+    Newton-polishes a start already on the pose (``nlp.isolated_polish``), against Ipopt from
+    every start (``polish_isolated=False``). Success: FK to 1e-6, limits, FCL collision-free."""
+    robot = load_robot("ur5")
+    scene = Scene([_box("table", [0.0, 0.0, -0.07], (2.0, 2.0, 0.1))], robot)
+    Q = robot.limits.sample(rng, 4 * n)
+    Q = Q[~scene.in_collision_batch(Q)][:n]
+    T = robot.fk_batch(Q)
+    solve_ik_nlp(robot, T[0], scene=scene, restarts=0, polish_isolated=False)  # build once
+    rows = []
+    for label, polish in (("NLP numeric-seeded, isolated starts polished", True),
+                          ("NLP Ipopt from every start, numeric-seeded", False)):
+        times, ok = [], []
+        for k in range(len(Q)):
+            t0 = time.perf_counter()
+            starts, free = numeric_starts(robot, T[k], q0=robot.home, scene=scene, seed=k, time_limit=TIMEOUT_S)
+            s = solve_ik_nlp(robot, T[k], current=robot.home, scene=scene, starts=starts, starts_free=free,
+                             restarts=0, polish_isolated=polish)
+            times.append(time.perf_counter() - t0)
+            q = s.configurations[0] if s.success else None
+            ok.append(q is not None and bool(_reaches(robot, q, T[k]).all() and robot.limits.within(q)
+                                             and not scene.in_collision(q)))
+        rows.append(_row(label, "ur5+table", ok, times, np.array(ok, float), "median ≤ 2 ms"))
+    return rows
+
+
 def rtb_rows(n: int, rng) -> list[Row]:
     try:
         from roboticstoolbox.models.DH import Puma560
@@ -254,6 +283,7 @@ def main(argv=None) -> None:
             rows += numeric_rows(name, n_num, rng_num)
     if args.rows in ("all", "nlp"):
         rows += nlp_rows(n_nlp, rng_nlp)
+        rows += nlp_ur5_rows(n_nlp, rng_nlp)
     print_table(rows)
     # Times are wall clock: on a shared machine they scale with the load, so print it.
     load = os.getloadavg()
