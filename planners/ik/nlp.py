@@ -462,6 +462,41 @@ def numeric_starts(robot, T, *, q0=None, scene=None, seed: int = 0, time_limit: 
     return Q[order], free[order]
 
 
+class _LazySolver:
+    """``nlp_solver_for(robot, n_boxes, n_spheres, **kw)`` on first use (a polished start needs
+    no solver); ``build_time_s``: that first call's time when it built the solver, else 0."""
+
+    def __init__(self, robot, n_boxes: int, n_spheres: int, **kw) -> None:
+        self.args, self.kw = (robot, n_boxes, n_spheres), kw
+        self.build_time_s = 0.0
+        self._solver: NLPIKSolver | None = None
+
+    def get(self) -> NLPIKSolver:
+        if self._solver is None:
+            t0 = time.perf_counter()
+            self._solver = nlp_solver_for(*self.args, **self.kw)
+            self.build_time_s = time.perf_counter() - t0 if self._solver.solves == 0 else 0.0
+        return self._solver
+
+
+def _initial_guesses(robot, starts, current, restarts: int, seed: int):
+    """The given ``starts`` (k, dof) first, then ``current``, then ``restarts`` random
+    configurations inside the limits (``default_rng(seed)``, drawn only when reached)."""
+    yield from ([] if starts is None else list(np.atleast_2d(starts)))
+    yield current
+    rng = np.random.default_rng(seed)
+    for _ in range(restarts):
+        yield robot.limits.sample(rng, 1)[0]
+
+
+def _start_is_free(check: bool, starts_free, k: int, x0, scene, robot) -> bool:
+    """Whether guess ``k`` is collision-free by FCL: the caller's ``starts_free[k]`` when given
+    (and the guess is within the limits), else checked here; False without collision checks."""
+    if check and starts_free is not None and k < len(starts_free) and robot.limits.within(x0):
+        return bool(starts_free[k])
+    return bool(check and robot.limits.within(x0) and not _in_collision(scene, robot, x0))
+
+
 def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=None, cost: str = "weighted",
                  pose_constraint: str = "equality", position_tol: float = 1e-6, orientation_tol: float = 1e-6,
                  collision: bool = True, margin: float = 0.01, starts=None, restarts: int = 4, seed: int = 0,
@@ -493,49 +528,24 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
     w = default_weights(n) if weights is None else np.asarray(weights, dtype=float)
     nom = robot.limits.middle if nominal is None else np.asarray(nominal, dtype=float)
     boxes, sph, notes = obstacle_primitives(scene if collision else None)
-    built: list[NLPIKSolver] = []
-    build = 0.0
-
-    def primary() -> NLPIKSolver:
-        # Built (or fetched from the cache) on first use: polished starts need no solver.
-        nonlocal build
-        if not built:
-            t0 = time.perf_counter()
-            built.append(nlp_solver_for(robot, boxes.shape[0], sph.shape[0], cost=cost,
-                                        pose_constraint=pose_constraint, margin=margin, max_iter=max_iter,
-                                        warm_start=warm_start, solver=solver, options=_freeze(solver_options)))
-            build = time.perf_counter() - t0 if built[0].solves == 0 else 0.0
-        return built[0]
-
+    lazy = _LazySolver(robot, boxes.shape[0], sph.shape[0], cost=cost, pose_constraint=pose_constraint,
+                       margin=margin, max_iter=max_iter, warm_start=warm_start, solver=solver,
+                       options=_freeze(solver_options))
     P = nlp_parameters(n, T, current, w, nom, position_tol, orientation_tol, boxes, sph)
-    rng = np.random.default_rng(seed)
-    # Given starts (e.g. numeric IK solutions, already on the pose) go first; then the current one.
-    guesses = ([] if starts is None else list(np.atleast_2d(starts))) + [current]
     runs: list[NLPOutcome] = []
     deadline = time.perf_counter() + time_limit
     check = scene is not None and collision
     polish = polish_isolated and pose_constraint == "equality" and n == 6
     tried: list[tuple[np.ndarray, bool]] = []  # (initial guess, collision-free by FCL)
-    k = 0
-    while True:
-        if k < len(guesses):
-            x0 = guesses[k]
-        elif k < len(guesses) + restarts:
-            x0 = robot.limits.sample(rng, 1)[0]
-        else:
-            break
-        if check and starts_free is not None and k < len(starts_free) and robot.limits.within(x0):
-            free = bool(starts_free[k])
-        else:
-            free = check and robot.limits.within(x0) and not _in_collision(scene, robot, x0)
+    for k, x0 in enumerate(_initial_guesses(robot, starts, current, restarts, seed)):
+        free = _start_is_free(check, starts_free, k, x0, scene, robot)
         tried.append((x0, free))
         out = None
         if polish and (free or not check):
-            out = _polished(cost, lambda: primary().cost_f, x0, T, P, scene if check else None, robot, k)
+            out = _polished(cost, lambda: lazy.get().cost_f, x0, T, P, scene if check else None, robot, k)
         if out is None:
-            out = _run(primary(), x0, P, free, scene if check else None, robot, k)
+            out = _run(lazy.get(), x0, P, free, scene if check else None, robot, k)
         runs.append(out)
-        k += 1
         if out.success or time.perf_counter() > deadline:
             break
     if fallback_solver and not any(r.success for r in runs) and time.perf_counter() <= deadline:
@@ -550,5 +560,6 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
     good = [r for r in runs if r.success]
     good.sort(key=lambda r: r.cost)
     Q = np.array([r.q for r in good]).reshape(-1, n)
-    return NLPSolutions(configurations=Q, costs=np.array([r.cost for r in good]), runs=runs, build_time_s=build,
+    return NLPSolutions(configurations=Q, costs=np.array([r.cost for r in good]), runs=runs,
+                        build_time_s=lazy.build_time_s,
                         notes=notes)
