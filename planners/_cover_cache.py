@@ -1,9 +1,10 @@
 """An on-disk cache of mesh sphere covers, so each process does not refit the robot's meshes.
 
-Fitting the Panda's meshes takes seconds (a greedy set cover over thousands of surface
+Fitting a robot's meshes takes seconds (a greedy set cover over thousands of surface
 samples), and ``motionkit compare`` runs every planner in a fresh process. A cover depends only
-on the mesh, the cover parameters and the fitting code, so the key is a hash of all three: a
-change of any of them is a new entry, never a stale one. The directory is
+on the mesh, the cover parameters and the fitting code (the fitting function's whole module, its
+compiled kernels included), so the key is a hash of all three: a change of any of them is a new
+entry, never a stale one. The directory is
 ``$MOTIONKIT_CACHE_DIR`` or ``$XDG_CACHE_HOME/motionkit`` (default ``~/.cache/motionkit``);
 when it cannot be written the cover is simply computed. Entries are written atomically.
 """
@@ -12,8 +13,11 @@ from __future__ import annotations
 
 import hashlib
 import inspect
+import math
 import os
+import sys
 import tempfile
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -29,13 +33,28 @@ def cache_dir() -> Path:
     return Path(base) / "motionkit"
 
 
+_last_line = [-math.inf]  # when the last progress line was printed (time.monotonic, s)
+
+
+def _announce(triangles: int, params: dict) -> None:
+    """A progress line on stderr when a cover is fitted, at most one every 30 s: a robot's meshes
+    are fitted one after another within seconds, so a new robot gets one line, not one per mesh."""
+    now = time.monotonic()
+    if now - _last_line[0] < 30.0:
+        return
+    _last_line[0] = now
+    print(f"motionkit: fitting the sphere covers of this robot's meshes once (seconds; first mesh {triangles} "
+          f"triangles, {params}); cached in {cache_dir() / 'sphere_covers'}", file=sys.stderr, flush=True)
+
+
 def cached_cover(fit: Callable[..., tuple[np.ndarray, np.ndarray]], vertices: np.ndarray, faces: np.ndarray,
                  **params: float) -> tuple[np.ndarray, np.ndarray]:
     """``fit(vertices, faces, **params)`` -> (centres (K, 3), radii (K,)), from the cache when present."""
     V = np.ascontiguousarray(vertices, dtype=float)
     F = np.ascontiguousarray(faces, dtype=np.int64)
     h = hashlib.sha256()
-    h.update(inspect.getsource(fit).encode())
+    # The whole module of the fitting function: its compiled kernels are part of the fit.
+    h.update(inspect.getsource(inspect.getmodule(fit) or fit).encode())
     h.update(repr(sorted(params.items())).encode())
     h.update(V.tobytes())
     h.update(F.tobytes())
@@ -45,6 +64,7 @@ def cached_cover(fit: Callable[..., tuple[np.ndarray, np.ndarray]], vertices: np
             return z["centres"], z["radii"]
     except (OSError, KeyError, ValueError):
         pass
+    _announce(len(F), params)
     centres, radii = fit(V, F, **params)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

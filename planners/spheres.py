@@ -66,6 +66,7 @@ from motionkit.robots.geometry import Box, Capsule, Cylinder, Mesh, Shape, Spher
 from motionkit.robots.model import ArmModel
 
 from .scene import Scene, SceneError
+from .sphere_fit import cover_mesh  # re-exported: the mesh fitting lives in sphere_fit
 
 _ROUNDING_MARGIN = 1e-6
 
@@ -94,92 +95,6 @@ def cover_box(size, cell: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     axes = [(np.arange(n[i]) + 0.5) * step[i] - 0.5 * size[i] for i in range(3)]
     C = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     return C, np.full(len(C), 0.5 * float(np.linalg.norm(step)))
-
-
-def _subdivide(V: np.ndarray, F: np.ndarray, h: float) -> np.ndarray:
-    """Vertices of a subdivision of every triangle into pieces with edges ≤ ``h`` (P, 3)."""
-    tri = V[F]  # (T, 3, 3)
-    edges = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
-    n = np.maximum(1, np.ceil(edges / h)).astype(int)
-    out = [V]
-    for k in np.unique(n):
-        if k == 1:
-            continue
-        i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
-        keep = (i + j) <= k
-        a, b = i[keep] / k, j[keep] / k
-        bary = np.column_stack([1.0 - a - b, a, b])  # (B, 3)
-        out.append(np.einsum("bk,tkd->tbd", bary, tri[n == k]).reshape(-1, 3))
-    return np.unique(np.round(np.vstack(out), 9), axis=0)
-
-
-def _winding_inside(points: np.ndarray, V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """(P,) bool: generalized winding number > 1/2 (Van Oosterom–Strackee solid angles)."""
-    inside = np.zeros(len(points), dtype=bool)
-    tri = V[F]
-    for s in range(0, len(points), 512):
-        p = points[s : s + 512]
-        A = tri[None, :, 0] - p[:, None]
-        B = tri[None, :, 1] - p[:, None]
-        C = tri[None, :, 2] - p[:, None]
-        a, b, c = (np.linalg.norm(X, axis=2) for X in (A, B, C))
-        det = np.einsum("ptk,ptk->pt", A, np.cross(B, C))
-        den = a * b * c + np.einsum("ptk,ptk->pt", A, B) * c
-        den += np.einsum("ptk,ptk->pt", A, C) * b + np.einsum("ptk,ptk->pt", B, C) * a
-        w = np.arctan2(det, den).sum(axis=1) / (2.0 * np.pi)
-        inside[s : s + 512] = np.abs(w) > 0.5
-    return inside
-
-
-def cover_mesh(
-    vertices, faces, *, surface_step_m: float = 0.008, slack_m: float = 0.015, grid_m: float = 0.015
-) -> tuple[np.ndarray, np.ndarray]:
-    """Spheres (centres (K, 3), radii (K,)) whose union contains every triangle of the mesh.
-
-    See the module docstring for the construction and why it is conservative. Interior
-    centres come from a ``grid_m`` grid (inside = winding number > 1/2); samples left
-    uncovered by them (sharp corners, open or thin meshes) get spheres centred on themselves.
-    """
-    from scipy.spatial import cKDTree
-
-    V = np.asarray(vertices, dtype=float)
-    F = np.asarray(faces, dtype=int)
-    samples = _subdivide(V, F, surface_step_m)
-    tree = cKDTree(samples)
-    lo, hi = V.min(axis=0), V.max(axis=0)
-    axes = [
-        np.arange(lo[i] + 0.5 * grid_m, hi[i], grid_m) if hi[i] - lo[i] > grid_m else np.array([0.5 * (lo[i] + hi[i])])
-        for i in range(3)
-    ]
-    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    cand = grid[_winding_inside(grid, V, F)]
-    covered = np.zeros(len(samples), dtype=bool)
-    chosen: list[tuple[np.ndarray, np.ndarray]] = []
-    if len(cand):
-        d_surf, _ = tree.query(cand)
-        members = tree.query_ball_point(cand, d_surf + slack_m)
-        gain = np.array([len(m) for m in members], dtype=float)
-        # Greedy set cover with lazy gains (a candidate's gain only shrinks).
-        while gain.max() > 0:
-            k = int(np.argmax(gain))
-            m = np.asarray(members[k], dtype=int)
-            new = m[~covered[m]]
-            if len(new) < gain[k]:
-                gain[k] = len(new)
-                continue
-            covered[new] = True
-            chosen.append((cand[k], new))
-            gain[k] = 0.0
-    while not covered.all():
-        i = int(np.flatnonzero(~covered)[0])
-        m = np.asarray(tree.query_ball_point(samples[i], slack_m), dtype=int)
-        new = m[~covered[m]]
-        covered[new] = True
-        chosen.append((samples[i], new))
-    centres = np.array([c for c, _ in chosen])
-    # Final radius: reach of the samples this sphere was chosen for, grown to cover whole triangles.
-    radii = np.array([np.linalg.norm(samples[new] - c, axis=1).max() for c, new in chosen])
-    return centres, radii + surface_step_m / np.sqrt(3.0)
 
 
 REFINED_COVER = {"surface_step_m": 0.005, "slack_m": 0.003, "grid_m": 0.006}

@@ -26,7 +26,7 @@ import numpy as np
 # the group of planners that call them; ``warm_up`` compiles a group's kernels together.
 KERNEL_GROUPS: dict[str, tuple[str, ...]] = {
     "scene": ("scene.py",),  # URDF link poses and the FCL broad phase: every scene of a URDF arm
-    "arm": ("_sphere_kernel.py", "arm/_rrt_kernel.py", "arm/_shortcut_kernel.py"),  # sampling planners
+    "arm": ("_sphere_kernel.py", "sphere_fit.py", "arm/_rrt_kernel.py", "arm/_shortcut_kernel.py"),  # sampling planners
     "ik": ("ik/numeric.py",),  # numeric IK: ik planners, pose goals, Cartesian paths
     "mobile": ("mobile/wavefront.py",),
 }
