@@ -23,7 +23,7 @@ cover, slack 15 mm and a 15 mm grid of interior centres (the Panda: 270 spheres,
 false collisions on random MBM configurations), for the "fine" cover slack 6 mm and a 10 mm
 grid (874 spheres, about 3.7 %, each test about a third slower: the planners' choice, since
 a tighter model leaves narrow passages open), for the "tight" cover h = 5 mm, slack 3 mm and a
-6 mm grid (``REFINED_COVER``; about 2.3 times the fine cover's spheres, fitting takes minutes once).
+6 mm grid (``REFINED_COVER``; about 2.3 times the fine cover's spheres). Fitting: ``sphere_fit``.
 In every cover, the meshes of near-permanent neighbours (non-allowed pairs whose covers overlap on
 30 % of random configurations or more: the UR5's base and upper arm, 17 mm apart in every pose,
 and its forearm and second wrist link) are refitted tight; with the fine cover alone the UR5's
