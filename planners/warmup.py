@@ -111,8 +111,11 @@ def _warm_arm() -> None:
     from .arm.rrt_connect import plan_rrt_connect
     from .arm.settings import CheckerSettings
     from .arm.shortcut import shortcut_path
+    from .sphere_fit import cover_mesh
     from .spheres import SphereChecker
 
+    # The cover fit's kernels: the Panda's covers may come from the disk cache, a new robot's not.
+    cover_mesh(0.01 * np.eye(3), np.array([[0, 1, 2]]))
     robot, scene, q0, q1 = _tiny_panda()
     spheres = SphereChecker(scene)
     spheres.in_collision_batch(q0[None])

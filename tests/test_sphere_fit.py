@@ -166,3 +166,13 @@ def test_cover_contains_points_on_every_triangle_of_closed_and_open_meshes(close
     assert _covered(P, C, R).all()
     lo, hi = V.min(axis=0), V.max(axis=0)
     assert np.all(C - R[:, None] > lo - 0.03) and np.all(C + R[:, None] < hi + 0.03)
+
+
+def test_the_arm_warm_up_compiles_the_fitting_kernels():
+    """A new robot's first fit must not compile inside a planner's set-up: ``warm_up`` compiles them.
+    Truth: the numba dispatchers' signature lists."""
+    from motionkit.planners.warmup import warm_up
+
+    warm_up(["arm"])
+    for kernel in (SF.winding_inside, SF.greedy_cover):  # _ball is compiled inside greedy_cover
+        assert kernel.signatures
