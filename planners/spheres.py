@@ -669,6 +669,176 @@ def _growth_weights(bound, geometry_body: np.ndarray, n_bodies: int, bp_i: np.nd
     return np.vstack([W, pair])
 
 
+_as_f = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+_as_i = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
+
+
+@dataclass(frozen=True)
+class _RobotTree:
+    """The robot-only part of a ``SphereChecker``, the same for every scene of one robot.
+
+    ``tables``: the kernel's tables without the obstacles' (j_f, j_i, n_f, n_i, c_f, bp_i, gp; one
+    dtype and C layout each, so that numba compiles one signature); ``n_f`` / ``n_i`` the node
+    tables again; ``moving`` the bodies some joint moves; ``body_w`` (NB + BP, J) the swept
+    growth rates (``_growth_weights``); ``weights`` (J,) the robot-wide motion bound;
+    ``static`` names of the geometries on the fixed base; ``fingerprint`` what the cache entry is
+    checked against on a hit (``_fingerprint``).
+    """
+
+    model: SphereModel
+    screws: _Screws
+    tables: tuple
+    n_f: np.ndarray
+    n_i: np.ndarray
+    n_bodies: int
+    stack_size: int
+    self_pairs: int
+    moving: np.ndarray
+    body_w: np.ndarray
+    weights: np.ndarray
+    static: frozenset[str]
+    fingerprint: tuple
+
+
+_TREES: dict[tuple, tuple[tuple, _RobotTree]] = {}
+
+
+def _fingerprint(robot: ArmModel) -> tuple:
+    """What the robot tree depends on beyond its geometry tuple: dof, limits, the allowed pairs
+    and the link poses at two fixed configurations (a copy with another base or held joints has
+    other poses), compared with ``_same_fingerprint``."""
+    lim = robot.limits
+    lo = np.where(np.isfinite(lim.lower), lim.lower, -np.pi)
+    hi = np.where(np.isfinite(lim.upper), lim.upper, np.pi)
+    q = lo + np.random.default_rng(1).random(robot.dof) * (hi - lo)
+    poses = np.stack([np.asarray(robot.link_poses(np.zeros(robot.dof)), dtype=float),
+                      np.asarray(robot.link_poses(q), dtype=float)])
+    return (robot.dof, np.asarray(lim.lower, dtype=float).tobytes(), np.asarray(lim.upper, dtype=float).tobytes(),
+            robot.allowed_collisions, poses)
+
+
+def _same_fingerprint(a: tuple, b: tuple) -> bool:
+    return a[:4] == b[:4] and a[4].shape == b[4].shape and bool(np.abs(a[4] - b[4]).max() <= _POSE_TOL)
+
+
+def _robot_tree(robot: ArmModel, inflate_m: float, cluster_size: int, cover: str) -> _RobotTree:
+    """The robot tree of ``robot`` with these checker parameters, built once and then cached.
+
+    Keyed as ``SphereModel.for_robot`` (catalog robots are shallow copies sharing one geometry
+    tuple, held by the entry so its id is never reused) plus the parameters, and a hit is used
+    only when the robot's ``_fingerprint`` matches the entry's: another robot, other held
+    joints, limits, allowed pairs or cover never share an entry.
+    """
+    _check_cover(cover)
+    key = (robot.name, id(robot.geometries), cover, float(inflate_m), int(cluster_size))
+    fp = _fingerprint(robot)
+    hit = _TREES.get(key)
+    if hit is not None and hit[0] is robot.geometries and _same_fingerprint(hit[1].fingerprint, fp):
+        return hit[1]
+    tree = _build_robot_tree(robot, inflate_m, cluster_size, cover, fp)
+    _TREES[key] = (robot.geometries, tree)
+    return tree
+
+
+def _build_robot_tree(robot: ArmModel, inflate_m: float, cluster_size: int, cover: str, fp: tuple) -> _RobotTree:
+    from .validate import motion_bound
+
+    m = SphereModel.for_robot(robot, cover)
+    screws = _read_screws(robot)
+    geoms = robot.geometries
+    keys: dict[tuple[int, str], int] = {}
+    key_of = np.array([keys.setdefault(_group_key(g.name, g.link), len(keys)) for g in geoms], dtype=int)
+    key_frame = np.array([screws.link_body[geoms[int(np.flatnonzero(key_of == k)[0])].link]
+                          for k in range(len(keys))], dtype=np.int64)
+    # Groups numbered by frame, so that the groups of one body are contiguous.
+    rank = np.empty(len(keys), dtype=int)
+    rank[np.argsort(key_frame, kind="stable")] = np.arange(len(keys))
+    geo_group = rank[key_of]
+    g_frame = np.sort(key_frame, kind="stable")
+    # Sphere centres in their frame's coordinates (the tree is fitted there: each node is rigid).
+    H = screws.to_frame[screws.link_body[m.link]] @ screws.home[m.link]
+    centre = np.einsum("sij,sj->si", H[:, :3, :3], m.centre) + H[:, :3, 3]
+    n_f, n_i, c_f, frames = _sphere_tree(centre, m.radius + inflate_m, geo_group[m.geometry], g_frame, cluster_size)
+    NB = len(frames)
+    bp_i, gp, self_pairs = _self_tables(robot, m.geometry_names, geo_group, g_frame, np.searchsorted(frames, g_frame))
+    gp = gp + NB  # group nodes follow the body nodes
+    # A depth-first stack holds the pairs still to open: a body pair's group pairs, then per
+    # open (at most group, cluster on each side of a pair) at most max-children nodes.
+    stack_size = int(max(1, bp_i[:, 3].max(initial=0)) + 6 * n_i[:, 2].max())
+    tables = (_as_f(screws.j_f), _as_i(screws.j_i), _as_f(n_f), _as_i(n_i), _as_f(c_f))
+    bp_i = _order_body_pairs(robot, tables, _as_i(bp_i), _as_i(gp), NB, stack_size)
+    bound = motion_bound(robot)
+    # Swept edges grow each body's spheres by its own motion bound, each self pair's by their
+    # relative motion's (see ``_growth_weights``).
+    body_w = _as_f(_growth_weights(bound, np.searchsorted(frames, g_frame[geo_group]), NB, bp_i))
+    return _RobotTree(
+        model=m, screws=screws, tables=(*tables, _as_i(bp_i), _as_i(gp)), n_f=n_f, n_i=n_i, n_bodies=NB,
+        stack_size=stack_size, self_pairs=self_pairs, moving=_as_i(np.flatnonzero(frames > 0)), body_w=body_w,
+        weights=_as_f(bound.weights), static=frozenset(g.name for g in geoms if screws.link_body[g.link] == 0),
+        fingerprint=fp)
+
+
+def _order_body_pairs(robot: ArmModel, tables: tuple, bp_i: np.ndarray, gp: np.ndarray, n_bodies: int,
+                      stack_size: int, samples: int = 256) -> np.ndarray:
+    """``bp_i`` reordered so that the body pairs most often in contact come first.
+
+    The self test stops at its first contact, so testing likely contacts first shortens the
+    colliding configurations' tests; the answer (an OR over the pairs) does not depend on the
+    order. The rates come from ``samples`` configurations drawn with a fixed seed within the
+    limits (±π where a joint is unbounded), so the order is the same on every build. The self
+    test alone (no world bodies), so no obstacle enters: empty obstacle tables.
+    """
+    if len(bp_i) < 2:
+        return bp_i
+    from ._sphere_kernel import configs_hit
+
+    lim = robot.limits
+    lo = np.where(np.isfinite(lim.lower), lim.lower, -np.pi)
+    hi = np.where(np.isfinite(lim.upper), lim.upper, np.pi)
+    Q = lo + np.random.default_rng(0).random((samples, robot.dof)) * (hi - lo)
+    none = np.zeros(0, dtype=np.int64)
+    no_obstacles = (np.zeros((0, 18)), np.zeros(0, dtype=np.int64), np.zeros((4, 0)))
+    rate = [configs_hit(Q, none, True, n_bodies, stack_size, *tables, *no_obstacles,
+                        np.ascontiguousarray(bp_i[p : p + 1]), gp).mean()
+            for p in range(len(bp_i))]
+    return bp_i[np.argsort(-np.array(rate), kind="stable")]
+
+
+def _self_tables(robot: ArmModel, names: tuple[str, ...], geo_group: np.ndarray, g_frame: np.ndarray,
+                 g_body: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Non-allowed pairs as two flat tables: body pairs (BP, 4) → group pairs (P, 2), and the
+    number of non-allowed geometry pairs."""
+    n_geo = len(names)
+    bad = np.zeros((n_geo, n_geo), dtype=bool)
+    for i in range(n_geo):
+        for j in range(i + 1, n_geo):
+            gi, gj = int(geo_group[i]), int(geo_group[j])
+            if robot.allowed(names[i], names[j]) or not (g_frame[gi] or g_frame[gj]):
+                continue  # allowed, or both on the fixed base (the same in every configuration)
+            if gi == gj:
+                raise SceneError(f"{robot.name}: {names[i]} and {names[j]} share a rigid body but may collide")
+            bad[i, j] = bad[j, i] = True
+    G = len(g_frame)
+    # All spheres of a group pair are tested against each other, so the allowed matrix must
+    # be uniform over a pair of groups (true when a group is a body).
+    first_geo = [int(np.flatnonzero(geo_group == g)[0]) for g in range(G)]
+    by_body: dict[tuple[int, int], list[tuple[int, int]]] = {}
+    for a in range(G):
+        for b in range(a + 1, G):
+            block = bad[np.ix_(geo_group == a, geo_group == b)]
+            if block.any() != block.all():
+                raise SceneError(f"{robot.name}: the allowed-collision matrix splits the bodies of "
+                                 f"{names[first_geo[a]]} and {names[first_geo[b]]}")
+            if block.any():
+                by_body.setdefault((int(g_body[a]), int(g_body[b])), []).append((a, b))
+    bp_i, gp = [], []
+    for (ba, bb), pairs in by_body.items():
+        bp_i.append((ba, bb, len(gp), len(pairs)))
+        gp.extend(pairs)
+    return (np.array(bp_i, dtype=np.int64).reshape(-1, 4), np.array(gp, dtype=np.int64).reshape(-1, 2),
+            int(bad.sum() // 2))
+
+
 class SphereChecker:
     """Conservative collision checks of a robot's sphere model against a scene (compiled, numba).
 
@@ -700,118 +870,35 @@ class SphereChecker:
         if cluster_size < 1:
             raise SceneError(f"cluster_size must be >= 1, got {cluster_size}")
         from . import _sphere_kernel
-        from .validate import motion_bound
 
         self._configs_hit, self._edges_free = _sphere_kernel.configs_hit, _sphere_kernel.edges_free
         self._edges_first_hit = _sphere_kernel.edges_first_hit
         self.scene = scene
         self.robot = robot = scene.robot
-        self.model = m = SphereModel.for_robot(robot, cover)
         self.inflate_m = float(inflate_m)
+        # Everything of the robot alone (kinematics, sphere tree, self tables, growth rates) is
+        # built once per robot and parameters (``_robot_tree``); only the obstacles are per scene.
+        tree = _robot_tree(robot, self.inflate_m, cluster_size, cover)
+        self.model, self.self_pairs, self._stack_size = tree.model, tree.self_pairs, tree.stack_size
         self.obstacles = O = _Obstacles(scene)
-        screws = _read_screws(robot)
-        geoms = robot.geometries
-        keys: dict[tuple[int, str], int] = {}
-        key_of = np.array([keys.setdefault(_group_key(g.name, g.link), len(keys)) for g in geoms], dtype=int)
-        key_frame = np.array([screws.link_body[geoms[int(np.flatnonzero(key_of == k)[0])].link]
-                              for k in range(len(keys))], dtype=np.int64)
-        # Groups numbered by frame, so that the groups of one body are contiguous.
-        rank = np.empty(len(keys), dtype=int)
-        rank[np.argsort(key_frame, kind="stable")] = np.arange(len(keys))
-        geo_group = rank[key_of]
-        g_frame = np.sort(key_frame, kind="stable")
-        # Sphere centres in their frame's coordinates (the tree is fitted there: each node is rigid).
-        H = screws.to_frame[screws.link_body[m.link]] @ screws.home[m.link]
-        centre = np.einsum("sij,sj->si", H[:, :3, :3], m.centre) + H[:, :3, 3]
-        n_f, n_i, c_f, frames = _sphere_tree(centre, m.radius + self.inflate_m, geo_group[m.geometry], g_frame,
-                                             cluster_size)
-        NB = len(frames)
-        bp_i, gp = self._self_tables(geo_group, g_frame, np.searchsorted(frames, g_frame))
-        gp = gp + NB  # group nodes follow the body nodes
-        # A depth-first stack holds the pairs still to open: a body pair's group pairs, then per
-        # open (at most group, cluster on each side of a pair) at most max-children nodes.
-        self._stack_size = int(max(1, bp_i[:, 3].max(initial=0)) + 6 * n_i[:, 2].max())
-        # One dtype and memory layout per argument, so that numba compiles (and caches) one signature.
-        as_f = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
-        as_i = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
         o_ball = np.vstack([O.table[:, 9:12].T, O.table[:, 17]])  # (4, O): centres and bounding radii
-        self._tables = (as_f(screws.j_f), as_i(screws.j_i), as_f(n_f), as_i(n_i), as_f(c_f), as_f(O.table),
-                        as_i(O.cyl), as_f(o_ball), as_i(bp_i), as_i(gp))
-        bp_i = self._order_body_pairs(bp_i, NB)
-        self._tables = (*self._tables[:8], as_i(bp_i), self._tables[9])
-        moving = as_i(np.flatnonzero(frames > 0) if O.count else [])
+        self._tables = (*tree.tables[:5], _as_f(O.table), _as_i(O.cyl), _as_f(o_ball), *tree.tables[5:])
+        moving = tree.moving if O.count else _as_i([])
         # Without growth (every query but swept edges) only bodies that can reach an obstacle at all.
-        reaching = as_i(moving[_can_reach(screws, robot, n_f[moving], n_i[moving, 0], O)])
+        reaching = _as_i(moving[_can_reach(tree.screws, robot, tree.n_f[moving], tree.n_i[moving, 0], O)])
         # The kernels' trailing arguments, bound once (a call re-validates nothing of them).
         self._dof = robot.dof
+        NB = tree.n_bodies
         self._config_args = (reaching, True, NB, self._stack_size, *self._tables)
-        bound = motion_bound(robot)
-        # Swept edges grow each body's spheres by its own motion bound, each self pair's by their
-        # relative motion's (see ``_growth_weights``).
-        body_w = as_f(_growth_weights(bound, np.searchsorted(frames, g_frame[geo_group]), NB, bp_i))
-        self._weights = as_f(bound.weights)
-        self._edge_args = (body_w, reaching, NB, self._stack_size, *self._tables)
-        self._swept_edge_args = (body_w, moving, NB, self._stack_size, *self._tables)
+        self._weights = tree.weights
+        self._edge_args = (tree.body_w, reaching, NB, self._stack_size, *self._tables)
+        self._swept_edge_args = (tree.body_w, moving, NB, self._stack_size, *self._tables)
         # Fixed bodies against the world, once and exactly (FCL): their pose is the same in every
         # configuration, and their spheres would flag every configuration of a robot standing on
         # a floor flush with its base. FCL free: the kernel leaves them out of the world test.
-        static = {g.name for g in geoms if screws.link_body[g.link] == 0}
-        obstacle_names = {o.name for o in scene.obstacles}
+        static, obstacle_names = tree.static, {o.name for o in scene.obstacles}
         self._static_hit = bool(static and O.count and any(
             a in static and b in obstacle_names for a, b in scene.contacts(robot.home)))
-
-    def _order_body_pairs(self, bp_i: np.ndarray, n_bodies: int, samples: int = 256) -> np.ndarray:
-        """``bp_i`` reordered so that the body pairs most often in contact come first.
-
-        The self test stops at its first contact, so testing likely contacts first shortens the
-        colliding configurations' tests; the answer (an OR over the pairs) does not depend on the
-        order. The rates come from ``samples`` configurations drawn with a fixed seed within the
-        limits (±π where a joint is unbounded), so the order is the same on every build.
-        """
-        if len(bp_i) < 2:
-            return bp_i
-        lim = self.robot.limits
-        lo = np.where(np.isfinite(lim.lower), lim.lower, -np.pi)
-        hi = np.where(np.isfinite(lim.upper), lim.upper, np.pi)
-        Q = lo + np.random.default_rng(0).random((samples, self.robot.dof)) * (hi - lo)
-        none = np.zeros(0, dtype=np.int64)
-        rate = [self._configs_hit(Q, none, True, n_bodies, self._stack_size, *self._tables[:8],
-                                  np.ascontiguousarray(bp_i[p : p + 1]), self._tables[9]).mean()
-                for p in range(len(bp_i))]
-        return bp_i[np.argsort(-np.array(rate), kind="stable")]
-
-    def _self_tables(self, geo_group, g_frame, g_body) -> tuple[np.ndarray, np.ndarray]:
-        """Non-allowed pairs as two flat tables: body pairs (BP, 4) → group pairs (P, 2)."""
-        robot, names = self.robot, self.model.geometry_names
-        n_geo = len(names)
-        bad = np.zeros((n_geo, n_geo), dtype=bool)
-        for i in range(n_geo):
-            for j in range(i + 1, n_geo):
-                gi, gj = int(geo_group[i]), int(geo_group[j])
-                if robot.allowed(names[i], names[j]) or not (g_frame[gi] or g_frame[gj]):
-                    continue  # allowed, or both on the fixed base (the same in every configuration)
-                if gi == gj:
-                    raise SceneError(f"{robot.name}: {names[i]} and {names[j]} share a rigid body but may collide")
-                bad[i, j] = bad[j, i] = True
-        self.self_pairs = int(bad.sum() // 2)
-        G = len(g_frame)
-        # All spheres of a group pair are tested against each other, so the allowed matrix must
-        # be uniform over a pair of groups (true when a group is a body).
-        first_geo = [int(np.flatnonzero(geo_group == g)[0]) for g in range(G)]
-        by_body: dict[tuple[int, int], list[tuple[int, int]]] = {}
-        for a in range(G):
-            for b in range(a + 1, G):
-                block = bad[np.ix_(geo_group == a, geo_group == b)]
-                if block.any() != block.all():
-                    raise SceneError(f"{robot.name}: the allowed-collision matrix splits the bodies of "
-                                     f"{names[first_geo[a]]} and {names[first_geo[b]]}")
-                if block.any():
-                    by_body.setdefault((int(g_body[a]), int(g_body[b])), []).append((a, b))
-        bp_i, gp = [], []
-        for (ba, bb), pairs in by_body.items():
-            bp_i.append((ba, bb, len(gp), len(pairs)))
-            gp.extend(pairs)
-        return np.array(bp_i, dtype=np.int64).reshape(-1, 4), np.array(gp, dtype=np.int64).reshape(-1, 2)
 
     # ---- queries ------------------------------------------------------------------------
     def in_collision(self, q) -> bool:
