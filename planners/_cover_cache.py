@@ -29,13 +29,28 @@ def cache_dir() -> Path:
     return Path(base) / "motionkit"
 
 
+# The fitting function's source, per function object: ``inspect.getsource`` reads and tokenizes
+# its module (~1 ms a call, tens of ms over a robot's meshes), and a function's source cannot
+# change within a process (a redefined function is another object, so another entry). The bytes
+# hashed are the same as before, so the entries already on disk stay valid.
+_SOURCES: dict[Callable, bytes] = {}
+
+
+def _source(fit: Callable) -> bytes:
+    """``inspect.getsource(fit)`` encoded, read once per function object per process."""
+    text = _SOURCES.get(fit)
+    if text is None:
+        text = _SOURCES[fit] = inspect.getsource(fit).encode()
+    return text
+
+
 def cached_cover(fit: Callable[..., tuple[np.ndarray, np.ndarray]], vertices: np.ndarray, faces: np.ndarray,
                  **params: float) -> tuple[np.ndarray, np.ndarray]:
     """``fit(vertices, faces, **params)`` -> (centres (K, 3), radii (K,)), from the cache when present."""
     V = np.ascontiguousarray(vertices, dtype=float)
     F = np.ascontiguousarray(faces, dtype=np.int64)
     h = hashlib.sha256()
-    h.update(inspect.getsource(fit).encode())
+    h.update(_source(fit))
     h.update(repr(sorted(params.items())).encode())
     h.update(V.tobytes())
     h.update(F.tobytes())
