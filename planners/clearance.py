@@ -282,6 +282,26 @@ def motion_clearance(
     return search.run(tol_m, stop_at_contact, max_evaluations)
 
 
+# Row blocks of ``_one_thread_product`` hold at most this many multiply-adds.
+_PRODUCT_BLOCK = 1 << 16
+
+
+def _one_thread_product(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A @ B`` (S, K) x (K, N) in row blocks of at most ``_PRODUCT_BLOCK`` multiply-adds.
+
+    OpenBLAS runs a larger product on several threads; on a loaded machine waking them stalls the
+    call for 5-30 ms (seen on (263, 7) x (7, 299), a 0.05 ms product on one thread), which was up
+    to half of a trajectory's continuous check. Below the block size it stays on the calling
+    thread. Every entry is still a sum over the K products of its row and column, so the values
+    are the same bounds (a blocked product may round the last bit differently, as BLAS may on
+    another machine; the search treats them as the bounds they are either way).
+    """
+    rows = max(1, _PRODUCT_BLOCK // max(1, A.shape[1] * B.shape[1]))
+    if len(A) <= rows:
+        return A @ B
+    return np.concatenate([A[i:i + rows] @ B for i in range(0, len(A), rows)])
+
+
 class _Seeds:
     """The root nodes, (segment, pair) with their broad-phase bound, handed out in increasing bound.
 
@@ -334,9 +354,10 @@ class _Search:
         # (S, C): the Lipschitz constant of each pair's distance on each segment (m per unit t):
         # the joints moving exactly one of the two, each at that geometry's reach about its axis.
         W = (gw[first] * (ma & ~mb) + wb * (mb & ~ma)).T
-        self.lipschitz = self._by_segments(lambda rows: adq[rows] @ W, len(adq), "Lipschitz constants")
+        self.lipschitz = self._by_segments(lambda rows: _one_thread_product(adq[rows], W), len(adq),
+                                           "Lipschitz constants")
         # (S, G): how far any point of each geometry moves on each segment
-        grow = self._by_segments(lambda rows: adq[rows] @ gw.T, len(adq), "motion bounds")
+        grow = self._by_segments(lambda rows: _one_thread_product(adq[rows], gw.T), len(adq), "motion bounds")
         # Bounds from the compiled broad phase on 2^m sub-intervals per segment over which no
         # point moves more than _SUB_M, kept as a min-pyramid per segment: the bound of a node
         # (a dyadic interval) is the smallest over the sub-intervals it covers.

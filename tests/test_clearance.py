@@ -157,3 +157,19 @@ def test_mobile_base_clearance_along_a_rotation_matches_shapely():
     assert v.valid and 0.0 < truth < 0.01
     assert abs(v.min_clearance_m - truth) <= TOL, (v.min_clearance_m, truth)
     assert v.min_clearance_bound_m <= truth + 1e-9 and v.min_clearance_segment == 0
+
+
+def test_one_thread_product_is_the_matrix_product_in_blocks():
+    import math
+
+    from motionkit.planners.clearance import _one_thread_product
+
+    rng = np.random.default_rng(7)
+    for S, K, N in ((1, 7, 3), (263, 7, 299), (900, 9, 401), (5, 3, 40000)):
+        A, B = np.abs(rng.normal(size=(S, K))), np.abs(rng.normal(size=(N, K))).T  # B a transposed view
+        got = _one_thread_product(A, B)
+        assert got.shape == (S, N)
+        rows = rng.integers(0, S, 20)
+        cols = rng.integers(0, N, 20)
+        exact = [math.fsum(A[r, k] * B[k, c] for k in range(K)) for r, c in zip(rows, cols, strict=True)]
+        np.testing.assert_allclose(got[rows, cols], exact, rtol=4 * K * np.finfo(float).eps)
