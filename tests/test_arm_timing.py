@@ -73,3 +73,44 @@ def test_a_trajectory_on_a_validated_path_is_still_checked_against_its_limits(pa
     beyond[3, 3] = robot.limits.upper[3] + 0.1
     out = validate_trajectory(problem.scene, timed.times, beyond, geometry=False)
     assert not out.valid and not out.within_limits
+
+
+def test_the_closed_form_trapezoid_duration_equals_the_built_trajectorys(panda_problem):
+    from motionkit.planners.arm.timing import _DURATION_MARGIN, _timed
+    from motionkit.planners.arm.timing import _trapezoid_duration as closed_form
+
+    _, robot = panda_problem
+    lim = robot.limits
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        path = lim.sample(rng, int(rng.integers(2, 12)))
+        path[1:, rng.integers(0, robot.dof)] = path[0, 0]  # a joint that does not move on some segments
+        built = _timed(path, lim, 1)[0].duration
+        assert closed_form(path, lim) == pytest.approx(built, rel=1e-12)
+        assert abs(closed_form(path, lim) - built) < 1e-3 * _DURATION_MARGIN * built
+        assert closed_form(path, lim) == pytest.approx(_trapezoid_duration(path, lim), rel=1e-12)
+    repeated = np.vstack([SLOW_FOR_TOPPRA[:2], SLOW_FOR_TOPPRA[1:2]])
+    assert closed_form(repeated, lim) is None  # lspb_straight_line refuses a zero-length segment
+
+
+def test_trapezoids_are_built_only_when_they_are_needed(panda_problem, monkeypatch):
+    from motionkit.planners.arm import timing
+
+    problem, robot = panda_problem
+    built = []
+    real = timing._timed
+    monkeypatch.setattr(timing, "_timed", lambda path, lim, method: built.append(method) or real(path, lim, method))
+    d = np.array([0.3, 0.2, 0.3, 0.25, 0.3, 0.2, 0.3])
+    short = np.array([robot.home, robot.home + d, robot.home + 2 * d + 0.02, robot.home + 3 * d])
+    toppra = toppra_parameterize(short, robot.limits.velocity, robot.limits.acceleration).trajectory.duration
+    assert toppra < 0.8 * _trapezoid_duration(short, robot.limits)  # near-straight corners: no stops
+    timed = time_parameterize(problem, short, TimingSettings(), eps_m=0.005)
+    assert timed.method == "toppra spline" and built == [0]
+    assert timed.duration_s == pytest.approx(toppra, rel=1e-12)
+    built.clear()
+    assert time_parameterize(problem, SLOW_FOR_TOPPRA, TimingSettings(), eps_m=0.005).method == "trapezoid per segment"
+    assert built == [0, 1]
+    built.clear()
+    repeated = np.vstack([short[:2], short[1:]])
+    assert "no rest-to-rest timing" in time_parameterize(problem, repeated, TimingSettings(), eps_m=0.005).reason
+    assert built == [1]  # reported before TOPP-RA runs, as before

@@ -69,6 +69,28 @@ def _timed(path: np.ndarray, lim, method: int):
     return concatenate(parts), np.array(waypoint_times)
 
 
+# How close (relative) TOPP-RA's duration and the trapezoids' closed-form one may be before the
+# trapezoids are built to compare their exact durations: far above the ~1e-15 relative rounding
+# between the closed form and the built trajectory's breaks (``test_arm_timing`` pins it).
+_DURATION_MARGIN = 1e-6
+
+
+def _trapezoid_duration(path: np.ndarray, lim) -> float | None:
+    """The duration (s) of the trapezoid per segment along ``path`` (M, dof), in closed form as
+    ``lspb_straight_line`` times each segment (its path-speed limits and trapezoid), summed;
+    None where ``lspb_straight_line`` would raise (a zero-length segment, a limit not > 0)."""
+    from ..trajectory.lspb import trapezoid_min_time
+
+    v, a = np.asarray(lim.velocity, dtype=float), np.asarray(lim.acceleration, dtype=float)
+    d = np.abs(np.diff(path, axis=0))
+    if not (np.all(v > 0) and np.all(a > 0)) or not d.any(axis=1).all():
+        return None
+    with np.errstate(divide="ignore"):
+        vs = np.min(np.where(d > 0, v / d, np.inf), axis=1) * (1.0 - 1e-9)
+        acc = np.min(np.where(d > 0, a / d, np.inf), axis=1) * (1.0 - 1e-9)
+    return float(np.sum(trapezoid_min_time(np.ones(len(d)), vs, acc)))
+
+
 def time_parameterize(problem: ArmPlanProblem, path: np.ndarray, settings: TimingSettings,
                       eps_m: float) -> TimedPath | Untimed:
     """The first of ``METHODS`` whose trajectory along ``path`` (M, dof) passes ``validate_trajectory``
@@ -80,17 +102,27 @@ def time_parameterize(problem: ArmPlanProblem, path: np.ndarray, settings: Timin
     lim = problem.robot.limits
     if not (np.all(np.isfinite(lim.velocity)) and np.all(np.isfinite(lim.acceleration))):
         return Untimed("skipped: the robot has no finite velocity and acceleration limits")
-    check = None
+    check, trapezoid = None, None
+    # The trapezoids are built (about 1 ms a segment) only when they are the answer or their
+    # duration is too close to TOPP-RA's to compare in closed form; a path they cannot time is
+    # reported first, as before.
+    closed_form = _trapezoid_duration(path, lim)
     try:
-        trapezoid = _timed(path, lim, 1)
+        if closed_form is None:
+            trapezoid = _timed(path, lim, 1)
     except TrajectoryError as exc:
         return Untimed(f"no rest-to-rest timing along the path: {exc}")
     for method in range(len(METHODS)):
         try:
-            traj, waypoint_times = _timed(path, lim, method) if method == 0 else trapezoid
+            traj, waypoint_times = _timed(path, lim, method) if method == 0 else trapezoid or _timed(path, lim, 1)
         except TrajectoryError as exc:
-            return Untimed(f"TOPP-RA failed: {exc}")
-        if method == 0 and traj.duration >= trapezoid[0].duration:
+            return Untimed(f"TOPP-RA failed: {exc}" if method == 0 else f"no rest-to-rest timing along the path: {exc}")
+        if method == 0 and trapezoid is None and not _far_apart(traj.duration, closed_form):
+            try:
+                trapezoid = _timed(path, lim, 1)
+            except TrajectoryError as exc:
+                return Untimed(f"no rest-to-rest timing along the path: {exc}")
+        if method == 0 and (traj.duration >= trapezoid[0].duration if trapezoid else traj.duration > closed_form):
             # Stopping at every waypoint is no slower: TOPP-RA's answer is poor (seen: a 554 s
             # trajectory for a 4.8 rad path whose trapezoids take 5 s), so take the trapezoids.
             continue
@@ -102,3 +134,9 @@ def time_parameterize(problem: ArmPlanProblem, path: np.ndarray, settings: Timin
         if check.valid:
             return TimedPath(t, q, qd, qdd, waypoint_times, float(traj.duration), METHODS[method], method + 1)
     return Untimed(f"the timed trajectory failed validation: {check.details.get('stage')}")
+
+
+def _far_apart(duration: float, closed_form: float) -> bool:
+    """Whether TOPP-RA's ``duration`` (s) and the trapezoids' closed-form one differ by more than
+    ``_DURATION_MARGIN``: then the closed form orders them as the built trajectory would."""
+    return abs(duration - closed_form) > _DURATION_MARGIN * closed_form
