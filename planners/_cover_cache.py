@@ -47,6 +47,19 @@ def _announce(triangles: int, params: dict) -> None:
           f"triangles, {params}); cached in {cache_dir() / 'sphere_covers'}", file=sys.stderr, flush=True)
 
 
+# The fitting module's source, per module object: ``inspect.getsource`` reads and tokenizes it
+# (~1 ms a call, tens of ms over a robot's meshes), and it cannot change within a process.
+_SOURCES: dict[object, bytes] = {}
+
+
+def _source(code: object) -> bytes:
+    """``inspect.getsource(code)`` (a module or function) encoded, read once per object per process."""
+    text = _SOURCES.get(code)
+    if text is None:
+        text = _SOURCES[code] = inspect.getsource(code).encode()
+    return text
+
+
 def cached_cover(fit: Callable[..., tuple[np.ndarray, np.ndarray]], vertices: np.ndarray, faces: np.ndarray,
                  **params: float) -> tuple[np.ndarray, np.ndarray]:
     """``fit(vertices, faces, **params)`` -> (centres (K, 3), radii (K,)), from the cache when present."""
@@ -54,7 +67,7 @@ def cached_cover(fit: Callable[..., tuple[np.ndarray, np.ndarray]], vertices: np
     F = np.ascontiguousarray(faces, dtype=np.int64)
     h = hashlib.sha256()
     # The whole module of the fitting function: its compiled kernels are part of the fit.
-    h.update(inspect.getsource(inspect.getmodule(fit) or fit).encode())
+    h.update(_source(inspect.getmodule(fit) or fit))
     h.update(repr(sorted(params.items())).encode())
     h.update(V.tobytes())
     h.update(F.tobytes())
