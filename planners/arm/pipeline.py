@@ -19,8 +19,9 @@ time parameterization   ``timing.time_parameterize``               ``TimedPath``
    pair or the joint.
 2. The search runs on a ``MotionChecker`` over the fast sphere checker (or exact FCL). A search
    with iteration budgets (``Search.budgets``) first runs on the sphere model alone, compiled,
-   between ends the spheres clear (``sphere_free_ends``), then with FCL confirming, restarting
-   with doubling budgets; the last attempt runs to the deadline.
+   between ends the spheres clear (``sphere_free_ends``), then with FCL confirming: the first
+   such attempt continues the sphere-only search's trees (its nodes and edges are FCL-free), the
+   later ones restart afresh with doubling budgets; the last attempt runs to the deadline.
 3. The raw path is shortcut, then checked by the FCL validator (discrete at the robot-derived
    resolution plus continuous). A path that fails is never reported: the edge step is halved and
    the segment the validator names is re-planned (fresh random stream) and spliced in, while time
@@ -48,7 +49,7 @@ from .goals import goal_configurations
 from .motion_check import MotionChecker
 from .problem import ArmPlanProblem
 from .repair import Candidate, SegmentRepair, plan_repair, validate
-from .search import Search, SearchRequest, SearchStats
+from .search import Search, SearchOutcome, SearchRequest, SearchStats
 from .settings import ArmPlannerOptions
 from .shortcut import path_length, shortcut_path
 from .timing import TimedPath, Untimed, time_parameterize
@@ -219,6 +220,9 @@ class _Attempts:
         self.last_failure: Validation | None = None
         self.timed_out: ValidationTimeout | None = None
         self.checker: MotionChecker | None = None
+        # The sphere-only search's trees when it found no path: the first search with FCL
+        # confirming continues them (sphere-free nodes and edges are FCL-free too).
+        self.resume: object | None = None
 
     def run(self, checker: MotionChecker) -> tuple[Candidate, Validation] | None:
         """The first candidate that passes the final validation, with its validation; None when
@@ -265,12 +269,12 @@ class _Attempts:
     def _seed(self, attempt: int) -> int:
         return int(self.streams[attempt].generate_state(1)[0])
 
-    def _search(self, request: SearchRequest):
+    def _search(self, request: SearchRequest) -> SearchOutcome:
         ts = time.perf_counter()
         outcome = self.search(request)
         self.log.search_time_s += time.perf_counter() - ts
         self.log.add_search(outcome.stats)
-        return outcome.path
+        return outcome
 
     def _simplify(self, path: np.ndarray, checker: MotionChecker, attempt: int, deadline: float) -> np.ndarray:
         ts = time.perf_counter()
@@ -294,23 +298,31 @@ class _Attempts:
         return budgets.restart * 2 ** self.log.restarts if budgets.restart else None
 
     def _fresh(self, attempt: int) -> Candidate | None:
-        """A new search from the start to the goals (the first one on the sphere model alone, when set up)."""
+        """A new search from the start to the goals (the first one on the sphere model alone, when
+        set up; the next one, with FCL confirming, continues its trees between the same ends)."""
         first = self.first if attempt == 0 else None
+        resume, self.resume = self.resume, None
+        ends = self.first.ends if first or resume is not None else None
         checker = first.checker if first else self.checker
-        start, goals = (first.ends.start, first.ends.goals) if first else (self.problem.start, self.goals)
-        raw = self._search(SearchRequest(start, goals, checker, self._seed(attempt), self.clock.search_end(),
-                                         self._budget(attempt, first is not None)))
+        start, goals = (ends.start, ends.goals) if ends else (self.problem.start, self.goals)
+        outcome = self._search(SearchRequest(start, goals, checker, self._seed(attempt), self.clock.search_end(),
+                                             self._budget(attempt, first is not None), resume=resume))
+        raw = outcome.path
         if first:
             self.log.sphere_first = "found" if raw is not None else "not found"
+            self.resume = outcome.resume
+        if resume is not None:
+            found = "found" if raw is not None else "not found"
+            self.log.sphere_first = f"not found; its trees continued with FCL: {found}"
         if raw is None:
             self.log.restarts += 1
             return None
         raw = _snap_endpoints(raw, start, goals)
         cap, end = self.options.simplify.time_s, self.clock.simplify_end()
         path = self._simplify(raw, checker, attempt, end if cap is None else min(end, time.perf_counter() + cap))
-        if first:
+        if ends:
             # Back to the real ends along the escape edges (FCL accepted them).
-            head, tail = _escape_edges(first.ends, self.problem.start, self.goals, path[-1])
+            head, tail = _escape_edges(ends, self.problem.start, self.goals, path[-1])
             path, raw = np.vstack(head + [path] + tail), np.vstack(head + [raw] + tail)
         return Candidate(path, raw)
 
@@ -319,7 +331,7 @@ class _Attempts:
         budgets = self.search.budgets
         a, b = pending.path[pending.lo], pending.path[pending.hi][None]
         sub = self._search(SearchRequest(a, b, self.checker, self._seed(attempt), self.clock.search_end(),
-                                         (budgets.restart or None) if budgets else None, segment_repair=True))
+                                         (budgets.restart or None) if budgets else None, segment_repair=True)).path
         if sub is None:
             return None
         sub = self._simplify(_snap_endpoints(sub, a, b), self.checker, attempt, self.clock.simplify_end())

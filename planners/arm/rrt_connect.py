@@ -119,6 +119,13 @@ class _Tree:
         self.n += 1
         return i
 
+    def index_roots(self) -> None:
+        """Recompute ``root_id`` from the parents (the compiled loop does not keep it); a parent
+        always comes before its children."""
+        for i in range(self.n):
+            p = int(self.parent[i])
+            self.root_id[i] = i if p < 0 else self.root_id[p]
+
     def branch(self, i: int) -> np.ndarray:
         """Nodes from node ``i`` back to its root, (k, dof)."""
         out = []
@@ -128,9 +135,31 @@ class _Tree:
         return np.array(out)
 
 
+@dataclass(frozen=True)
+class RRTConnectTrees:
+    """The two trees of a search: ``start`` rooted at the start, ``goals`` a forest rooted at the
+    goals (in their order). A search given them grows them further (in place)."""
+
+    start: _Tree
+    goals: _Tree
+
+    @classmethod
+    def rooted(cls, start: np.ndarray, goals: np.ndarray) -> RRTConnectTrees:
+        """Fresh trees: the start (dof,) alone, and one root per goal (G, dof)."""
+        return cls(_Tree(np.asarray(start, dtype=float)[None], capacity=1024), _Tree(goals, capacity=1024))
+
+    def fits(self, start: np.ndarray, goals: np.ndarray) -> bool:
+        """Whether these trees are rooted at exactly ``start`` and ``goals``."""
+        g = self.goals.nodes[: len(goals)]
+        return (np.array_equal(self.start.nodes[0], start) and len(goals) <= self.goals.n
+                and bool(np.all(self.goals.parent[: len(goals)] == -1)) and np.array_equal(g, goals)
+                and bool(np.all(self.goals.parent[len(goals): self.goals.n] >= 0)))
+
+
 def plan_rrt_connect(start: np.ndarray, goals: np.ndarray, checker: MotionChecker, rng: np.random.Generator,
                      deadline: float, step_range: float = 1.0, try_direct: bool = True,
-                     max_iterations: int = 1_000_000, batch: int = 1) -> tuple[np.ndarray | None, RRTConnectStats]:
+                     max_iterations: int = 1_000_000, batch: int = 1,
+                     trees: RRTConnectTrees | None = None) -> tuple[np.ndarray | None, RRTConnectStats]:
     """A path (M, dof) from ``start`` (dof,) to one of ``goals`` (G, dof), or None at ``deadline``.
 
     ``deadline`` is a ``time.perf_counter()`` value; ``step_range`` is the extend step (rad,
@@ -140,12 +169,20 @@ def plan_rrt_connect(start: np.ndarray, goals: np.ndarray, checker: MotionChecke
     in one batched check (fewer, larger checker calls; ``max_iterations`` counts these batched
     iterations; ``batch`` = 1 is classic RRT-Connect). A checker on the sphere model alone runs
     the compiled classic loop instead, ``max_iterations · batch`` samples at most.
+
+    ``trees``: trees rooted at ``start`` and ``goals`` to grow further (in place; every node must
+    be valid for ``checker`` and every edge to its parent too), e.g. those of a search on the
+    sphere model alone, which FCL accepts as they are; None: fresh trees.
     """
     if batch < 1:
         raise ValueError(f"batch must be >= 1, got {batch}")
     stats = RRTConnectStats()
     start = np.asarray(start, dtype=float)
     goals = np.atleast_2d(np.asarray(goals, dtype=float))
+    if trees is None:
+        trees = RRTConnectTrees.rooted(start, goals)
+    elif not trees.fits(start, goals):
+        raise ValueError("trees to resume must be rooted at the request's start and goals")
     if try_direct:
         ok = checker.edges_valid(np.broadcast_to(start, goals.shape), goals)
         if ok.any():
@@ -154,16 +191,16 @@ def plan_rrt_connect(start: np.ndarray, goals: np.ndarray, checker: MotionChecke
             stats.goal_index = g
             return np.vstack([start, goals[g]]), stats
     if checker.sphere_search is not None:
-        return _plan_compiled(start, goals, checker, rng, deadline, step_range, max_iterations * batch, stats)
-    return _plan_batched(start, goals, checker, rng, deadline, step_range, max_iterations, batch, stats)
+        return _plan_compiled(trees, checker, rng, deadline, step_range, max_iterations * batch, stats)
+    return _plan_batched(trees, checker, rng, deadline, step_range, max_iterations, batch, stats)
 
 
 # Samples per compiled call: the deadline is read between calls (a call takes a few ms at most).
 _BLOCK = 256
 
 
-def _plan_compiled(start: np.ndarray, goals: np.ndarray, checker: MotionChecker, rng: np.random.Generator,
-                   deadline: float, step_range: float, max_samples: int,
+def _plan_compiled(trees_in: RRTConnectTrees, checker: MotionChecker, rng: np.random.Generator, deadline: float,
+                   step_range: float, max_samples: int,
                    stats: RRTConnectStats) -> tuple[np.ndarray | None, RRTConnectStats]:
     """Classic RRT-Connect (one sample per iteration) in one compiled loop on the sphere model
     (``_rrt_kernel``), for a checker without FCL confirmation; ``max_samples`` iterations at most.
@@ -181,7 +218,7 @@ def _plan_compiled(start: np.ndarray, goals: np.ndarray, checker: MotionChecker,
     rule = checker.sphere_search.rule(checker.step)
     # A connect adds one node per ``step_range`` of its prefix: at most the box's diagonal's worth.
     growth = Growth(float(step_range), int(np.ceil(np.linalg.norm(hi - lo) / step_range)) + 2)
-    trees = [_Tree(start[None], capacity=1024), _Tree(goals, capacity=1024)]
+    trees = [trees_in.start, trees_in.goals]
     start_active = True
     done = 0
     while done < max_samples and time.perf_counter() < deadline:
@@ -217,11 +254,12 @@ def _plan_compiled(start: np.ndarray, goals: np.ndarray, checker: MotionChecker,
     return None, stats
 
 
-def _plan_batched(start: np.ndarray, goals: np.ndarray, checker: MotionChecker, rng: np.random.Generator,
+def _plan_batched(trees: RRTConnectTrees, checker: MotionChecker, rng: np.random.Generator,
                   deadline: float, step_range: float, max_iterations: int, k: int,
                   stats: RRTConnectStats) -> tuple[np.ndarray | None, RRTConnectStats]:
     """RRT-Connect with ``k`` extensions and ``k`` greedy connects per iteration (see ``plan_rrt_connect``)."""
-    ta, tb = _Tree(start[None]), _Tree(goals)
+    ta, tb = trees.start, trees.goals
+    tb.index_roots()  # trees grown by the compiled loop have no root ids
     a_is_start = True
     lo, hi = checker.lower, checker.upper
     while stats.iterations < max_iterations and time.perf_counter() < deadline:
@@ -275,9 +313,13 @@ class RRTConnectSearch:
         self.budgets = IterationBudgets(settings.sphere_first_iterations, settings.restart_iterations)
 
     def __call__(self, request: SearchRequest) -> SearchOutcome:
+        """One search; without a path, its trees are the outcome's ``resume`` (a request passing
+        them back continues them rather than starting over)."""
         s = self.settings
+        resumed = isinstance(request.resume, RRTConnectTrees)
+        trees = request.resume if resumed else RRTConnectTrees.rooted(request.start, request.goals)
         path, stats = plan_rrt_connect(request.start, request.goals, request.checker,
                                        np.random.default_rng(request.seed), request.deadline, step_range=s.range,
-                                       try_direct=s.try_direct and not request.segment_repair, batch=s.batch,
-                                       max_iterations=request.max_iterations or 1_000_000)
-        return SearchOutcome(path, stats)
+                                       try_direct=s.try_direct and not request.segment_repair and not resumed,
+                                       batch=s.batch, max_iterations=request.max_iterations or 1_000_000, trees=trees)
+        return SearchOutcome(path, stats, resume=trees if path is None else None)

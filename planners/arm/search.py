@@ -28,7 +28,9 @@ class SearchRequest:
     an iteration budget (searches that have one honour it; None: until the deadline);
     ``segment_repair``: the search re-plans one segment whose straight edge the final validation
     rejected (a direct edge is then not worth trying, and a repair that does not come quickly is
-    abandoned for a fresh search).
+    abandoned for a fresh search); ``resume``: the ``SearchOutcome.resume`` of an earlier search
+    between the same ``start`` and ``goals`` whose work this one continues (a search that cannot
+    continue one starts afresh).
     """
 
     start: np.ndarray
@@ -38,6 +40,7 @@ class SearchRequest:
     deadline: float
     max_iterations: int | None = None
     segment_repair: bool = False
+    resume: object | None = None
 
 
 class SearchStats(Protocol):
@@ -51,10 +54,13 @@ class SearchStats(Protocol):
 
 @dataclass(frozen=True)
 class SearchOutcome:
-    """A search's answer: ``path`` (M, dof) from the request's start to one of its goals, or None."""
+    """A search's answer: ``path`` (M, dof) from the request's start to one of its goals, or None;
+    ``resume``: when no path was found, what a later request between the same ends may continue
+    from (RRT-Connect's two trees), or None."""
 
     path: np.ndarray | None
     stats: SearchStats
+    resume: object | None = None
 
 
 @dataclass(frozen=True)
