@@ -45,7 +45,7 @@ def _tree_edges_free(tree) -> bool:
 
 
 def test_a_search_without_a_path_hands_back_trees_a_second_one_continues(checker):
-    search = RRTConnectSearch(RRTConnectSearchSettings(range=0.3, batch=1))
+    search = RRTConnectSearch(RRTConnectSearchSettings(range=0.3, batch=1, continue_trees=True))
     first = search(SearchRequest(START, GOAL[None], checker, seed=3, deadline=time.perf_counter() + 5,
                                  max_iterations=3))
     assert first.path is None and isinstance(first.resume, RRTConnectTrees)
@@ -67,7 +67,7 @@ def test_a_search_without_a_path_hands_back_trees_a_second_one_continues(checker
 
 def test_continued_trees_give_the_same_path_for_the_same_seeds(checker):
     def run():
-        search = RRTConnectSearch(RRTConnectSearchSettings(range=0.3, batch=4))
+        search = RRTConnectSearch(RRTConnectSearchSettings(range=0.3, batch=4, continue_trees=True))
         first = search(SearchRequest(START, GOAL[None], checker, seed=11, deadline=time.perf_counter() + 5,
                                      max_iterations=2))
         return search(SearchRequest(START, GOAL[None], checker, seed=12, deadline=time.perf_counter() + 5,
@@ -132,7 +132,7 @@ def test_the_pipeline_continues_the_sphere_only_trees_with_fcl_and_validates(pan
     robot, scene, start, goals = panda_wall
     problem = ArmPlanProblem(robot, scene, start, JointGoal(goals[:1]))
     # One iteration (16 samples) on the sphere model alone finds no way through the slot.
-    options = {"search": {"sphere_first_iterations": 1}, "timing": {"enabled": False}}
+    options = {"search": {"sphere_first_iterations": 1, "continue_trees": True}, "timing": {"enabled": False}}
     runs = [get_planner("arm.rrt_connect").solve(problem, options, seed=3, time_limit=20.0) for _ in range(2)]
     for result in runs:
         assert result.solved, result.message
@@ -141,3 +141,41 @@ def test_the_pipeline_continues_the_sphere_only_trees_with_fcl_and_validates(pan
         assert np.array_equal(path[0], start) and np.array_equal(path[-1], goals[0])
         assert validate_path(scene, path, continuous=True).valid
     np.testing.assert_array_equal(runs[0].solution["path"], runs[1].solution["path"])
+
+
+def test_a_false_contact_stretch_is_confirmed_in_doubling_windows():
+    # Truth: the plain checker on the exact test (every sample, in order). The screen (the disc
+    # grown by 0.15) flags a long free stretch before the edge reaches the disc; confirming one
+    # flagged sample per round would call the exact test once per sample of the stretch.
+    from test_arm_search import _screen, _screen_edges_free, _screen_first_hit
+
+    calls = []
+
+    def exact_counted(Q):
+        calls.append(len(Q))
+        return in_collision(Q)
+
+    exact = MotionChecker(in_collision, LOW, HIGH, step=0.0005, stride=1)
+    screened = MotionChecker(_screen, LOW, HIGH, step=0.0005, confirm=exact_counted, first_hit=_screen_first_hit,
+                             edges_free=_screen_edges_free)
+    a, b = np.array([0.0, 0.2]), np.array([0.6, 0.2])  # the tip sweeps into the disc
+    n = exact.sample_counts((b - a)[None])[0]
+    Q = a + ((np.arange(n) + 1) / n)[:, None] * (b - a)
+    free_flagged = int(np.sum(_screen(Q) & ~in_collision(Q) & (np.cumsum(in_collision(Q)) == 0)))
+    assert free_flagged > 40 and in_collision(Q).any()
+    assert screened.edges_valid_fraction(a[None], b[None])[0] == exact.edges_valid_fraction(a[None], b[None])[0]
+    assert len(calls) <= int(np.ceil(np.log2(free_flagged))) + 3 < free_flagged
+
+
+def test_trees_are_not_continued_unless_asked(checker, panda_wall):
+    from motionkit.planners.registry import get_planner
+
+    search = RRTConnectSearch(RRTConnectSearchSettings(range=0.3, batch=1))
+    first = search(SearchRequest(START, GOAL[None], checker, seed=3, deadline=time.perf_counter() + 5,
+                                 max_iterations=3))
+    assert first.path is None and first.resume is None
+    robot, scene, start, goals = panda_wall
+    result = get_planner("arm.rrt_connect").solve(
+        ArmPlanProblem(robot, scene, start, JointGoal(goals[:1])),
+        {"search": {"sphere_first_iterations": 1}, "timing": {"enabled": False}}, seed=3, time_limit=20.0)
+    assert result.solved and result.stats["sphere_first"] == "not found"

@@ -21,6 +21,10 @@ import numpy as np
 
 from .kernel_tables import EdgeRule, SphereTables, sphere_tables
 
+# Most samples ``confirm`` decides per edge in one round (the window doubles from 1 while the
+# exact test keeps calling flagged samples free).
+_MAX_WINDOW = 32
+
 
 class SphereSearch(NamedTuple):
     """A checker's tests as the compiled kernels run them: the scene's ``SphereChecker`` and
@@ -219,6 +223,7 @@ class MotionChecker:
             return out
         out = n.copy()
         base = np.zeros(len(A), dtype=int)  # samples before ``base`` are decided free
+        window = np.ones(len(A), dtype=int)  # samples ``confirm`` decides per edge and round
         live = np.arange(len(A))
         D = B - A
         while live.size:
@@ -232,14 +237,41 @@ class MotionChecker:
             live, k = live[flagged], k[flagged]
             if not live.size:
                 break
-            hit = np.asarray(self._confirm(A[live] + ((k + 1) / n[live])[:, None] * D[live]), dtype=bool)
-            self.confirmed_states += len(live)
-            out[live[hit]] = k[hit]
-            base[live[~hit]] = k[~hit] + 1
-            live = live[~hit]
+            first, span = self._confirm_windows(A, D, n, live, k, window[live])
+            got = first < n[live]
+            out[live[got]] = first[got]
+            base[live[~got]] = k[~got] + span[~got]
+            live = live[~got]
+            window[live] = np.minimum(2 * window[live], _MAX_WINDOW)
             live = live[base[live] < n[live]]
         self.time_s += time.perf_counter() - t0
         return out
+
+    def _confirm_windows(self, A: np.ndarray, D: np.ndarray, n: np.ndarray, live: np.ndarray, k: np.ndarray,
+                         width: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``confirm`` on samples k[i] .. k[i] + span[i] - 1 of each edge live[i] (span = ``width``
+        clipped to the edge), all in one call; returns (first colliding sample, or n when none;
+        span) per edge.
+
+        Why windows: where the spheres flag a free stretch (a false contact), deciding one flagged
+        sample per round costs one sphere call and one FCL call per sample of the stretch; the
+        window doubles while FCL keeps answering free, so such a stretch costs a few rounds. The
+        answer is the same: a sample the screen calls free is free for ``confirm`` too (the
+        screen's contract), so the first sample ``confirm`` rejects is the first flagged one it
+        rejects.
+        """
+        e_n = n[live]
+        span = np.minimum(width, e_n - k)
+        owner = np.repeat(np.arange(len(live)), span)
+        j = np.repeat(k, span) + np.arange(int(span.sum())) - np.repeat(np.cumsum(span) - span, span)
+        e = live[owner]
+        hit = np.asarray(self._confirm(A[e] + ((j + 1) / n[e])[:, None] * D[e]), dtype=bool)
+        self.confirmed_states += len(j)
+        first = e_n.copy()
+        rows = np.flatnonzero(hit)
+        edges, at = np.unique(owner[rows], return_index=True)  # rows ascend: at is each edge's first hit
+        first[edges] = j[rows[at]]
+        return first, span
 
     def _sampled_first_invalid(self, A, B):
         """Per edge the index of its first invalid sample (n when none): (n, first_bad).

@@ -19,9 +19,9 @@ time parameterization   ``timing.time_parameterize``               ``TimedPath``
    pair or the joint.
 2. The search runs on a ``MotionChecker`` over the fast sphere checker (or exact FCL). A search
    with iteration budgets (``Search.budgets``) first runs on the sphere model alone, compiled,
-   between ends the spheres clear (``sphere_free_ends``), then with FCL confirming: the first
-   such attempt continues the sphere-only search's trees (its nodes and edges are FCL-free), the
-   later ones restart afresh with doubling budgets; the last attempt runs to the deadline.
+   between ends the spheres clear (``sphere_free_ends``), then with FCL confirming (the first
+   such attempt continues the sphere-only search's trees when the search hands them back in
+   ``SearchOutcome.resume``), restarting with doubling budgets; the last attempt runs to the deadline.
 3. The raw path is shortcut, then checked by the FCL validator (discrete at the robot-derived
    resolution plus continuous). A path that fails is never reported: the edge step is halved and
    the segment the validator names is re-planned (fresh random stream) and spliced in, while time

@@ -72,6 +72,10 @@ class RRTConnectSearchSettings(Settings):
         2048, ge=0, description="iterations of the first search on the sphere model alone (0: none)")
     restart_iterations: int = Field(
         200, ge=0, description="iterations before a restart, doubling at each (0: one search to the deadline)")
+    # Off by default: on the MBM Fetch and catalog-Panda problems the sphere-only search misses,
+    # continuing its trees solved the same problems as starting afresh, no faster (A/B, same seeds).
+    continue_trees: bool = Field(
+        False, description="the first search with FCL confirming grows the sphere-only search's trees further")
 
 
 class _Tree:
@@ -316,10 +320,10 @@ class RRTConnectSearch:
         """One search; without a path, its trees are the outcome's ``resume`` (a request passing
         them back continues them rather than starting over)."""
         s = self.settings
-        resumed = isinstance(request.resume, RRTConnectTrees)
+        resumed = s.continue_trees and isinstance(request.resume, RRTConnectTrees)
         trees = request.resume if resumed else RRTConnectTrees.rooted(request.start, request.goals)
         path, stats = plan_rrt_connect(request.start, request.goals, request.checker,
                                        np.random.default_rng(request.seed), request.deadline, step_range=s.range,
                                        try_direct=s.try_direct and not request.segment_repair and not resumed,
                                        batch=s.batch, max_iterations=request.max_iterations or 1_000_000, trees=trees)
-        return SearchOutcome(path, stats, resume=trees if path is None else None)
+        return SearchOutcome(path, stats, resume=trees if path is None and s.continue_trees else None)
