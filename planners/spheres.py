@@ -66,7 +66,16 @@ from motionkit.robots.geometry import Box, Capsule, Cylinder, Mesh, Shape, Spher
 from motionkit.robots.model import ArmModel
 
 from .scene import Scene, SceneError
-from .sphere_fit import cover_mesh  # re-exported: the mesh fitting lives in sphere_fit
+
+
+def __getattr__(name: str):
+    # ``cover_mesh`` (re-exported) lives in ``sphere_fit``, whose compiled kernels load numba:
+    # imported on first use, so importing the planners (a mobile CLI solve) does not start numba.
+    if name == "cover_mesh":
+        from .sphere_fit import cover_mesh
+
+        return cover_mesh
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 _ROUNDING_MARGIN = 1e-6
 
@@ -134,6 +143,8 @@ def cover_shape(
         from ._cover_cache import cached_cover
 
         _check_cover(cover)
+        from .sphere_fit import cover_mesh
+
         return cached_cover(cover_mesh, shape.vertices, shape.faces, **MESH_COVERS[cover])
     raise SceneError(f"cannot cover a {type(shape).__name__} with spheres")
 
@@ -197,6 +208,7 @@ def _fit_geometries(robot: ArmModel, cover: str, refined: frozenset[int]) -> Sph
     for i, g in enumerate(robot.geometries):
         if i in refined and isinstance(g.shape, Mesh):
             from ._cover_cache import cached_cover
+            from .sphere_fit import cover_mesh
 
             C, r = cached_cover(cover_mesh, g.shape.vertices, g.shape.faces, **REFINED_COVER)
         else:
