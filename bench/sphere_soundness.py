@@ -3,9 +3,10 @@
     python bench/sphere_soundness.py                      # every robot, >= 10,000 configurations each
     python bench/sphere_soundness.py --robots ur5,fetch --configs 2000 --cover standard
 
-For each robot, problem files of every MBM family are loaded through the problem-file loader
-(``load_problem``, as ``motionkit solve`` loads them; default: the imported files under
-/tmp/mk/imp/<robot>/), and configurations are drawn in each scene: half uniform within the
+For each robot, the first ``--per-family`` problems of every family of its MBM development split
+(../shared/mbm, unpacked to a temporary folder) are built by the problem-file loader, as
+``motionkit solve`` builds them (``bench/arm_planning.load_problems``; ``cpanda`` is the catalog
+Panda given the MBM Panda requests), and configurations are drawn in each scene: half uniform within the
 joint limits, half near the request's start and goal (Gaussian, sigma 0.3 rad, clipped to the
 limits), since planners spend most of their checks there. Each configuration is tested by the
 sphere checker the planner uses (``SphereChecker``, cover ``fine`` by default) and by FCL
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -28,13 +30,13 @@ import numpy as np
 ROBOTS = ("panda", "cpanda", "ur5", "fetch", "baxter")
 
 
-def problem_files(root: Path, robot: str, per_family: int) -> list[Path]:
-    """The first ``per_family`` problem files of every family folder of ``robot`` under ``root``
-    (``root/<robot>/<family>_<robot>/*.yaml``; Baxter's families are its own)."""
-    files = []
-    for folder in sorted(p for p in (root / robot).iterdir() if p.is_dir()):
-        files.extend(sorted(folder.glob("*.yaml"))[:per_family])
-    return files
+def mbm_scenes(robot: str, per_family: int, extract_to: Path) -> list:
+    """The first ``per_family`` problems of every MBM family of ``robot``, as loaded problems."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from arm_planning import load_problems
+
+    name = "catalog-panda" if robot == "cpanda" else robot
+    return [problem for _, problem in load_problems(name, per_family, extract_to, time_limit=5.0)]
 
 
 def sample_configs(problem, n: int, rng: np.random.Generator, sigma: float = 0.3) -> np.ndarray:
@@ -65,19 +67,15 @@ def compare(problem, Q: np.ndarray, cover: str) -> dict:
     return out
 
 
-def robot_row(robot: str, root: Path, configs: int, per_family: int, cover: str, seed: int) -> dict:
+def robot_row(robot: str, configs: int, per_family: int, cover: str, seed: int) -> dict:
     """The counts of one robot over its sampled scenes."""
-    from motionkit.problems.loader import load_problem
-
-    files = problem_files(root, robot, per_family)
-    if not files:
-        raise SystemExit(f"no problem files for {robot} under {root}")
-    per_scene = int(np.ceil(configs / len(files)))
+    with tempfile.TemporaryDirectory() as tmp:
+        problems = mbm_scenes(robot, per_family, Path(tmp))
+    per_scene = int(np.ceil(configs / len(problems)))
     rng = np.random.default_rng(seed)
     tot = {k: 0 for k in ("n", "sfree", "ffree", "false_free", "false_coll", "self_ffree", "self_false_free",
                           "self_false_coll")}
-    for f in files:
-        problem = load_problem(f).problem
+    for problem in problems:
         Q = sample_configs(problem, per_scene, rng)
         res = compare(problem, Q, cover)
         s, c = res["all"]
@@ -90,7 +88,7 @@ def robot_row(robot: str, root: Path, configs: int, per_family: int, cover: str,
         tot["self_ffree"] += int((~sc).sum())
         tot["self_false_free"] += int((~ss & sc).sum())
         tot["self_false_coll"] += int((ss & ~sc).sum())
-    tot["scenes"] = len(files)
+    tot["scenes"] = len(problems)
     return tot
 
 
@@ -99,7 +97,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--robots", default=",".join(ROBOTS))
     ap.add_argument("--configs", type=int, default=10_000, help="configurations per robot (at least)")
     ap.add_argument("--per-family", type=int, default=3, help="scenes per MBM family")
-    ap.add_argument("--root", type=Path, default=Path("/tmp/mk/imp"), help="imported problem files")
     ap.add_argument("--cover", default="fine", choices=("standard", "fine", "tight"))
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
@@ -109,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     print(head)
     bad = 0
     for robot in args.robots.split(","):
-        t = robot_row(robot, args.root, args.configs, args.per_family, args.cover, args.seed)
+        t = robot_row(robot, args.configs, args.per_family, args.cover, args.seed)
         fc = 100.0 * t["false_coll"] / max(t["ffree"], 1)
         sfc = 100.0 * t["self_false_coll"] / max(t["self_ffree"], 1)
         print(f"{robot:8} {t['scenes']:>6} {t['n']:>8} {t['sfree']:>8} {t['ffree']:>8} {t['false_free']:>10} "
