@@ -83,17 +83,8 @@ def numpy_wavefront_plan(occ: np.ndarray, goal_rc, start_rc, conn: int) -> np.nd
     """wavefront_distances + descend with the numpy engine (the one a fresh process runs)."""
     from motionkit.planners.mobile import wavefront as wf
 
-    h, w = occ.shape
-    pw = w + 2
-    open_ = np.zeros((h + 2, pw), np.uint8)
-    np.logical_not(occ, out=open_[1:-1, 1:-1].view(bool))
-    dist = np.full((h + 2, pw), wf.UNREACHED, np.int32)
-    moves = wf._MOVES[:conn]
-    wf._bfs_levels(open_.ravel(), (goal_rc[0] + 1) * pw + goal_rc[1] + 1, moves[:, 0] * pw + moves[:, 1], dist.ravel())
-    d = np.ascontiguousarray(dist[1:-1, 1:-1])
-    out = np.empty((int(d[start_rc]) + 1, 2), np.int64)
-    wf._descend_kernel(d, start_rc[0], start_rc[1], moves, out)
-    return out
+    d = wf.wavefront_distances(occ, goal_rc, conn, bfs=wf._bfs_levels)
+    return wf.descend(d, start_rc, conn, walk=wf._descend_kernel)
 
 
 def wavefront_cold_start_ms() -> float:

@@ -28,15 +28,8 @@ def _deque_bfs(occ: np.ndarray, goal: tuple[int, int], connectivity: int) -> np.
 
 
 def _field(engine, occ: np.ndarray, goal: tuple[int, int], connectivity: int) -> np.ndarray:
-    """wavefront_distances' padding, with the given BFS engine."""
-    h, w = occ.shape
-    pw = w + 2
-    open_ = np.zeros((h + 2, pw), np.uint8)
-    np.logical_not(occ, out=open_[1:-1, 1:-1].view(bool))
-    dist = np.full((h + 2, pw), wf.UNREACHED, np.int32)
-    moves = wf._MOVES[:connectivity]
-    engine(open_.ravel(), (goal[0] + 1) * pw + goal[1] + 1, moves[:, 0] * pw + moves[:, 1], dist.ravel())
-    return dist[1:-1, 1:-1]
+    """wavefront_distances with the given BFS engine."""
+    return wf.wavefront_distances(occ, goal, connectivity, bfs=engine)
 
 
 @pytest.mark.parametrize("connectivity", [4, 8])

@@ -132,9 +132,12 @@ def _check_cell(shape: tuple[int, int], rc, label: str) -> tuple[int, int]:
     return r, c
 
 
-def wavefront_distances(occ: np.ndarray, goal_rc: tuple[int, int], connectivity: int = 4) -> np.ndarray:
+def wavefront_distances(occ: np.ndarray, goal_rc: tuple[int, int], connectivity: int = 4, *,
+                        bfs=None) -> np.ndarray:
     """(H, W) int32 number of moves from every free cell to ``goal_rc`` (row, col); ``UNREACHED`` (−1) on
-    occupied and unreachable cells. ``occ`` is an (H, W) occupancy grid (True = occupied)."""
+    occupied and unreachable cells. ``occ`` is an (H, W) occupancy grid (True = occupied). ``bfs``: the
+    breadth-first engine (``_bfs_levels`` or the compiled one; default as ``_engines`` picks), given
+    only by benchmarks and tests that compare the engines."""
     occ = np.ascontiguousarray(occ, dtype=bool)
     if occ.ndim != 2:
         raise ValueError(f"occupancy grid must be 2-D, got shape {occ.shape}")
@@ -148,14 +151,16 @@ def wavefront_distances(occ: np.ndarray, goal_rc: tuple[int, int], connectivity:
     np.logical_not(occ, out=open_[1:-1, 1:-1].view(bool))
     dist = np.full((h + 2, pw), UNREACHED, np.int32)
     offsets = moves[:, 0] * pw + moves[:, 1]
-    _engines(open_.size)[0](open_.ravel(), (r + 1) * pw + (c + 1), offsets, dist.ravel())
+    (bfs or _engines(open_.size)[0])(open_.ravel(), (r + 1) * pw + (c + 1), offsets, dist.ravel())
     return dist[1:-1, 1:-1].copy()
 
 
-def descend(dist: np.ndarray, start_rc: tuple[int, int], connectivity: int = 4) -> np.ndarray | None:
+def descend(dist: np.ndarray, start_rc: tuple[int, int], connectivity: int = 4, *,
+            walk=None) -> np.ndarray | None:
     """Cells (K, 2) int64 (row, col) from ``start_rc`` down the distance field ``dist`` (H, W) to the goal,
     K = dist[start] + 1, one move per step (the first lower neighbour in the order E, W, S, N, then the
-    diagonals); None if the start is unreached. ``connectivity`` must be the one the field was built with."""
+    diagonals); None if the start is unreached. ``connectivity`` must be the one the field was built with.
+    ``walk``: the descent engine (``_descend_kernel`` or the compiled one; default as ``_engines`` picks)."""
     dist = np.ascontiguousarray(dist, dtype=np.int32)
     if dist.ndim != 2:
         raise ValueError(f"distance field must be 2-D, got shape {dist.shape}")
@@ -164,7 +169,7 @@ def descend(dist: np.ndarray, start_rc: tuple[int, int], connectivity: int = 4) 
     if dist[r, c] == UNREACHED:
         return None
     out = np.empty((int(dist[r, c]) + 1, 2), np.int64)
-    n = _engines(dist.size)[1](dist, r, c, moves, out)
+    n = (walk or _engines(dist.size)[1])(dist, r, c, moves, out)
     if n < len(out):
         stuck = (int(out[n - 1, 0]), int(out[n - 1, 1]))
         raise ValueError(f"not a {connectivity}-connected wavefront field: cell {stuck} at distance {dist[stuck]} "
