@@ -93,47 +93,54 @@ def _trapezoid_duration(path: np.ndarray, lim) -> float | None:
 
 def time_parameterize(problem: ArmPlanProblem, path: np.ndarray, settings: TimingSettings,
                       eps_m: float) -> TimedPath | Untimed:
-    """The first of ``METHODS`` whose trajectory along ``path`` (M, dof) passes ``validate_trajectory``
-    (FCL at resolution ``eps_m`` m, continuous, and the rate limits), sampled every
+    """The TOPP-RA spline along ``path`` (M, dof) when it is faster than the trapezoids and passes
+    ``validate_trajectory`` (FCL at resolution ``eps_m`` m, continuous, and the rate limits), else the
+    trapezoid per segment (on the validated path: its limits checked), sampled every
     ``settings.period_s``; ``Untimed`` with the reason otherwise."""
     from ..trajectory.piecewise import TrajectoryError
-    from ..validate import validate_trajectory
 
     lim = problem.robot.limits
     if not (np.all(np.isfinite(lim.velocity)) and np.all(np.isfinite(lim.acceleration))):
         return Untimed("skipped: the robot has no finite velocity and acceleration limits")
-    check, trapezoid = None, None
-    # The trapezoids are built (about 1 ms a segment) only when they are the answer or their
-    # duration is too close to TOPP-RA's to compare in closed form; a path they cannot time is
-    # reported first, as before.
     closed_form = _trapezoid_duration(path, lim)
     try:
-        if closed_form is None:
-            trapezoid = _timed(path, lim, 1)
+        # A path the trapezoids cannot time (no closed form) is reported first, as before.
+        trapezoid = _timed(path, lim, 1) if closed_form is None else None
     except TrajectoryError as exc:
         return Untimed(f"no rest-to-rest timing along the path: {exc}")
-    for method in range(len(METHODS)):
-        try:
-            traj, waypoint_times = _timed(path, lim, method) if method == 0 else trapezoid or _timed(path, lim, 1)
-        except TrajectoryError as exc:
-            return Untimed(f"TOPP-RA failed: {exc}" if method == 0 else f"no rest-to-rest timing along the path: {exc}")
-        if method == 0 and trapezoid is None and not _far_apart(traj.duration, closed_form):
-            try:
-                trapezoid = _timed(path, lim, 1)
-            except TrajectoryError as exc:
-                return Untimed(f"no rest-to-rest timing along the path: {exc}")
-        if method == 0 and (traj.duration >= trapezoid[0].duration if trapezoid else traj.duration > closed_form):
-            # Stopping at every waypoint is no slower: TOPP-RA's answer is poor (seen: a 554 s
-            # trajectory for a 4.8 rad path whose trapezoids take 5 s), so take the trapezoids.
-            continue
-        t, q, qd, qdd = traj.sample(settings.period_s)
-        # The trapezoids stay on the path's straight segments, which the path's own FCL check
-        # (discrete + continuous) has validated: only the limits are left to check.
-        check = validate_trajectory(problem.scene, t, q, qd, qdd, eps_m=eps_m, continuous=True, clearance=False,
-                                    geometry=method == 0)
-        if check.valid:
-            return TimedPath(t, q, qd, qdd, waypoint_times, float(traj.duration), METHODS[method], method + 1)
-    return Untimed(f"the timed trajectory failed validation: {check.details.get('stage')}")
+    try:
+        spline = _timed(path, lim, 0)
+    except TrajectoryError as exc:
+        return Untimed(f"TOPP-RA failed: {exc}")
+    # The trapezoids are built (about 1 ms a segment) only when they are the answer or their
+    # duration is too close to TOPP-RA's to compare in closed form.
+    if trapezoid is None and not _far_apart(spline[0].duration, closed_form):
+        trapezoid = _timed(path, lim, 1)
+    slower = spline[0].duration >= trapezoid[0].duration if trapezoid else spline[0].duration > closed_form
+    # Stopping at every waypoint no slower means TOPP-RA's answer is poor (seen: a 554 s trajectory
+    # for a 4.8 rad path whose trapezoids take 2.6 s): then the trapezoids are the answer.
+    timed = None if slower else _validated(problem, spline, 0, settings, eps_m)
+    if isinstance(timed, TimedPath):
+        return timed
+    timed = _validated(problem, trapezoid or _timed(path, lim, 1), 1, settings, eps_m)
+    return timed if isinstance(timed, TimedPath) else Untimed(f"the timed trajectory failed validation: {timed}")
+
+
+def _validated(problem: ArmPlanProblem, timed: tuple, method: int, settings: TimingSettings,
+               eps_m: float) -> TimedPath | str:
+    """The ``TimedPath`` of ``timed`` = (trajectory, waypoint times) by ``METHODS[method]`` when it
+    passes ``validate_trajectory``, else the failing stage. The trapezoids (method 1) stay on the
+    path's straight segments, which the path's own FCL check (discrete + continuous) validated:
+    only their limits are left to check."""
+    from ..validate import validate_trajectory
+
+    traj, waypoint_times = timed
+    t, q, qd, qdd = traj.sample(settings.period_s)
+    check = validate_trajectory(problem.scene, t, q, qd, qdd, eps_m=eps_m, continuous=True, clearance=False,
+                                geometry=method == 0)
+    if not check.valid:
+        return str(check.details.get("stage"))
+    return TimedPath(t, q, qd, qdd, waypoint_times, float(traj.duration), METHODS[method], method + 1)
 
 
 def _far_apart(duration: float, closed_form: float) -> bool:
