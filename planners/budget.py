@@ -104,8 +104,9 @@ POST_SEARCH_MAX_S = 1.0
 TIME_LIMIT_MARGIN_S = 0.25
 
 
-class RunClock:
-    """The time budget of one planner run after its set-up, on the ``time.perf_counter`` clock (s).
+class RunClock(Deadline):
+    """The time budget of one planner run after its set-up, on the ``time.perf_counter`` clock (s):
+    a ``Deadline`` that also splits the time between the search and what follows it.
 
     ``end``: the run's deadline (``start + time_limit_s``; ``inf`` for an infinite limit). The
     search stops ``reserve_s()`` before it, so that a path it finds can still be shortcut,
@@ -119,9 +120,8 @@ class RunClock:
         limit = float(time_limit_s)
         if limit != limit:
             raise ValueError("time limit is NaN")
-        self.time_limit_s = max(limit, 0.0)
         self.start = time.perf_counter() if start is None else float(start)
-        self.end = self.start + self.time_limit_s
+        super().__init__(max(limit, 0.0), self.start)
         share = min(POST_SEARCH_SHARE * self.time_limit_s, POST_SEARCH_MAX_S)
         self._base = min(max(share, POST_SEARCH_MIN_S), 0.5 * self.time_limit_s)
         self._longest_validation_s = 0.0
@@ -143,6 +143,3 @@ class RunClock:
         """Record one validation's duration (s)."""
         self._longest_validation_s = max(self._longest_validation_s, float(seconds))
 
-    def remaining(self) -> float:
-        """Seconds left before ``end`` (negative once past)."""
-        return self.end - time.perf_counter()
