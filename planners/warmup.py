@@ -157,25 +157,29 @@ def warm_up(groups=None) -> float:
     return time.perf_counter() - t0
 
 
-_PREPARED: dict[int, tuple] = {}
+_PREPARED: dict[tuple, tuple] = {}
 
 
-def prepare_robot(robot) -> bool:
+def prepare_robot(robot, checker=None) -> bool:
     """Compute once per robot (object, keyed by its geometry tuple, which the catalog's copies of
-    one model share) what every arm run on it builds first: the default sphere checker's robot
-    model and kernel signatures, the motion bound and the mesh hulls the validator reads. Works
-    on an obstacle-free scene, so nothing of any problem's scene is done ahead of its run.
-    Returns True when it did the work now, False when it was done before (or the object is not
-    an arm with collision geometry)."""
+    one model share) and search checker what every arm run on it builds first: the sphere
+    checker's robot model and kernel signatures for ``checker`` (an ``arm.settings.CheckerSettings``;
+    None: the default one), the motion bound and the mesh hulls the validator reads. Works on an
+    obstacle-free scene, so nothing of any problem's scene is done ahead of its run. Returns True
+    when it did the work now, False when it was done before (or the object is not an arm with
+    collision geometry)."""
     geometries = getattr(robot, "geometries", None)
     if not geometries or getattr(robot, "dof", 0) < 1:
         return False
-    hit = _PREPARED.get(id(geometries))
+    from .arm.settings import CheckerSettings
+
+    checker = CheckerSettings() if checker is None else checker
+    key = (id(geometries), checker.kind, checker.sphere_cover, checker.inflate_m)
+    hit = _PREPARED.get(key)
     if hit is not None and hit[0] is geometries:
         return False
     from .arm.checkers import motion_checker
     from .arm.problem import ArmPlanProblem, JointGoal
-    from .arm.settings import CheckerSettings
     from .scene import Scene
     from .validate import validate_path
 
@@ -183,18 +187,18 @@ def prepare_robot(robot) -> bool:
     q0 = np.array(robot.home, dtype=float)
     q1 = np.clip(q0 + 0.01, robot.limits.lower, robot.limits.upper)
     problem = ArmPlanProblem(robot, scene, q0, JointGoal(q1[None]))
-    checker = motion_checker(problem, CheckerSettings())
-    checker.edges_valid(q0[None], q1[None])
+    motion_checker(problem, checker).edges_valid(q0[None], q1[None])
     scene.in_collision(q0)
     validate_path(scene, np.vstack([q0, q1]), continuous=True)
-    _PREPARED[id(geometries)] = (geometries,)
+    _PREPARED[key] = (geometries,)
     return True
 
 
-def prepare_problem(problem) -> bool:
-    """``prepare_robot`` of an arm problem's robot (``problem.robot`` with a ``problem.scene``);
+def prepare_problem(problem, options=None) -> bool:
+    """``prepare_robot`` of an arm problem's robot (``problem.robot`` with a ``problem.scene``) for
+    the search checker of a planner's validated ``options`` (their ``checker`` section, if any);
     False for other problems."""
     robot = getattr(problem, "robot", None)
     if robot is None or getattr(problem, "scene", None) is None:
         return False
-    return prepare_robot(robot)
+    return prepare_robot(robot, getattr(options, "checker", None))

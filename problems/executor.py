@@ -764,8 +764,19 @@ def _prepare(task: RunTask) -> tuple[Any, dict[str, Any] | None]:
         # process, inherited by every forked run; a robot it fails on is the run's to report.
         from motionkit.planners.warmup import prepare_problem
 
-        prepare_problem(loaded.problem)
+        prepare_problem(loaded.problem, _task_options(loaded, task))
     return loaded, None
+
+
+def _task_options(loaded: Any, task: RunTask) -> Any:
+    """The validated options ``task``'s planner will run with (as ``solve_loaded`` picks them)."""
+    from motionkit.planners.registry import get_planner
+
+    if task.options is not None:
+        options = task.options
+    else:
+        options = next((opts for pid, opts in loaded.planners if pid == task.planner_id), {})
+    return get_planner(task.planner_id).options(**dict(options))
 
 
 def execute_task(task: RunTask) -> dict[str, Any]:
