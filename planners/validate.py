@@ -60,6 +60,8 @@ class ValidationInputError(ValueError):
 _DEADLINE: contextvars.ContextVar[float | None] = contextvars.ContextVar("validation_deadline", default=None)
 # Discrete samples checked per kernel call between two reads of the deadline.
 _DISCRETE_CHUNK = 2048
+# The discrete check's first pass takes every this many samples (``_first_discrete_hit``).
+_DISCRETE_STRIDE = 8
 
 
 @contextlib.contextmanager
@@ -501,12 +503,30 @@ class _Clearance:
 
 
 def _first_discrete_hit(scene: Scene, samples: np.ndarray, deadline: float | None) -> int | None:
-    """Index of the first colliding sample of ``samples`` (K, dof), None when all are free; checked
-    in chunks of ``_DISCRETE_CHUNK`` with the deadline read between them."""
-    for i in range(0, len(samples), _DISCRETE_CHUNK):
+    """Index of the first colliding sample of ``samples`` (K, dof), None when all are free.
+
+    Every ``_DISCRETE_STRIDE``-th sample is checked first: a colliding stretch is usually many
+    samples long, so a colliding path is found after a fraction of its samples. The samples
+    before that hit are then checked in order, so the index is the first colliding one, and a
+    free path costs the same checks as in order (each sample once)."""
+    K = len(samples)
+    coarse = np.arange(0, K, _DISCRETE_STRIDE)
+    hit = _first_hit_of(scene, samples, coarse, deadline)
+    end = K if hit is None else int(coarse[hit])
+    rest = np.setdiff1d(np.arange(end), coarse, assume_unique=True)
+    early = _first_hit_of(scene, samples, rest, deadline)
+    if early is not None:
+        return int(rest[early])
+    return None if hit is None else end
+
+
+def _first_hit_of(scene: Scene, samples: np.ndarray, rows: np.ndarray, deadline: float | None) -> int | None:
+    """Position in ``rows`` of the first colliding one of ``samples[rows]``, None when all are free;
+    checked in chunks of ``_DISCRETE_CHUNK`` with the deadline read between them."""
+    for i in range(0, len(rows), _DISCRETE_CHUNK):
         if deadline is not None and time.perf_counter() > deadline:
-            raise ValidationTimeout(f"discrete: {i} of {len(samples)} samples checked")
-        hits = scene.in_collision_batch(samples[i:i + _DISCRETE_CHUNK])
+            raise ValidationTimeout(f"discrete: {i} of {len(rows)} samples of a pass checked")
+        hits = scene.in_collision_batch(samples[rows[i:i + _DISCRETE_CHUNK]])
         if hits.any():
             return i + int(np.flatnonzero(hits)[0])
     return None

@@ -157,6 +157,25 @@ def test_one_millimetre_wall_between_samples_0p1_rad_apart(arm2r):
         assert v.min_clearance_m is None or v.min_clearance_m < 0.0
 
 
+def test_discrete_stage_reports_the_first_colliding_sample(arm2r):
+    # Walls at several angles: the path's colliding stretches start anywhere relative to the
+    # first pass's stride; the reported sample must be the first colliding one of all samples.
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        walls = [wall_across(float(a), 1.5, 2.2, 0.01) for a in rng.uniform(0.2, 2.8, int(rng.integers(1, 4)))]
+        scene = Scene([Obstacle(f"wall{i}", w.shape, w.pose) for i, w in enumerate(walls)], arm2r)
+        path = np.array([[0.0, 0.0], [float(rng.uniform(1.0, 3.0)), 0.0]])
+        samples, seg, frac = densify_path(arm2r, path, 0.005)
+        hits = scene.in_collision_batch(samples)
+        v = validate_path(scene, path, continuous=False, clearance=False)
+        if not hits.any():
+            assert v.valid
+            continue
+        k = int(np.flatnonzero(hits)[0])
+        assert v.details["collision"]["configuration"] == samples[k].tolist()
+        assert v.details["collision"]["fraction"] == float(frac[k])
+
+
 def test_link_tip_sweeping_through_a_small_sphere(arm2r):
     tip = 2.0 + 0.03  # inside the end cap of link 2 (reaches 2.05)
     ball = Obstacle("ball", Sphere(0.002), transform(p=[tip * np.cos(0.35), tip * np.sin(0.35), 0.0]))
