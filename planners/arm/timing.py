@@ -3,8 +3,9 @@
 First TOPP-RA (``trajectory.toppra_param``: a cubic spline through the waypoints, rest to rest,
 under the robot's velocity and acceleration limits). The spline leaves the straight segments at
 the corners, so the sampled trajectory is validated again (FCL, continuous, plus the rate
-limits); when that fails, or when TOPP-RA's trajectory is no faster than stopping at every
-waypoint, each straight segment is timed rest to rest by the closed-form time-optimal trapezoid
+limits); when that fails, when TOPP-RA's trajectory is no faster than stopping at every
+waypoint, or when a first coarse FCL pass over the spline's curve already finds a contact (then
+TOPP-RA is not run), each straight segment is timed rest to rest by the closed-form time-optimal trapezoid
 (``lspb_straight_line``). That stays on the validated path's segments, so the path's FCL check
 covers its geometry and only its position and rate limits are checked again.
 """
@@ -108,6 +109,8 @@ def time_parameterize(problem: ArmPlanProblem, path: np.ndarray, settings: Timin
         trapezoid = _timed(path, lim, 1) if closed_form is None else None
     except TrajectoryError as exc:
         return Untimed(f"no rest-to-rest timing along the path: {exc}")
+    if _spline_collides(problem, path, eps_m):
+        return _trapezoids(problem, trapezoid or _timed(path, lim, 1), settings, eps_m)
     try:
         spline = _timed(path, lim, 0)
     except TrajectoryError as exc:
@@ -122,8 +125,34 @@ def time_parameterize(problem: ArmPlanProblem, path: np.ndarray, settings: Timin
     timed = None if slower else _validated(problem, spline, 0, settings, eps_m)
     if isinstance(timed, TimedPath):
         return timed
-    timed = _validated(problem, trapezoid or _timed(path, lim, 1), 1, settings, eps_m)
-    return timed if isinstance(timed, TimedPath) else Untimed(f"the timed trajectory failed validation: {timed}")
+    return _trapezoids(problem, trapezoid or _timed(path, lim, 1), settings, eps_m)
+
+
+def _trapezoids(problem: ArmPlanProblem, timed: tuple, settings: TimingSettings, eps_m: float) -> TimedPath | Untimed:
+    """The validated trapezoids ``timed`` = (trajectory, waypoint times), or why they failed."""
+    checked = _validated(problem, timed, 1, settings, eps_m)
+    return checked if isinstance(checked, TimedPath) else Untimed(f"the timed trajectory failed validation: {checked}")
+
+
+# Points per path segment where the spline's curve is sampled for ``_spline_collides``.
+_CURVE_POINTS = 16
+
+
+def _spline_collides(problem: ArmPlanProblem, path: np.ndarray, eps_m: float) -> bool:
+    """Whether FCL finds a contact on the curve TOPP-RA's trajectory would trace (``path_spline``
+    through ``path``), checked on the validator's first discrete pass (every
+    ``validate._DISCRETE_STRIDE``-th sample at ``eps_m``): then TOPP-RA is not run and the
+    trapezoids are the answer, as they would be after its trajectory failed validation. Only a
+    choice between the two timings: whichever is chosen is validated in full."""
+    from ..trajectory.toppra_param import path_spline
+    from ..validate import _DISCRETE_STRIDE, densify_path
+
+    if problem.scene is None or len(path) < 3:  # two waypoints: the spline is the straight segment
+        return False
+    spline, s = path_spline(path)
+    grid = np.concatenate([np.linspace(a, b, _CURVE_POINTS, endpoint=False) for a, b in zip(s[:-1], s[1:])] + [s[-1:]])
+    samples = densify_path(problem.robot, spline(grid), eps_m)[0][::_DISCRETE_STRIDE]
+    return bool(problem.scene.in_collision_batch(samples).any())
 
 
 def _validated(problem: ArmPlanProblem, timed: tuple, method: int, settings: TimingSettings,

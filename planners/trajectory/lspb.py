@@ -162,7 +162,29 @@ def lspb_straight_line(q0, qf, vmax, amax) -> PiecewisePolynomial:
     # The trapezoid of s over [0, 1] under (vs, acc), shared by every joint.
     tf = float(trapezoid_min_time(1.0, vs, acc))
     tb = lspb_blend_time(0.0, 1.0, tf, acc)
-    return merge_joint_pieces([_joint_lspb(q0[j], qf[j], tf, tb) for j in range(len(q0))])
+    return _shared_lspb(q0, qf, tf, tb)
+
+
+def _shared_lspb(q0: np.ndarray, qf: np.ndarray, tf: float, tb: float) -> PiecewisePolynomial:
+    """Every joint's ``_joint_lspb(q0[j], qf[j], tf, tb)`` at once: they share the blend time, so
+    their breaks are the same (a joint that does not move holds q0 over each piece) and the
+    pieces need no merging. The same numbers as merging the joints' own pieces."""
+    d = qf - q0
+    moving = (d != 0.0) & (tb > 0.0)
+    a = np.where(moving, d / (tb * (tf - tb)), 0.0)
+    if tb >= 0.5 * tf * (1 - 1e-12):
+        th = 0.5 * tf
+        breaks = np.array([0.0, th, tf])
+        coeffs = np.stack([np.stack([q0, 0.0 * a, 0.5 * a]), np.stack([q0 + 0.5 * a * th * th, a * th, -0.5 * a])])
+    else:
+        v = a * tb
+        breaks = np.array([0.0, tb, tf - tb, tf])
+        coeffs = np.stack([np.stack([q0, 0.0 * a, 0.5 * a]), np.stack([q0 + 0.5 * a * tb * tb, v, 0.0 * a]),
+                           np.stack([qf - 0.5 * a * tb * tb, v, -0.5 * a])])
+    coeffs[:, 0, ~moving] = q0[~moving]
+    coeffs[:, 1:, ~moving] = 0.0
+    coeffs[:, 1:][coeffs[:, 1:] == 0.0] = 0.0  # no -0.0: the same signs as the merged pieces
+    return PiecewisePolynomial(breaks, coeffs)
 
 
 def _multi_joint(
