@@ -150,7 +150,8 @@ def _spline_collides(problem: ArmPlanProblem, path: np.ndarray, eps_m: float) ->
     if problem.scene is None or len(path) < 3:  # two waypoints: the spline is the straight segment
         return False
     spline, s = path_spline(path)
-    grid = np.concatenate([np.linspace(a, b, _CURVE_POINTS, endpoint=False) for a, b in zip(s[:-1], s[1:])] + [s[-1:]])
+    steps = np.arange(_CURVE_POINTS) / _CURVE_POINTS
+    grid = np.append((s[:-1, None] + np.diff(s)[:, None] * steps).ravel(), s[-1])
     samples = densify_path(problem.robot, spline(grid), eps_m)[0][::_DISCRETE_STRIDE]
     return bool(problem.scene.in_collision_batch(samples).any())
 
