@@ -190,8 +190,34 @@ def prepare_robot(robot, checker=None) -> bool:
     motion_checker(problem, checker).edges_valid(q0[None], q1[None])
     scene.in_collision(q0)
     validate_path(scene, np.vstack([q0, q1]), continuous=True)
+    warm_timing(robot)
     _PREPARED[key] = (geometries,)
     return True
+
+
+_TIMING_WARM = False
+
+
+def warm_timing(robot) -> None:
+    """TOPP-RA's first call in a process costs about a second on a fresh import and some
+    milliseconds of solver set-up after it, a one-time cost like numba's start-up: paid in
+    set-up (or once in ``compare``'s parent, inherited by its forked runs), not inside a run's
+    clock. Robots without finite velocity and acceleration limits are not timed: nothing to do."""
+    global _TIMING_WARM
+    lim = robot.limits
+    if _TIMING_WARM or not (np.all(np.isfinite(lim.velocity)) and np.all(np.isfinite(lim.acceleration))):
+        return
+    from .trajectory.piecewise import TrajectoryError
+    from .trajectory.toppra_param import toppra_parameterize
+
+    q0 = np.clip(np.asarray(robot.home, dtype=float), lim.lower, lim.upper)
+    span = np.asarray(lim.upper, dtype=float) - np.asarray(lim.lower, dtype=float)
+    path = np.vstack([q0, q0 + 0.01 * np.where(np.isfinite(span), span, 1.0)])
+    try:
+        toppra_parameterize(path, lim.velocity, lim.acceleration).trajectory.sample(0.01)
+    except TrajectoryError:
+        pass  # a failed warm-up only leaves the one-time cost inside the first run
+    _TIMING_WARM = True
 
 
 def prepare_problem(problem, options=None) -> bool:

@@ -82,6 +82,33 @@ def test_a_run_after_prepare_problem_compiles_nothing_and_refits_nothing():
                                   .solution["path"])
 
 
+def test_prepare_problem_prepares_the_sphere_cover_its_planner_options_name():
+    """A planner whose options name another sphere cover gets that cover prepared too, so the run
+    fits nothing inside its time limit (it used to: ``compare`` prepared the default cover only)."""
+    import numpy as np
+    from motionkit.planners import spheres
+    from motionkit.planners.arm.problem import ArmPlanProblem, JointGoal
+    from motionkit.planners.registry import get_planner
+    from motionkit.planners.scene import Scene
+    from motionkit.robots.catalog import load_robot
+
+    robot = load_robot("panda", finger_opening=0.023)
+    q0 = np.array(robot.home, dtype=float)
+    goal = q0.copy()
+    goal[0] += 1.0
+    problem = ArmPlanProblem(robot, Scene([], robot), q0, JointGoal(goal[None]))
+    planner = get_planner("arm.rrt_connect")
+    options = planner.options(checker={"sphere_cover": "standard"})
+    assert warmup.prepare_problem(problem) is True
+    assert not any(key[0] == robot.name and key[2] == "standard" and hit[0] is robot.geometries
+                   for key, hit in spheres._MODELS.items())
+    assert warmup.prepare_problem(problem, options) is True  # another cover: prepared again
+    assert warmup.prepare_problem(problem, options) is False
+    models = dict(spheres._MODELS)
+    assert planner.solve(problem, options, seed=0, time_limit=10.0).status.value == "solved"
+    assert spheres._MODELS.keys() == models.keys()
+
+
 def test_prepare_problem_skips_problems_without_an_arm():
     class NoRobot:
         robot = None

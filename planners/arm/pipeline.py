@@ -119,30 +119,10 @@ def _prepared_checker(problem: ArmPlanProblem, options: ArmPlannerOptions) -> tu
 
     prepare_validation(problem.scene)
     if options.timing.enabled:
-        _warm_timing(problem)
+        from ..warmup import warm_timing
+
+        warm_timing(problem.robot)
     return checker, time.perf_counter() - ts
-
-
-_TIMING_WARM = False
-
-
-def _warm_timing(problem: ArmPlanProblem) -> None:
-    """TOPP-RA's first call in a process costs about a second (its imports and solver set-up),
-    a one-time cost like numba's start-up: pay it in set-up, not inside a run's clock."""
-    global _TIMING_WARM
-    lim = problem.robot.limits
-    if _TIMING_WARM or not (np.all(np.isfinite(lim.velocity)) and np.all(np.isfinite(lim.acceleration))):
-        return
-    from ..trajectory.piecewise import TrajectoryError
-    from ..trajectory.toppra_param import toppra_parameterize
-
-    span = np.asarray(lim.upper, dtype=float) - np.asarray(lim.lower, dtype=float)
-    path = np.vstack([problem.start, problem.start + 0.01 * np.where(np.isfinite(span), span, 1.0)])
-    try:
-        toppra_parameterize(path, lim.velocity, lim.acceleration).trajectory.sample(0.01)
-    except TrajectoryError:
-        pass  # a failed warm-up only leaves the one-time cost inside the first run
-    _TIMING_WARM = True
 
 
 def _choose_checker(problem: ArmPlanProblem, options: ArmPlannerOptions, checker: MotionChecker,
