@@ -57,6 +57,10 @@ def to_jsonable(value: Any) -> Any:
     Non-finite floats become the strings "inf", "-inf", "nan" so the JSON stays standard.
     """
     if isinstance(value, np.ndarray):
+        # Numbers straight from tolist() when none needs a string (a trajectory's arrays hold
+        # ~10^5 of them: element by element took ~0.1 s a Result); the same JSON either way.
+        if value.dtype.kind in "biu" or (value.dtype.kind == "f" and np.isfinite(value).all()):
+            return value.tolist()
         return to_jsonable(value.tolist())
     if isinstance(value, Enum):
         return value.value
