@@ -447,7 +447,7 @@ class _Search:
                 row = first[s] + int(k)
                 hit = (GR[row], Gp[row])
             else:
-                GR1, Gp1, _ = self.bp.place_one(self.P[s] + t * self.dq[s])  # reused buffers: copy
+                GR1, Gp1 = self.bp.poses_one(self.P[s] + t * self.dq[s])  # reused buffers: copy
                 hit = (GR1[0].copy(), Gp1[0].copy())
             self.poses[key] = hit
         return hit

@@ -624,6 +624,21 @@ class _BroadPhase:
                      self.pair, _TOLERANCE, GR, Gp, hit, gap if gaps else _NO_GAPS)
         return (GR, Gp, hit, gap[0]) if gaps else (GR, Gp, hit)
 
+    def poses_one(self, q: np.ndarray):
+        """Geometry rotations (1, G, 3, 3) and positions (1, G, 3) for one configuration (dof,), into
+        reused buffers (valid until the next call of this or ``place_one``): ``place_one`` without
+        the pair tests, by a kernel of few arguments (the clearance search's placements need the
+        poses only; numba's dispatch of the broad phase's 15 arrays was most of its call)."""
+        rg = self.robot
+        LR, Lp, GR, Gp, _, _, _ = self._one
+        if rg.tree is not None:
+            parent, place, axis, prismatic = rg.tree
+            _kernels()[0](np.ascontiguousarray(q)[None], parent, place, axis, prismatic, LR, Lp)
+        else:
+            LR, Lp = rg.link_frames(q[None])
+        _pose_kernel()(LR, Lp, rg.links, rg.offset_table, GR, Gp)
+        return GR, Gp
+
     def first_hits(self, GR: np.ndarray, Gp: np.ndarray, rows: list[int], cols: list[int], N: int) -> np.ndarray:
         """(N,) bool: whether any candidate pair ``cols`` of configuration ``rows`` (sorted) collides."""
         out = np.zeros(N, dtype=bool)
@@ -670,7 +685,32 @@ def _kernels():
     return njit(cache=True)(_tree_poses_kernel), njit(cache=True)(_broad_phase_kernel)
 
 
+@functools.cache
+def _pose_kernel():
+    """The compiled ``_geometry_poses_kernel``."""
+    from numba import njit
+
+    return njit(cache=True)(_geometry_poses_kernel)
+
+
 # ---- compiled kernels (numba; compiled, or loaded from numba's on-disk cache, on first use) ----------
+
+
+def _geometry_poses_kernel(LR, Lp, g_link, g_off, GR, Gp):
+    """Geometry rotations ``GR`` (N, G, 3, 3) and positions ``Gp`` (N, G, 3) from link poses ``LR``
+    (N, L, 3, 3), ``Lp`` (N, L, 3), each geometry g fixed to link ``g_link[g]`` at ``g_off[g]``
+    (3, 4): the same products, in the same order, as ``_broad_phase_kernel``'s."""
+    for n in range(LR.shape[0]):
+        for g in range(g_link.shape[0]):
+            k = g_link[g]
+            for r in range(3):
+                p = Lp[n, k, r]
+                for c in range(3):
+                    v = LR[n, k, r, 0] * g_off[g, 0, c] + LR[n, k, r, 1] * g_off[g, 1, c]
+                    v += LR[n, k, r, 2] * g_off[g, 2, c]
+                    GR[n, g, r, c] = v
+                    p += LR[n, k, r, c] * g_off[g, c, 3]
+                Gp[n, g, r] = p
 
 
 def _tree_poses_kernel(Q, parent, place, axis, prismatic, LR, Lp):

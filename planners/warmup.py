@@ -102,6 +102,7 @@ def _warm_scene() -> None:
     scene.in_collision(q0)
     scene.in_collision_batch(np.vstack([q0, q1]))
     scene.min_distance(q0)
+    scene._broad.poses_one(q0)  # the clearance search's placements (not every tiny path needs one)
     validate_path(scene, np.vstack([q0, q1]), continuous=True)
 
 

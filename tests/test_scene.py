@@ -528,3 +528,23 @@ def test_panda_min_distance_equals_the_minimum_over_every_pair(panda):
         assert values[pair] == pytest.approx(best, abs=1e-9)
         signs.add(d < 0)
     assert signs == {True, False}
+
+
+def test_the_clearance_search_poses_equal_the_broad_phase_poses_bit_for_bit():
+    """``poses_one`` (the clearance search's placements) against ``place_one`` (the broad phase),
+    on a tree-free DH arm and on a URDF tree (the catalog Panda), at random configurations."""
+    rng = np.random.default_rng(5)
+    for robot in (load_robot("puma560"), load_robot("panda")):
+        scene = Scene([Obstacle("box", Box((0.2, 0.2, 0.2)), transform(np.eye(3), [0.5, 0.0, 0.4]))], robot)
+        bp = scene._broad
+        for q in rng.uniform(robot.limits.lower, robot.limits.upper, (20, robot.dof)):
+            GR, Gp, _ = bp.place_one(q)
+            GR, Gp = GR.copy(), Gp.copy()
+            R1, p1 = bp.poses_one(q)
+            assert np.array_equal(GR, R1) and np.array_equal(Gp, p1)
+            # and both are the geometries' FK poses (an independent product in numpy)
+            L = robot.link_poses(q)
+            for g, geom in enumerate(robot.geometries):
+                T = L[geom.link] @ geom.offset
+                np.testing.assert_allclose(R1[0, g], T[:3, :3], atol=1e-12)
+                np.testing.assert_allclose(p1[0, g], T[:3, 3], atol=1e-12)
