@@ -147,9 +147,14 @@ def _spline_collides(problem: ArmPlanProblem, path: np.ndarray, eps_m: float) ->
     from ..trajectory.toppra_param import path_spline
     from ..validate import _DISCRETE_STRIDE, densify_path
 
+    from ..trajectory.piecewise import TrajectoryError
+
     if problem.scene is None or len(path) < 3:  # two waypoints: the spline is the straight segment
         return False
-    spline, s = path_spline(path)
+    try:
+        spline, s = path_spline(path)
+    except TrajectoryError:
+        return False  # TOPP-RA then fails on the same spline and says why
     steps = np.arange(_CURVE_POINTS) / _CURVE_POINTS
     grid = np.append((s[:-1, None] + np.diff(s)[:, None] * steps).ravel(), s[-1])
     samples = densify_path(problem.robot, spline(grid), eps_m)[0][::_DISCRETE_STRIDE]
