@@ -114,3 +114,20 @@ def test_trapezoids_are_built_only_when_they_are_needed(panda_problem, monkeypat
     repeated = np.vstack([short[:2], short[1:]])
     assert "no rest-to-rest timing" in time_parameterize(problem, repeated, TimingSettings(), eps_m=0.005).reason
     assert built == [1]  # reported before TOPP-RA runs, as before
+
+
+def test_a_path_with_a_tiny_segment_is_left_untimed_with_the_reason_not_an_exception():
+    # 1e-13 rad apart: the trapezoids can time it, the spline cannot be built (zero-length chord).
+    from motionkit.planners.arm import timing
+    from motionkit.planners.arm.problem import ArmPlanProblem, JointGoal
+    from motionkit.planners.arm.settings import TimingSettings
+    from motionkit.planners.scene import Obstacle, Scene
+    from motionkit.robots.catalog import load_robot
+    from motionkit.robots.geometry import Box
+
+    robot = load_robot("panda")
+    q0 = np.array(robot.home, dtype=float)
+    scene = Scene([Obstacle("b", Box((0.1, 0.1, 0.1)), np.eye(4))], robot)
+    problem = ArmPlanProblem(robot, scene, q0, JointGoal((q0 + 0.1)[None]))
+    out = timing.time_parameterize(problem, np.vstack([q0, q0 + 1e-13, q0 + 0.2, q0 + 0.3]), TimingSettings(), 0.005)
+    assert isinstance(out, timing.Untimed) and "zero-length" in out.reason
