@@ -134,7 +134,7 @@ def print_tables(rows, planners, time_limit: float) -> None:
         console.print(table)
     infeasible = sorted({(r["problem"], r["message"][:110]) for r in rows if r["status"] == "infeasible"})
     if infeasible:
-        console.print(f"[bold]{len(infeasible)} problems infeasible for our Panda model:[/bold]")
+        console.print(f"[bold]{len(infeasible)} problems infeasible (start or goal in collision):[/bold]")
         for name, msg in infeasible:
             console.print(f"  {name}: {msg}")
     failed = [r for r in rows if r["status"] not in ("solved", "infeasible")]
