@@ -493,13 +493,24 @@ def _enclosing_capsule(C: np.ndarray, r: np.ndarray) -> np.ndarray:
     return best[1]
 
 
+# Most children a group or an inner node of the sphere tree gets: a group with more clusters has
+# inner nodes between them (``_inner_nodes``), so opening a node tests at most this many children
+# (a 2,635-sphere pedestal had 330 clusters under one group, every one tested at each open).
+TREE_FANOUT = 4
+
+
 def _sphere_tree(centre: np.ndarray, radius: np.ndarray, sphere_group: np.ndarray, g_frame: np.ndarray,
-                 cluster_size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The node tables of ``_sphere_kernel``: bodies | groups | clusters | spheres.
+                 cluster_size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+    """The node tables of ``_sphere_kernel``: bodies | groups | inner nodes | clusters | spheres.
 
     Spheres: centres (S, 3) in their frame's coordinates, radii (S,), group (S,); groups: frame (G,) (sorted, so
-    the groups of one body are contiguous). Returns ``n_f`` (Nn, 4), ``n_i`` (Nn, 3), the
-    capsules ``c_f`` (NB + G, 7) of bodies and groups, and the frame of each body (NB,).
+    the groups of one body are contiguous). A group's clusters (``_bisect``: at most ``cluster_size``
+    spheres, in a spatially coherent order) hang from it directly when there are at most
+    ``TREE_FANOUT``, else under inner nodes of at most ``TREE_FANOUT`` consecutive ones, level by
+    level. Every node's sphere encloses its leaf spheres, so the kernel's answers (exact at the
+    leaves) do not depend on the tree's shape. Returns ``n_f`` (Nn, 4), ``n_i`` (Nn, 3), the
+    capsules ``c_f`` (NB + G, 7) of bodies and groups, the frame of each body (NB,) and the most
+    inner levels under a group.
     """
     G = len(g_frame)
     chunks, k_group = [], []
@@ -510,24 +521,66 @@ def _sphere_tree(centre: np.ndarray, radius: np.ndarray, sphere_group: np.ndarra
     order = np.concatenate(chunks)
     k_group = np.array(k_group, dtype=np.int64)
     k_count = np.array([len(c) for c in chunks], dtype=np.int64)
-    g_kcount = np.bincount(k_group, minlength=G)
     frames, b_gstart, b_gcount = np.unique(g_frame, return_index=True, return_counts=True)
     body_of_sphere = np.searchsorted(frames, g_frame[sphere_group])
     members = ([body_of_sphere == b for b in range(len(frames))] + [sphere_group == g for g in range(G)])
     NB, K = len(frames), len(chunks)
+    inner, g_children, depth = _inner_nodes(k_group, G)
+    NS = len(inner)
+
+    def first(refs: list) -> int:
+        """The node number of the first of ``refs``: inner nodes follow the groups, then the clusters."""
+        is_inner, i = refs[0]
+        return NB + G + i if is_inner else NB + G + NS + i
+
+    spheres_of = [np.concatenate([chunks[k] for k in _clusters_under(inner, (True, i))]) for i in range(NS)]
     n_f = np.vstack([
         np.array([_enclosing(centre[w], radius[w]) for w in members]).reshape(-1, 4),  # bodies, groups
+        np.array([_enclosing(centre[w], radius[w]) for w in spheres_of]).reshape(-1, 4),
         np.array([_enclosing(centre[c], radius[c]) for c in chunks]).reshape(-1, 4),
         np.column_stack([centre[order], radius[order]]),
     ])
     n_i = np.vstack([
         np.column_stack([frames, NB + b_gstart, b_gcount]),
-        np.column_stack([g_frame, NB + G + np.cumsum(g_kcount) - g_kcount, g_kcount]),
-        np.column_stack([g_frame[k_group], NB + G + K + np.cumsum(k_count) - k_count, k_count]),
+        np.array([[g_frame[g], first(g_children[g]), len(g_children[g])] for g in range(G)], dtype=np.int64
+                 ).reshape(-1, 3),
+        np.array([[g_frame[grp], first(refs), len(refs)] for grp, refs in inner], dtype=np.int64).reshape(-1, 3),
+        np.column_stack([g_frame[k_group], NB + G + NS + K + np.cumsum(k_count) - k_count, k_count]),
         np.column_stack([g_frame[k_group].repeat(k_count), np.zeros((len(order), 2), dtype=int)]),
     ])
     c_f = np.array([_enclosing_capsule(centre[w], radius[w]) for w in members]).reshape(-1, 7)
-    return n_f, n_i, c_f, frames
+    return n_f, n_i, c_f, frames, depth
+
+
+def _inner_nodes(k_group: np.ndarray, G: int) -> tuple[list, list, int]:
+    """The inner nodes between groups and their clusters (``k_group`` (K,): each cluster's group,
+    a group's clusters consecutive): a list of (group, children refs), each group's children refs,
+    and the most inner levels under a group. A ref is (True, inner node) or (False, cluster); the
+    children of every node are consecutive refs of one kind, numbered in creation order, so each
+    node's children are contiguous in the node tables."""
+    inner: list[tuple[int, list]] = []
+    g_children: list[list] = []
+    depth = 0
+    for g in range(G):
+        refs = [(False, int(k)) for k in np.flatnonzero(k_group == g)]
+        levels = 0
+        while len(refs) > TREE_FANOUT:
+            above = []
+            for i in range(0, len(refs), TREE_FANOUT):
+                above.append((True, len(inner)))
+                inner.append((g, refs[i:i + TREE_FANOUT]))
+            refs, levels = above, levels + 1
+        g_children.append(refs)
+        depth = max(depth, levels)
+    return inner, g_children, depth
+
+
+def _clusters_under(inner: list, ref: tuple[bool, int]) -> list[int]:
+    """The clusters under ``ref`` (an inner node or a cluster), in order."""
+    is_inner, i = ref
+    if not is_inner:
+        return [i]
+    return [k for child in inner[i][1] for k in _clusters_under(inner, child)]
 
 
 def _frame_anchors(screws: _Screws, robot: ArmModel) -> tuple[np.ndarray, np.ndarray]:
@@ -685,13 +738,15 @@ def _build_robot_tree(robot: ArmModel, inflate_m: float, cluster_size: int, cove
     # Sphere centres in their frame's coordinates (the tree is fitted there: each node is rigid).
     H = screws.to_frame[screws.link_body[m.link]] @ screws.home[m.link]
     centre = np.einsum("sij,sj->si", H[:, :3, :3], m.centre) + H[:, :3, 3]
-    n_f, n_i, c_f, frames = _sphere_tree(centre, m.radius + inflate_m, geo_group[m.geometry], g_frame, cluster_size)
+    n_f, n_i, c_f, frames, depth = _sphere_tree(centre, m.radius + inflate_m, geo_group[m.geometry], g_frame,
+                                                cluster_size)
     NB = len(frames)
     bp_i, gp, self_pairs = _self_tables(robot, m.geometry_names, geo_group, g_frame, np.searchsorted(frames, g_frame))
     gp = gp + NB  # group nodes follow the body nodes
     # A depth-first stack holds the pairs still to open: a body pair's group pairs, then per
-    # open (at most group, cluster on each side of a pair) at most max-children nodes.
-    stack_size = int(max(1, bp_i[:, 3].max(initial=0)) + 6 * n_i[:, 2].max())
+    # open (at most group, each inner level and cluster on each side of a pair, plus slack) at
+    # most max-children nodes.
+    stack_size = int(max(1, bp_i[:, 3].max(initial=0)) + 2 * (3 + depth) * n_i[:, 2].max())
     tables = (_as_f(screws.j_f), _as_i(screws.j_i), _as_f(n_f), _as_i(n_i), _as_f(c_f))
     bp_i = _order_body_pairs(robot, tables, _as_i(bp_i), _as_i(gp), NB, stack_size)
     bound = motion_bound(robot)

@@ -598,3 +598,35 @@ def test_mesh_covers_are_cached_on_disk_and_equal_to_a_fresh_fit(tmp_path, monke
     (tmp_path / "ro").write_text("a file where the cache directory should be")
     monkeypatch.setenv("MOTIONKIT_CACHE_DIR", str(tmp_path / "ro"))
     np.testing.assert_array_equal(cached_cover(cover_mesh, mesh.vertices, mesh.faces, slack_m=0.02)[1], fresh[1])
+
+
+def test_sphere_tree_nodes_enclose_their_leaves_and_open_into_few_children(panda):
+    """The tree's shape (inner nodes between a group and its clusters) is free only because every
+    node encloses its leaf spheres: checked node by node, with every group and inner node opening
+    into at most ``TREE_FANOUT`` children, on a robot whose meshes give groups of many clusters."""
+    from motionkit.planners import spheres
+
+    tree = spheres._robot_tree(panda, 0.0, 8, "fine")
+    n_f, n_i, NB = tree.n_f, tree.n_i, tree.n_bodies
+    leaves = np.flatnonzero(n_i[:, 2] == 0)
+    G = len(tree.tables[4]) - NB  # capsules: bodies and groups
+    below = [v for v in range(NB + G, len(n_f)) if n_i[v, 2] > 0]
+    assert any(n_i[n_i[v, 1], 2] > 0 for v in below)  # some inner nodes (nodes over clusters) exist
+
+    def leaves_under(v):
+        if n_i[v, 2] == 0:
+            return [v]
+        return [x for c in range(n_i[v, 1], n_i[v, 1] + n_i[v, 2]) for x in leaves_under(c)]
+
+    seen = set()
+    for v in range(NB, len(n_f)):
+        if n_i[v, 2] == 0:
+            continue
+        under = leaves_under(v)
+        if v < NB + G:
+            seen.update(under)
+        gap = np.linalg.norm(n_f[under, :3] - n_f[v, :3], axis=1) + n_f[under, 3] - n_f[v, 3]
+        assert gap.max() <= 1e-12, v
+        is_cluster = all(n_i[c, 2] == 0 for c in range(n_i[v, 1], n_i[v, 1] + n_i[v, 2]))
+        assert n_i[v, 2] <= (8 if is_cluster else spheres.TREE_FANOUT), v
+    assert seen == set(leaves.tolist())  # every leaf hangs under exactly the groups' subtrees
