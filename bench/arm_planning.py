@@ -90,7 +90,8 @@ def run(problems, planners, time_limit: float, seed: int, options: dict, revalid
                     "total_s": result.solve_time_s,
                     "planning_s": st.get("search_time_s", 0.0) + st.get("simplify_time_s", 0.0),
                     "validation_s": st.get("validation_time_s", 0.0),
-                    "length": st.get("path_length_rad", np.nan), "message": result.message,
+                    "length": result.figures.path_length if result.figures.path_length is not None else np.nan,
+                    "message": result.message,
                     "fcl_ok": None,
                 }
                 if result.solved:

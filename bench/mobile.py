@@ -184,7 +184,7 @@ def e2e_row(case: str, label: str, text: str, algo_ms: float, rtb: str, target: 
     f.write_text(text, encoding="utf-8")
     e2e, stats, r = end_to_end(f, repeats)
     search = stats.get("search_time_s")
-    length = stats.get("path_length_m") if r.solved else None
+    length = r.figures.path_length if r.solved else None
     return (case, label, algo_ms, None if search is None else search * 1e3, e2e, length, rtb, target,
             r.status.value)
 
@@ -303,7 +303,7 @@ def library_rows(rep: int) -> list[tuple]:
                 best, out = (t, r) if t < best else (best, out)
             search = out.stats.get("search_time_s")
             rows.append((f"library {f.stem}", f"{pid} #{k}", math.nan, None if search is None else search * 1e3,
-                         best * 1e3, out.stats.get("path_length_m") if out.solved else None, "-", "-",
+                         best * 1e3, out.figures.path_length if out.solved else None, "-", "-",
                          out.status.value))
     return rows
 

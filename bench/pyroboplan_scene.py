@@ -382,7 +382,7 @@ def run_ours(robot, scene, doc: dict, keep: list[int], seed: int, time_limit: fl
                      "success": bool(result.solved) and 2 * sum(r.solved for r in results) > len(results),
                      "time_s": float(np.median(plan)),
                      "total_s": float(np.median([r.solve_time_s for r in results])),
-                     "length_rad": st.get("path_length_rad") if result.solved else None,
+                     "length_rad": result.figures.path_length if result.solved else None,
                      "raw_length_rad": st.get("raw_path_length_rad") if result.solved else None,
                      "fcl_valid": bool(result.validation.valid) if result.solved else None,
                      "status": result.status.value, "checker_states": int(st.get("checker_states", 0)),

@@ -16,6 +16,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict
 
 from .budget import PlannerTimeout
+from .payloads import figures_of, path_length_unit
 from .result import Result, Status
 
 TIME_LIMIT_GRACE_S = 0.5
@@ -68,7 +69,7 @@ class PlannerSpec:
 
     def solve(self, problem: Any, options: PlannerOptions | dict | None = None, seed: int = 0,
               time_limit: float = 10.0) -> Result:
-        """Run the planner; fills in planner id, params, seed and wall time of the Result.
+        """Run the planner; fills in planner id, params, seed, wall time and standard figures of the Result.
 
         A ``PlannerTimeout`` raised inside becomes a ``timeout`` Result, and so does any result
         returned past the time limit (plus ``TIME_LIMIT_GRACE_*``): a late answer is not an answer.
@@ -90,6 +91,8 @@ class PlannerSpec:
         result.seed = seed
         if not result.solve_time_s:
             result.solve_time_s = elapsed
+        # The standard figures come from here for every planner: read from the payload's key set.
+        result.figures = figures_of(result.solution, result.stats, path_length_unit(self.kinds))
         if result.status == Status.SOLVED and (result.validation is None or not result.validation.valid):
             # The contract: nothing unvalidated is ever called solved.
             result.status = Status.FAILED

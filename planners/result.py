@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from .payloads import RESULT_FORMAT, Figures, upgrade_v1
+
 
 class Status(StrEnum):
     """How a run ended. Only ``SOLVED`` carries a solution that passed validation."""
@@ -81,11 +83,13 @@ def to_jsonable(value: Any) -> Any:
 class Result:
     """The contract between every planner and its caller.
 
-    ``solution`` is kind-specific (see docs/FORMATS.md): joint solutions for ``ik``, a path
-    (waypoints (M, dof)) for ``arm_plan``/``mobile_plan``, a sampled trajectory for
-    ``trajectory``/``time_parameterization``, a grid for ``cspace``. Arrays stay numpy in
-    memory and become lists in JSON. ``stats`` holds planner-specific figures (iterations,
-    cost, path length, …).
+    ``solution`` is the dict a typed payload made (``planners.payloads``: ``JointPath``,
+    ``PolynomialTrajectory``, ``MobilePath``, …; one key set across kinds, docs/FORMATS.md §2):
+    joint solutions for ``ik``, a ``path`` (waypoints (M, dof)) for ``arm_plan``/``mobile_plan``,
+    a trajectory sampled at ``times`` for ``trajectory``/``time_parameterization``, a grid for
+    ``cspace``. Arrays stay numpy in memory and become lists in JSON. ``figures`` are the
+    standard figures read from it (``payloads.figures_of``, filled in by the registry);
+    ``stats`` holds planner-specific figures (iterations, stage times, …).
     """
 
     status: Status
@@ -98,14 +102,17 @@ class Result:
     validation: Validation | None = None
     stats: dict[str, Any] = field(default_factory=dict)
     problem: str = ""
+    figures: Figures = field(default_factory=Figures)
 
     @property
     def solved(self) -> bool:
         return self.status == Status.SOLVED
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form (format ``RESULT_FORMAT``, docs/FORMATS.md §2)."""
         return to_jsonable(
             {
+                "format": RESULT_FORMAT,
                 "status": self.status,
                 "message": self.message,
                 "problem": self.problem,
@@ -116,6 +123,7 @@ class Result:
                 "solution": self.solution,
                 "validation": self.validation,
                 "stats": self.stats,
+                "figures": self.figures.to_dict(),
             }
         )
 
@@ -123,7 +131,10 @@ class Result:
         return json.dumps(self.to_dict(), indent=indent, sort_keys=False)
 
     @staticmethod
-    def from_dict(d: dict[str, Any]) -> Result:
+    def from_dict(d: dict[str, Any], kind: str = "") -> Result:
+        """A Result from its JSON form; a format-1 record is upgraded first (``payloads.upgrade_v1``,
+        ``kind`` giving its path-length unit), an unknown format is a ``ValueError``."""
+        d = upgrade_v1(d, kind)
         v = d.get("validation")
         return Result(
             status=Status(d["status"]),
@@ -136,6 +147,7 @@ class Result:
             validation=Validation(**v) if v else None,
             stats=d.get("stats", {}),
             problem=d.get("problem", ""),
+            figures=Figures.from_dict(d.get("figures")),
         )
 
     @staticmethod

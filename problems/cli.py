@@ -232,7 +232,7 @@ def write_joint_trajectories(loaded, results: list, path: Path) -> list[Path]:
 
 
 def _solution_dof(solution: dict) -> int:
-    for key in ("q", "positions", "coefficients"):
+    for key in ("positions", "coefficients"):
         value = solution.get(key)
         if value is not None and len(value):
             import numpy as np

@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from motionkit.planners.payloads import Figures, path_length_unit, upgrade_v1
 from motionkit.problems.errors import ProblemError
 from motionkit.problems.executor import (
     DEFAULT_MEMORY_LIMIT_MB,
@@ -337,34 +338,6 @@ def _unique_labels(choices: list[PlannerChoice]) -> list[str]:
 # ---------------------------------------------------------------------------------------------
 # Key figures of a run (shared with regress and the report)
 
-FIGURE_KEYS: dict[str, tuple[str, ...]] = {
-    "cost": ("cost", "objective", "total_cost"),
-    "path_length": ("path_length", "path_length_rad", "path_length_m", "length"),
-    "duration_s": ("duration_s", "duration", "trajectory_duration_s"),
-    "n_solutions": ("n_solutions", "num_solutions", "solutions_found", "accepted"),
-}
-"""Key figures and the ``Result.stats`` keys they are read from (first present wins; then the
-same keys as numbers directly in ``Result.solution``).
-
-When neither carries them: ``path_length`` is the sum of step norms of ``solution["path"]``
-(joint space, rad, for arms; x-y only, m, for ``mobile_plan`` paths of (x, y, θ) rows);
-``duration_s`` is the time span of ``solution["t"]`` (or ``"time"``/``"times"``) in s;
-``n_solutions`` is the length of ``solution["configurations"]`` (or ``"solutions"``);
-``cost`` is the ``cost`` of the selected entry of ``solution["ranking"]`` (IK: the weighted
-cost of the chosen solution).
-"""
-
-
-PATH_LENGTH_UNITS = {"arm_plan": "rad", "cspace": "rad", "trajectory": "rad", "time_parameterization": "rad",
-                     "mobile_plan": "m"}
-"""The unit of ``path_length`` per problem kind: joint space (rad) for arms, x-y (m) for mobile bases."""
-
-
-def path_length_unit(kind: str) -> str:
-    """``PATH_LENGTH_UNITS[kind]``, or "" for kinds without paths (``ik``) or unknown kinds."""
-    return PATH_LENGTH_UNITS.get(kind, "")
-
-
 def _number(value: Any) -> float | None:
     if isinstance(value, bool) or value is None:
         return None
@@ -381,39 +354,12 @@ def _number(value: Any) -> float | None:
 def key_figures(record: dict[str, Any], kind: str = "") -> dict[str, float | None]:
     """``cost``, ``path_length``, ``duration_s``, ``n_solutions`` of a run record (None if absent).
 
-    ``kind``: the problem's kind (``mobile_plan`` paths are measured in x-y only).
+    Read from the record's ``figures`` (``payloads.figures_of``, written by every run); a format-1
+    record (no ``figures``) is upgraded first (``payloads.upgrade_v1``; ``kind``: the problem's kind,
+    which sets the path-length unit, m over x-y for ``mobile_plan``).
     """
-    import numpy as np
-
-    stats = record.get("stats") or {}
-    solution = record.get("solution") or {}
-    out: dict[str, float | None] = {}
-    for name, keys in FIGURE_KEYS.items():
-        found = [_number(src.get(k)) for src in (stats, solution) for k in keys]
-        out[name] = next((v for v in found if v is not None), None)
-    if out["path_length"] is None and isinstance(solution.get("path"), list) and len(solution["path"]) > 1:
-        try:
-            path = np.asarray(solution["path"], dtype=float)
-            if kind == "mobile_plan" and path.ndim == 2 and path.shape[1] >= 2:
-                path = path[:, :2]
-            if path.ndim == 2:
-                out["path_length"] = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
-        except (TypeError, ValueError):
-            pass
-    if out["duration_s"] is None:
-        for k in ("t", "time", "times"):
-            t = solution.get(k)
-            if isinstance(t, list) and len(t) > 1 and all(_number(v) is not None for v in (t[0], t[-1])):
-                out["duration_s"] = float(_number(t[-1]) - _number(t[0]))
-                break
-    for k in ("configurations", "solutions"):
-        if out["n_solutions"] is None and isinstance(solution.get(k), list):
-            out["n_solutions"] = float(len(solution[k]))
-    ranking = solution.get("ranking")
-    if out["cost"] is None and isinstance(ranking, list) and ranking and isinstance(ranking[0], dict):
-        chosen = next((r for r in ranking if r.get("index") == solution.get("selected")), ranking[0])
-        out["cost"] = _number(chosen.get("cost"))
-    return out
+    f = Figures.from_dict(upgrade_v1(record, kind).get("figures"))
+    return {"cost": f.cost, "path_length": f.path_length, "duration_s": f.duration_s, "n_solutions": f.n_solutions}
 
 
 CSV_COLUMNS = ("problem", "kind", "planner", "planner_id", "seed", "repeat", "status", "solve_time_s",
@@ -480,12 +426,18 @@ def write_record_atomic(path: Path, record: dict[str, Any]) -> None:
 
 
 def read_record(path: Path) -> dict[str, Any] | None:
-    """A finished run record, or None when missing or unreadable (then it is recomputed)."""
+    """A finished run record in Result format 2, or None when missing, unreadable or of an unknown
+    format (then it is recomputed)."""
     try:
         data = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
-    return data if isinstance(data, dict) and "status" in data else None
+    if not isinstance(data, dict) or "status" not in data:
+        return None
+    try:
+        return upgrade_v1(data)  # a format-1 record reads as format 2 (docs/FORMATS.md §2)
+    except ValueError:
+        return None  # a format this motionkit does not read: recomputed like an unreadable record
 
 
 @dataclass

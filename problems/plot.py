@@ -353,9 +353,10 @@ def representatives(results: Sequence[Any], labels: Sequence[str] | None = None)
 
 
 def _trajectory(solution: dict[str, Any]) -> tuple[np.ndarray, np.ndarray] | None:
-    """(t (N,), q (N, dof)) of a timed solution (``times``/``t`` with ``q``/``positions``)."""
-    t = next((a for k in ("times", "t", "time") if (a := _array(solution.get(k))) is not None and a.ndim == 1), None)
-    q = next((a for k in ("q", "positions") if (a := _array(solution.get(k))) is not None), None)
+    """(t (N,), q (N, dof)) of a timed solution (``times`` with ``positions``, Result format 2)."""
+    t = _array(solution.get("times"))
+    t = t if t is not None and t.ndim == 1 else None
+    q = _array(solution.get("positions"))
     if t is None or q is None or q.size % len(t):
         return None
     return t, q.reshape(len(t), -1)
@@ -436,7 +437,7 @@ def draw_solutions(fig: Any, loaded: Any, results: Sequence[Any], labels: Sequen
     else:
         drawn = False
         for i, (lab, r) in enumerate(chosen):
-            sols = _array(r.solution.get("configurations", r.solution.get("solutions")))
+            sols = _array(r.solution.get("configurations"))
             if sols is None or sols.ndim != 2:
                 continue
             drawn = True
@@ -532,19 +533,19 @@ def _trajectory_figure(loaded: Any, timed: list[tuple[str, Any]]) -> Any:
     robot = loaded.robot
     limits = getattr(loaded.problem, "limits", None)
     fig, axes = plt.subplots(3, dof, figsize=(2.6 * dof + 1, 6.5), sharex=True, squeeze=False)
-    rows = (("q", "positions", "rad"), ("qd", "velocities", "rad/s"), ("qdd", "accelerations", "rad/s²"))
+    rows = (("positions", "rad"), ("velocities", "rad/s"), ("accelerations", "rad/s²"))
     bounds = None if limits is None else ((limits.lower, limits.upper), (-limits.velocity, limits.velocity),
                                            (-limits.acceleration, limits.acceleration))
     for i, (lab, r) in enumerate(timed):
         t, _ = _trajectory(r.solution)
-        for k, keys in enumerate(rows):
-            v = next((a for key in keys[:2] if (a := _array(r.solution.get(key))) is not None), None)
+        for k, (key, _) in enumerate(rows):
+            v = _array(r.solution.get(key))
             if v is None or v.size != len(t) * dof:
                 continue
             v = v.reshape(len(t), dof)
             for j in range(dof):
                 axes[k, j].plot(t, v[:, j], color=COLORS[i % 10], lw=1.1, label=lab if j == 0 and k == 0 else None)
-    for k, (_, _, unit) in enumerate(rows):
+    for k, (_, unit) in enumerate(rows):
         for j in range(dof):
             ax = axes[k, j]
             if bounds is not None:

@@ -57,6 +57,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from motionkit.planners.payloads import upgrade_signature_v1
 from motionkit.problems.compare import (
     ArgumentParser,
     CompareInputError,
@@ -73,7 +74,10 @@ from motionkit.problems.compare import (
 )
 from motionkit.problems.executor import ExecutorConnectError, reference_operation_s
 
-BASELINE_FORMAT = "motionkit-baseline/1"
+BASELINE_FORMAT = "motionkit-baseline/2"
+"""Format 2: solution signatures keyed by the Result format-2 solution keys (docs/FORMATS.md §2).
+A ``motionkit-baseline/1`` file is read with its signatures' fields renamed
+(``payloads.upgrade_signature_v1``); ``--update`` writes format 2."""
 HASH_DECIMALS = 6
 DETERMINISTIC_TOL = {"abs_tol": 1e-9, "rel_tol": 1e-6}
 NONDETERMINISTIC_MIN_REL_TOL = 0.25
@@ -379,8 +383,14 @@ def read_baseline(path: Path) -> dict[str, Any]:
         raise CompareInputError(f"cannot read baseline {path}: {exc.strerror}") from None
     except ValueError as exc:
         raise CompareInputError(f"baseline {path} is not valid JSON: {exc}") from None
-    if not isinstance(data, dict) or data.get("format") != BASELINE_FORMAT or "runs" not in data:
-        raise CompareInputError(f"baseline {path} is not a {BASELINE_FORMAT} file")
+    if not isinstance(data, dict) or data.get("format") not in (BASELINE_FORMAT, "motionkit-baseline/1") \
+            or "runs" not in data:
+        raise CompareInputError(f"baseline {path} is not a {BASELINE_FORMAT} (or motionkit-baseline/1) file")
+    if data["format"] == "motionkit-baseline/1":
+        for run in data["runs"].values():
+            if run.get("solution_signature"):
+                run["solution_signature"] = upgrade_signature_v1(run["solution_signature"])
+        data["format"] = BASELINE_FORMAT
     return data
 
 

@@ -7,7 +7,7 @@ pointing forward (+x of the base), posed by (x, y, yaw); the map's polygons extr
 
 Motions by kind (``Result.solution``, docs/FORMATS.md): ``arm_plan`` the timed samples
 (``times``, ``positions``) or the waypoint path; ``trajectory`` / ``time_parameterization``
-``times`` + ``q``; ``ik`` the solution set (one frame per solution) or, for a path of poses, one
+``times`` + ``positions``; ``ik`` the solution set (one frame per solution) or, for a path of poses, one
 configuration per pose; ``cspace`` the grid path (the mapped joints; the others at ``fixed``);
 ``mobile_plan`` the SE(2) path. An untimed path is spread over ``UNTIMED_REPLAY_S`` seconds by
 arc length. Long motions are thinned to at most ``MAX_FRAMES`` frames (the page interpolates).
@@ -149,7 +149,7 @@ def arm_solution_frames(loaded: Any, solution: dict[str, Any]) -> tuple[np.ndarr
             return np.linspace(0.0, UNTIMED_REPLAY_S, len(Q)), Q, "path"
         return np.arange(len(Q), dtype=float), Q, "solution"
     if kind in ("trajectory", "time_parameterization"):
-        Q = _as_matrix(solution.get("q"), dof)
+        Q = _as_matrix(solution.get("positions"), dof)
         timed = None if Q is None else _timed(solution.get("times"), Q)
         return None if timed is None else (*timed, "s")
     path = solution.get("path")
@@ -161,9 +161,10 @@ def arm_solution_frames(loaded: Any, solution: dict[str, Any]) -> tuple[np.ndarr
         Q = np.tile(np.asarray(robot.home if fixed is None else fixed, dtype=float), (len(sub), 1))
         Q[:, list(loaded.problem.joints)] = sub
         path = Q
-    # timed: arm_plan's samples (positions), or a path with one time per waypoint (trajopt)
-    for Q in (_as_matrix(solution.get("positions"), dof), _as_matrix(path, dof)):
-        timed = None if Q is None else _timed(solution.get("times"), Q)
+    # timed: arm_plan's samples (times, positions), or a path with its waypoint_times (trajopt)
+    for Q, t in ((_as_matrix(solution.get("positions"), dof), solution.get("times")),
+                 (_as_matrix(path, dof), solution.get("waypoint_times"))):
+        timed = None if Q is None else _timed(t, Q)
         if timed is not None:
             return (*timed, "s")
     Q = _as_matrix(path, dof)

@@ -180,22 +180,37 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
     assert message in err and len(err.splitlines()) == 1
 
 
-def test_key_figures_from_stats_or_from_the_solution():
+def test_key_figures_are_read_from_the_record_figures():
+    from motionkit.problems.compare import key_figures
+
+    record = {"format": 2, "solution": {"path": [[0.0], [9.0]]}, "stats": {"path_length_rad": 2.0},
+              "figures": {"path_length": 6.0, "path_length_unit": "rad", "cost": "inf", "duration_s": None,
+                          "n_solutions": None}}
+    # format 2: the figures as written, not recomputed from the solution or stats
+    assert key_figures(record) == {"cost": math.inf, "path_length": 6.0, "duration_s": None, "n_solutions": None}
+
+
+def test_key_figures_of_format_1_records_are_upgraded():
     from motionkit.problems.compare import key_figures
 
     arm = {"solution": {"path": [[0.0, 0.0], [3.0, 4.0], [3.0, 5.0]]}, "stats": {}}
     assert key_figures(arm)["path_length"] == pytest.approx(6.0)  # 5 + 1
     car = {"solution": {"path": [[0.0, 0.0, 0.0], [3.0, 4.0, 2.0]]}}
     assert key_figures(car, "mobile_plan")["path_length"] == pytest.approx(5.0)  # heading not counted
-    traj = {"solution": {"times": [0.5, 1.0, 3.0]}, "stats": {"cost": 7}}
+    drive = {"solution": {"path": [[0.0, 0.0, 0.0], [3.0, 4.0, 2.0]], "t": [0.0, 4.0], "states": [[0, 0, 0]] * 2,
+                          "controls": [[1.0, 0.5]]}}
+    assert key_figures(drive, "mobile_plan")["duration_s"] == 4.0  # v1 "t" is v2 "times"
+    traj = {"solution": {"times": [0.5, 1.0, 3.0], "q": [[0.0]] * 3, "qd": [[0.0]] * 3}, "stats": {"cost": 7}}
     assert key_figures(traj) == {"cost": 7.0, "path_length": None, "duration_s": 2.5, "n_solutions": None}
+    trajopt = {"solution": {"path": [[0.0], [1.0]], "times": [0.0, 1.5]}}  # v1 times at the waypoints
+    assert key_figures(trajopt)["duration_s"] == 1.5
     ik = {"solution": {"configurations": [[0.0], [1.0], [2.0]], "cost": 1.5}}
     assert key_figures(ik)["n_solutions"] == 3.0 and key_figures(ik)["cost"] == 1.5
     ranked = {"solution": {"configurations": [[0.0], [1.0]], "selected": 1,
                            "ranking": [{"index": 1, "cost": 0.25}, {"index": 0, "cost": 0.75}]}}
     assert key_figures(ranked)["cost"] == 0.25
-    assert key_figures({"stats": {"path_length_rad": 2.0, "accepted": 8}, "solution": {"path": [[0], [9]]}}) == {
-        "cost": None, "path_length": 2.0, "duration_s": None, "n_solutions": 8.0}
+    with pytest.raises(ValueError, match="format 3"):
+        key_figures({"format": 3, "solution": {}})
 
 
 @pytest.mark.parametrize("name", compare.list_suites())

@@ -41,7 +41,7 @@ def test_dwa_reaches_the_goal_collision_free_by_fcl(dwa_run):
     problem, opts, res = dwa_run
     assert res.status == Status.SOLVED, res.message
     assert res.validation.valid and res.validation.collision_free
-    states = res.solution["states"]
+    states = res.solution["positions"]
     np.testing.assert_allclose(states[0], problem.start)
     assert np.hypot(*(states[-1, :2] - problem.goal[:2])) <= opts.goal_tolerance
     # An independent re-check: the exact footprint swept along the dense path at a finer sampling.
@@ -63,7 +63,7 @@ def test_dwa_velocities_and_accelerations_within_limits_sample_by_sample(dwa_run
     assert np.all(np.abs(dv) <= opts.acc_v + tol), np.abs(dv).max()
     assert np.all(np.abs(dw) <= opts.acc_w + tol), np.abs(dw).max()
     # Wheel speeds by the base's inverse kinematics, one twist at a time.
-    for vk, wk, s in zip(v, w, res.solution["states"][:-1], strict=True):
+    for vk, wk, s in zip(v, w, res.solution["positions"][:-1], strict=True):
         th = float(s[2])
         phi = problem.base.inverse_kinematics([vk * math.cos(th), vk * math.sin(th), wk], theta=th)
         assert np.all(np.abs(phi) <= opts.wheel_speed_max + 1e-9)
@@ -71,8 +71,8 @@ def test_dwa_velocities_and_accelerations_within_limits_sample_by_sample(dwa_run
 
 def test_dwa_states_follow_the_commanded_arcs(dwa_run):
     _, opts, res = dwa_run
-    S, U, dt = res.solution["states"], res.solution["controls"], opts.dt
-    np.testing.assert_allclose(np.diff(res.solution["t"]), dt)
+    S, U, dt = res.solution["positions"], res.solution["controls"], opts.dt
+    np.testing.assert_allclose(np.diff(res.solution["times"]), dt)
     dth = wrap_angle(np.diff(S[:, 2]))
     np.testing.assert_allclose(dth, U[:, 1] * dt, atol=1e-9)
     chord = np.hypot(*np.diff(S[:, :2], axis=0).T)

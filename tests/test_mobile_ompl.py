@@ -124,7 +124,7 @@ def test_casadi_smoothing_obeys_the_unicycle_and_its_limits():
     opts = {"v_max": 0.6, "kappa_max": 2.5, "n_intervals": 50}
     r = mobile_planner("mobile.casadi_smooth").solve(prob, opts, seed=0, time_limit=10.0)
     assert r.solved, r.message
-    X, U, t = r.solution["states"], r.solution["controls"], r.solution["t"]
+    X, U, t = r.solution["positions"], r.solution["controls"], r.solution["times"]
     assert U[:, 0].max() <= 0.6 + 1e-6 and U[:, 0].min() >= -1e-6
     assert np.all(np.abs(U[:, 1]) <= 2.5 * U[:, 0] + 1e-6)
     np.testing.assert_allclose(X[0], prob.start, atol=1e-6)

@@ -91,7 +91,7 @@ def test_trajectory_figures_name_the_robots_joints_with_units():
     # the curve drawn is the solution's own samples
     first = axes[0].get_lines()[0]
     assert np.allclose(first.get_xdata(), results[0].solution["times"])
-    assert np.allclose(first.get_ydata(), np.asarray(results[0].solution["q"])[:, 0])
+    assert np.allclose(first.get_ydata(), np.asarray(results[0].solution["positions"])[:, 0])
     plt.close(fig)
 
 

@@ -111,7 +111,7 @@ def test_from_a_result_solution():
     msg = joint_trajectory_of(timed_path, NAMES)
     np.testing.assert_allclose(msg.times, t - 0.5, atol=0.5e-9)
     assert np.array_equal(msg.positions, q)
-    trajectory = {"period": 0.1, "times": t, "q": q, "breaks": traj.breaks, "coefficients": traj.coeffs}
+    trajectory = {"period_s": 0.1, "times": t, "positions": q, "breaks": traj.breaks, "coefficients": traj.coeffs}
     msg2 = joint_trajectory_of(trajectory, NAMES)
     np.testing.assert_allclose(msg2.positions, q, atol=1e-12)
     assert joint_trajectory_of({"path": q, "time_parameterized": False}, NAMES) is None

@@ -48,9 +48,9 @@ def test_library_problem_solves_as_expected(path):
         assert r.validation is not None and r.validation.valid
         sol = r.solution
         t = np.asarray(sol["times"])
-        assert np.allclose(np.diff(t)[:-1], sol["period"])
-        assert np.asarray(sol["q"]).shape == (len(t), loaded.problem.dof)
-        assert np.asarray(sol["qdd"]).shape == (len(t), loaded.problem.dof)
+        assert np.allclose(np.diff(t)[:-1], sol["period_s"])
+        assert np.asarray(sol["positions"]).shape == (len(t), loaded.problem.dof)
+        assert np.asarray(sol["accelerations"]).shape == (len(t), loaded.problem.dof)
         assert r.stats["violations"] == 0
         for name, spec in loaded.expected.for_planner(r.planner).figures.items():
             got = r.stats[name]
@@ -74,7 +74,7 @@ def test_panda_blend_is_shorter_than_stopping():
     assert loaded.problem.limits.jerk[0] == 50.0
     np.testing.assert_allclose(loaded.problem.limits.velocity, loaded.robot.limits.velocity)
     blend, stop = solve_problem(loaded)
-    assert blend.solution["duration"] < stop.solution["duration"]
+    assert blend.solution["duration_s"] < stop.solution["duration_s"]
 
 
 def _write(tmp_path, section: str, kind: str = "trajectory", robot: str | None = None) -> Path:
@@ -123,7 +123,7 @@ def test_result_round_trips_through_json():
     r = get_planner("traj.ruckig").solve(TrajectoryProblem(np.array([[0.0], [1.0]]), L))
     back = Result.from_json(r.to_json())
     assert back.status == r.status and back.validation.valid
-    np.testing.assert_allclose(np.asarray(back.solution["q"]), r.solution["q"])
+    np.testing.assert_allclose(np.asarray(back.solution["positions"]), r.solution["positions"])
 
 
 def test_infeasible_polynomial_is_not_solved():

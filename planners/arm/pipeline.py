@@ -37,11 +37,12 @@ time parameterization   ``timing.time_parameterize``               ``TimedPath``
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..budget import RunClock, ValidationTimeout
+from ..payloads import JointPath
 from ..result import Result, Status, Validation
 from .checkers import motion_checker
 from .endpoints import SphereFreeEnds, check_endpoints, infeasible, sphere_free_ends
@@ -371,19 +372,19 @@ def _solved(problem: ArmPlanProblem, options: ArmPlannerOptions, name: str, cloc
                  raw_path_length_rad=path_length(candidate.raw), waypoints=len(path),
                  sphere_first_states=first.checker.states if first is not None else 0)
     goal = goals[int(np.argmin(np.linalg.norm(goals - path[-1], axis=1)))]
-    solution = {"path": path, "joint_names": list(problem.robot.joint_names), "goal": goal,
-                "time_parameterized": False}
+    solution = JointPath(path, list(problem.robot.joint_names), goal)
     if options.timing.enabled:
         ts = time.perf_counter()
         timed = _timing(problem, options, path, clock)
         if isinstance(timed, TimedPath):
-            solution.update(timed.solution_entries())
+            solution = replace(solution, trajectory=timed.sampled(), waypoint_times=timed.waypoint_times)
             stats.update(trajectory_attempts=timed.attempts, trajectory=f"{timed.method}, validated",
                          duration_s=timed.duration_s)
         else:
             stats["trajectory"] = timed.reason
         stats["trajectory_time_s"] = time.perf_counter() - ts
-    return Result(status=Status.SOLVED, planner=name, message="path found and validated", solution=solution,
+    return Result(status=Status.SOLVED, planner=name, message="path found and validated",
+                  solution=solution.to_dict(),
                   validation=validation, stats=stats, problem=problem.name)
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..payloads import SampledTrajectory
 from .problem import ArmPlanProblem
 from .settings import TimingSettings
 
@@ -38,11 +39,9 @@ class TimedPath:
     method: str
     attempts: int
 
-    def solution_entries(self) -> dict:
-        """Its entries of an ``arm_plan`` solution (docs/FORMATS.md)."""
-        return {"time_parameterized": True, "times": self.times, "positions": self.positions,
-                "velocities": self.velocities, "accelerations": self.accelerations,
-                "waypoint_times": self.waypoint_times}
+    def sampled(self) -> SampledTrajectory:
+        """Its samples as the payload an ``arm_plan`` solution carries (docs/FORMATS.md §2)."""
+        return SampledTrajectory(self.times, self.positions, self.velocities, self.accelerations)
 
 
 @dataclass(frozen=True)

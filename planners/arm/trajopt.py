@@ -529,6 +529,7 @@ def solve_trajopt(problem: ArmPlanProblem, options: TrajOptOptions, seed: int, t
 
 
 def _trajopt_result(problem: ArmPlanProblem, Q: np.ndarray, validation, stats: dict, t0: float) -> Result:
+    from ..payloads import JointPath
     from .shortcut import path_length
 
     stats["planning_time_s"] = time.perf_counter() - t0
@@ -536,8 +537,8 @@ def _trajopt_result(problem: ArmPlanProblem, Q: np.ndarray, validation, stats: d
         stats["path_length_rad"] = path_length(Q)
         return Result(status=Status.SOLVED, planner="arm.trajopt",
                       message=f"optimized ({stats['ipopt_status']}), FCL-valid",
-                      solution={"path": Q, "times": np.linspace(0.0, stats["duration_s"], len(Q)),
-                                "joint_names": list(problem.robot.joint_names), "goal": Q[-1]},
+                      solution=JointPath(Q, list(problem.robot.joint_names), Q[-1],
+                                         waypoint_times=np.linspace(0.0, stats["duration_s"], len(Q))).to_dict(),
                       validation=validation, stats=stats, problem=problem.name)
     return Result(status=Status.FAILED, planner="arm.trajopt",
                   message=f"optimized path failed FCL validation: {validation.details}",

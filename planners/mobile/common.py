@@ -8,6 +8,7 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
+from ..payloads import MobilePath
 from ..result import Result, Status
 from .paths import path_length, with_headings
 from .problem import MobilePlanProblem
@@ -42,12 +43,15 @@ def fail(status: Status, message: str, **stats) -> Result:
 
 
 def finish(problem: MobilePlanProblem, *, xy: np.ndarray | None = None, se2: np.ndarray | None = None,
-           eps_m: float = 0.01, **stats) -> Result:
-    """Turn a planner's path into a validated Result.
+           eps_m: float = 0.01, drive: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+           **stats) -> Result:
+    """Turn a planner's path into a validated Result (its solution a ``payloads.MobilePath``).
 
     ``xy`` (M, 2) point-robot paths get headings along the segments (turn in place at vertices, the
     start/goal yaw at the ends); ``se2`` (M, 3) paths are used as they are. Either way the footprint is
     checked along the whole motion by FCL; a path that fails is returned with status ``failed``.
+    ``drive``: for planners that drive the base in time, (times (K+1,) s, poses (K+1, 3) x, y, θ at
+    those instants, controls (K, 2) of v m/s, ω rad/s), kept in the solution beside the path.
     """
     if se2 is None:
         if xy is None:
@@ -60,5 +64,7 @@ def finish(problem: MobilePlanProblem, *, xy: np.ndarray | None = None, se2: np.
              "validation_time_s": time.perf_counter() - t0}
     status = Status.SOLVED if v.valid else Status.FAILED
     msg = "" if v.valid else f"path failed FCL validation at segment {v.details.get('segment')}"
-    return Result(status=status, planner="", message=msg, solution={"path": se2}, validation=v, stats=stats,
+    times, poses, controls = drive if drive is not None else (None, None, None)
+    solution = MobilePath(se2, times=times, positions=poses, controls=controls)
+    return Result(status=status, planner="", message=msg, solution=solution.to_dict(), validation=v, stats=stats,
                   problem=problem.name)

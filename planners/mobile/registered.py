@@ -353,9 +353,7 @@ def solve_dwa(problem: MobilePlanProblem, options: DWAOptions, seed: int, time_l
     if not traj.reached:
         status = Status.TIMEOUT if traj.reason.startswith("time limit") else Status.FAILED
         return fail(status, traj.reason, **stats)
-    out = finish(problem, se2=traj.path, **stats)
-    out.solution.update({"t": traj.t, "states": traj.states, "controls": traj.controls})
-    return out
+    return finish(problem, se2=traj.path, drive=(traj.t, traj.states, traj.controls), **stats)
 
 
 class OmplGeometricOptions(PlannerOptions):
@@ -446,8 +444,6 @@ def solve_smooth(problem: MobilePlanProblem, options: SmoothOptions, seed: int, 
     except RuntimeError as e:
         return fail(Status.FAILED, str(e))
     # search: the base plan (with its own validation) and the smoothing, everything before the final check
-    out = finish(problem, se2=traj.dense, duration_s=float(traj.t[-1]), max_speed=traj.max_speed,
-                 max_curvature=traj.max_curvature, ipopt_status=traj.solver_status,
-                 search_time_s=time.perf_counter() - t0)
-    out.solution.update({"t": traj.t, "states": traj.states, "controls": traj.controls})
-    return out
+    return finish(problem, se2=traj.dense, drive=(traj.t, traj.states, traj.controls), duration_s=float(traj.t[-1]),
+                  max_speed=traj.max_speed, max_curvature=traj.max_curvature, ipopt_status=traj.solver_status,
+                  search_time_s=time.perf_counter() - t0)

@@ -183,7 +183,7 @@ def joint_trajectory_of(
     """
     if solution.get("coefficients") is not None and solution.get("breaks") is not None:
         traj = PiecewisePolynomial(np.asarray(solution["breaks"]), np.asarray(solution["coefficients"]))
-        return JointTrajectoryMsg.from_polynomial(traj, joint_names, float(solution.get("period") or 0.01))
+        return JointTrajectoryMsg.from_polynomial(traj, joint_names, float(solution.get("period_s") or 0.01))
     if solution.get("time_parameterized") and solution.get("times") is not None:
         t = np.asarray(solution["times"], dtype=float)
         return JointTrajectoryMsg(

@@ -15,6 +15,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from ..payloads import PolynomialTrajectory, SampledTrajectory
 from ..registry import PlannerOptions, register_planner
 from ..result import Result, Status
 from .lspb import LSPBInfeasibleError, fit_lspb_through_vias, trapezoid_min_time
@@ -213,18 +214,10 @@ def result_from(
 ) -> Result:
     """A Result from a verified trajectory: solved only when the report is valid."""
     t, q, qd, qdd = traj.sample(period)
-    solution = {
-        "period": period,
-        "times": t,
-        "q": q,
-        "qd": qd,
-        "qdd": qdd,
-        "duration": traj.duration,
-        "via_points": problem.waypoints,
-        "via_times": via_times,
-        "breaks": traj.breaks,
-        "coefficients": traj.coeffs,
-    }
+    solution = PolynomialTrajectory(
+        samples=SampledTrajectory(t, q, qd, qdd), period_s=period, duration_s=traj.duration,
+        via_points=problem.waypoints, via_times=via_times, breaks=traj.breaks, coefficients=traj.coeffs,
+    ).to_dict()
     validation = report.to_validation()
     st = dict(stats)
     st.update(report.summary())
