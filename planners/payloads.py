@@ -162,6 +162,113 @@ class MobilePath:
         return out
 
 
+@dataclass(frozen=True)
+class IKSolutions:
+    """An ``ik`` solution for one pose: ``configurations`` (k, dof) rad, the accepted solutions
+    (within limits, collision-free); ``selected`` the index of the chosen one (None when none);
+    ``ranking`` accepted solutions best first, each {"index", "cost", "F", "linf"} (``cost`` the
+    selection rule's value, F = Σ wᵢ|Δθᵢ|, ``linf`` = max |Δθᵢ| rad); ``rejected`` one
+    {"configuration", "reason", "contacts", "branch"} per candidate the filters removed;
+    ``notes`` free text; ``rule`` the selection rule, ``branches`` and ``singular`` (closed form:
+    per accepted configuration) where known."""
+
+    configurations: np.ndarray
+    selected: int | None
+    ranking: list[dict[str, Any]]
+    rejected: list[dict[str, Any]]
+    notes: list[str]
+    rule: str | None = None
+    branches: list[Any] | None = None
+    singular: list[Any] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"configurations": self.configurations, "selected": self.selected,
+                               "ranking": self.ranking, "rejected": self.rejected}
+        # fields that do not apply are left out, not null (format 1 had them the same way)
+        for name in ("rule", "notes", "branches", "singular"):
+            value = getattr(self, name)
+            if value is not None and (name in ("rule", "notes") or value):
+                out[name] = value
+        return out
+
+
+@dataclass(frozen=True)
+class IKPathSolutions:
+    """An ``ik`` solution for a path of M poses: ``configurations`` (M, dof) rad, one per pose;
+    ``counts`` (M,) candidates per pose; ``max_step`` (M-1,) the largest joint step between poses
+    (rad); ``cost`` the path's total F; ``breaks`` poses without a consistent branch and ``jumps``
+    (``ik.analytic`` pose by pose: steps above the limit; None for consistent paths), each a dict
+    with its ``pose`` and ``reason``; ``notes``; ``source`` the candidates' solver."""
+
+    configurations: np.ndarray
+    counts: list[int]
+    max_step: np.ndarray
+    cost: float
+    breaks: list[dict[str, Any]]
+    notes: list[str]
+    source: str
+    jumps: list[dict[str, Any]] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"configurations": self.configurations, "selected": None, "ranking": [],
+                               "rejected": [], "counts": self.counts, "max_step": self.max_step, "cost": self.cost,
+                               "notes": self.notes, "source": self.source, "breaks": self.breaks}
+        if self.jumps is not None:
+            out["jumps"] = self.jumps
+        return out
+
+
+@dataclass(frozen=True)
+class CSpaceGrid:
+    """A ``cspace`` solution: the C-space map of ``joints`` (indices) on a grid, ``axes`` per joint
+    [first, last, cells] (rad or m), ``colliding`` {"shape", "packed_bits_b64"} (numpy ``packbits``
+    of the C-order boolean grid), ``free_fraction`` of the map as used (with ``margin_m``, m, of
+    conservative growth) and ``exact_free_fraction`` without it; with a start and goal, the grid
+    ``path`` (M, dof) in rad, every joint (the unmapped ones at their fixed values)."""
+
+    joints: list[int]
+    axes: list[list[float]]
+    colliding: dict[str, Any]
+    free_fraction: float
+    exact_free_fraction: float
+    margin_m: float
+    path: np.ndarray | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"joints": self.joints, "axes": self.axes, "colliding": self.colliding,
+                               "free_fraction": self.free_fraction, "exact_free_fraction": self.exact_free_fraction,
+                               "margin_m": self.margin_m}
+        if self.path is not None:
+            out["path"] = self.path
+        return out
+
+
+@dataclass(frozen=True)
+class ValidationFailure:
+    """Where a joint-space motion first collides (``Validation.details["collision"]`` of
+    ``validate_path`` / ``validate_trajectory``): ``stage`` ``"discrete"`` (a sample of the path
+    densified at the validation's resolution) or ``"continuous"`` (the exact-distance check along
+    the segment); ``segment`` i (waypoint i → i + 1) and ``fraction`` along it in [0, 1];
+    ``configuration`` (dof,) rad there; ``pairs`` the colliding (robot geometry, obstacle or robot
+    geometry) name pairs there; ``pair`` the continuous check's pair (None for ``"discrete"``).
+    The penetration depth is ``Validation.min_clearance_m`` when clearance was computed."""
+
+    stage: str
+    segment: int
+    fraction: float
+    configuration: list[float]
+    pairs: list[Any]
+    pair: list[str] | tuple[str, str] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"stage": self.stage, "segment": self.segment, "fraction": self.fraction,
+                               "configuration": self.configuration}
+        if self.pair is not None:
+            out["pair"] = self.pair
+        out["pairs"] = self.pairs
+        return out
+
+
 def _span(values: Any) -> float | None:
     """Last minus first of a sequence of numbers, or None when it has fewer than two."""
     if values is None or len(values) < 2:

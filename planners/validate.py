@@ -48,6 +48,7 @@ from motionkit.robots.model import ArmModel
 
 from .budget import ValidationTimeout
 from .clearance import CLEARANCE_TOLERANCE_M, motion_clearance
+from .payloads import ValidationFailure
 from .result import Validation
 from .scene import Scene, shape_bounding_sphere
 
@@ -456,29 +457,24 @@ def validate_path(
         details["samples"] = len(samples)
         k = _first_discrete_hit(scene, samples, deadline)
         if k is not None:
-            collision = {
-                "stage": "discrete",
-                "segment": int(seg[k]),
-                "fraction": float(frac[k]),
-                "configuration": samples[k].tolist(),
-                "pairs": scene.contacts(samples[k]),
-            }
+            collision = ValidationFailure("discrete", int(seg[k]), float(frac[k]), samples[k].tolist(),
+                                          scene.contacts(samples[k]))
     where: dict = {}
     if clearance or (continuous and collision is None):
         mc = _motion_clearance(scene, P, clearance_tol_m if clearance else None, deadline)
         details["distance_queries"] = mc.evaluations
         if collision is None and mc.contact is not None:
             c = mc.contact
-            collision = {"stage": "continuous", "segment": c["segment"], "fraction": c["fraction"],
-                         "configuration": c["configuration"].tolist(), "pair": c["pair"], "pairs": [c["pair"]]}
+            collision = ValidationFailure("continuous", c["segment"], c["fraction"], c["configuration"].tolist(),
+                                          [c["pair"]], pair=c["pair"])
         if clearance:
             where = {"min_clearance_m": mc.distance_m, "min_clearance_segment": mc.segment,
                      "min_clearance_fraction": mc.fraction, "min_clearance_pair": list(mc.pair),
                      "min_clearance_bound_m": mc.lower_bound_m if collision is None else None}
     free = collision is None
     if collision:
-        details.setdefault("stage", collision["stage"])
-        details["collision"] = collision
+        details.setdefault("stage", collision.stage)
+        details["collision"] = collision.to_dict()
     return Validation(
         valid=bool(within and free),
         collision_free=bool(free),

@@ -139,3 +139,24 @@ def test_regress_reads_a_v1_baseline_with_renamed_signatures(tmp_path):
     assert doc["format"] == BASELINE_FORMAT == "motionkit-baseline/2"
     assert doc["runs"]["k"]["solution_signature"] == {"positions": [2.0, 1.0, 1.0, 1.0, 1.0],
                                                       "velocities": [1.0, 0, 0, 0, 0]}
+
+
+def test_validation_failure_is_where_validate_path_finds_the_first_contact():
+    from motionkit.planners.payloads import ValidationFailure
+    from motionkit.planners.scene import Obstacle, Scene
+    from motionkit.planners.validate import validate_path
+    from motionkit.robots.catalog import load_robot
+    from motionkit.robots.geometry import Sphere
+    from motionkit.robots.spatial import transform
+
+    robot = load_robot("planar2r", l1=1.0, l2=0.8)
+    scene = Scene([Obstacle("ball", Sphere(0.2), transform(p=(0.0, 1.5, 0.0)))], robot=robot)
+    path = np.array([[0.0, 0.0], [np.pi, 0.0]])  # the arm sweeps through +y, where the ball is
+    v = validate_path(scene, path, continuous=False)
+    c = v.details["collision"]
+    assert not v.valid and c["stage"] == "discrete" and c["segment"] == 0
+    # independent truth: the straight arm along angle a reaches (0, 1.5) at a = π/2, radius 0.2
+    assert 0.3 < c["fraction"] * np.pi < np.pi / 2
+    assert scene.in_collision(np.asarray(c["configuration"]))
+    assert c == ValidationFailure("discrete", 0, c["fraction"], c["configuration"], c["pairs"]).to_dict()
+    assert "pair" not in c and all("ball" in p for p in c["pairs"])

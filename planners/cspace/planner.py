@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -10,6 +10,7 @@ from motionkit.robots.model import ArmModel
 from pydantic import Field
 
 from ..budget import Deadline, check_memory
+from ..payloads import CSpaceGrid
 from ..registry import OptionMismatchError, PlannerOptions, register_planner
 from ..result import Result, Status, Validation
 from .arm_map import CSpaceMap, cell_margin_for, compute_cspace_map
@@ -118,14 +119,10 @@ def solve_cspace_grid(problem: CSpaceProblem, options: CSpaceGridOptions, seed: 
         cmap = compute_cspace_map(robot, obstacles, problem.joints, options.resolution, fixed, margin_m=margin,
                                   deadline=deadline)
     checks = _spot_check(problem, exact, scene, options.spot_checks, seed)
-    solution = {
-        "joints": list(problem.joints),
-        "axes": [[float(a[0]), float(a[-1]), len(a)] for a in cmap.axes],
-        "colliding": _pack(cmap.colliding),
-        "free_fraction": cmap.free_fraction,
-        "exact_free_fraction": exact.free_fraction,
-        "margin_m": cmap.margin_m,
-    }
+    grid = CSpaceGrid(joints=list(problem.joints), axes=[[float(a[0]), float(a[-1]), len(a)] for a in cmap.axes],
+                      colliding=_pack(cmap.colliding), free_fraction=cmap.free_fraction,
+                      exact_free_fraction=exact.free_fraction, margin_m=cmap.margin_m)
+    solution = grid.to_dict()
     stats = {"compute_s": exact.stats["compute_s"], "method": exact.stats["method"], "cells": exact.stats["cells"],
              "free_fraction": cmap.free_fraction, "spot_check": checks}
     map_ok = checks["agree"] == checks["cells"]
@@ -149,7 +146,7 @@ def solve_cspace_grid(problem: CSpaceProblem, options: CSpaceGridOptions, seed: 
     path = np.tile(fixed, (len(path_values), 1))
     path[:, list(problem.joints)] = path_values
     validation = validate_path(scene, path)
-    solution["path"] = path
+    solution = replace(grid, path=path).to_dict()
     stats["path_length_rad"] = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
     stats["waypoints"] = len(path)
     status = Status.SOLVED if validation.valid and map_ok else Status.FAILED

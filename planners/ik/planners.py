@@ -1,6 +1,7 @@
 """The registered IK planners: ``ik.analytic``, ``ik.numeric``, ``ik.nlp``, ``ik.path``.
 
-Every planner returns a ``Result`` whose ``solution`` is
+Every planner returns a ``Result`` whose ``solution`` is built by ``payloads.IKSolutions`` (one
+pose) or ``payloads.IKPathSolutions`` (a path of poses):
 
 - ``configurations`` (k, dof): the accepted solutions (within limits, collision-free), for a
   single pose; for a path of M poses, one configuration per pose (M, dof);
@@ -27,6 +28,7 @@ import numpy as np
 from pydantic import Field
 
 from ..budget import Deadline
+from ..payloads import IKPathSolutions, IKSolutions
 from ..registry import PlannerOptions, register_planner
 from ..result import Result, Status
 from .analytic import closed_form_for, has_closed_form, solve_ik_analytic
@@ -96,9 +98,8 @@ def _single_result(problem: IKProblem, candidates: np.ndarray, *, branches=None,
     rejected = list(extra_rejected or [])
     if candidates.shape[0] == 0:
         return Result(status=Status.INFEASIBLE if exhaustive else Status.FAILED, planner="",
-                      message="no IK candidates", solution={"configurations": np.zeros((0, robot.dof)),
-                                                            "selected": None, "ranking": [], "rejected": rejected,
-                                                            "notes": notes}, stats=stats)
+                      message="no IK candidates",
+                      solution=IKSolutions(np.zeros((0, robot.dof)), None, [], rejected, notes).to_dict(), stats=stats)
     scene = _scene_for(problem)
     sel = select_solution(problem.current, candidates, problem.weights, robot=robot, rule=problem.selection,
                           scene=scene, min_clearance=problem.min_clearance)
@@ -107,12 +108,9 @@ def _single_result(problem: IKProblem, candidates: np.ndarray, *, branches=None,
     pos = {i: k for k, i in enumerate(accepted)}
     configs = candidates[accepted].reshape(-1, robot.dof)
     ranking = [dict(r, index=pos[r["index"]]) for r in sel.ranking]
-    solution = {"configurations": configs, "selected": pos[sel.selected] if sel.selected is not None else None,
-                "ranking": ranking, "rejected": rejected, "rule": sel.rule, "notes": notes}
-    if branches:
-        solution["branches"] = [branches[i] for i in accepted]
-    if singular:
-        solution["singular"] = [singular[i] for i in accepted]
+    solution = IKSolutions(configs, pos[sel.selected] if sel.selected is not None else None, ranking, rejected,
+                           notes, rule=sel.rule, branches=[branches[i] for i in accepted] if branches else None,
+                           singular=[singular[i] for i in accepted] if singular else None).to_dict()
     if sel.selected is None:
         why = "; ".join(sorted({r["reason"].split(":")[0] for r in rejected})) or "no candidate"
         return Result(status=Status.INFEASIBLE if exhaustive else Status.FAILED, planner="",
@@ -184,15 +182,15 @@ def _path_result(problem: IKProblem, per_pose, source: str, *, consistent: bool,
         choice = greedy_path(robot, sols, weights=problem.weights, current=problem.current, max_joint_step=max_step)
     missing = [m for m, c in enumerate(counts) if c == 0]
     notes = sorted({n for _, ns in per_pose for n in ns})
-    solution = {"configurations": choice.path, "selected": None, "ranking": [], "rejected": [], "counts": counts,
-                "max_step": choice.max_step, "cost": choice.cost, "notes": notes, "source": source}
+    if consistent:
+        breaks, jumps = choice.breaks, None
+    else:
+        jumps = [b for b in choice.breaks if "jump" in b["reason"]]
+        breaks = [b for b in choice.breaks if "jump" not in b["reason"]]
+    solution = IKPathSolutions(choice.path, counts, choice.max_step, choice.cost, breaks, notes, source,
+                               jumps=jumps).to_dict()
     stats = {"poses": len(sols), "total_F": choice.cost,
              "largest_step_rad": float(np.nanmax(choice.max_step)) if choice.max_step.size else 0.0}
-    if consistent:
-        solution["breaks"] = choice.breaks
-    else:
-        solution["jumps"] = [b for b in choice.breaks if "jump" in b["reason"]]
-        solution["breaks"] = [b for b in choice.breaks if "jump" not in b["reason"]]
     if missing:
         return Result(status=Status.INFEASIBLE if source == "analytic" else Status.FAILED, planner="",
                       message=f"{message_prefix}: no valid IK solution at pose(s) {missing}", solution=solution,
@@ -203,7 +201,7 @@ def _path_result(problem: IKProblem, per_pose, source: str, *, consistent: bool,
         where = ", ".join(str(b["pose"]) for b in choice.breaks)
         return Result(status=Status.FAILED, planner="", validation=validation, solution=solution, stats=stats,
                       message=f"{message_prefix}: no consistent branch at pose(s) {where}")
-    jumps = solution.get("jumps", [])
+    jumps = jumps or []
     msg = (f"{message_prefix}: {len(sols)} poses, total F = {choice.cost:.4g}, "
            f"largest step {stats['largest_step_rad']:.4g} rad")
     if jumps:
@@ -240,8 +238,8 @@ def solve_analytic(problem: IKProblem, options: AnalyticIKOptions, seed: int, ti
                              nominal=problem.current)
     if not sols.solved:
         return Result(status=Status.INFEASIBLE, planner="", message=sols.reason,
-                      solution={"configurations": np.zeros((0, problem.robot.dof)), "selected": None,
-                                "ranking": [], "rejected": sols.rejected, "notes": sols.notes})
+                      solution=IKSolutions(np.zeros((0, problem.robot.dof)), None, [], sols.rejected,
+                                           sols.notes).to_dict())
     return _single_result(problem, sols.configurations, branches=sols.branches, singular=sols.singular,
                           notes=sols.notes, extra_rejected=sols.rejected, exhaustive=True)
 
