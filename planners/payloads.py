@@ -379,8 +379,9 @@ def upgrade_signature_v1(signature: dict[str, Any]) -> dict[str, Any]:
 def upgrade_v1(record: dict[str, Any], kind: str = "") -> dict[str, Any]:
     """A Result JSON record of format 1 (no ``"format"`` field) as format 2: its solution keys
     renamed (``upgrade_solution_v1``) and its ``figures`` computed (``kind`` sets the path-length
-    unit; without it a path is taken as joint space). A record of a format this code does not know
-    is a ``ValueError``; a format-2 record is returned as it is."""
+    unit; without it, m when the record's stats have format 1's ``path_length_m`` or its solution
+    ``controls`` (a mobile base), else rad). A record of a format this code does not know is a
+    ``ValueError``; a format-2 record is returned as it is (the input is never modified)."""
     fmt = record.get("format", 1)
     if fmt == RESULT_FORMAT:
         return record
