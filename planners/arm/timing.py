@@ -143,10 +143,9 @@ def _spline_collides(problem: ArmPlanProblem, path: np.ndarray, eps_m: float) ->
     ``validate._DISCRETE_STRIDE``-th sample at ``eps_m``): then TOPP-RA is not run and the
     trapezoids are the answer, as they would be after its trajectory failed validation. Only a
     choice between the two timings: whichever is chosen is validated in full."""
+    from ..trajectory.piecewise import TrajectoryError
     from ..trajectory.toppra_param import path_spline
     from ..validate import _DISCRETE_STRIDE, densify_path
-
-    from ..trajectory.piecewise import TrajectoryError
 
     if problem.scene is None or len(path) < 3:  # two waypoints: the spline is the straight segment
         return False
