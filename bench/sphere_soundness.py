@@ -14,8 +14,9 @@ sphere checker the planner uses (``SphereChecker``, cover ``fine`` by default) a
 
 Columns: configurations, sphere-free, FCL-free, false-free (sphere-free but FCL colliding: must
 be 0), false-colliding % (share of the FCL-free configurations the spheres flag), and the same
-two for self-collision alone (the robot in an empty scene). The run fails (exit 1) on any
-false-free configuration.
+two for self-collision alone (the robot in an empty scene), then the time per configuration of
+each check in the scene (µs; the batch call alone, the checker built and called once before):
+sphere checker and FCL. The run fails (exit 1) on any false-free configuration.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from __future__ import annotations
 import argparse
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -61,9 +63,14 @@ def compare(problem, Q: np.ndarray, cover: str) -> dict:
 
     out = {}
     for tag, scene in (("all", problem.scene), ("self", Scene((), robot=problem.robot))):
-        spheres = SphereChecker(scene, cover=cover).in_collision_batch(Q)
+        checker = SphereChecker(scene, cover=cover)
+        checker.in_collision_batch(Q[:1])
+        t0 = time.perf_counter()
+        spheres = checker.in_collision_batch(Q)
+        t1 = time.perf_counter()
         fcl = scene.in_collision_batch(Q)
         out[tag] = (spheres, fcl)
+        out[f"{tag}_s"] = (t1 - t0, time.perf_counter() - t1)
     return out
 
 
@@ -74,7 +81,7 @@ def robot_row(robot: str, configs: int, per_family: int, cover: str, seed: int) 
     per_scene = int(np.ceil(configs / len(problems)))
     rng = np.random.default_rng(seed)
     tot = {k: 0 for k in ("n", "sfree", "ffree", "false_free", "false_coll", "self_ffree", "self_false_free",
-                          "self_false_coll")}
+                          "self_false_coll", "sphere_s", "fcl_s")}
     for problem in problems:
         Q = sample_configs(problem, per_scene, rng)
         res = compare(problem, Q, cover)
@@ -88,6 +95,8 @@ def robot_row(robot: str, configs: int, per_family: int, cover: str, seed: int) 
         tot["self_ffree"] += int((~sc).sum())
         tot["self_false_free"] += int((~ss & sc).sum())
         tot["self_false_coll"] += int((ss & ~sc).sum())
+        tot["sphere_s"] += res["all_s"][0]
+        tot["fcl_s"] += res["all_s"][1]
     tot["scenes"] = len(problems)
     return tot
 
@@ -101,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     head = (f"{'robot':8} {'scenes':>6} {'configs':>8} {'sph-free':>8} {'FCL-free':>8} {'false-free':>10} "
-            f"{'false-coll %':>12} {'self false-free':>15} {'self false-coll %':>17}")
+            f"{'false-coll %':>12} {'self false-free':>15} {'self false-coll %':>17} {'sph us/cfg':>10} "
+            f"{'FCL us/cfg':>10}")
     print(f"sphere cover {args.cover!r}, configurations half uniform, half near start/goal")
     print(head)
     bad = 0
@@ -110,7 +120,8 @@ def main(argv: list[str] | None = None) -> int:
         fc = 100.0 * t["false_coll"] / max(t["ffree"], 1)
         sfc = 100.0 * t["self_false_coll"] / max(t["self_ffree"], 1)
         print(f"{robot:8} {t['scenes']:>6} {t['n']:>8} {t['sfree']:>8} {t['ffree']:>8} {t['false_free']:>10} "
-              f"{fc:>12.1f} {t['self_false_free']:>15} {sfc:>17.1f}", flush=True)
+              f"{fc:>12.1f} {t['self_false_free']:>15} {sfc:>17.1f} {1e6 * t['sphere_s'] / t['n']:>10.2f} "
+              f"{1e6 * t['fcl_s'] / t['n']:>10.2f}", flush=True)
         bad += t["false_free"] + t["self_false_free"]
     return 1 if bad else 0
 
