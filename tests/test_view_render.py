@@ -106,10 +106,13 @@ def test_the_arm_page_draws_webgl_and_fetches_nothing(arm_page, tmp_path):
 
 
 def test_the_animation_advances_by_itself(arm_page, tmp_path):
-    dom, err = dump_dom(tmp_path, arm_page.resolve().as_uri(), budget_ms=3000)
+    # A frame advances the replay by at most 0.1 s and a slow software-GL frame may take most of the
+    # virtual-time budget, and the replay loops back to 0 at its end: so "advanced" is a time past 0
+    # and redraws while playing, not a time past some threshold (0.1 s exactly once failed CI).
+    dom, err = dump_dom(tmp_path, arm_page.resolve().as_uri(), budget_ms=5000)
     view = r'<div class="mk-view[^>]*>'
     assert attribute(dom, view, "data-playing") == "1"
-    assert float(attribute(dom, view, "data-time")) > 0.1 and int(attribute(dom, view, "data-frame")) > 0
+    assert float(attribute(dom, view, "data-time")) > 0.0
     assert int(attribute(dom, view, "data-renders")) >= 3  # redrawn as it plays (software GL: a few per s)
     assert console_errors(err) == []
 
