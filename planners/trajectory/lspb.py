@@ -172,18 +172,18 @@ def _shared_lspb(q0: np.ndarray, qf: np.ndarray, tf: float, tb: float) -> Piecew
     d = qf - q0
     moving = (d != 0.0) & (tb > 0.0)
     a = np.where(moving, d / (tb * (tf - tb)), 0.0)
+    zero = np.zeros_like(a)
     if tb >= 0.5 * tf * (1 - 1e-12):
         th = 0.5 * tf
         breaks = np.array([0.0, th, tf])
-        coeffs = np.stack([np.stack([q0, 0.0 * a, 0.5 * a]), np.stack([q0 + 0.5 * a * th * th, a * th, -0.5 * a])])
+        coeffs = np.stack([np.stack([q0, zero, 0.5 * a]), np.stack([q0 + 0.5 * a * th * th, a * th, -0.5 * a])])
     else:
         v = a * tb
         breaks = np.array([0.0, tb, tf - tb, tf])
-        coeffs = np.stack([np.stack([q0, 0.0 * a, 0.5 * a]), np.stack([q0 + 0.5 * a * tb * tb, v, 0.0 * a]),
+        coeffs = np.stack([np.stack([q0, zero, 0.5 * a]), np.stack([q0 + 0.5 * a * tb * tb, v, zero]),
                            np.stack([qf - 0.5 * a * tb * tb, v, -0.5 * a])])
     coeffs[:, 0, ~moving] = q0[~moving]
-    coeffs[:, 1:, ~moving] = 0.0
-    coeffs[:, 1:][coeffs[:, 1:] == 0.0] = 0.0  # no -0.0: the same signs as the merged pieces
+    coeffs[:, 1:, ~moving] = 0.0  # a joint that does not move: no -0.0 from -0.5 * 0
     return PiecewisePolynomial(breaks, coeffs)
 
 
