@@ -22,7 +22,7 @@ Rows:
   baseline: a plain pinocchio damped-least-squares loop from the same seed, no restarts.
 - NLP (Panda, weighted cost F, 4 box obstacles, link-sphere constraints): Ipopt from the
   mid-range seed; Ipopt, casadi's sqpmethod (DAQP QPs) and sqpmethod with an Ipopt fallback
-  seeded by numeric solutions (``nlp.numeric_starts``, as ``ik.nlp`` does: one numeric solution,
+  seeded by numeric solutions (``nlp.numeric_starts``, as ``ik.nlp`` does by default: one numeric solution,
   a few more when it collides, collision-free ones first; the time includes the seeding);
   success also requires FCL collision-freedom.
 - NLP (UR5 over a table, 6 DoF): ``ik.nlp``'s seeding with the isolated-start polish (default)
@@ -179,13 +179,13 @@ def nlp_rows(n: int, rng) -> list[Row]:
     mid = robot.limits.middle
     w = (robot.dof - np.arange(robot.dof)) / robot.dof
     t0 = time.perf_counter()
-    solve_ik_nlp(robot, T[0], current=mid, scene=scene, weights=w, restarts=0)
+    solve_ik_nlp(robot, T[0], current=mid, scene=scene, weights=w, restarts=0, solver="ipopt")
     build = time.perf_counter() - t0
     solve_ik_nlp(robot, T[0], current=mid, scene=scene, weights=w, restarts=0, solver="sqpmethod")
     rows = []
-    variants = (("NLP Ipopt, mid-range start", False, "ipopt"), ("NLP Ipopt, numeric-seeded (ik.nlp)", True, "ipopt"),
+    variants = (("NLP Ipopt, mid-range start", False, "ipopt"), ("NLP Ipopt, numeric-seeded", True, "ipopt"),
                 ("NLP sqpmethod, numeric-seeded", True, "sqpmethod"),
-                ("NLP sqpmethod + Ipopt fallback, seeded", True, "sqpmethod+ipopt"))
+                ("NLP sqpmethod + Ipopt fallback (ik.nlp)", True, "sqpmethod+ipopt"))
     for label, seeded, solver_spec in variants:
         solver, _, fallback = solver_spec.partition("+")
         times, ok = [], []
@@ -216,16 +216,18 @@ def nlp_ur5_rows(n: int, rng) -> list[Row]:
     Q = robot.limits.sample(rng, 4 * n)
     Q = Q[~scene.in_collision_batch(Q)][:n]
     T = robot.fk_batch(Q)
-    solve_ik_nlp(robot, T[0], scene=scene, restarts=0, polish_isolated=False)  # build once
+    for solver in ("sqpmethod", "ipopt"):  # build both once
+        solve_ik_nlp(robot, T[0], scene=scene, restarts=0, polish_isolated=False, solver=solver)
     rows = []
-    for label, polish in (("NLP numeric-seeded, isolated starts polished", True),
-                          ("NLP Ipopt from every start, numeric-seeded", False)):
+    for label, polish, solver in (("NLP numeric-seeded, isolated polished (ik.nlp)", True, "sqpmethod"),
+                                  ("NLP Ipopt from every start, numeric-seeded", False, "ipopt")):
         times, ok = [], []
         for k in range(len(Q)):
             t0 = time.perf_counter()
             starts, free = numeric_starts(robot, T[k], q0=robot.home, scene=scene, seed=k, time_limit=TIMEOUT_S)
             s = solve_ik_nlp(robot, T[k], current=robot.home, scene=scene, starts=starts, starts_free=free,
-                             restarts=0, polish_isolated=polish)
+                             restarts=0, polish_isolated=polish, solver=solver,
+                             fallback_solver="ipopt" if solver != "ipopt" else None)
             times.append(time.perf_counter() - t0)
             q = s.configurations[0] if s.success else None
             ok.append(q is not None and bool(_reaches(robot, q, T[k]).all() and robot.limits.within(q)

@@ -110,12 +110,12 @@ def test_nlp_weighted_cost_not_worse_than_its_start(panda_scene):
 def test_nlp_solver_built_once_and_reused(panda_scene):
     robot, scene = panda_scene
     a = nlp_solver_for(robot, 4, 0, cost="weighted", pose_constraint="equality", margin=0.01, max_iter=200,
-                       warm_start=False, solver="ipopt")
+                       warm_start=False, solver="sqpmethod")  # the default solver
     T = robot.fk(np.array([0.1, -0.5, 0.0, -2.2, 0.0, 1.7, 0.7]))
     before = a.solves
     solve_ik_nlp(robot, T, scene=scene)
     b = nlp_solver_for(robot, 4, 0, cost="weighted", pose_constraint="equality", margin=0.01, max_iter=200,
-                       warm_start=False, solver="ipopt")
+                       warm_start=False, solver="sqpmethod")
     assert a is b and b.solves > before
 
 

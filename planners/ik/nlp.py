@@ -1,4 +1,4 @@
-"""IK as a nonlinear program (casadi + Ipopt), built once per robot and reused.
+"""IK as a nonlinear program (casadi: sqpmethod by default, Ipopt behind it), built once per robot and reused.
 
     minimise    cost(q)
     subject to  pose(q) = target            (equality)   or  within tolerances (inequalities)
@@ -19,7 +19,10 @@ is fixed by the target, so its spheres are left out (FCL validation still checks
 
 The casadi function is built once per (robot, number of boxes, number of spheres, cost,
 constraint form) and kept; targets, the current configuration, weights, the nominal posture
-and the obstacle poses are parameters, so a new query costs only the Ipopt iterations. With
+and the obstacle poses are parameters, so a new query costs only the solver's iterations. The
+default solver is casadi's sqpmethod (limited-memory SQP, DAQP QPs); when no start succeeds the
+same starts go to Ipopt (``fallback_solver``). On ``bench/ik.py``'s Panda poses the pair returns
+Ipopt's own answers at about a quarter of its time. With
 ``warm_start`` the solver was built with ``warm_start_init_point`` and gets the previous
 solution's multipliers.
 """
@@ -501,8 +504,8 @@ def solve_ik_nlp(robot, T, *, current=None, scene=None, weights=None, nominal=No
                  pose_constraint: str = "equality", position_tol: float = 1e-6, orientation_tol: float = 1e-6,
                  collision: bool = True, margin: float = 0.01, starts=None, restarts: int = 4, seed: int = 0,
                  time_limit: float = 1.0, max_iter: int = 200, warm_start: bool = False,
-                 solver: str = "ipopt", solver_options: dict | None = None,
-                 starts_free=None, fallback_solver: str | None = None, polish_isolated: bool = True) -> NLPSolutions:
+                 solver: str = "sqpmethod", solver_options: dict | None = None,
+                 starts_free=None, fallback_solver: str | None = "ipopt", polish_isolated: bool = True) -> NLPSolutions:
     """Solve the IK NLP for pose ``T`` (4, 4) from one or more initial guesses.
 
     ``current`` (dof,): the displacement reference (default home); ``starts`` (k, dof): initial

@@ -68,8 +68,11 @@ class NLPIKOptions(PlannerOptions):
     numeric_starts: int = Field(2, ge=0, le=1000, description="starts taken from the numeric IK's solutions")
     max_iter: int = Field(200, ge=1, le=100_000, description="solver iterations per start")
     warm_start: bool = Field(False, description="warm-start Ipopt from the previous solve")
-    solver: Literal["ipopt", "sqpmethod"] = Field("ipopt", description="casadi NLP solver")
-    fallback_solver: Literal["ipopt", "sqpmethod"] | None = Field(None, description="tried when every start fails")
+    # sqpmethod first: on the bench's 150 Panda poses it returns Ipopt's answer (cost F equal to
+    # 1e-6 on 147, one better, one worse) at 0.8 ms instead of 3.7 ms; Ipopt catches its failures.
+    solver: Literal["ipopt", "sqpmethod"] = Field("sqpmethod", description="casadi NLP solver")
+    fallback_solver: Literal["ipopt", "sqpmethod"] | None = Field(
+        "ipopt", description="tried from the same starts when every start fails; null: none")
 
 
 class PathIKOptions(PlannerOptions):
@@ -289,7 +292,8 @@ def _numeric_per_pose(problem: IKProblem, num_solutions: int, seed: int, time_li
 
 
 @register_planner("ik.nlp", kinds=("ik",), options=NLPIKOptions,
-                  summary="casadi/Ipopt IK: weighted-displacement cost, smooth link-sphere collision constraints")
+                  summary="casadi NLP IK (sqpmethod, Ipopt fallback): weighted-displacement cost, "
+                           "smooth link-sphere collision constraints")
 def solve_nlp(problem: IKProblem, options: NLPIKOptions, seed: int, time_limit: float) -> Result:
     """NLP IK: starts from the current configuration and a few numeric solutions; FCL-validated."""
     from .nlp import numeric_starts, solve_ik_nlp
@@ -311,12 +315,12 @@ def solve_nlp(problem: IKProblem, options: NLPIKOptions, seed: int, time_limit: 
                      collision=options.collision, margin=options.margin, starts=starts, restarts=options.restarts,
                      seed=seed, time_limit=time_limit, max_iter=options.max_iter, warm_start=options.warm_start,
                      solver=options.solver, starts_free=starts_free, fallback_solver=options.fallback_solver)
-    stats = {"runs": len(s.runs), "ipopt_status": [r.status for r in s.runs],
+    stats = {"runs": len(s.runs), "solver_status": [r.status for r in s.runs],
              "iterations": [r.iterations for r in s.runs], "build_time_s": s.build_time_s,
              "solve_times_s": [r.time_s for r in s.runs]}
     if not s.success:
         return Result(status=Status.FAILED, planner="", stats=stats,
-                      message=f"Ipopt found no solution in {len(s.runs)} run(s): {stats['ipopt_status']}")
+                      message=f"the NLP found no solution in {len(s.runs)} run(s): {stats['solver_status']}")
     return _single_result(problem, s.configurations, notes=s.notes, exhaustive=False, stats=stats)
 
 
