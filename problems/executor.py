@@ -1,13 +1,15 @@
 """Run planner runs in isolated processes with a hard time limit, locally or on dask.distributed.
 
-A *run* is one planner on one problem file with one seed (``RunTask``). Whoever executes it —
-the local scheduler in this process or a dask worker — loads the problem itself (cached per
-process), then forks a fresh child that only solves it. The parent kills the child's process
-group at ``time_limit + grace_s``; a child that raises, calls ``os._exit``, dies of a signal or
-exceeds its memory limit becomes a Result with status ``error`` (or ``timeout``) carrying the
-reason, and the batch goes on. Every run is single-threaded (its BLAS/OpenMP pools set to one
-thread), so parallel runs do not oversubscribe the cores and answers do not depend on the
-number of workers.
+A *run* is one planner on one problem file with one seed (``RunTask``). It is solved in a
+forked worker process (``_Worker``): the local executor keeps up to ``workers`` of them, each
+solving one run at a time and loading the problems it was not forked with itself (cached per
+process); a dask worker forks a fresh one per run. The parent kills a worker's process group
+at ``time_limit + grace_s`` (counted from when the worker has the problem loaded); a run that
+raises, calls ``os._exit``, dies of a signal or exceeds its memory limit becomes a Result with
+status ``error`` (or ``timeout``) carrying the reason, the next run gets a new worker, and the
+batch goes on. Every run is single-threaded (its BLAS/OpenMP pools set to one thread), so
+parallel runs do not oversubscribe the cores and answers do not depend on the number of
+workers.
 
 Both executors share one interface (``Executor.run(tasks)`` yields ``(task, record)`` as runs
 finish); ``record`` is the JSON form of the ``Result`` (``Result.to_dict()``) plus a ``"run"``
@@ -393,7 +395,7 @@ def solve_loaded(loaded: Any, task: RunTask) -> Result:
 
 
 # ---------------------------------------------------------------------------------------------
-# One isolated run: fork, solve in the child, collect or kill in the parent
+# Worker processes: fork, solve runs in the worker, collect or kill in the parent
 
 
 def reference_timings(repeats: int = 5) -> list[float]:
@@ -469,67 +471,85 @@ def _die_with_parent(parent_pid: int) -> None:
         os._exit(71)
 
 
-def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str, parent_pid: int) -> None:
-    """Body of the forked child; never returns (``os._exit``)."""
+def _enter_worker(parent_pid: int) -> None:
+    """Once per worker process: die with the parent, own process group (a kill also ends anything
+    the planner spawned), default signal handling, one-thread libraries."""
+    _die_with_parent(parent_pid)
+    os.setpgid(0, 0)
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    for var in THREAD_ENV_VARS:
+        os.environ[var] = "1"
+
+
+def _redirect_output(log_path: str) -> None:
+    """Send this process's stdout and stderr (fds 1 and 2) to the run's log file."""
+    log_fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    os.dup2(log_fd, 1)
+    os.dup2(log_fd, 2)
+    os.close(log_fd)
+    # The parent's sys.stdout/err may be objects without a file descriptor (captured output).
+    sys.stdout = open(1, "w", buffering=1, closefd=False)  # noqa: SIM115 - lives until os._exit
+    sys.stderr = open(2, "w", buffering=1, closefd=False)  # noqa: SIM115
+    import faulthandler
+
+    if faulthandler.is_enabled():
+        # e.g. under pytest: keep crash tracebacks, but in this run's log, not the parent's stderr
+        faulthandler.enable(file=sys.stderr)
+
+
+def _write_frame(fd: int, obj: Any) -> None:
+    """Write ``obj`` pickled, after its length (8 bytes, little endian), to the blocking ``fd``."""
+    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    view = memoryview(len(data).to_bytes(8, "little") + data)
+    while view:
+        n = os.write(fd, view)
+        view = view[n:]
+
+
+def _read_frame(fd: int) -> Any:
+    """The next frame ``_write_frame`` wrote to the blocking ``fd``; None at end of file."""
+    def exactly(n: int) -> bytes | None:
+        parts, left = [], n
+        while left:
+            chunk = os.read(fd, left)
+            if not chunk:
+                return None
+            parts.append(chunk)
+            left -= len(chunk)
+        return b"".join(parts)
+
+    head = exactly(8)
+    body = None if head is None else exactly(int.from_bytes(head, "little"))
+    return None if body is None else pickle.loads(body)
+
+
+def _worker_main(read_fd: int, write_fd: int, parent_pid: int, max_runs: int | None) -> None:
+    """Body of a forked worker: solve the tasks the parent sends, one at a time; never returns.
+
+    Per task it writes ``("started",)`` once the problem is loaded (the time limit counts from
+    there) and then ``("done", payload, retiring)``. It exits at the end of its task pipe, after
+    ``max_runs`` runs, or after a run that ended in an error (a planner that raised may have left
+    its libraries in any state: the next run gets a fresh process)."""
     code = 0
     try:
-        _die_with_parent(parent_pid)
-        os.setpgid(0, 0)  # own process group, so a kill also ends anything the planner spawned
-        signal.signal(signal.SIGINT, signal.SIG_DFL)
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        for var in THREAD_ENV_VARS:
-            os.environ[var] = "1"
-        log_fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-        os.dup2(log_fd, 1)
-        os.dup2(log_fd, 2)
-        os.close(log_fd)
-        # The parent's sys.stdout/err may be objects without a file descriptor (captured output).
-        sys.stdout = open(1, "w", buffering=1, closefd=False)  # noqa: SIM115 - lives until os._exit
-        sys.stderr = open(2, "w", buffering=1, closefd=False)  # noqa: SIM115
-        import faulthandler
-
-        if faulthandler.is_enabled():
-            # e.g. under pytest: keep crash tracebacks, but in this run's log, not the parent's stderr
-            faulthandler.enable(file=sys.stderr)
-        start_vm = _current_address_space()
-        if task.memory_limit_mb is not None:
-            import resource
-
-            limit = start_vm + int(task.memory_limit_mb * 2**20)
-            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-        timings = reference_timings(3) if task.time_reference else None
-        import resource
-
-        peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # Linux: KiB
-        t0 = time.perf_counter()
-        try:
-            result = solve_loaded(loaded, task)
-        except MemoryError as exc:
-            result = _error_result(task, Status.ERROR, f"MemoryError: {exc}")
-        except BaseException as exc:  # noqa: BLE001 - everything a planner throws becomes a Result
-            tb = traceback.format_exc(limit=-3)
-            result = _error_result(task, Status.ERROR, f"{type(exc).__name__}: {exc}")
-            result.stats["traceback"] = tb
-        if (task.memory_limit_mb is not None and result.status == Status.ERROR
-                and result.message.startswith("MemoryError")):
-            # solve_problem turns the planner's MemoryError into an error Result: name the cap
-            result.message = (f"memory limit exceeded ({task.memory_limit_mb:g} MB above the worker's "
-                              f"{_mb(start_vm)} MB; --memory-limit): "
-                              f"{result.message}")
-        usage = resource.getrusage(resource.RUSAGE_SELF)  # this child only, all its threads
-        payload = {"result": result.to_dict(), "solve_call_s": time.perf_counter() - t0,
-                   "reference_s": min(timings) if timings else None,
-                   "reference_spread": max(timings) / min(timings) if timings else None,
-                   "cpu_s": usage.ru_utime + usage.ru_stime,
-                   "address_space_mb": [round(start_vm / 2**20, 1), round(_peak_address_space() / 2**20, 1)],
-                   "max_rss_growth_mb": (usage.ru_maxrss - peak_kb) / 1024.0}
-        data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
-        view = memoryview(data)
-        while view:
-            n = os.write(write_fd, view)
-            view = view[n:]
-        os.close(write_fd)
-    except BaseException:  # noqa: BLE001 - the child must never fall back into the parent's code
+        _enter_worker(parent_pid)
+        runs = 0
+        while max_runs is None or runs < max_runs:
+            message = _read_frame(read_fd)
+            if message is None:
+                break
+            task, log_path = message
+            _redirect_output(log_path)
+            runs += 1
+            payload = _run_task_here(task, write_fd)
+            # A problem that did not load (payload "record") leaves nothing behind; a planner error may.
+            status = (payload.get("result") or {}).get("status")
+            retiring = status == Status.ERROR.value or runs == max_runs
+            _write_frame(write_fd, ("done", payload, retiring))
+            if retiring:
+                break
+    except BaseException:  # noqa: BLE001 - the worker must never fall back into the parent's code
         code = 70
         with contextlib.suppress(BaseException):
             traceback.print_exc()
@@ -540,47 +560,156 @@ def _child_main(task: RunTask, loaded: Any, write_fd: int, log_path: str, parent
         os._exit(code)
 
 
-class _ChildRun:
-    """A forked child solving one task; the parent side of the pipe and the deadline."""
+def _run_task_here(task: RunTask, write_fd: int) -> dict[str, Any]:
+    """Load (cached) and solve ``task`` in this worker: the payload the parent turns into its record."""
+    loaded, record = _prepare(task)
+    if record is not None:
+        return {"record": record}
+    _write_frame(write_fd, ("started",))
+    import resource
 
-    def __init__(self, task: RunTask, loaded: Any) -> None:
-        self.task = task
-        fd, self.log_path = tempfile.mkstemp(prefix="motionkit-run-", suffix=".log")
-        os.close(fd)
+    start_vm = _current_address_space()
+    old_limit = resource.getrlimit(resource.RLIMIT_AS)
+    if task.memory_limit_mb is not None:
+        limit = start_vm + int(task.memory_limit_mb * 2**20)
+        resource.setrlimit(resource.RLIMIT_AS, (limit, old_limit[1]))
+    try:
+        timings = reference_timings(3) if task.time_reference else None
+        start_rss = _reset_peak_rss()
+        before = resource.getrusage(resource.RUSAGE_SELF)
+        t0 = time.perf_counter()
+        result = _solve_guarded(loaded, task, start_vm)
+        solve_call_s = time.perf_counter() - t0
+        usage = resource.getrusage(resource.RUSAGE_SELF)  # this worker, all its threads
+        peak_rss = _peak_rss(usage)
+    finally:
+        resource.setrlimit(resource.RLIMIT_AS, old_limit)
+    cpu = (usage.ru_utime + usage.ru_stime) - (before.ru_utime + before.ru_stime)
+    return {"result": result.to_dict(), "solve_call_s": solve_call_s,
+            "reference_s": min(timings) if timings else None,
+            "reference_spread": max(timings) / min(timings) if timings else None,
+            "cpu_s": cpu, "address_space_mb": [round(start_vm / 2**20, 1), round(_peak_address_space() / 2**20, 1)],
+            "max_rss_growth_mb": max(0.0, (peak_rss - start_rss) / 2**20), "process_pid": os.getpid()}
+
+
+def _solve_guarded(loaded: Any, task: RunTask, start_vm: int) -> Result:
+    """``solve_loaded``, with whatever the planner raises turned into an error Result."""
+    try:
+        result = solve_loaded(loaded, task)
+    except MemoryError as exc:
+        result = _error_result(task, Status.ERROR, f"MemoryError: {exc}")
+    except BaseException as exc:  # noqa: BLE001 - everything a planner throws becomes a Result
+        tb = traceback.format_exc(limit=-3)
+        result = _error_result(task, Status.ERROR, f"{type(exc).__name__}: {exc}")
+        result.stats["traceback"] = tb
+    if (task.memory_limit_mb is not None and result.status == Status.ERROR
+            and result.message.startswith("MemoryError")):
+        # solve_problem turns the planner's MemoryError into an error Result: name the cap
+        result.message = (f"memory limit exceeded ({task.memory_limit_mb:g} MB above the worker's "
+                          f"{_mb(start_vm)} MB; --memory-limit): {result.message}")
+    return result
+
+
+def _status_kb(field: str) -> int | None:
+    """A ``kB`` field of ``/proc/self/status`` in bytes, None if unknown."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def _reset_peak_rss() -> int:
+    """Reset this process's peak resident size to its current one (Linux ``clear_refs`` 5), so a
+    worker's later run measures its own peak; returns the resident size now (bytes)."""
+    with contextlib.suppress(OSError):
+        Path("/proc/self/clear_refs").write_text("5")
+    rss = _status_kb("VmRSS")
+    if rss is not None:
+        return rss
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def _peak_rss(usage: Any) -> int:
+    """Peak resident size (bytes) since ``_reset_peak_rss``; ``ru_maxrss`` (the process's) if unknown."""
+    hwm = _status_kb("VmHWM")
+    return hwm if hwm is not None else usage.ru_maxrss * 1024
+
+
+# Seconds a worker may take to load a problem it was not forked with before its run is an error.
+_LOAD_LIMIT_S = 600.0
+
+
+class _Worker:
+    """The parent's side of one forked worker process (``_worker_main``) and of its current run.
+
+    Forked from this process, it inherits what this process has loaded (planners, kernels, the
+    problems loaded so far); it loads later problems itself. ``max_runs`` (None: no limit) runs
+    later it exits; ``max_runs=1`` is a fresh process per run.
+    """
+
+    def __init__(self, max_runs: int | None = None) -> None:
+        task_r, self._task_w = os.pipe()
         read_fd, write_fd = os.pipe()
-        self.started = time.perf_counter()
-        self.started_wall = time.time()
         parent_pid = os.getpid()
         with contextlib.suppress(Exception):
-            _libc()  # loaded once here, not in every child
+            _libc()  # loaded once here, not in every worker
         pid = os.fork()
         if pid == 0:
+            os.close(self._task_w)
             os.close(read_fd)
-            _child_main(task, loaded, write_fd, self.log_path, parent_pid)
+            _worker_main(task_r, write_fd, parent_pid, max_runs)
+        os.close(task_r)
         os.close(write_fd)
         os.set_blocking(read_fd, False)
-        self.pid = pid
-        self.fd = read_fd
-        self.chunks: list[bytes] = []
-        self.eof = False
-        self.deadline = self.started + task.time_limit + task.grace_s
+        self.pid, self.fd = pid, read_fd
+        self.alive = True
+        self.task: RunTask | None = None
+        self._buffer = bytearray()
+
+    def submit(self, task: RunTask) -> None:
+        """Hand ``task`` to the idle worker; its deadline allows the load, then the time limit."""
+        fd, self.log_path = tempfile.mkstemp(prefix="motionkit-run-", suffix=".log")
+        os.close(fd)
+        self.task, self.payload, self.retiring, self.eof = task, None, False, False
+        self.started = time.perf_counter()
+        self.started_wall = time.time()
+        self.deadline = self.started + _LOAD_LIMIT_S
+        _write_frame(self._task_w, (task, self.log_path))
+
+    @property
+    def done(self) -> bool:
+        """The current run delivered its payload, or the worker's pipe closed."""
+        return self.payload is not None or self.eof
 
     def read_available(self) -> None:
-        """Drain whatever the child has written so far (never blocks)."""
+        """Drain whatever the worker has written so far (never blocks) and act on whole frames."""
         while not self.eof:
             try:
                 chunk = os.read(self.fd, 1 << 20)
             except BlockingIOError:
-                return
+                break
             except OSError as exc:
                 if exc.errno == errno.EINTR:
                     continue
                 raise
             if not chunk:
                 self.eof = True
-                os.close(self.fd)
+            self._buffer += chunk
+        while len(self._buffer) >= 8:
+            n = int.from_bytes(self._buffer[:8], "little")
+            if len(self._buffer) < 8 + n:
+                break
+            frame = pickle.loads(bytes(self._buffer[8:8 + n]))
+            del self._buffer[:8 + n]
+            if frame[0] == "started":
+                self.deadline = time.perf_counter() + self.task.time_limit + self.task.grace_s
             else:
-                self.chunks.append(chunk)
+                self.payload, self.retiring = frame[1], frame[2]
 
     def kill(self) -> None:
         with contextlib.suppress(ProcessLookupError, PermissionError):
@@ -588,75 +717,71 @@ class _ChildRun:
         with contextlib.suppress(ProcessLookupError):
             os.kill(self.pid, signal.SIGKILL)
 
-    def _payload(self) -> dict[str, Any] | None:
-        data = b"".join(self.chunks)
-        if not data:
-            return None
-        try:
-            return pickle.loads(data)
-        except Exception:  # noqa: BLE001 - a truncated payload means the child died mid-write
-            return None
+    def stop(self) -> None:
+        """End the worker: idle ones exit at the end of their task pipe, busy ones are killed."""
+        if not self.alive:
+            return
+        if self.task is not None:
+            self.kill()
+        self._retire()
+
+    def _retire(self) -> None:
+        self.alive = False
+        for fd in (self._task_w, self.fd):
+            with contextlib.suppress(OSError):
+                os.close(fd)
+        _UNREAPED.append(self.pid)
+        reap_finished()
 
     def finish(self, timed_out: bool) -> dict[str, Any]:
-        """Build the run record (after EOF, or after a kill on timeout) and reap the child.
-
-        A child that delivered its result is reaped later (``reap_finished``): its exit (the
-        teardown of a large address space takes milliseconds) then overlaps the next run.
-        """
-        payload = None
-        if timed_out:
-            self.kill()
+        """The current run's record (after its payload, EOF, or a kill on timeout); the worker is
+        idle again afterwards unless it died, was killed or retired."""
+        wait_status = None
+        if timed_out or self.payload is None:
+            if timed_out:
+                self.kill()
             _, wait_status = os.waitpid(self.pid, 0)
-            # The group may hold grandchildren that still have the pipe open.
             with contextlib.suppress(ProcessLookupError, PermissionError):
-                os.killpg(self.pid, signal.SIGKILL)
-        else:
-            payload = self._payload()
-            if payload is None:
-                _, wait_status = os.waitpid(self.pid, 0)
-            else:
-                _UNREAPED.append(self.pid)
-                reap_finished()
-        if not self.eof:
-            with contextlib.suppress(OSError):
-                os.close(self.fd)
-            self.eof = True
+                os.killpg(self.pid, signal.SIGKILL)  # the group may hold grandchildren
+            self.alive = False
+            for fd in (self._task_w, self.fd):
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+        elif self.retiring:
+            self._retire()
         elapsed = time.perf_counter() - self.started
         log_tail = _read_tail(self.log_path)
         with contextlib.suppress(OSError):
             os.unlink(self.log_path)
-        task = self.task
-        solve_call_s = None
-        reference_s = reference_spread = address_space_mb = None
-        cpu_s = growth_mb = None
-        if timed_out:
-            result = _error_result(task, Status.TIMEOUT,
-                                   f"killed after {elapsed:.2f} s (time limit {task.time_limit:g} s "
-                                   f"+ grace {task.grace_s:g} s)", elapsed)
-            record = result.to_dict()
-        elif payload is not None:
-            record = payload["result"]
-            solve_call_s = payload["solve_call_s"]
-            reference_s = payload.get("reference_s")
-            reference_spread = payload.get("reference_spread")
-            address_space_mb = payload.get("address_space_mb")
-            cpu_s = payload.get("cpu_s")
-            growth_mb = payload.get("max_rss_growth_mb")
-        else:
-            message = _describe_exit(wait_status, log_tail)
-            if task.memory_limit_mb is not None and os.WIFSIGNALED(wait_status):
-                # a native library that cannot allocate under RLIMIT_AS aborts or crashes
-                message += f" (memory limit {task.memory_limit_mb:g} MB may have been hit; --memory-limit)"
-            result = _error_result(task, Status.ERROR, message, elapsed)
-            record = result.to_dict()
-        record["run"] = run_metadata(task, elapsed, self.started_wall, solve_call_s,
-                                     log_tail if record.get("status") != Status.SOLVED.value else "")
-        record["run"]["reference_s"] = reference_s
-        record["run"]["reference_spread"] = reference_spread
-        record["run"]["address_space_mb"] = address_space_mb
-        record["run"]["cpu_s"] = cpu_s
-        record["run"]["max_rss_growth_mb"] = growth_mb  # how far the solve raised the process's peak RSS
-        return record
+        task, self.task = self.task, None
+        return _run_record(task, self.payload, timed_out, wait_status, elapsed, self.started_wall, log_tail)
+
+
+def _run_record(task: RunTask, payload: dict[str, Any] | None, timed_out: bool, wait_status: int | None,
+                elapsed: float, started_wall: float, log_tail: str) -> dict[str, Any]:
+    """The record of one run from its worker's payload, or from how the worker ended."""
+    if payload is not None and "record" in payload:
+        return payload["record"]  # the problem did not load in the worker: _prepare's record
+    payload = payload if not timed_out else None
+    if timed_out:
+        result = _error_result(task, Status.TIMEOUT, f"killed after {elapsed:.2f} s (time limit "
+                               f"{task.time_limit:g} s + grace {task.grace_s:g} s)", elapsed)
+        record = result.to_dict()
+    elif payload is not None:
+        record = payload["result"]
+    else:
+        message = _describe_exit(wait_status, log_tail)
+        if task.memory_limit_mb is not None and os.WIFSIGNALED(wait_status):
+            # a native library that cannot allocate under RLIMIT_AS aborts or crashes
+            message += f" (memory limit {task.memory_limit_mb:g} MB may have been hit; --memory-limit)"
+        record = _error_result(task, Status.ERROR, message, elapsed).to_dict()
+    payload = payload or {}
+    record["run"] = run_metadata(task, elapsed, started_wall, payload.get("solve_call_s"),
+                                 log_tail if record.get("status") != Status.SOLVED.value else "")
+    for key in ("reference_s", "reference_spread", "address_space_mb", "cpu_s", "process_pid"):
+        record["run"][key] = payload.get(key)
+    record["run"]["max_rss_growth_mb"] = payload.get("max_rss_growth_mb")  # how far the run raised its peak RSS
+    return record
 
 
 _UNREAPED: list[int] = []
@@ -711,16 +836,20 @@ def run_metadata(task: RunTask, wall_time_s: float, started_at: float, solve_cal
     """The ``"run"`` block of a record: how and where the run was executed.
 
     Keys: ``key``, ``fingerprint``, ``problem_ref``, ``problem_name``, ``planner_id``, ``planner_label``,
-    ``options``, ``seed``, ``repeat``, ``time_limit_s``, ``grace_s``, ``wall_time_s`` (fork to
-    reap, s), ``solve_call_s`` (time inside the child's solve call, s; None when it never
-    returned), ``started_at`` (Unix time), ``host``, ``worker_pid``, ``log_tail`` (captured
+    ``options``, ``seed``, ``repeat``, ``time_limit_s``, ``grace_s``, ``wall_time_s`` (from
+    handing the run to its worker process to its record, s: includes loading the problem when
+    the worker had not yet), ``solve_call_s`` (time inside the worker's solve call, s; None when
+    it never returned), ``started_at`` (Unix time), ``host``, ``worker_pid`` (the executing
+    process: the one that forks the workers), ``process_pid`` (the worker process that ran it;
+    None when it never reported), ``log_tail`` (captured
     stdout/stderr of runs that did not solve), ``reference_s`` (set by the executor:
     ``reference_operation_s`` timed in the run's process, with ``RunTask.time_reference``),
     ``reference_spread`` (max / min of those timings: the noise of the moment), ``memory_limit_mb``
     (the cap the run had, MB above its worker's address space; None: none),
-    ``address_space_mb`` ([virtual size at the run's start, peak virtual size], MB) and
-    ``cpu_s`` (user + system CPU time of the run's process, all threads, s; more than the wall
-    time means the planner ran threads).
+    ``address_space_mb`` ([virtual size at the run's start, peak virtual size of its worker
+    process so far], MB), ``cpu_s`` (user + system CPU time of the run in its process, all
+    threads, s; more than the wall time means the planner ran threads) and ``max_rss_growth_mb``
+    (how far the run raised its process's peak resident size, MB; the peak is reset before each run).
     """
     return {
         "key": task.key,
@@ -745,6 +874,8 @@ def run_metadata(task: RunTask, wall_time_s: float, started_at: float, solve_cal
         "memory_limit_mb": task.memory_limit_mb,
         "address_space_mb": None,
         "cpu_s": None,
+        "max_rss_growth_mb": None,
+        "process_pid": None,
     }
 
 
@@ -780,7 +911,7 @@ def _task_options(loaded: Any, task: RunTask) -> Any:
 
 
 def execute_task(task: RunTask) -> dict[str, Any]:
-    """Run one task to completion in an isolated child (blocking); returns its record.
+    """Run one task to completion in a fresh worker process of its own (blocking); its record.
 
     This is what a dask worker runs; the local executor uses the same pieces without blocking.
     """
@@ -789,16 +920,17 @@ def execute_task(task: RunTask) -> dict[str, Any]:
         return record
     prepare_to_fork()
     with single_threaded_runs():
-        run = _ChildRun(task, loaded)
+        worker = _Worker(max_runs=1)
+    worker.submit(task)
     while True:
-        run.read_available()
-        if run.eof:
-            return run.finish(timed_out=False)
-        remaining = run.deadline - time.perf_counter()
+        worker.read_available()
+        if worker.done:
+            return worker.finish(timed_out=False)
+        remaining = worker.deadline - time.perf_counter()
         if remaining <= 0:
-            return run.finish(timed_out=True)
+            return worker.finish(timed_out=True)
         with contextlib.suppress(InterruptedError):
-            select.select([run.fd], [], [], min(remaining, 0.5))
+            select.select([worker.fd], [], [], min(remaining, 0.5))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -825,20 +957,32 @@ class Executor:
 
 @dataclass
 class LocalExecutor(Executor):
-    """Up to ``workers`` forked children at once, scheduled from this process.
+    """Up to ``workers`` forked worker processes, each solving one run at a time.
 
-    This process loads each problem once (cache) and imports every planner module and the
-    heavy libraries they use (``PRELOAD_MODULES``) before the first fork, so a child starts
-    with everything in memory: the cost per run is one fork (about 5 ms of this process's
-    CPU, most of it copying page tables). Each child is single-threaded (``single_threaded_runs``).
+    This process imports every planner module and the heavy libraries they use
+    (``PRELOAD_MODULES``) and loads a run's problem before it forks a worker for it, so a worker
+    starts with everything in memory; it loads later problems itself (cached). A worker serves
+    runs until one ends in an error, is killed at its time limit or dies (the next run then gets
+    a new worker), or until ``runs_per_worker`` runs (None: no limit; 1: a fresh process per
+    run). Each worker is single-threaded (``single_threaded_runs``).
+
+    Why workers are kept: a forked process writes to the pages it shares with its parent as it
+    runs (reference counts, caches), and each first write copies a page. A fresh process per run
+    paid that and the fork (page tables of a 300-800 MB parent) every run: on 350 catalog-Panda
+    MBM runs, 58 ms wall per run for a 39 ms median solve, against 26 ms in one process.
     """
 
     workers: int = 1
-    _running: dict[int, _ChildRun] = field(default_factory=dict, init=False, repr=False)
+    runs_per_worker: int | None = None
+    _busy: dict[int, _Worker] = field(default_factory=dict, init=False, repr=False)
+    _idle: list[_Worker] = field(default_factory=list, init=False, repr=False)
+    _forked: bool = field(default=False, init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.workers < 1:
             raise ValueError(f"workers must be >= 1, got {self.workers}")
+        if self.runs_per_worker is not None and self.runs_per_worker < 1:
+            raise ValueError(f"runs_per_worker must be >= 1 or None, got {self.runs_per_worker}")
 
     def run(self, tasks: Sequence[RunTask]) -> Iterator[tuple[RunTask, dict[str, Any]]]:
         """Runs start in the given order; records are yielded as runs finish.
@@ -848,59 +992,71 @@ class LocalExecutor(Executor):
         """
         pending = deque(tasks)
         finished: deque[tuple[RunTask, dict[str, Any]]] = deque()
-        forked = False
         threads = contextlib.ExitStack()
         try:
-            while pending or self._running or finished:
-                while pending and len(self._running) < self.workers:
+            while pending or self._busy or finished:
+                while pending and len(self._busy) < self.workers:
                     task = pending.popleft()
-                    loaded, record = _prepare(task)
-                    if record is not None:
-                        finished.append((task, record))
-                        continue
-                    if not forked:
-                        prepare_to_fork()
-                        threads.enter_context(single_threaded_runs())
-                        forked = True
-                    child = _ChildRun(task, loaded)
-                    self._running[child.fd] = child
+                    worker = self._submit(task, finished, threads)
+                    if worker is not None:
+                        self._busy[worker.fd] = worker
                 if finished:
                     yield finished.popleft()
                     continue
-                if not self._running:
-                    continue
-                now = time.perf_counter()
-                wait = max(0.0, min(min(c.deadline for c in self._running.values()) - now, 0.25))
-                try:
-                    ready, _, _ = select.select(list(self._running), [], [], wait)
-                except InterruptedError:
-                    ready = []
-                for fd in ready:
-                    child = self._running[fd]
-                    child.read_available()
-                    if child.eof:
-                        del self._running[fd]
-                        finished.append((child.task, child.finish(timed_out=False)))
-                now = time.perf_counter()
-                for fd, child in list(self._running.items()):
-                    if now >= child.deadline:
-                        child.read_available()  # a result may have arrived while we were busy
-                        del self._running[fd]
-                        finished.append((child.task, child.finish(timed_out=not child.eof)))
+                if self._busy:
+                    self._collect(finished)
         finally:
             self.close()
             threads.close()
 
+    def _submit(self, task: RunTask, finished: deque, threads: contextlib.ExitStack) -> _Worker | None:
+        """Hand ``task`` to an idle worker, or to a new one forked after loading its problem here;
+        None, with the error record queued, when the problem does not load."""
+        while self._idle:
+            worker = self._idle.pop()
+            try:
+                worker.submit(task)
+                return worker
+            except OSError:  # it died while idle (EPIPE): retire it and try the next
+                worker.stop()
+        loaded, record = _prepare(task)
+        if record is not None:
+            finished.append((task, record))
+            return None
+        if not self._forked:
+            prepare_to_fork()
+            threads.enter_context(single_threaded_runs())
+            self._forked = True
+        worker = _Worker(self.runs_per_worker)
+        worker.submit(task)
+        return worker
+
+    def _collect(self, finished: deque) -> None:
+        """Wait (at most 0.25 s, or to the nearest deadline) and queue the records of finished runs."""
+        now = time.perf_counter()
+        wait = max(0.0, min(min(w.deadline for w in self._busy.values()) - now, 0.25))
+        try:
+            ready, _, _ = select.select(list(self._busy), [], [], wait)
+        except InterruptedError:
+            ready = []
+        now = time.perf_counter()
+        for fd, worker in list(self._busy.items()):
+            if fd in ready:
+                worker.read_available()
+            if worker.done or now >= worker.deadline:
+                if not worker.done:
+                    worker.read_available()  # a result may have arrived while we were busy
+                del self._busy[fd]
+                finished.append((worker.task, worker.finish(timed_out=not worker.done)))
+                if worker.alive:
+                    self._idle.append(worker)
+
     def close(self) -> None:
-        for child in self._running.values():
-            child.kill()
-            with contextlib.suppress(ChildProcessError):
-                os.waitpid(child.pid, 0)
-            with contextlib.suppress(OSError):
-                os.close(child.fd)
-            with contextlib.suppress(OSError):
-                os.unlink(child.log_path)
-        self._running.clear()
+        for worker in [*self._busy.values(), *self._idle]:
+            worker.stop()
+        self._busy.clear()
+        self._idle.clear()
+        self._forked = False
         reap_finished(block=True)
 
 

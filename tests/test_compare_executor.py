@@ -198,3 +198,57 @@ def test_preload_imports_the_heavy_libraries_once_for_every_fork():
     preload_planners()
     missing = [m for m in PRELOAD_MODULES if m not in sys.modules]
     assert not missing, f"PRELOAD_MODULES names modules that did not import: {missing}"
+
+
+def _pids(recs):
+    return [rec["run"]["process_pid"] for rec in recs]
+
+
+def test_a_worker_serves_runs_one_after_another_unless_told_otherwise(tmp_path):
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.ok"}])
+    tasks = [_task(path, "probe.ok", seed=s, time_limit=5.0) for s in range(3)]
+    kept = [rec for _, rec in LocalExecutor(workers=1).run(tasks)]
+    fresh = [rec for _, rec in LocalExecutor(workers=1, runs_per_worker=1).run(tasks)]
+    assert len(set(_pids(kept))) == 1
+    assert len(set(_pids(fresh))) == 3
+    # the same answers either way, and the in-process one
+    from motionkit.problems.executor import load_cached, solve_loaded
+
+    for task, a, b in zip(tasks, kept, fresh, strict=True):
+        assert a["solution"] == b["solution"] == solve_loaded(load_cached(task.problem), task).to_dict()["solution"]
+
+
+def test_after_an_error_a_timeout_or_a_dead_worker_the_next_run_gets_a_fresh_process(tmp_path):
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.ok"}])
+    names = ["probe.ok", "probe.raise", "probe.ok", "probe.hang", "probe.ok", "probe.exit", "probe.ok"]
+    tasks = [_task(path, pid, seed=k) for k, pid in enumerate(names)]
+    recs = [rec for _, rec in LocalExecutor(workers=1).run(tasks)]
+    assert [r["status"] for r in recs] == ["solved", "error", "solved", "timeout", "solved", "error", "solved"]
+    pids = _pids(recs)
+    assert pids[0] == pids[1]  # the worker that ran the first run also ran the one that raised ...
+    assert pids[2] != pids[1]  # ... and then retired
+    assert pids[3] is None and pids[4] != pids[2]  # killed at its time limit
+    assert pids[5] is None and pids[6] != pids[4]  # died without a result
+
+
+def test_a_worker_loads_a_problem_it_was_not_forked_with_and_reports_a_bad_one(tmp_path):
+    good = probe.write_problem(tmp_path, "p", [{"id": "probe.ok"}])
+    other = probe.write_problem(tmp_path, "q", [{"id": "probe.ok"}], target=(3.0, 0.0))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("format_version: 1\nname: bad\nkind: probe\nplanners: [{id: probe.ok}]\nprobe: {nope: 1}\n")
+    tasks = [_task(good, "probe.ok", time_limit=5.0), _task(bad, "probe.ok"), _task(other, "probe.ok", time_limit=5.0)]
+    recs = [rec for _, rec in LocalExecutor(workers=1).run(tasks)]
+    assert recs[0]["status"] == "solved" and recs[2]["status"] == "solved"
+    assert recs[1]["status"] == "error" and "nope" in recs[1]["message"]
+    assert recs[2]["solution"]["path"][-1] == [3.0, 0.0]
+    assert recs[0]["run"]["process_pid"] == recs[2]["run"]["process_pid"]
+
+
+def test_each_run_measures_its_own_peak_memory_in_a_kept_worker(tmp_path):
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.hog"}])
+    tasks = [_task(path, "probe.hog", options={"mb": 200.0}, time_limit=5.0),
+             _task(path, "probe.hog", options={"mb": 1.0}, time_limit=5.0)]
+    big, small = [rec for _, rec in LocalExecutor(workers=1).run(tasks)]
+    assert big["run"]["process_pid"] == small["run"]["process_pid"]
+    assert big["run"]["max_rss_growth_mb"] >= 150.0
+    assert small["run"]["max_rss_growth_mb"] < 50.0
