@@ -572,8 +572,10 @@ def run_comparison(suite: Suite, out_dir: Path, *, planners: list[str] | None = 
                    repeat: int | None = None, seed: int | None = None, time_limit: float | None = None,
                    workers: int = 1, dask: str | None = None, grace_s: float = 2.0,
                    memory_limit_mb: float | None = DEFAULT_MEMORY_LIMIT_MB, imports: tuple[str, ...] = (),
-                   progress: bool = True, report: bool = True, time_reference: bool = False) -> Comparison:
-    """Run (or resume) a comparison into ``out_dir`` and write CSV, benchmark logs and report."""
+                   progress: bool = True, report: bool = True, time_reference: bool = False,
+                   runs_per_worker: int | None = None) -> Comparison:
+    """Run (or resume) a comparison into ``out_dir`` and write CSV, benchmark logs and report.
+    ``runs_per_worker``: see ``executor.LocalExecutor`` (local workers only)."""
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
     runs_dir = out_dir / "runs"
@@ -603,7 +605,7 @@ def run_comparison(suite: Suite, out_dir: Path, *, planners: list[str] | None = 
     bar = _Progress(len(plan.tasks), done_counts, enabled=progress and bool(todo))
     try:
         if todo:
-            with make_executor(workers=workers, dask=dask) as executor:
+            with make_executor(workers=workers, dask=dask, runs_per_worker=runs_per_worker) as executor:
                 comparison.workers = executor.workers
                 for task, record in executor.run(longest_first(todo, suite.name, previous_s)):
                     write_record_atomic(runs_dir / f"{task.key}.json", record)
@@ -689,6 +691,9 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dask", default=None, metavar="ADDRESS",
                    help="run on a dask.distributed scheduler at ADDRESS, or 'local' for a LocalCluster")
     p.add_argument("--grace", type=float, default=2.0, help="seconds past the time limit before a hard kill")
+    p.add_argument("--runs-per-worker", type=int, default=None, metavar="N",
+                   help="local workers are replaced after N runs (default: only after a run that errs, "
+                        "times out or dies; 1: a fresh process per run, as dask runs always get)")
     p.add_argument("--memory-limit", type=float, default=DEFAULT_MEMORY_LIMIT_MB, metavar="MB",
                    help="address space a run may add to its worker's, MB; exceeding it is an error "
                         f"(default {DEFAULT_MEMORY_LIMIT_MB:g}; 0: no limit)")
@@ -713,6 +718,10 @@ def check_run_arguments(args: argparse.Namespace) -> None:
         raise CompareInputError(f"--workers must be >= 1, got {args.workers}")
     if args.grace < 0:
         raise CompareInputError(f"--grace must be >= 0, got {args.grace}")
+    if args.runs_per_worker is not None and args.runs_per_worker < 1:
+        raise CompareInputError(f"--runs-per-worker must be >= 1, got {args.runs_per_worker}")
+    if args.runs_per_worker is not None and args.dask:
+        raise CompareInputError("--runs-per-worker is for local workers; every dask run gets a fresh process")
     if not (args.memory_limit >= 0 and math.isfinite(args.memory_limit)):
         raise CompareInputError(f"--memory-limit must be >= 0 MB (0: no limit), got {args.memory_limit}")
     args.memory_limit = args.memory_limit or None
@@ -733,7 +742,8 @@ def cli_main(argv: list[str] | None = None) -> int:
             suite, args.out, planners=args.planners, seed=args.seed,
             repeat=args.repeat or suite.repeat or DEFAULT_CLI_REPEAT,
             time_limit=args.time_limit, workers=workers, dask=args.dask, grace_s=args.grace,
-            memory_limit_mb=args.memory_limit, imports=tuple(args.imports), progress=not args.quiet)
+            memory_limit_mb=args.memory_limit, imports=tuple(args.imports), progress=not args.quiet,
+            runs_per_worker=args.runs_per_worker)
     except (CompareInputError, ExecutorConnectError) as exc:
         print(f"motionkit compare: {exc}", file=sys.stderr)
         return 2

@@ -1126,8 +1126,9 @@ class DaskExecutor(Executor):
                 self._cluster.close()
 
 
-def make_executor(workers: int = 1, dask: str | None = None) -> Executor:
-    """The local process pool, or a dask executor when ``dask`` is an address or ``"local"``."""
+def make_executor(workers: int = 1, dask: str | None = None, runs_per_worker: int | None = None) -> Executor:
+    """The local process pool, or a dask executor when ``dask`` is an address or ``"local"``
+    (``runs_per_worker``: local workers only, see ``LocalExecutor``)."""
     if dask:
         return DaskExecutor(dask, workers=max(1, workers))
-    return LocalExecutor(workers=workers)
+    return LocalExecutor(workers=workers, runs_per_worker=runs_per_worker)

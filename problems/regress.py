@@ -628,7 +628,8 @@ def cli_main(argv: list[str] | None = None) -> int:
             suite, path, update=args.update, out_dir=args.out, update_passes=args.update_passes,
             planners=args.planners, repeat=args.repeat,
             seed=args.seed, time_limit=args.time_limit, workers=workers, dask=args.dask, grace_s=args.grace,
-            memory_limit_mb=args.memory_limit, imports=tuple(args.imports), progress=not args.quiet)
+            memory_limit_mb=args.memory_limit, imports=tuple(args.imports), progress=not args.quiet,
+            runs_per_worker=args.runs_per_worker)
     except (CompareInputError, ExecutorConnectError) as exc:
         print(f"motionkit regress: {exc}", file=sys.stderr)
         return 2
