@@ -114,3 +114,19 @@ def test_compare_caps_every_run_by_default_and_the_batch_goes_on(tmp_path, probe
     capsys.readouterr()
     assert cli_main([str(small), "--out", str(tmp_path / "o3"), "--memory-limit", "-1"]) == 2
     assert "--memory-limit" in capsys.readouterr().err
+
+
+def test_runs_per_worker_one_gives_each_run_its_own_process_and_zero_is_bad_input(tmp_path, capsys, probes):
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.ok"}])
+    pids = {}
+    for n in ("1", None):
+        out = tmp_path / f"o{n}"
+        extra = ["--runs-per-worker", n] if n else []
+        assert cli_main([str(path), "--out", str(out), "--workers", "1", "--repeat", "3", "--quiet",
+                         "--import", "test_compare_probe:register", *extra]) == 0
+        recs = [json.loads(f.read_text()) for f in (out / "runs").glob("*.json")]
+        pids[n] = {r["run"]["process_pid"] for r in recs}
+    assert len(pids["1"]) == 3 and len(pids[None]) == 1
+    capsys.readouterr()
+    assert cli_main([str(path), "--out", str(tmp_path / "bad"), "--runs-per-worker", "0"]) == 2
+    assert "--runs-per-worker" in capsys.readouterr().err
