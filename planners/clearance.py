@@ -313,27 +313,31 @@ class _Seeds:
         self.C = roots.shape[1]
         self.gap = roots.reshape(-1)
         near = np.flatnonzero(self.gap < _SEED_SPLIT_M)
-        self.order = near[np.argsort(self.gap[near], kind="stable")]
+        self._sort(near)
         self.rest = np.flatnonzero(self.gap >= _SEED_SPLIT_M)
-        self.i = 0
+
+    def _sort(self, rows: np.ndarray) -> None:
+        # Python lists: the search reads one entry at a time, faster from a list than an array.
+        order = rows[np.argsort(self.gap[rows], kind="stable")]
+        self.order, self.gaps, self.i, self.n = order.tolist(), self.gap[order].tolist(), 0, len(order)
 
     def left(self) -> bool:
-        if self.i < len(self.order):
+        if self.i < self.n:
             return True
         if len(self.rest):
-            self.order, self.i = self.rest[np.argsort(self.gap[self.rest], kind="stable")], 0
+            self._sort(self.rest)
             self.rest = self.rest[:0]
             return True
         return False
 
     def peek(self) -> float:
-        return float(self.gap[self.order[self.i]])
+        return self.gaps[self.i]
 
     def pop(self) -> tuple:
-        j = int(self.order[self.i])
+        j, gap = self.order[self.i], self.gaps[self.i]
         self.i += 1
         s, c = divmod(j, self.C)
-        return float(self.gap[j]), s, c, 0, 0, None, None, False
+        return gap, s, c, 0, 0, None, None, False
 
 
 class _Search:
@@ -345,6 +349,7 @@ class _Search:
         self.deadline = deadline
         self.scene, self.P, self.bp = scene, P, bp
         self.dq = np.diff(P, axis=0)
+        self.segments = len(self.dq)
         adq = np.abs(self.dq)
         first = np.asarray(bp.first, dtype=int)
         second = np.asarray(bp.second, dtype=int)
@@ -434,7 +439,7 @@ class _Search:
 
     def _key(self, s: int, t: float) -> tuple[int, float]:
         # The end of segment s is the start of segment s + 1: one pose, one distance.
-        return (s + 1, 0.0) if t == 1.0 and s + 1 < len(self.dq) else (s, t)
+        return (s + 1, 0.0) if t == 1.0 and s + 1 < self.segments else (s, t)
 
     def _pose(self, key: tuple[int, float]) -> tuple[np.ndarray, np.ndarray]:
         """Geometry rotations (G, 3, 3) and positions (G, 3) at fraction t of segment s (cached)."""
@@ -452,9 +457,8 @@ class _Search:
             self.poses[key] = hit
         return hit
 
-    def _place(self, s: int, t: float, c: int, proxy: bool):
-        """The two FCL objects of pair c placed at fraction t of segment s, and the pose-cache key."""
-        key = self._key(s, t)
+    def _place(self, key: tuple[int, float], c: int, proxy: bool):
+        """The two FCL objects of pair c placed at ``key`` = (segment, fraction) (see ``_key``)."""
         GR, Gp = self._pose(key)
         ob, c2 = self.objects, self.objects.second[c]
         a = self.bp.first[c]
@@ -465,7 +469,7 @@ class _Search:
         if c2 >= 0:
             other.setRotation(GR[c2])
             other.setTranslation(Gp[c2])
-        return first, other, key
+        return first, other
 
     def bound_distance(self, s: int, t: float, c: int) -> float:
         """A lower bound (m) on pair c's distance at fraction t of segment s: the hull distance
@@ -474,10 +478,12 @@ class _Search:
             return self.distance(s, t, c)
         key = self._key(s, t)
         vkey = (key[0], key[1], c)
-        d = self.values.get(vkey, self.proxy_values.get(vkey))
+        d = self.values.get(vkey)
+        if d is None:
+            d = self.proxy_values.get(vkey)
         if d is not None:
             return d
-        first, other, _ = self._place(s, t, c, proxy=True)
+        first, other = self._place(key, c, proxy=True)
         h = float(fcl.distance(first, other, fcl.DistanceRequest(), fcl.DistanceResult()))
         h = h if h > 0 else -np.inf
         self.proxy_values[vkey] = h
@@ -490,7 +496,7 @@ class _Search:
         d = self.values.get(vkey)
         if d is not None:
             return d
-        first, other, _ = self._place(s, t, c, proxy=False)
+        first, other = self._place(key, c, proxy=False)
         d = _signed_distance(first, other, self.bp.pair_names[c])
         self.values[vkey] = d
         if d < self.best:
@@ -526,56 +532,20 @@ class _Search:
         # value at its start, value at its end, values exact?).
         heap: list = []
         lower = np.inf  # the smallest bound of every node settled without splitting
-        proxy = self.objects.has_proxy
         while heap or seeds.left():
-            self._check_deadline()
-            spent = len(self.values) + len(self.proxy_values)
-            if spent > max_evaluations:
+            if self._spent_enough(max_evaluations):
                 break
-            if self.contact_at is not None and self.contact_spent is None:
-                self.contact_spent = spent
-            if self.contact_spent is not None and spent > self.contact_spent + _DEPTH_EVALUATIONS:
-                break  # colliding: the deepest penetration found so far is reported as found
-            if seeds.left() and (not heap or seeds.peek() < heap[0][0]):
-                node = seeds.pop()
-            else:
-                node = heapq.heappop(heap)
-            bound, s, c, lv, i, d0, d1, exact = node
-            if bound > 0 and not self._needed(bound, s, 0.0, 0.0, tol):
+            node = seeds.pop() if seeds.left() and (not heap or seeds.peek() < heap[0][0]) else heapq.heappop(heap)
+            bound = node[0]
+            if bound > 0 and not bound < self.best - tol:
                 lower = min(lower, bound)
                 break  # every node left has a bound at least this large: none is needed
-            t0, t1 = i / 2**lv, (i + 1) / 2**lv
-            width = self.lipschitz.item(s, c) * (t1 - t0)  # a Python float: faster in the loop
-            if not self._needed(bound, s, t0, width, tol):
-                lower = min(lower, bound)
-                continue
-            if d0 is None or d1 is None:
-                # A new node: the missing end (exact if the other one is, else a hull bound first).
-                get = self.distance if exact or not proxy[c] else self.bound_distance
-                d0 = get(s, t0, c) if d0 is None else d0
-                d1 = get(s, t1, c) if d1 is None else d1
-                exact = exact or not proxy[c]
-            # Hull distances (lower bounds on the mesh's) until the interval is short or the hulls
-            # overlap; then the exact ones.
-            if not exact and (width <= _EXACT_WIDTH_M or min(d0, d1) == -np.inf):
-                d0, d1, exact = self.distance(s, t0, c), self.distance(s, t1, c), True
-            bound = max(bound, 0.5 * (d0 + d1 - width))
-            if not self._needed(bound, s, t0, width, tol):
-                lower = min(lower, bound)
-                continue
-            if width <= _MIN_SPLIT_M:
-                if self.contact_at is None and bound <= 0:
-                    raise CollisionUndecidedError(
-                        f"{self.bp.pair_names[c]} stay within {_MIN_SPLIT_M:g} m of touching on segment {s} "
-                        f"near fraction {t0:.9f}: FCL cannot decide contact", self.bp.pair_names[c])
-                lower = min(lower, bound)
-                continue
-            # The children, bounded by the parent and their own broad-phase bound; the middle
-            # value is computed only when one of them is refined.
-            for j in (2 * i, 2 * i + 1):
-                child = max(bound, self._broad_bound(s, c, lv + 1, j))
-                ends = (d0, None) if j == 2 * i else (None, d1)
-                heapq.heappush(heap, (child, s, c, lv + 1, j, *ends, exact))
+            refined = self._refine(node, tol)
+            if isinstance(refined, list):
+                for child in refined:
+                    heapq.heappush(heap, child)
+            else:
+                lower = min(lower, refined)  # settled without splitting
         if heap:
             lower = min(lower, min(node[0] for node in heap))
         if seeds.left():
@@ -585,6 +555,51 @@ class _Search:
                 f"no contact found and none excluded after {len(self.values)} FCL distance queries "
                 f"(budget {max_evaluations}): the motion's clearance is undecided")
         return self._result(lower if self.contact_at is None else -np.inf)
+
+    def _spent_enough(self, max_evaluations: int) -> bool:
+        """Whether the search must stop for its budget: the evaluation budget, or the depth
+        search's queries after the first contact (the deadline raises instead)."""
+        self._check_deadline()
+        spent = len(self.values) + len(self.proxy_values)
+        if spent > max_evaluations:
+            return True
+        if self.contact_at is not None and self.contact_spent is None:
+            self.contact_spent = spent
+        # colliding: the deepest penetration found so far is reported as found
+        return self.contact_spent is not None and spent > self.contact_spent + _DEPTH_EVALUATIONS
+
+    def _refine(self, node: tuple, tol: float):
+        """Evaluate ``node``'s ends and tighten its bound: its two children (a list of nodes), or
+        its final bound (a float) when it needs no split."""
+        bound, s, c, lv, i, d0, d1, exact = node
+        t0, t1 = i / 2**lv, (i + 1) / 2**lv
+        width = self.lipschitz.item(s, c) * (t1 - t0)  # a Python float: faster in the loop
+        if not self._needed(bound, s, t0, width, tol):
+            return bound
+        if d0 is None or d1 is None:
+            # A new node: the missing end (exact if the other one is, else a hull bound first).
+            get = self.distance if exact or not self.objects.has_proxy[c] else self.bound_distance
+            d0 = get(s, t0, c) if d0 is None else d0
+            d1 = get(s, t1, c) if d1 is None else d1
+            exact = exact or not self.objects.has_proxy[c]
+        # Hull distances (lower bounds on the mesh's) until the interval is short or the hulls
+        # overlap; then the exact ones.
+        if not exact and (width <= _EXACT_WIDTH_M or min(d0, d1) == -np.inf):
+            d0, d1, exact = self.distance(s, t0, c), self.distance(s, t1, c), True
+        bound = max(bound, 0.5 * (d0 + d1 - width))
+        if not self._needed(bound, s, t0, width, tol):
+            return bound
+        if width <= _MIN_SPLIT_M:
+            if self.contact_at is None and bound <= 0:
+                raise CollisionUndecidedError(
+                    f"{self.bp.pair_names[c]} stay within {_MIN_SPLIT_M:g} m of touching on segment {s} "
+                    f"near fraction {t0:.9f}: FCL cannot decide contact", self.bp.pair_names[c])
+            return bound
+        # The children, bounded by the parent and their own broad-phase bound; the middle
+        # value is computed only when one of them is refined.
+        j = 2 * i
+        return [(max(bound, self._broad_bound(s, c, lv + 1, j)), s, c, lv + 1, j, d0, None, exact),
+                (max(bound, self._broad_bound(s, c, lv + 1, j + 1)), s, c, lv + 1, j + 1, None, d1, exact)]
 
     def _result(self, lower: float) -> MotionClearance:
         def where(vkey):
