@@ -529,12 +529,13 @@ def _worker_main(read_fd: int, write_fd: int, parent_pid: int, max_runs: int | N
 
     Per task it writes ``("started",)`` once the problem is loaded (the time limit counts from
     there) and then ``("done", payload, retiring)``. It exits at the end of its task pipe, after
-    ``max_runs`` runs, or after a run that ended in an error (a planner that raised may have left
-    its libraries in any state: the next run gets a fresh process)."""
+    ``max_runs`` runs, after a run that ended in an error (a planner that raised may have left
+    its libraries in any state: the next run gets a fresh process), or once it maps more than the
+    run's memory cap above its size when forked (``_grew_past_cap``)."""
     code = 0
     try:
         _enter_worker(parent_pid)
-        runs = 0
+        runs, forked_vm = 0, _current_address_space()
         while max_runs is None or runs < max_runs:
             message = _read_frame(read_fd)
             if message is None:
@@ -545,7 +546,7 @@ def _worker_main(read_fd: int, write_fd: int, parent_pid: int, max_runs: int | N
             payload = _run_task_here(task, write_fd)
             # A problem that did not load (payload "record") leaves nothing behind; a planner error may.
             status = (payload.get("result") or {}).get("status")
-            retiring = status == Status.ERROR.value or runs == max_runs
+            retiring = status == Status.ERROR.value or runs == max_runs or _grew_past_cap(task, forked_vm)
             _write_frame(write_fd, ("done", payload, retiring))
             if retiring:
                 break
@@ -558,6 +559,15 @@ def _worker_main(read_fd: int, write_fd: int, parent_pid: int, max_runs: int | N
             sys.stdout.flush()
             sys.stderr.flush()
         os._exit(code)
+
+
+def _grew_past_cap(task: RunTask, forked_vm: int) -> bool:
+    """Whether this worker now maps more than the run's memory cap above its size when forked: what
+    runs keep (caches, leaks) adds up over a worker's life, and each run's own cap is relative to
+    the worker, so the worker retires rather than grow without bound."""
+    if task.memory_limit_mb is None:
+        return False
+    return _current_address_space() - forked_vm > task.memory_limit_mb * 2**20
 
 
 def _run_task_here(task: RunTask, write_fd: int) -> dict[str, Any]:

@@ -252,3 +252,17 @@ def test_each_run_measures_its_own_peak_memory_in_a_kept_worker(tmp_path):
     assert big["run"]["process_pid"] == small["run"]["process_pid"]
     assert big["run"]["max_rss_growth_mb"] >= 150.0
     assert small["run"]["max_rss_growth_mb"] < 50.0
+
+
+def test_a_worker_that_keeps_growing_is_replaced_before_it_passes_the_cap(tmp_path):
+    path = probe.write_problem(tmp_path, "p", [{"id": "probe.leak"}])
+    # Each run keeps 60 MB; the cap is 150 MB above the worker: no run exceeds it on its own, but
+    # the worker passes it during its third run, so it is replaced after that one (without the
+    # check, the fifth run would hold 300 MB).
+    tasks = [_task(path, "probe.leak", seed=k, options={"mb": 60.0}, memory_limit_mb=150.0, time_limit=5.0)
+             for k in range(5)]
+    recs = [rec for _, rec in LocalExecutor(workers=1).run(tasks)]
+    assert all(r["status"] == "solved" for r in recs), [r["message"] for r in recs]
+    held = [r["stats"]["held_mb"] for r in recs]
+    assert max(held) <= 180.0  # never more than three runs' worth in one worker
+    assert len(set(_pids(recs))) >= 2

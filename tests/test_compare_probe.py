@@ -13,6 +13,7 @@ Planners (all accept kind ``probe``):
 - ``probe.exit``: ``os._exit(3)`` without a result.
 - ``probe.segfault``: dereferences a null pointer (SIGSEGV).
 - ``probe.hog``: allocates ``mb`` MB of memory.
+- ``probe.leak``: allocates ``mb`` MB and keeps it in a module-level list (a leak that outlives the run).
 """
 
 from __future__ import annotations
@@ -94,6 +95,15 @@ def solve_hog(problem, options: HogOptions, seed, time_limit):
                   validation=Validation(valid=True, checked_at="probe"))
 
 
+_LEAKED: list = []
+
+
+def solve_leak(problem, options: HogOptions, seed, time_limit):
+    _LEAKED.append(np.ones(int(options.mb * 2**20 / 8)))
+    return Result(status=Status.SOLVED, planner="probe.leak", stats={"held_mb": options.mb * len(_LEAKED)},
+                  validation=Validation(valid=True, checked_at="probe"))
+
+
 PLANNERS = {
     "probe.ok": (solve_ok, OkOptions),
     "probe.raise": (solve_raise, NoOptions),
@@ -101,6 +111,7 @@ PLANNERS = {
     "probe.exit": (solve_exit, NoOptions),
     "probe.segfault": (solve_segfault, NoOptions),
     "probe.hog": (solve_hog, HogOptions),
+    "probe.leak": (solve_leak, HogOptions),
 }
 
 
