@@ -7,6 +7,9 @@ compiled kernels included), so the key is a hash of all three: a change of any o
 entry, never a stale one. The directory is
 ``$MOTIONKIT_CACHE_DIR`` or ``$XDG_CACHE_HOME/motionkit`` (default ``~/.cache/motionkit``);
 when it cannot be written the cover is simply computed. Entries are written atomically.
+
+``cached_arrays`` is the same store for any other per-mesh result a process would otherwise
+recompute (``clearance``'s convex hulls, in ``mesh_hulls/``): named arrays under a caller's key.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import os
 import sys
 import tempfile
 import time
+import zipfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -71,20 +75,38 @@ def cached_cover(fit: Callable[..., tuple[np.ndarray, np.ndarray]], vertices: np
     h.update(repr(sorted(params.items())).encode())
     h.update(V.tobytes())
     h.update(F.tobytes())
-    path = cache_dir() / "sphere_covers" / f"{h.hexdigest()[:32]}.npz"
+
+    def compute() -> dict[str, np.ndarray]:
+        _announce(len(F), params)
+        centres, radii = fit(V, F, **params)
+        return {"centres": centres, "radii": radii}
+
+    got = cached_arrays("sphere_covers", h.hexdigest(), ("centres", "radii"), compute)
+    return got["centres"], got["radii"]
+
+
+def cached_arrays(kind: str, digest: str, names: tuple[str, ...],
+                  compute: Callable[[], dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """The arrays ``compute()`` returns (``names`` -> arrays), stored as ``<cache_dir>/<kind>/<digest[:32]>.npz``.
+
+    ``digest`` is a hex digest of everything the arrays depend on (the caller's key: content,
+    parameters, the code that computes them); an entry that is missing, unreadable (a torn or
+    foreign file) or lacks one of ``names`` is recomputed and rewritten. Arrays round-trip
+    exactly (``.npz``, no pickles), so a cached value is bit for bit the computed one.
+    """
+    path = cache_dir() / kind / f"{digest[:32]}.npz"
     try:
-        with np.load(path) as z:
-            return z["centres"], z["radii"]
-    except (OSError, KeyError, ValueError):
+        with np.load(path, allow_pickle=False) as z:
+            return {name: z[name] for name in names}
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile):
         pass
-    _announce(len(F), params)
-    centres, radii = fit(V, F, **params)
+    arrays = compute()
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
         with os.fdopen(fd, "wb") as f:
-            np.savez(f, centres=centres, radii=radii)
+            np.savez(f, **arrays)
         os.replace(tmp, path)
     except OSError:
-        pass  # a read-only home: the cover is still correct, only recomputed next time
-    return centres, radii
+        pass  # a read-only home: the value is still correct, only recomputed next time
+    return arrays

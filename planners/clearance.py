@@ -51,6 +51,7 @@ touching over it is a graze FCL cannot decide, and raises ``CollisionUndecidedEr
 
 from __future__ import annotations
 
+import hashlib
 import heapq
 import time
 import weakref
@@ -114,6 +115,13 @@ class MotionClearance:
 
 def convex_hull(shape: Mesh) -> tuple[fcl.Convex, np.ndarray, float]:
     """A mesh's convex hull: an ``fcl.Convex``, its facet planes (K, 4) (outward normal, offset), volume (m³)."""
+    HV, faces, planes, volume = _hull_geometry(shape)
+    return _fcl_convex(HV, faces), planes, volume
+
+
+def _hull_geometry(shape: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """The hull's vertices (H, 3) (m), outward-oriented triangles (K, 3) (indices into them), facet
+    planes (K, 4) and volume (m³), by Qhull."""
     from scipy.spatial import ConvexHull, QhullError
 
     V = np.asarray(shape.vertices, dtype=float)
@@ -132,8 +140,13 @@ def convex_hull(shape: Mesh) -> tuple[fcl.Convex, np.ndarray, float]:
     normals = np.cross(HV[faces[:, 1]] - HV[faces[:, 0]], HV[faces[:, 2]] - HV[faces[:, 0]])
     flip = np.einsum("ij,ij->i", normals, HV[faces[:, 0]] - HV.mean(axis=0)) < 0
     faces[flip] = faces[flip][:, ::-1]
+    return HV, faces, hull.equations, float(hull.volume)
+
+
+def _fcl_convex(HV: np.ndarray, faces: np.ndarray) -> fcl.Convex:
+    """The ``fcl.Convex`` of hull vertices (H, 3) and triangles (K, 3)."""
     flat = np.hstack([np.full((len(faces), 1), 3), faces]).reshape(-1)
-    return fcl.Convex(HV, len(faces), flat), hull.equations, float(hull.volume)
+    return fcl.Convex(HV, len(faces), flat)
 
 
 # Plane tests are made on blocks of points so that a block's (points x facets) matrix stays
@@ -185,8 +198,6 @@ _BY_ID: dict[int, tuple[Mesh, bytes]] = {}
 
 def mesh_key(shape: Mesh) -> bytes:
     """A digest of the mesh's content (vertex coordinates and faces): equal meshes, equal keys."""
-    import hashlib
-
     h = hashlib.blake2b(digest_size=20)
     h.update(np.ascontiguousarray(shape.vertices, dtype=float).tobytes())
     h.update(np.ascontiguousarray(shape.faces, dtype=np.int64).tobytes())
@@ -194,7 +205,8 @@ def mesh_key(shape: Mesh) -> bytes:
 
 
 def _hull_of(shape: Mesh) -> tuple[fcl.Convex, bool]:
-    """The mesh's hull as an ``fcl.Convex`` and whether the mesh is convex (computed once per content)."""
+    """The mesh's hull as an ``fcl.Convex`` and whether the mesh is convex (computed once per content,
+    and kept on disk across processes: ``_stored_hull``)."""
     seen = _BY_ID.get(id(shape))
     if seen is None or seen[0] is not shape:
         if len(_BY_ID) > 4096:
@@ -202,11 +214,47 @@ def _hull_of(shape: Mesh) -> tuple[fcl.Convex, bool]:
         seen = _BY_ID[id(shape)] = (shape, mesh_key(shape))
     hit = _HULLS.get(seen[1])
     if hit is None:
-        hull, planes, volume = convex_hull(shape)
+        HV, faces, convex = _stored_hull(shape, seen[1])
         if len(_HULLS) > 4096:
             _HULLS.clear()
-        hit = _HULLS[seen[1]] = (hull, is_convex(shape, planes, volume))
+        hit = _HULLS[seen[1]] = (_fcl_convex(HV, faces), convex)
     return hit
+
+
+def _hull_code_key() -> bytes:
+    """What a stored hull depends on besides the mesh: the source of the functions that compute it
+    and decide convexity, and the numpy and scipy (Qhull) versions. Read once per process."""
+    if not _HULL_CODE:
+        import inspect
+
+        import scipy
+
+        h = hashlib.sha256()
+        for fn in (_hull_geometry, mesh_volume, _on_boundary, is_convex):
+            h.update(inspect.getsource(fn).encode())
+        h.update(f"numpy {np.__version__} scipy {scipy.__version__}".encode())
+        _HULL_CODE.append(h.digest())
+    return _HULL_CODE[0]
+
+
+_HULL_CODE: list[bytes] = []
+
+
+def _stored_hull(shape: Mesh, key: bytes) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Hull vertices (H, 3), triangles (K, 3) and convexity of the mesh whose ``mesh_key`` is ``key``,
+    from the on-disk cache (``_cover_cache.cached_arrays``, kind ``mesh_hulls``) or computed and
+    stored: a robot's ~10 meshes take ~0.1 s of Qhull and plane tests per process, ~3 ms to read.
+    The entry is keyed by the mesh content and ``_hull_code_key``, so a changed mesh, hull code or
+    Qhull is a new entry, never a stale one."""
+    from ._cover_cache import cached_arrays
+
+    def compute() -> dict[str, np.ndarray]:
+        HV, faces, planes, volume = _hull_geometry(shape)
+        return {"vertices": HV, "faces": faces, "convex": np.array(is_convex(shape, planes, volume))}
+
+    digest = hashlib.sha256(_hull_code_key() + key).hexdigest()
+    got = cached_arrays("mesh_hulls", digest, ("vertices", "faces", "convex"), compute)
+    return got["vertices"], got["faces"], bool(got["convex"])
 
 
 class _Objects:
