@@ -18,6 +18,7 @@ are keyed so that a run gets the same values it would have computed itself.
 
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -60,8 +61,9 @@ def groups_for_problem(kind: str, problem=None) -> tuple[str, ...]:
     return groups
 
 
-def kernel_cache_present(groups=None) -> bool:
-    """True when every kernel module of ``groups`` (default: all) has a numba cache index beside it
+def kernel_cache_present(groups=None, modules=None) -> bool:
+    """True when every kernel module of ``groups`` (default: all), or the ``modules`` given (paths
+    relative to the planners package, as in ``KERNEL_GROUPS``), has a numba cache index beside it
     (``__pycache__/<module>.*.nbi``), i.e. this install has compiled those kernels before. With
     ``NUMBA_CACHE_DIR`` set the cache lives elsewhere and is assumed present. A cache of another
     CPU still misses; that is not detected."""
@@ -71,17 +73,21 @@ def kernel_cache_present(groups=None) -> bool:
     if os.environ.get("NUMBA_CACHE_DIR"):
         return True
     root = Path(__file__).resolve().parent
-    names = tuple(KERNEL_GROUPS) if groups is None else tuple(groups)
-    for rel in (m for g in names for m in KERNEL_GROUPS[g]):
+    if modules is None:
+        names = tuple(KERNEL_GROUPS) if groups is None else tuple(groups)
+        modules = tuple(m for g in names for m in KERNEL_GROUPS[g])
+    for rel in modules:
         module = root / rel
         if not any((module.parent / "__pycache__").glob(f"{module.stem}.*.nbi")):
             return False
     return True
 
 
+@functools.cache
 def _tiny_panda():
     """The Panda, a scene with one box and two nearby writable configurations (numba compiles one
-    signature per array flag, and planners pass their own writable arrays, not ``robot.home``)."""
+    signature per array flag, and planners pass their own writable arrays, not ``robot.home``).
+    Built once per process: every warmer uses it, none changes it (the configurations are copied)."""
     from motionkit.robots.catalog import load_robot
     from motionkit.robots.geometry import Box
 
@@ -95,10 +101,16 @@ def _tiny_panda():
     return robot, scene, q0, q0 + 0.05
 
 
+def _configs():
+    """The tiny Panda with fresh writable copies of its two configurations."""
+    robot, scene, q0, q1 = _tiny_panda()
+    return robot, scene, q0.copy(), q1.copy()
+
+
 def _warm_scene() -> None:
     from .validate import validate_path
 
-    _, scene, q0, q1 = _tiny_panda()
+    _, scene, q0, q1 = _configs()
     scene.in_collision(q0)
     scene.in_collision_batch(np.vstack([q0, q1]))
     scene.min_distance(q0)
@@ -115,10 +127,14 @@ def _warm_arm() -> None:
     from .sphere_fit import cover_mesh
     from .spheres import SphereChecker
 
-    # The cover fit's kernels: the Panda's covers may come from the disk cache, a new robot's not.
-    cover_mesh(0.01 * np.eye(3), np.array([[0, 1, 2]]))
-    robot, scene, q0, q1 = _tiny_panda()
-    spheres = SphereChecker(scene)
+    if not kernel_cache_present(modules=("sphere_fit.py",)):
+        # The cover fit's kernels, compiled when missing: the Panda's covers may come from the disk
+        # cache, a new robot's not. When cached they are left to load at a fit's first call (~50 ms
+        # inside a fit of seconds), so a process whose covers are all on disk never loads them.
+        cover_mesh(0.01 * np.eye(3), np.array([[0, 1, 2]]))
+    robot, scene, q0, q1 = _configs()
+    # The "fine" cover: the search checker's default, so a Panda problem reuses this robot tree.
+    spheres = SphereChecker(scene, cover="fine")
     spheres.in_collision_batch(q0[None])
     spheres.edges_free(q0[None], q1[None], 0.05, swept=True)
     spheres.edges_free(q0[None], q1[None], counts=np.array([2]))
@@ -134,7 +150,7 @@ def _warm_arm() -> None:
 def _warm_ik() -> None:
     from .ik.numeric import solve_ik_numeric
 
-    robot, _, _, q1 = _tiny_panda()
+    robot, _, _, q1 = _configs()
     solve_ik_numeric(robot, robot.fk(q1), time_limit=5.0)
 
 

@@ -20,6 +20,8 @@ def test_the_cache_is_present_after_the_warm_up_and_missing_for_an_uncompiled_mo
     monkeypatch.setitem(warmup.KERNEL_GROUPS, "none", ("registry.py",))
     assert not warmup.kernel_cache_present()  # registry.py has no kernels, so no cache index
     assert not warmup.kernel_cache_present(["none"]) and warmup.kernel_cache_present(["scene", "arm"])
+    assert warmup.kernel_cache_present(modules=("sphere_fit.py",))  # one module, as _warm_arm asks
+    assert not warmup.kernel_cache_present(modules=("sphere_fit.py", "registry.py"))
     monkeypatch.setenv("NUMBA_CACHE_DIR", "/nonexistent")
     assert warmup.kernel_cache_present()  # a cache elsewhere is taken on trust
 
