@@ -1,35 +1,77 @@
-"""Problem files, the problem library, the motionkit CLI, comparisons and regression baselines."""
+"""Problem files, the problem library, the motionkit CLI, comparisons and regression baselines.
 
-from .errors import (
-    ArrayLengthError,
-    FieldTypeError,
-    FormatVersionError,
-    JointLimitError,
-    MissingFieldError,
-    PlannerOptionsError,
-    ProblemError,
-    ProblemFileNotFoundError,
-    ProblemSyntaxError,
-    ProblemValidationError,
-    QuaternionNormError,
-    UnknownKeyError,
-    UnknownKindError,
-    UnknownOptionError,
-    UnknownPlannerIdError,
-    UnknownRobotError,
-)
-from .loader import LoadedProblem, load_problem, load_problem_text
-from .moveit import (
-    MoveItRequest,
-    extract_mbm,
-    load_moveit_problem,
-    load_moveit_request,
-    load_moveit_scene,
-    mbm_problems,
-)
-from .run import solve_problem
-from .schema import ProblemFile
-from .types import PoseSpec
+The names below are imported on first use (PEP 562), so importing one submodule (the CLI's
+``errors``, say) does not import the loader, pydantic's models or the planners.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the names, for type checkers and readers; imported on first use below
+    from .errors import (
+        ArrayLengthError,
+        FieldTypeError,
+        FormatVersionError,
+        JointLimitError,
+        MissingFieldError,
+        PlannerOptionsError,
+        ProblemError,
+        ProblemFileNotFoundError,
+        ProblemSyntaxError,
+        ProblemValidationError,
+        QuaternionNormError,
+        UnknownKeyError,
+        UnknownKindError,
+        UnknownOptionError,
+        UnknownPlannerIdError,
+        UnknownRobotError,
+    )
+    from .loader import LoadedProblem, load_problem, load_problem_text
+    from .moveit import (
+        MoveItRequest,
+        extract_mbm,
+        load_moveit_problem,
+        load_moveit_request,
+        load_moveit_scene,
+        mbm_problems,
+    )
+    from .run import solve_problem
+    from .schema import ProblemFile
+    from .types import PoseSpec
+
+# Each public name and the submodule that defines it: importing the package imports none of them.
+_EXPORTS = {
+    "ArrayLengthError": "errors",
+    "FieldTypeError": "errors",
+    "FormatVersionError": "errors",
+    "JointLimitError": "errors",
+    "MissingFieldError": "errors",
+    "PlannerOptionsError": "errors",
+    "ProblemError": "errors",
+    "ProblemFileNotFoundError": "errors",
+    "ProblemSyntaxError": "errors",
+    "ProblemValidationError": "errors",
+    "QuaternionNormError": "errors",
+    "UnknownKeyError": "errors",
+    "UnknownKindError": "errors",
+    "UnknownOptionError": "errors",
+    "UnknownPlannerIdError": "errors",
+    "UnknownRobotError": "errors",
+    "LoadedProblem": "loader",
+    "load_problem": "loader",
+    "load_problem_text": "loader",
+    "MoveItRequest": "moveit",
+    "extract_mbm": "moveit",
+    "load_moveit_problem": "moveit",
+    "load_moveit_request": "moveit",
+    "load_moveit_scene": "moveit",
+    "mbm_problems": "moveit",
+    "solve_problem": "run",
+    "ProblemFile": "schema",
+    "PoseSpec": "types",
+}
 
 __all__ = [
     "ArrayLengthError",
@@ -61,3 +103,17 @@ __all__ = [
     "mbm_problems",
     "solve_problem",
 ]
+
+
+def __getattr__(name: str):
+    """Import a public name's submodule on first use (PEP 562), then keep the name here."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})

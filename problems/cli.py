@@ -42,6 +42,18 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, read (``importlib.metadata``, ~15 ms) only when asked."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS,
+                         help="show the program's version number and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"motionkit {_version()}")  # on stdout, as argparse's own version action
+        parser.exit()
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="motionkit",
@@ -50,7 +62,7 @@ def _build_parser() -> argparse.ArgumentParser:
         "exit status: 0 every run solved, 1 some run not solved, 2 bad input (one line on stderr)",
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks instead of one-line errors")
-    parser.add_argument("--version", action="version", version=f"motionkit {_version()}")
+    parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     solve = sub.add_parser("solve", help="solve a problem file with its planners")
@@ -99,7 +111,45 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``motionkit`` console script; returns the exit status."""
+    """Entry point of the ``motionkit`` console script; returns the exit status.
+
+    Called without ``argv`` (the console script, ``sys.exit(main())``), a command in ``_FAST_EXIT``
+    ends the process as soon as its output is flushed and the atexit handlers have run
+    (``_exit_now``): tearing down the interpreter's modules (numba's and LLVM's, scipy's,
+    pinocchio's) costs ~0.2 s that no output depends on. Called with ``argv`` it only returns."""
+    code = _run(argv)
+    if argv is None:
+        _exit_now(code)
+    return code
+
+
+# Commands whose process may end without interpreter teardown (every file they write is closed
+# before they return). compare / regress / import-moveit run worker pools and are left alone.
+_FAST_EXIT = frozenset({"solve", "list", "show", "library", "warmup"})
+
+
+def _exit_now(code: int) -> None:
+    """``os._exit(code)`` after flushing stdout/stderr and running the atexit handlers, when the
+    command is in ``_FAST_EXIT`` and no non-daemon thread is still running (the interpreter would
+    wait for it); otherwise return, and the interpreter exits as usual."""
+    import atexit
+    import threading
+
+    command = next((a for a in sys.argv[1:] if a != "--debug"), None)
+    if command not in _FAST_EXIT or any(t is not threading.main_thread() and not t.daemon
+                                        for t in threading.enumerate()):
+        return
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (BrokenPipeError, ValueError):  # a closed pipe or stream: nothing left to write to
+        pass
+    atexit._run_exitfuncs()  # what the interpreter would run first (logging's flush, coverage's save)
+    os._exit(code)
+
+
+def _run(argv: list[str] | None) -> int:
+    """``main`` without the fast exit: parse ``argv`` (default ``sys.argv[1:]``) and run the command."""
     argv = list(sys.argv[1:] if argv is None else argv)
     first = 0
     while first < len(argv) and argv[first] == "--debug":
