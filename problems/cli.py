@@ -219,7 +219,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         )
     if args.view is not None:
         _viewable(loaded, args.view)  # bad input before the planners run, not after
-    _prepare_kernels(loaded)
+    _prepare_runs(loaded, args.planner)
     results = solve_problem(loaded, planner_id=args.planner, seed=args.seed, time_limit=args.time_limit)
     print(f"{loaded.name} ({loaded.kind}, {path})")
     for r in results:
@@ -314,14 +314,25 @@ def plot_results(loaded, results: list, out: Path) -> Path:
     return out
 
 
-def _prepare_kernels(loaded) -> None:
-    """Compile, or load from the cache, the numba kernels the planners of the problem may call
-    (``warmup.groups_for_problem``) before any planner's clock starts, as ``compare`` does in
-    its parent: on a fresh install compilation takes seconds, and a planner's first call would
-    otherwise also pay numba's start-up and the cache loads (about a second) inside its time
-    limit. Groups already in the cache are loaded, not compiled; ``motionkit warmup`` compiles
-    every group ahead, e.g. right after installing."""
-    from motionkit.planners.warmup import groups_for_problem, kernel_cache_present, warm_up
+def _prepare_runs(loaded, planner_id: str | None) -> None:
+    """What ``compare`` does in its parent before any run, for the runs ``solve`` is about to make
+    (``run.planned_runs``), so that no planner's clock or wall time pays it:
+
+    - compile, or load from the cache, the numba kernels the problem's planners may call
+      (``warmup.groups_for_problem``): on a fresh install compilation takes seconds to tens of
+      seconds (``motionkit warmup`` compiles every group ahead, e.g. right after installing);
+    - for an arm problem, the per-robot set-up of each run's planner options
+      (``warmup.prepare_problem``: the sphere cover, fitted once per robot and then read from
+      disk, the checker's robot tree, the motion bound, mesh hulls, TOPP-RA's first call), which
+      the planner would otherwise do inside its run.
+
+    A robot the set-up fails on is left to the run to report, as in ``compare``."""
+    import contextlib
+
+    from motionkit.planners.registry import get_planner
+    from motionkit.planners.warmup import groups_for_problem, kernel_cache_present, prepare_problem, warm_up
+
+    from .run import planned_runs
 
     groups = groups_for_problem(loaded.kind, loaded.problem)
     missing = [g for g in groups if not kernel_cache_present([g])]
@@ -330,6 +341,11 @@ def _prepare_kernels(loaded) -> None:
               "to tens of seconds; later runs load them from the cache; 'motionkit warmup' compiles all ahead)",
               file=sys.stderr)
     warm_up(groups)
+    if loaded.kind != "arm_plan":
+        return  # the per-robot set-up is the arm pipeline's (IK, C-space and timing planners build none of it)
+    for pid, options in planned_runs(loaded, planner_id):
+        with contextlib.suppress(Exception):
+            prepare_problem(loaded.problem, get_planner(pid).options(**dict(options)))
 
 
 def _cmd_warmup(args: argparse.Namespace) -> int:

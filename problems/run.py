@@ -31,15 +31,20 @@ def solve_problem(
     """
     seed = loaded.seed if seed is None else int(seed)
     time_limit = loaded.time_limit if time_limit is None else float(time_limit)
-    if planner_id is None:
-        runs = list(loaded.planners)
-    else:
-        resolve_planner(planner_id, loaded.kind, field="planner")
-        runs = [(pid, opts) for pid, opts in loaded.planners if pid == planner_id] or [(planner_id, {})]
     results = []
-    for pid, options in runs:
+    for pid, options in planned_runs(loaded, planner_id):
         results.append(_run_one(loaded, pid, options, seed, time_limit))
     return results
+
+
+def planned_runs(loaded: LoadedProblem, planner_id: str | None = None) -> list[tuple[str, dict]]:
+    """The (planner id, options) pairs ``solve_problem`` runs: the file's, or only ``planner_id``'s
+    (its default options when the file does not list it; ``UnknownPlannerIdError`` when it is
+    unknown or does not accept the problem's kind)."""
+    if planner_id is None:
+        return list(loaded.planners)
+    resolve_planner(planner_id, loaded.kind, field="planner")
+    return [(pid, opts) for pid, opts in loaded.planners if pid == planner_id] or [(planner_id, {})]
 
 
 def _run_one(loaded: LoadedProblem, planner_id: str, options: dict, seed: int, time_limit: float) -> Result:

@@ -119,3 +119,52 @@ def test_commands_with_worker_pools_exit_the_usual_way(tmp_path):
     proc = _console(tmp_path, "regress", "--help")
     assert proc.returncode == 0, proc.stderr
     assert not (tmp_path / "mark.fast").exists() and (tmp_path / "mark.atexit").is_file()
+
+
+_PREPARED_ARM = """format_version: 1
+name: prepared_arm
+kind: arm_plan
+robot: {name: panda, params: {finger_opening: 0.0217}}
+scene:
+  obstacles:
+    - {name: post, type: box, size: [0.1, 0.1, 0.8], pose: {position: [0.45, 0.25, 0.4], rpy: [0, 0, 0]}}
+planners:
+  - {id: arm.rrt_connect, options: {checker: {sphere_cover: standard}}}
+time_limit: 10.0
+seed: 3
+arm_plan:
+  start: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+  goal: [0.9, -0.3, 0.0, -2.0, 0.0, 1.8, 0.785]
+"""
+
+
+def test_solve_does_the_per_robot_set_up_before_the_planner_runs(tmp_path, monkeypatch, capsys):
+    """``solve`` prepares each run's robot for its planner's options (as ``compare``'s parent does):
+    inside the run no robot tree is built and no sphere cover fitted. Truth: the events of the
+    tree builder and the cover store, recorded around the registry's ``solve``. The robot (fingers
+    0.0217 m open) and its standard cover are ones no other test prepares."""
+    from motionkit.planners import _cover_cache, spheres
+    from motionkit.planners.registry import PlannerSpec
+    from motionkit.problems.cli import main
+
+    events: list[str] = []
+    for owner, name in ((spheres, "_build_robot_tree"), (_cover_cache, "cached_cover")):
+        real = getattr(owner, name)
+        monkeypatch.setattr(owner, name, lambda *a, _real=real, _name=name, **k: events.append(_name) or _real(*a, **k))
+    real_solve = PlannerSpec.solve
+
+    def solve(self, *args, **kwargs):
+        events.append("run starts")
+        try:
+            return real_solve(self, *args, **kwargs)
+        finally:
+            events.append("run ends")
+
+    monkeypatch.setattr(PlannerSpec, "solve", solve)
+    path = tmp_path / "prepared_arm.yaml"
+    path.write_text(_PREPARED_ARM)
+    assert main(["solve", str(path)]) == 0, capsys.readouterr()
+    assert "solved" in capsys.readouterr().out
+    inside = events[events.index("run starts"):events.index("run ends")]
+    assert "_build_robot_tree" in events[:events.index("run starts")]  # prepared: the standard cover's tree
+    assert "_build_robot_tree" not in inside and "cached_cover" not in inside, events
