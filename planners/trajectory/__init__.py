@@ -158,7 +158,7 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> object:
     """Import a public name's submodule on first use (PEP 562), then keep the name here."""
     module = _EXPORTS.get(name)
     if module is None:
