@@ -42,6 +42,18 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, read (``importlib.metadata``, ~15 ms) only when asked."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS,
+                         help="show the program's version number and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"motionkit {_version()}")  # on stdout, as argparse's own version action
+        parser.exit()
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="motionkit",
@@ -50,7 +62,7 @@ def _build_parser() -> argparse.ArgumentParser:
         "exit status: 0 every run solved, 1 some run not solved, 2 bad input (one line on stderr)",
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks instead of one-line errors")
-    parser.add_argument("--version", action="version", version=f"motionkit {_version()}")
+    parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     solve = sub.add_parser("solve", help="solve a problem file with its planners")
@@ -99,7 +111,45 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``motionkit`` console script; returns the exit status."""
+    """Entry point of the ``motionkit`` console script; returns the exit status.
+
+    Called without ``argv`` (the console script, ``sys.exit(main())``), a command in ``_FAST_EXIT``
+    ends the process as soon as its output is flushed and the atexit handlers have run
+    (``_exit_now``): tearing down the interpreter's modules (numba's and LLVM's, scipy's,
+    pinocchio's) costs ~0.2 s that no output depends on. Called with ``argv`` it only returns."""
+    code = _run(argv)
+    if argv is None:
+        _exit_now(code)
+    return code
+
+
+# Commands whose process may end without interpreter teardown (every file they write is closed
+# before they return). compare / regress / import-moveit run worker pools and are left alone.
+_FAST_EXIT = frozenset({"solve", "list", "show", "library", "warmup"})
+
+
+def _exit_now(code: int) -> None:
+    """``os._exit(code)`` after flushing stdout/stderr and running the atexit handlers, when the
+    command is in ``_FAST_EXIT`` and no non-daemon thread is still running (the interpreter would
+    wait for it); otherwise return, and the interpreter exits as usual."""
+    import atexit
+    import threading
+
+    command = next((a for a in sys.argv[1:] if a != "--debug"), None)
+    if command not in _FAST_EXIT or any(t is not threading.main_thread() and not t.daemon
+                                        for t in threading.enumerate()):
+        return
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (BrokenPipeError, ValueError):  # a closed pipe or stream: nothing left to write to
+        pass
+    atexit._run_exitfuncs()  # what the interpreter would run first (logging's flush, coverage's save)
+    os._exit(code)
+
+
+def _run(argv: list[str] | None) -> int:
+    """``main`` without the fast exit: parse ``argv`` (default ``sys.argv[1:]``) and run the command."""
     argv = list(sys.argv[1:] if argv is None else argv)
     first = 0
     while first < len(argv) and argv[first] == "--debug":
@@ -169,7 +219,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         )
     if args.view is not None:
         _viewable(loaded, args.view)  # bad input before the planners run, not after
-    _prepare_kernels(loaded)
+    _prepare_runs(loaded, args.planner)
     results = solve_problem(loaded, planner_id=args.planner, seed=args.seed, time_limit=args.time_limit)
     print(f"{loaded.name} ({loaded.kind}, {path})")
     for r in results:
@@ -264,14 +314,25 @@ def plot_results(loaded, results: list, out: Path) -> Path:
     return out
 
 
-def _prepare_kernels(loaded) -> None:
-    """Compile, or load from the cache, the numba kernels the planners of the problem may call
-    (``warmup.groups_for_problem``) before any planner's clock starts, as ``compare`` does in
-    its parent: on a fresh install compilation takes seconds, and a planner's first call would
-    otherwise also pay numba's start-up and the cache loads (about a second) inside its time
-    limit. Groups already in the cache are loaded, not compiled; ``motionkit warmup`` compiles
-    every group ahead, e.g. right after installing."""
-    from motionkit.planners.warmup import groups_for_problem, kernel_cache_present, warm_up
+def _prepare_runs(loaded, planner_id: str | None) -> None:
+    """What ``compare`` does in its parent before any run, for the runs ``solve`` is about to make
+    (``run.planned_runs``), so that no planner's clock or wall time pays it:
+
+    - compile, or load from the cache, the numba kernels the problem's planners may call
+      (``warmup.groups_for_problem``): on a fresh install compilation takes seconds to tens of
+      seconds (``motionkit warmup`` compiles every group ahead, e.g. right after installing);
+    - for an arm problem, the per-robot set-up of each run's planner options
+      (``warmup.prepare_problem``: the sphere cover, fitted once per robot and then read from
+      disk, the checker's robot tree, the motion bound, mesh hulls, TOPP-RA's first call), which
+      the planner would otherwise do inside its run.
+
+    A robot the set-up fails on is left to the run to report, as in ``compare``."""
+    import contextlib
+
+    from motionkit.planners.registry import get_planner
+    from motionkit.planners.warmup import groups_for_problem, kernel_cache_present, prepare_problem, warm_up
+
+    from .run import planned_runs
 
     groups = groups_for_problem(loaded.kind, loaded.problem)
     missing = [g for g in groups if not kernel_cache_present([g])]
@@ -280,6 +341,11 @@ def _prepare_kernels(loaded) -> None:
               "to tens of seconds; later runs load them from the cache; 'motionkit warmup' compiles all ahead)",
               file=sys.stderr)
     warm_up(groups)
+    if loaded.kind != "arm_plan":
+        return  # the per-robot set-up is the arm pipeline's (IK, C-space and timing planners build none of it)
+    for pid, options in planned_runs(loaded, planner_id):
+        with contextlib.suppress(Exception):
+            prepare_problem(loaded.problem, get_planner(pid).options(**dict(options)))
 
 
 def _cmd_warmup(args: argparse.Namespace) -> int:
