@@ -21,6 +21,15 @@ straight run free, however long; turns are split in halves (the excess falls 4×
 proved free or until a contact is located to ``CONTACT_RESOLUTION_M`` of motion (a graze closer than
 FCL can decide counts as a contact: conservative).
 
+**Disc bound.** Every footprint point lies within the circumscribed radius ``R`` of the reference point,
+and the reference point moves straight between waypoints, so whatever the yaw does the motion over a
+stretch of the path stays in the stadium of radius ``R + s`` around the chord between its ends (``s``:
+the farthest waypoint in between from that chord): one FCL capsule query, certified like the hulls.
+It is asked first, and the hull only when it does not settle the interval: a point planner's path, in
+the region grown by ``R`` plus a margin, is proved free by capsules alone, turns in place included
+(where the disc is about as tight as the footprint's sweep), and the clearance search asks the hull
+bound only for the intervals the disc leaves open.
+
 Why not ``fcl.continuousCollide``: with python-fcl 0.7.0.11 its conservative advancement on convex prisms
 gave answers that depended on unrelated earlier work in the process (a 2 mm wall crossed by a moving box
 was reported or missed depending on whether a shapely buffer had run before), and on BVH meshes it
@@ -44,16 +53,26 @@ from ..result import Validation
 from .paths import interpolate_se2
 from .world import PolygonWorld, WorldError
 
+# Face lists of the n-gon prisms (bottom face clockwise seen from above, top face, n side quads), by n:
+# the same for every prism of n vertices, so built once.
+_PRISM_FACES: dict[int, np.ndarray] = {}
+
 
 def _prism(xy: np.ndarray, z0: float, z1: float) -> fcl.Convex:
     """An upright prism z ∈ [z0, z1] over the convex CCW polygon ``xy`` (n, 2)."""
     xy = np.asarray(xy, dtype=float)
     n = len(xy)
-    verts = np.vstack([np.column_stack([xy, np.full(n, z0)]), np.column_stack([xy, np.full(n, z1)])])
-    i = np.arange(n)
-    j = (i + 1) % n
-    sides = np.column_stack([np.full(n, 4), i, j, j + n, i + n]).ravel()
-    flat = np.concatenate([[n], i[::-1], [n], i + n, sides]).astype(np.int32)
+    flat = _PRISM_FACES.get(n)
+    if flat is None:
+        i = np.arange(n)
+        j = (i + 1) % n
+        sides = np.column_stack([np.full(n, 4), i, j, j + n, i + n]).ravel()
+        flat = _PRISM_FACES[n] = np.concatenate([[n], i[::-1], [n], i + n, sides]).astype(np.int32)
+    verts = np.empty((2 * n, 3))
+    verts[:n, :2] = xy
+    verts[n:, :2] = xy
+    verts[:n, 2] = z0
+    verts[n:, 2] = z1
     return fcl.Convex(verts, n + 2, flat)
 
 
@@ -61,21 +80,21 @@ def _ccw(p: Polygon) -> np.ndarray:
     return np.asarray(orient(p, 1.0).exterior.coords)[:-1]
 
 
-def _rotz(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def _tf(pose: np.ndarray) -> fcl.Transform:
-    return fcl.Transform(_rotz(float(pose[2])), np.array([pose[0], pose[1], 0.0]))
+    """The FCL transform of the planar pose (3,) (x m, y m, yaw rad): a turn about z (quaternion w, x, y, z)."""
+    h = 0.5 * float(pose[2])
+    return fcl.Transform(np.array([math.cos(h), 0.0, 0.0, math.sin(h)]), np.array([pose[0], pose[1], 0.0]))
 
 
 def _placed(xy: np.ndarray, poses: np.ndarray) -> np.ndarray:
     """Robot-frame points (n, 2) placed at each of ``poses`` (K, 3) (x m, y m, yaw rad): world points (K·n, 2)."""
-    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
-    x = c * xy[:, 0] - s * xy[:, 1] + poses[:, :1]
-    y = s * xy[:, 0] + c * xy[:, 1] + poses[:, 1:2]
-    return np.column_stack([x.ravel(), y.ravel()])
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    rot = np.empty((len(poses), 2, 2))  # row vectors: p @ [[c, s], [-s, c]] = R(yaw) p
+    rot[:, 0, 0] = c
+    rot[:, 0, 1] = s
+    rot[:, 1, 0] = -s
+    rot[:, 1, 1] = c
+    return (xy @ rot + poses[:, None, :2]).reshape(-1, 2)
 
 
 def _hull_ccw(pts: np.ndarray) -> np.ndarray:
@@ -118,6 +137,7 @@ class FootprintChecker:
         self._manager = fcl.DynamicAABBTreeCollisionManager()
         self._manager.registerObjects(self._obstacles)
         self._manager.setup()
+        self._request = fcl.DistanceRequest(enable_nearest_points=True)
         self.queries = 0  # FCL distance queries made so far
 
     @staticmethod
@@ -174,24 +194,67 @@ class FootprintChecker:
         slab between the two outlines across FCL's nearest-point direction n (any unit n gives
         ``min n·b − max n·a ≤`` the distance), until the next box gap is above the smallest bound.
         """
+        return self._certified(o, outline.min(axis=0), outline.max(axis=0), outline)
+
+    def _certified(self, o: fcl.CollisionObject, lo: np.ndarray, hi: np.ndarray,
+                   shape: np.ndarray | tuple[float, float, float, float, float]) -> tuple[float, float]:
+        """``certified_distance`` for a placed convex object ``o`` whose plane section lies in the box
+        [lo, hi] (2,) and is ``shape``: an outline (n, 2), or a stadium (ax, ay, bx, by, r) (m, world
+        frame): the points within r of the segment from a to b."""
         self.queries += 1
-        lo, hi = outline.min(axis=0), outline.max(axis=0)
-        gap = np.hypot(np.maximum(0.0, np.maximum(self._lo[:, 0] - hi[0], lo[0] - self._hi[:, 0])),
-                       np.maximum(0.0, np.maximum(self._lo[:, 1] - hi[1], lo[1] - self._hi[:, 1])))
+        g = np.maximum(np.maximum(self._lo - hi, lo - self._hi), 0.0)  # (K, 2) per-axis gaps of the boxes
+        gap = np.hypot(g[:, 0], g[:, 1])
         est = low = math.inf
-        req = fcl.DistanceRequest(enable_nearest_points=True)
-        for k in np.argsort(gap, kind="stable"):
+        req = self._request
+        for k in np.argsort(gap, kind="stable").tolist():
             if gap[k] >= low:
                 break
             res = fcl.DistanceResult()
             d = float(fcl.distance(o, self._obstacles[k], req, res))
             if d <= 0:
                 return d, d
-            n = np.asarray(res.nearest_points[1][:2]) - np.asarray(res.nearest_points[0][:2])
-            norm = math.hypot(n[0], n[1])
-            slab = (float(np.min(self._outlines[k] @ n)) - float(np.max(outline @ n))) / norm if norm > 0 else 0.0
+            p, q = res.nearest_points
+            nx, ny = float(q[0] - p[0]), float(q[1] - p[1])
+            norm = math.hypot(nx, ny)
+            slab = 0.0
+            if norm > 0:
+                n = np.array((nx, ny))
+                if isinstance(shape, tuple):  # a stadium's support: its farther end plus r along n
+                    ax, ay, bx, by, r = shape
+                    top = max(ax * nx + ay * ny, bx * nx + by * ny) + r * norm
+                else:
+                    top = float((shape @ n).max())
+                slab = (float((self._outlines[k] @ n).min()) - top) / norm
             est, low = min(est, d), min(low, max(slab, float(gap[k])))
         return est, min(low, est)
+
+    def disc_bound(self, a: np.ndarray, b: np.ndarray, spread: float = 0.0) -> float:
+        """A lower bound (m) on the exact footprint's distance to every obstacle and edge over any motion
+        whose reference point stays within ``spread`` (m) of the straight segment from pose ``a`` to pose
+        ``b`` (3,), whatever the yaw does (``spread = 0``: the reference point moves along ab).
+
+        Every footprint point lies within ``radius`` (the circumscribed radius about the reference point)
+        of it, so the motion stays in the stadium of radius ``radius + spread`` around ab: one FCL capsule
+        (its axis in the plane; against the upright prisms its distance is the planar one), certified
+        like every other distance. Never above the swept hulls' bound of a translation, often equal to
+        the exact distance during a turn in place; ``> 0`` proves the motion free.
+        """
+        ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
+        length, r = math.hypot(bx - ax, by - ay), self.radius + spread
+        if length > 1e-9:
+            # The quaternion (w, x, y, z) of the quarter turn about z × u that takes the capsule's axis
+            # (local z) onto the segment's direction u.
+            h = math.sqrt(0.5)
+            q = np.array([h, -h * (by - ay) / length, h * (bx - ax) / length, 0.0])
+            o = fcl.CollisionObject(fcl.Capsule(r, length), fcl.Transform(q, np.array([(ax + bx) / 2,
+                                                                                      (ay + by) / 2, 0.0])))
+        else:  # (almost) a turn in place: a ball covers the stadium
+            r += length
+            o = fcl.CollisionObject(fcl.Sphere(r), fcl.Transform(np.array([ax, ay, 0.0])))
+        lo = np.array([min(ax, bx) - r, min(ay, by) - r])
+        hi = np.array([max(ax, bx) + r, max(ay, by) + r])
+        d = self._certified(o, lo, hi, (ax, ay, bx, by, r))[1]
+        return float(d if d > 0 else min(d, 0.0))
 
     def _sweep_objects(self, poses: np.ndarray, turn2: float) -> list[tuple[fcl.CollisionObject, float]]:
         """Per piece: the hull of the piece placed at every pose (K, 3) (an FCL object) and the excess (m)
@@ -281,6 +344,23 @@ def _segment_steps(path: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndar
     return step, np.linalg.norm(step[:, :2], axis=1) + radius * np.abs(step[:, 2])
 
 
+def _spread(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Largest distance (m) of ``points`` (K, 2) from the segment ab (0 for K = 0)."""
+    if len(points) == 0:
+        return 0.0
+    d = points - a
+    ab = b - a
+    den = float(ab @ ab)
+    if den > 0:
+        d -= np.clip(d @ (ab / den), 0.0, 1.0)[:, None] * ab
+    return math.sqrt(float(np.einsum("ij,ij->i", d, d).max()))
+
+
+# An interval over more segments than this is split without asking its hull bound (its disc bound
+# first): the hull of placements around a corner of the path crosses the obstacle the path turns
+# around, so the query rarely settles it and costs more the more waypoints it spans.
+_HULL_SEGMENTS = 3
+
 # A turning interval's hull takes placements at most this far apart in yaw (rad), up to _MAX_SUB_POSES.
 _SUB_TURN_RAD = 0.05
 _MAX_SUB_POSES = 32
@@ -290,10 +370,14 @@ class PathSearch:
     """Bounds on the motion along an SE2 path (M >= 2, 3), over intervals of the path parameter
     τ ∈ [0, M − 1] (τ = segment index + fraction of it).
 
-    An interval's bound is ``hull_bound`` of the poses at its ends and at the waypoints inside it (the
-    largest squared turn of the parts of segments it covers), cached: an interval spanning several
-    waypoints is split at its middle waypoint, one inside a segment at its midpoint, so a run of the
-    path far from every obstacle is settled by one query however many waypoints it has.
+    Two lower bounds per interval, both cached, the cheap one asked first: ``disc`` (the stadium the
+    circumscribed disc sweeps: one capsule per segment, or per part of a segment) and ``bound``
+    (``hull_bound`` of the poses at its ends and at the waypoints inside it, the largest squared turn of
+    the parts of segments it covers). An interval spanning several waypoints is split at its middle
+    waypoint, one inside a segment at its midpoint, so a run of the path far from every obstacle is
+    settled by one hull query however many waypoints it has, and a path that keeps its circumscribed
+    disc off the obstacles (a point planner's, in the region grown by that radius) by one capsule per
+    segment, turns included.
     """
 
     def __init__(self, chk: FootprintChecker, path: np.ndarray) -> None:
@@ -301,6 +385,7 @@ class PathSearch:
         self.step, self.length = _segment_steps(path, chk.radius)
         self.turn2 = self.step[:, 2] ** 2
         self._bounds: dict[tuple[float, float], float] = {}
+        self._discs: dict[tuple[float, float], float] = {}
         self._clear: dict[float, float] = {}
 
     def pose(self, tau: float) -> np.ndarray:
@@ -320,6 +405,10 @@ class PathSearch:
         inner = float(self.length[s0[0] + 1:s1[0]].sum())
         return float(self.length[s0[0]] * (1 - s0[1]) + inner + self.length[s1[0]] * s1[1])
 
+    def hull_worth(self, t0: float, t1: float) -> bool:
+        """Whether [t0, t1] touches at most ``_HULL_SEGMENTS`` segments (so its hull bound is asked)."""
+        return math.ceil(t1) - math.floor(t0) <= _HULL_SEGMENTS
+
     def split(self, t0: float, t1: float) -> float:
         """The middle waypoint strictly inside (t0, t1), else the midpoint."""
         k0, k1 = math.floor(t0) + 1, math.ceil(t1) - 1
@@ -331,21 +420,23 @@ class PathSearch:
         hit = self._bounds.get(key)
         if hit is None:
             k0, k1 = math.floor(t0) + 1, math.ceil(t1) - 1
-            poses = [self.pose(t0), *self.path[k0:k1 + 1], self.pose(t1)]
             (s0, u0), (s1, u1) = self.where(t0), self.where(t1)
+            if s1 > s0 and u1 == 0.0:
+                s1, u1 = s1 - 1, 1.0  # t1 is the waypoint ending segment s1 - 1: nothing of s1 is covered
             # The squared turn of each (part of a) segment covered: a fraction f of a segment turns f Δ.
             frac = np.ones(s1 - s0 + 1)
             frac[0] -= u0
             frac[-1] -= 1.0 - u1  # (when s0 == s1 this leaves u1 - u0)
-            parts = self.turn2[s0:s1 + 1] * frac**2
-            turn2 = float(parts.max(initial=0.0))
+            turn2 = float((self.turn2[s0:s1 + 1] * frac**2).max(initial=0.0))
             if s0 == s1 and turn2 > _SUB_TURN_RAD**2:
                 # Within one turning segment: the hull of placements every _SUB_TURN_RAD or less of it, so
                 # the excess r Δ² / 8 is that of the sub-steps (more hull vertices cost GJK almost nothing).
                 m = min(_MAX_SUB_POSES, math.ceil(math.sqrt(turn2) / _SUB_TURN_RAD))
-                poses = [self.pose(t) for t in np.linspace(t0, t1, m + 1)]
+                poses = self.path[s0] + (np.linspace(t0, t1, m + 1) - s0)[:, None] * self.step[s0]
                 turn2 /= m * m
-            hit = self._bounds[key] = self.chk.hull_bound(np.array(poses), turn2)
+            else:
+                poses = np.vstack([self.pose(t0), self.path[k0:k1 + 1], self.pose(t1)])
+            hit = self._bounds[key] = self.chk.hull_bound(poses, turn2)
         return hit
 
     def clearance(self, tau: float) -> tuple[float, float]:
@@ -355,13 +446,26 @@ class PathSearch:
             hit = self._clear[tau] = self.chk.clearance_bounds(self.pose(tau))
         return hit
 
+    def disc(self, t0: float, t1: float) -> float:
+        """``disc_bound`` (m) of the motion over [t0, t1] (cached): the stadium around the chord from
+        the reference point at t0 to the one at t1, widened by the farthest waypoint inside from the
+        chord (distance to a segment is convex, so the polyline between the waypoints is no farther)."""
+        key = (t0, t1)
+        hit = self._discs.get(key)
+        if hit is None:
+            a, b = self.pose(t0), self.pose(t1)
+            inner = self.path[math.floor(t0) + 1:math.ceil(t1), :2]
+            hit = self._discs[key] = self.chk.disc_bound(a, b, _spread(inner, a[:2], b[:2]))
+        return hit
+
     def first_contact(self) -> float | None:
         """The earliest τ where the footprint may touch an obstacle (to ``CONTACT_RESOLUTION_M`` of motion),
-        or None when the bounds prove the whole motion free. Depth first, earlier halves first."""
+        or None when the bounds prove the whole motion free. Depth first, earlier halves first; an
+        interval is free when its disc bound or (asked only then) its hull bound is positive."""
         stack = [(0.0, float(len(self.step)))]
         while stack:
             t0, t1 = stack.pop()
-            if self.bound(t0, t1) > 0:
+            if self.disc(t0, t1) > 0 or (self.hull_worth(t0, t1) and self.bound(t0, t1) > 0):
                 continue
             if self.split(t0, t1) == 0.5 * (t0 + t1) and self.width(t0, t1) <= CONTACT_RESOLUTION_M:
                 return t1
@@ -371,21 +475,24 @@ class PathSearch:
 
     def min_clearance(self, tol_m: float) -> tuple[float, float, float]:
         """(distance, certified lower bound, τ of the distance): the smallest exact-footprint distance (m)
-        along the motion, to within ``tol_m``, by branch and bound on intervals keyed by the larger of
-        their hull bound and the Lipschitz bound ``(d(t0) + d(t1) − width) / 2`` (distance is
-        1-Lipschitz in the motion of the footprint's points). Call after ``first_contact`` found none."""
+        along the motion, to within ``tol_m``, by branch and bound on intervals keyed by the largest of
+        the Lipschitz bound ``(d(t0) + d(t1) − width) / 2`` (distance is 1-Lipschitz in the motion of the
+        footprint's points), the disc bound and the hull bound, the latter two asked only for the nodes
+        the search reaches, in that order. Call after ``first_contact`` found none."""
         import heapq
 
         end = float(len(self.step))
         (d0, c0), (d1, c1) = self.clearance(0.0), self.clearance(end)
         best, at = (d0, 0.0) if d0 <= d1 else (d1, end)
-        # Nodes: (lower bound, t0, t1, certified d(t0), certified d(t1), hull bound included?).
-        heap = [(self.bound(0.0, end), 0.0, end, c0, c1, True)]
+        # Nodes: (lower bound, t0, t1, certified d(t0), certified d(t1), bounds included: 0 Lipschitz,
+        # 1 + disc, 2 + hull).
+        heap = [(0.5 * (c0 + c1 - self.width(0.0, end)), 0.0, end, c0, c1, 0)]
         lower = math.inf  # the smallest bound of the nodes settled without splitting
         while heap and heap[0][0] < best - tol_m:
-            b, t0, t1, e0, e1, hulled = heapq.heappop(heap)
-            if not hulled:  # the hull bound only for the nodes the search reaches
-                heapq.heappush(heap, (max(b, self.bound(t0, t1)), t0, t1, e0, e1, True))
+            b, t0, t1, e0, e1, stage = heapq.heappop(heap)
+            if stage < 2:
+                more = self.disc(t0, t1) if stage == 0 else self.bound(t0, t1) if self.hull_worth(t0, t1) else -math.inf
+                heapq.heappush(heap, (max(b, more), t0, t1, e0, e1, stage + 1))
                 continue
             if self.width(t0, t1) <= 1e-9:
                 lower = min(lower, b)
@@ -396,7 +503,7 @@ class PathSearch:
                 best, at = dm, tm
             for a, c, ea, ec in ((t0, tm, e0, em), (tm, t1, em, e1)):
                 lip = 0.5 * (ea + ec - self.width(a, c))
-                heapq.heappush(heap, (max(b, lip), a, c, ea, ec, False))
+                heapq.heappush(heap, (max(b, lip), a, c, ea, ec, 0))
         if heap:
             lower = min(lower, heap[0][0])
         return float(best), float(min(lower, best)), at
