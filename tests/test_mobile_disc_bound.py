@@ -18,7 +18,7 @@ import shapely
 from motionkit.planners.mobile import OccupancyGrid, PolygonWorld, box_obstacle, validate_se2_path, world_from_grid
 from motionkit.planners.mobile.bug import plan_bug
 from motionkit.planners.mobile.paths import with_headings
-from motionkit.planners.mobile.validate import MOBILE_CLEARANCE_TOL_M, checker_for
+from motionkit.planners.mobile.validate import MOBILE_CLEARANCE_TOL_M, PathSearch, checker_for
 
 FOOT = np.array([[-0.3, -0.15], [0.3, -0.15], [0.35, 0.0], [0.3, 0.15], [-0.3, 0.15]])
 L_FOOT = np.array([[-0.3, -0.2], [0.3, -0.2], [0.3, 0.0], [0.0, 0.0], [0.0, 0.2], [-0.3, 0.2]])  # non-convex
@@ -160,3 +160,23 @@ def test_whole_paths_agree_with_the_dense_brute_force(kind):
             assert v.min_clearance_m - v.min_clearance_bound_m <= MOBILE_CLEARANCE_TOL_M + 1e-9
     assert agree >= 0.8 * len(cases)
     assert colliding > (5 if kind != "bug2" else -1)
+
+
+def test_only_a_straight_run_is_bounded_by_its_two_end_placements():
+    # An omnidirectional base translating without turning: (1, 1) -> (2, 1.8) -> (3, 1) detours into a
+    # post above the chord, which the hull of the two end placements alone would miss.
+    world = PolygonWorld((0, 0, 4, 3), (box_obstacle((2.0, 1.95), (0.2, 0.2)),))
+    sq = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])
+    bent = np.array([[1.0, 1.0, 0.3], [2.0, 1.8, 0.3], [3.0, 1.0, 0.3]])
+    poses, _ = _dense(bent)
+    assert _truth(world, sq, poses) < 0
+    search = PathSearch(checker_for(world, sq), bent)
+    assert not search.straight(0.0, 2.0) and search.straight(0.0, 1.0) and search.straight(1.25, 2.0)
+    assert not validate_se2_path(world, sq, bent).valid
+    # collinear waypoints with one heading are one straight run, a turn on the way is not
+    run = np.array([[0.5, 0.5, 0.0], [1.5, 0.5, 0.0], [2.5, 0.5, 0.0], [3.5, 0.5, 0.0]])
+    assert PathSearch(checker_for(world, sq), run).straight(0.0, 3.0)
+    run[2, 2] = 0.2
+    assert not PathSearch(checker_for(world, sq), run).straight(0.0, 3.0)
+    reverse = np.array([[0.5, 0.5, 0.0], [2.5, 0.5, 0.0], [1.5, 0.5, 0.0]])  # back along the same line
+    assert not PathSearch(checker_for(world, sq), reverse).straight(0.0, 2.0)

@@ -361,6 +361,11 @@ def _spread(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
 # around, so the query rarely settles it and costs more the more waypoints it spans.
 _HULL_SEGMENTS = 3
 
+# Nor is it asked for a part of a turn sweeping more than this (rad): its hull takes up to
+# _MAX_SUB_POSES placements (tens of vertices, the dearest FCL object here), while the halves a split
+# makes are settled by their disc and Lipschitz bounds, or by the hull once they turn less.
+_HULL_TURN_RAD = 0.1
+
 # A turning interval's hull takes placements at most this far apart in yaw (rad), up to _MAX_SUB_POSES.
 _SUB_TURN_RAD = 0.05
 _MAX_SUB_POSES = 32
@@ -384,6 +389,13 @@ class PathSearch:
         self.chk, self.path = chk, path
         self.step, self.length = _segment_steps(path, chk.radius)
         self.turn2 = self.step[:, 2] ** 2
+        # Prefix counts of the segments that turn and of the waypoints where the direction changes (the
+        # joins of segments k-1 and k, k >= 1), so ``straight`` is two look-ups.
+        d = self.step[:, :2]
+        cross = d[1:, 0] * d[:-1, 1] - d[1:, 1] * d[:-1, 0]
+        bent = (np.abs(cross) > 1e-12 * self.length[1:] * self.length[:-1]) | (np.sum(d[1:] * d[:-1], axis=1) <= 0)
+        self._bends = np.concatenate([[0], np.cumsum(self.turn2 > 0)])
+        self._joins = np.concatenate([[0], np.cumsum(bent)])
         self._bounds: dict[tuple[float, float], float] = {}
         self._discs: dict[tuple[float, float], float] = {}
         self._clear: dict[float, float] = {}
@@ -405,9 +417,20 @@ class PathSearch:
         inner = float(self.length[s0[0] + 1:s1[0]].sum())
         return float(self.length[s0[0]] * (1 - s0[1]) + inner + self.length[s1[0]] * s1[1])
 
+    def straight(self, t0: float, t1: float) -> bool:
+        """Whether the motion over [t0, t1] is one translation: no segment it touches turns, and each
+        goes on in the direction of the one before (a straight run of waypoints, e.g. along a grid row)."""
+        s0, s1 = math.floor(t0), min(math.ceil(t1), len(self.step)) - 1
+        return bool(self._bends[s1 + 1] - self._bends[s0] == 0 and self._joins[s1] - self._joins[s0] == 0)
+
     def hull_worth(self, t0: float, t1: float) -> bool:
-        """Whether [t0, t1] touches at most ``_HULL_SEGMENTS`` segments (so its hull bound is asked)."""
-        return math.ceil(t1) - math.floor(t0) <= _HULL_SEGMENTS
+        """Whether the hull bound of [t0, t1] is asked: when it touches at most ``_HULL_SEGMENTS`` segments
+        (unless it lies in one that turns more than ``_HULL_TURN_RAD`` over it) or is straight (there
+        the hull is exact: two placements however many waypoints lie between)."""
+        k0, k1 = math.floor(t0), math.ceil(t1)
+        if k1 - k0 == 1:
+            return bool(self.turn2[k0] * (t1 - t0) ** 2 <= _HULL_TURN_RAD**2)
+        return k1 - k0 <= _HULL_SEGMENTS or self.straight(t0, t1)
 
     def split(self, t0: float, t1: float) -> float:
         """The middle waypoint strictly inside (t0, t1), else the midpoint."""
@@ -434,6 +457,8 @@ class PathSearch:
                 m = min(_MAX_SUB_POSES, math.ceil(math.sqrt(turn2) / _SUB_TURN_RAD))
                 poses = self.path[s0] + (np.linspace(t0, t1, m + 1) - s0)[:, None] * self.step[s0]
                 turn2 /= m * m
+            elif self.straight(t0, t1):  # the inner placements lie in the hull of the two end ones
+                poses = np.vstack([self.pose(t0), self.pose(t1)])
             else:
                 poses = np.vstack([self.pose(t0), self.path[k0:k1 + 1], self.pose(t1)])
             hit = self._bounds[key] = self.chk.hull_bound(poses, turn2)
