@@ -130,8 +130,8 @@ def grid_from_world(world: PolygonWorld, resolution: float, radius: float = 0.0)
     if world.obstacles:
         g = world.obstacle_union.buffer(grow, quad_segs=4)
         shapely.prepare(g)
-        occ = shapely.contains_xy(g, c[..., 0], c[..., 1]) | shapely.intersects_xy(g.boundary, c[..., 0],
-                                                                                 c[..., 1])
+        # inside or on the boundary, in one pass of the prepared point locator
+        occ = shapely.intersects_xy(g, c[..., 0], c[..., 1])
     edge = np.minimum.reduce([c[..., 0] - x0, x1 - c[..., 0], c[..., 1] - y0, y1 - c[..., 1]])
     if radius > 0:
         occ |= edge < radius + 0.5 * resolution

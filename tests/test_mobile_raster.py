@@ -1,0 +1,55 @@
+"""The grid planners' raster of a polygon world (``grid_from_world``) against its definition.
+
+Truth: shapely distances, cell by cell. The raster tests each cell's centre against the obstacles
+grown by g = radius + half a cell diagonal, polygonally (4 segments a quarter circle, inscribed in the
+round offset): so an occupied cell's centre lies within g of an obstacle, and a free cell's centre
+farther than g cos(pi/8) (not g: next to an obstacle's corner a cell a little closer than the radius
+can stay free; the planners' paths are FCL-validated for the real footprint whatever the raster says).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from motionkit.planners.mobile import OccupancyGrid, PolygonWorld, box_obstacle, disc_obstacle, world_from_grid
+from motionkit.planners.mobile.world import grid_from_world
+
+
+def _world(rng: np.random.Generator, kind: str) -> PolygonWorld:
+    if kind == "grid":
+        return world_from_grid(OccupancyGrid(rng.random((16, 20)) < 0.15, 0.5))
+    obs = [box_obstacle(tuple(rng.uniform(0, 10, 2)), tuple(rng.uniform(0.1, 2, 2)), rng.uniform(0, 3))
+           for _ in range(5)]
+    return PolygonWorld((0, 0, 10, 8), (*obs, disc_obstacle(tuple(rng.uniform(0, 10, 2)), 0.6)))
+
+
+@pytest.mark.parametrize("kind", ["grid", "polygons"])
+@pytest.mark.parametrize("radius", [0.0, 0.27])
+def test_the_raster_is_conservative_and_no_coarser_than_its_growth(kind, radius):
+    rng = np.random.default_rng(4)
+    for _ in range(4):
+        world = _world(rng, kind)
+        res = 0.25
+        grid = grid_from_world(world, res, radius)
+        h, w = grid.shape
+        rows, cols = np.mgrid[0:h, 0:w]
+        x0, y0 = grid.origin
+        cells = shapely.box(x0 + cols * res, y0 + rows * res, x0 + (cols + 1) * res, y0 + (rows + 1) * res)
+        centres = shapely.points(grid.center_of(np.stack([rows, cols], axis=-1)))
+        d_cell = shapely.distance(cells, world.obstacle_union)
+        d_centre = shapely.distance(centres, world.obstacle_union)
+        free = ~grid.occ
+        g = radius + res * math.sqrt(0.5)
+        assert np.all(d_centre[free] > g * math.cos(math.pi / 8))
+        assert np.all(d_cell[free] > g * math.cos(math.pi / 8) - res * math.sqrt(0.5))
+        x, y = shapely.get_coordinates(centres.ravel()).T
+        edge = np.minimum.reduce([x - world.bounds[0], world.bounds[2] - x, y - world.bounds[1],
+                                  world.bounds[3] - y]).reshape(h, w)
+        if radius > 0:
+            assert np.all(edge[free] >= radius + 0.5 * res)
+        by_obstacle = grid.occ & ~(edge < radius + 0.5 * res)
+        assert np.all(d_centre[by_obstacle] <= g + 1e-12)
+        assert 0.02 < grid.occ.mean() < 0.9
