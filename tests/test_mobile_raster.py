@@ -53,3 +53,24 @@ def test_the_raster_is_conservative_and_no_coarser_than_its_growth(kind, radius)
         by_obstacle = grid.occ & ~(edge < radius + 0.5 * res)
         assert np.all(d_centre[by_obstacle] <= g + 1e-12)
         assert 0.02 < grid.occ.mean() < 0.9
+
+
+@pytest.mark.parametrize("kind", ["grid", "polygons"])
+def test_testing_only_the_centres_near_each_grown_part_misses_none(kind):
+    # every centre against the whole grown obstacle set, as the raster once did, for maps whose
+    # grown parts and bounding boxes overlap, touch the map edge or leave it
+    rng = np.random.default_rng(9)
+    for _ in range(6):
+        world = _world(rng, kind)
+        for res, radius in ((0.3, 0.27), (0.1, 0.0), (0.17, 0.6)):
+            grid = grid_from_world(world, res, radius)
+            h, w = grid.shape
+            rows, cols = np.mgrid[0:h, 0:w]
+            c = grid.center_of(np.stack([rows, cols], axis=-1))
+            g = world.obstacle_union.buffer(radius + res * math.sqrt(0.5), quad_segs=4)
+            every = shapely.intersects_xy(g, c[..., 0], c[..., 1])
+            x0, y0, x1, y1 = world.bounds
+            edge = np.minimum.reduce([c[..., 0] - x0, x1 - c[..., 0], c[..., 1] - y0, y1 - c[..., 1]])
+            if radius > 0:
+                every |= edge < radius + 0.5 * res
+            np.testing.assert_array_equal(grid.occ, every)

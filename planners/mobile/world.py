@@ -118,22 +118,30 @@ class OccupancyGrid:
 
 def grid_from_world(world: PolygonWorld, resolution: float, radius: float = 0.0) -> OccupancyGrid:
     """Rasterize conservatively: a cell is occupied if any point of it is within ``radius`` of an obstacle
-    or of the map edge (tested at the centre against the obstacles grown by radius + half a diagonal)."""
+    or of the map edge (tested at the centre against the obstacles grown by radius + half a diagonal;
+    the polygonal buffer is inscribed in the round one, so a centre is only certain to be free farther
+    than that growth × cos(π/8)).
+
+    Only the centres inside the bounding box of a part of the grown obstacles are tested (the others
+    cannot touch it), row and column coordinates are computed once per row and column."""
     x0, y0, x1, y1 = world.bounds
     w = int(math.ceil((x1 - x0) / resolution - 1e-9))
     h = int(math.ceil((y1 - y0) / resolution - 1e-9))
-    grid = OccupancyGrid(np.zeros((h, w), bool), resolution, (x0, y0))
-    rows, cols = np.mgrid[0:h, 0:w]
-    c = grid.center_of(np.stack([rows, cols], axis=-1))
+    xs = x0 + (np.arange(w) + 0.5) * resolution  # cell centres, as OccupancyGrid.center_of gives them
+    ys = y0 + (np.arange(h) + 0.5) * resolution
     grow = radius + resolution * math.sqrt(0.5)
     occ = np.zeros((h, w), bool)
     if world.obstacles:
         g = world.obstacle_union.buffer(grow, quad_segs=4)
         shapely.prepare(g)
-        # inside or on the boundary, in one pass of the prepared point locator
-        occ = shapely.intersects_xy(g, c[..., 0], c[..., 1])
-    edge = np.minimum.reduce([c[..., 0] - x0, x1 - c[..., 0], c[..., 1] - y0, y1 - c[..., 1]])
+        for part in getattr(g, "geoms", [g]):
+            bx0, by0, bx1, by1 = part.bounds
+            c0, c1 = np.searchsorted(xs, bx0, "left"), np.searchsorted(xs, bx1, "right")
+            r0, r1 = np.searchsorted(ys, by0, "left"), np.searchsorted(ys, by1, "right")
+            if c0 < c1 and r0 < r1:  # inside or on the boundary, by the prepared point locator
+                occ[r0:r1, c0:c1] |= shapely.intersects_xy(g, xs[None, c0:c1], ys[r0:r1, None])
     if radius > 0:
+        edge = np.minimum(np.minimum(ys - y0, y1 - ys)[:, None], np.minimum(xs - x0, x1 - xs)[None, :])
         occ |= edge < radius + 0.5 * resolution
     return OccupancyGrid(occ, resolution, (x0, y0))
 
