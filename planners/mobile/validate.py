@@ -389,6 +389,7 @@ class PathSearch:
         self.chk, self.path = chk, path
         self.step, self.length = _segment_steps(path, chk.radius)
         self.turn2 = self.step[:, 2] ** 2
+        self._in_place = (self.step[:, 0] == 0.0) & (self.step[:, 1] == 0.0)  # segments that only turn
         # Prefix counts of the segments that turn and of the waypoints where the direction changes (the
         # joins of segments k-1 and k, k >= 1), so ``straight`` is two look-ups.
         d = self.step[:, :2]
@@ -475,6 +476,9 @@ class PathSearch:
         """``disc_bound`` (m) of the motion over [t0, t1] (cached): the stadium around the chord from
         the reference point at t0 to the one at t1, widened by the farthest waypoint inside from the
         chord (distance to a segment is convex, so the polyline between the waypoints is no farther)."""
+        k0 = math.floor(t0)
+        if math.ceil(t1) - k0 == 1 and self._in_place[k0]:
+            t0, t1 = float(k0), float(k0 + 1)  # in a turn in place every part has the same ball
         key = (t0, t1)
         hit = self._discs.get(key)
         if hit is None:
