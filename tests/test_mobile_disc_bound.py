@@ -180,3 +180,19 @@ def test_only_a_straight_run_is_bounded_by_its_two_end_placements():
     assert not PathSearch(checker_for(world, sq), run).straight(0.0, 3.0)
     reverse = np.array([[0.5, 0.5, 0.0], [2.5, 0.5, 0.0], [1.5, 0.5, 0.0]])  # back along the same line
     assert not PathSearch(checker_for(world, sq), reverse).straight(0.0, 2.0)
+
+
+def test_a_translation_past_a_corner_is_probed_where_it_comes_closest():
+    # A square drives 9 m along y = 1 past a post whose lowest corner (a diamond's) is 0.3 m above its
+    # top edge at x = 3.7 m: the clearance is that gap there, and the hull's nearest point says where.
+    post = shapely.Polygon([(3.7, 1.4), (3.9, 1.6), (3.7, 1.8), (3.5, 1.6)])
+    world = PolygonWorld((0, 0, 10, 4), (post,))
+    sq = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])
+    path = np.array([[0.5, 1.0, 0.0], [9.5, 1.0, 0.0]])
+    v = validate_se2_path(world, sq, path)
+    assert v.valid and abs(v.min_clearance_m - 0.3) <= MOBILE_CLEARANCE_TOL_M
+    assert v.min_clearance_bound_m <= 0.3 + 1e-12
+    # the corner is nearest while the square's top edge spans x = 3.7: centre within 0.1 m of it
+    x = 0.5 + 9.0 * v.min_clearance_fraction
+    assert v.min_clearance_segment == 0 and abs(x - 3.7) <= 0.1 + 1e-9
+    assert v.details["evaluations"] <= 8  # no halving towards it: 9 m / 2^k would take a dozen rounds

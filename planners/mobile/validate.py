@@ -139,6 +139,10 @@ class FootprintChecker:
         self._manager.setup()
         self._request = fcl.DistanceRequest(enable_nearest_points=True)
         self.queries = 0  # FCL distance queries made so far
+        # Where the last query came closest: the robot-side point (m, world frame) of its smallest FCL
+        # distance; for the last hull_bound, with the index of the piece that set the bound.
+        self.nearest: tuple[float, float] | None = None
+        self.hull_nearest: tuple[int, tuple[float, float]] | None = None
 
     @staticmethod
     def _robot_objects(poly: Polygon) -> list[fcl.CollisionObject]:
@@ -225,6 +229,8 @@ class FootprintChecker:
                 else:
                     top = float((shape @ n).max())
                 slab = (float((self._outlines[k] @ n).min()) - top) / norm
+            if d < est:
+                self.nearest = (float(p[0]), float(p[1]))
             est, low = min(est, d), min(low, max(slab, float(gap[k])))
         return est, min(low, est)
 
@@ -277,9 +283,13 @@ class FootprintChecker:
         straight between consecutive ones with squared yaw changes ≤ ``turn2`` (rad²): every position
         of a piece lies in the hull of its placements at the poses, grown by ``r_P · turn2 / 8``."""
         best = math.inf
-        for o, excess, hull in self._sweep_objects(poses, turn2):
+        self.hull_nearest = None
+        for i, (o, excess, hull) in enumerate(self._sweep_objects(poses, turn2)):
+            self.nearest = None
             d = self.certified_distance(o, hull)[1]
-            best = min(best, (d if d > 0 else min(d, 0.0)) - excess)
+            if (d if d > 0 else min(d, 0.0)) - excess < best:
+                best = (d if d > 0 else min(d, 0.0)) - excess
+                self.hull_nearest = None if self.nearest is None else (i, self.nearest)
         return float(best)
 
     def sweep_contact(self, a: np.ndarray, b: np.ndarray) -> str:
@@ -399,6 +409,7 @@ class PathSearch:
         self._joins = np.concatenate([[0], np.cumsum(bent)])
         self._bounds: dict[tuple[float, float], float] = {}
         self._discs: dict[tuple[float, float], float] = {}
+        self._probes: dict[tuple[float, float], float | None] = {}  # translations: where they come closest
         self._clear: dict[float, float] = {}
 
     def pose(self, tau: float) -> np.ndarray:
@@ -463,7 +474,24 @@ class PathSearch:
             else:
                 poses = np.vstack([self.pose(t0), self.path[k0:k1 + 1], self.pose(t1)])
             hit = self._bounds[key] = self.chk.hull_bound(poses, turn2)
+            if s0 == s1 and turn2 == 0.0 and self.chk.hull_nearest is not None:
+                self._probes[key] = self._probe(t0, t1, *self.chk.hull_nearest)
         return hit
+
+    def _probe(self, t0: float, t1: float, piece: int, point: tuple[float, float]) -> float | None:
+        """For [t0, t1] inside one translation: the τ whose placement of ``piece`` holds ``point`` (its
+        hull's point nearest an obstacle: where the motion comes closest), None at an end. The piece at
+        fraction f is P_a + f v, so f is fixed by P's half-planes n·(x − f v) ≤ n·p_i."""
+        a = self.pose(t0)
+        v = self.pose(t1)[:2] - a[:2]
+        ring = _placed(self.chk._pieces[piece], a[None])
+        edge = np.roll(ring, -1, axis=0) - ring
+        n = np.column_stack([edge[:, 1], -edge[:, 0]])  # outward normals of the CCW ring
+        lhs, rhs = n @ v, n @ np.asarray(point) - np.einsum("ij,ij->i", n, ring)
+        lo = max([0.0, *(rhs[lhs > 0] / lhs[lhs > 0]).tolist()])
+        hi = min([1.0, *(rhs[lhs < 0] / lhs[lhs < 0]).tolist()])
+        f = 0.5 * (lo + hi)
+        return t0 + f * (t1 - t0) if lo <= hi + 1e-9 and 1e-3 < f < 1 - 1e-3 else None
 
     def clearance(self, tau: float) -> tuple[float, float]:
         """The exact footprint's distance (m) at τ and a certified lower bound on it (cached)."""
@@ -526,7 +554,7 @@ class PathSearch:
             if self.width(t0, t1) <= 1e-9:
                 lower = min(lower, b)
                 continue
-            tm = self.split(t0, t1)
+            tm = self._probes.get((t0, t1)) or self.split(t0, t1)
             dm, em = self.clearance(tm)
             if dm < best:
                 best, at = dm, tm
