@@ -1,10 +1,9 @@
 """The grid planners' raster of a polygon world (``grid_from_world``) against its definition.
 
 Truth: shapely distances, cell by cell. The raster tests each cell's centre against the obstacles
-grown by g = radius + half a cell diagonal, polygonally (4 segments a quarter circle, inscribed in the
-round offset): so an occupied cell's centre lies within g of an obstacle, and a free cell's centre
-farther than g cos(pi/8) (not g: next to an obstacle's corner a cell a little closer than the radius
-can stay free; the planners' paths are FCL-validated for the real footprint whatever the raster says).
+grown by g = radius + half a cell diagonal, polygonally (4 segments a quarter circle, by g / cos(pi/16)
+so that the polygon contains the round offset): so a free cell's centre is farther than g from every
+obstacle (no point of the cell within the radius), and an occupied cell's centre within g / cos(pi/16).
 """
 
 from __future__ import annotations
@@ -43,15 +42,15 @@ def test_the_raster_is_conservative_and_no_coarser_than_its_growth(kind, radius)
         d_centre = shapely.distance(centres, world.obstacle_union)
         free = ~grid.occ
         g = radius + res * math.sqrt(0.5)
-        assert np.all(d_centre[free] > g * math.cos(math.pi / 8))
-        assert np.all(d_cell[free] > g * math.cos(math.pi / 8) - res * math.sqrt(0.5))
+        assert np.all(d_centre[free] > g)
+        assert np.all(d_cell[free] > radius)
         x, y = shapely.get_coordinates(centres.ravel()).T
         edge = np.minimum.reduce([x - world.bounds[0], world.bounds[2] - x, y - world.bounds[1],
                                   world.bounds[3] - y]).reshape(h, w)
         if radius > 0:
             assert np.all(edge[free] >= radius + 0.5 * res)
         by_obstacle = grid.occ & ~(edge < radius + 0.5 * res)
-        assert np.all(d_centre[by_obstacle] <= g + 1e-12)
+        assert np.all(d_centre[by_obstacle] <= g / math.cos(math.pi / 16) + 1e-12)
         assert 0.02 < grid.occ.mean() < 0.9
 
 
@@ -67,7 +66,7 @@ def test_testing_only_the_centres_near_each_grown_part_misses_none(kind):
             h, w = grid.shape
             rows, cols = np.mgrid[0:h, 0:w]
             c = grid.center_of(np.stack([rows, cols], axis=-1))
-            g = world.obstacle_union.buffer(radius + res * math.sqrt(0.5), quad_segs=4)
+            g = world.obstacle_union.buffer((radius + res * math.sqrt(0.5)) / math.cos(math.pi / 16), quad_segs=4)
             every = shapely.intersects_xy(g, c[..., 0], c[..., 1])
             x0, y0, x1, y1 = world.bounds
             edge = np.minimum.reduce([c[..., 0] - x0, x1 - c[..., 0], c[..., 1] - y0, y1 - c[..., 1]])

@@ -116,11 +116,16 @@ class OccupancyGrid:
         return np.stack([x, y], axis=-1)
 
 
+# Segments a quarter circle of the raster's grown obstacles (shapely's ``quad_segs``).
+_QUAD_SEGS = 4
+
+
 def grid_from_world(world: PolygonWorld, resolution: float, radius: float = 0.0) -> OccupancyGrid:
-    """Rasterize conservatively: a cell is occupied if any point of it is within ``radius`` of an obstacle
-    or of the map edge (tested at the centre against the obstacles grown by radius + half a diagonal;
-    the polygonal buffer is inscribed in the round one, so a centre is only certain to be free farther
-    than that growth × cos(π/8)).
+    """Rasterize conservatively: a cell is occupied if any point of it may be within ``radius`` of an
+    obstacle or of the map edge. Its centre is tested against the obstacles grown by g = radius + half a
+    diagonal, polygonally with ``_QUAD_SEGS`` segments a quarter circle and by g / cos(π / (4 ·
+    ``_QUAD_SEGS``)), so that the polygon contains the round offset (each chord of its arcs lies at
+    least g from the corner it rounds): a free cell's centre is farther than g from every obstacle.
 
     Only the centres inside the bounding box of a part of the grown obstacles are tested (the others
     cannot touch it), row and column coordinates are computed once per row and column."""
@@ -129,10 +134,10 @@ def grid_from_world(world: PolygonWorld, resolution: float, radius: float = 0.0)
     h = int(math.ceil((y1 - y0) / resolution - 1e-9))
     xs = x0 + (np.arange(w) + 0.5) * resolution  # cell centres, as OccupancyGrid.center_of gives them
     ys = y0 + (np.arange(h) + 0.5) * resolution
-    grow = radius + resolution * math.sqrt(0.5)
+    grow = (radius + resolution * math.sqrt(0.5)) / math.cos(math.pi / (4 * _QUAD_SEGS))
     occ = np.zeros((h, w), bool)
     if world.obstacles:
-        g = world.obstacle_union.buffer(grow, quad_segs=4)
+        g = world.obstacle_union.buffer(grow, quad_segs=_QUAD_SEGS)
         shapely.prepare(g)
         for part in getattr(g, "geoms", [g]):
             bx0, by0, bx1, by1 = part.bounds
