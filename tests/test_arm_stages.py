@@ -114,3 +114,31 @@ def test_search_stats_add_counters_and_keep_the_latest_values(n):
     ompl = OMPLStats(5, "Exact solution", 2.0, 3.0).then(OMPLStats(7, "Timeout"))
     assert ompl.as_dict() == {"edges_checked": 12, "ompl_status": "Timeout", "ompl_cost": 2.0,
                               "ompl_first_cost": 3.0}
+
+
+def test_a_candidate_fcl_cannot_decide_is_not_valid_and_the_attempts_go_on(monkeypatch):
+    from motionkit.planners.arm import pipeline
+    from motionkit.planners.registry import get_planner
+    from motionkit.planners.scene import CollisionUndecidedError
+
+    robot = load_robot("panda")
+    scene = Scene([Obstacle("post", Cylinder(0.08, 1.0), transform(p=[0.45, 0.0, 0.5]))], robot)
+    goal = robot.home + np.array([1.2, 0.2, 0.0, 0.3, 0.0, -0.2, 0.0])
+    problem = ArmPlanProblem(robot, scene, robot.home, JointGoal(goal[None]))
+    real, calls = pipeline.validate, []
+
+    def contradicting_once(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 1:
+            raise CollisionUndecidedError("FCL cannot decide 'a' against 'b': planted", ("a", "b"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(pipeline, "validate", contradicting_once)
+    res = get_planner("arm.rrt_connect").solve(problem, seed=0, time_limit=10.0)
+    assert res.status.value == "solved" and res.validation.valid
+    assert len(calls) >= 2 and res.stats["attempts"] >= 2
+    # a run whose every candidate is undecided fails and says why; it is never "solved"
+    monkeypatch.setattr(pipeline, "validate", lambda *a, **k: (_ for _ in ()).throw(
+        CollisionUndecidedError("FCL cannot decide 'a' against 'b': planted", ("a", "b"))))
+    res = get_planner("arm.rrt_connect").solve(problem, seed=0, time_limit=3.0)
+    assert res.status.value == "failed" and "undecided" in res.message

@@ -131,3 +131,26 @@ def test_a_path_with_a_tiny_segment_is_left_untimed_with_the_reason_not_an_excep
     problem = ArmPlanProblem(robot, scene, q0, JointGoal((q0 + 0.1)[None]))
     out = timing.time_parameterize(problem, np.vstack([q0, q0 + 1e-13, q0 + 0.2, q0 + 0.3]), TimingSettings(), 0.005)
     assert isinstance(out, timing.Untimed) and "zero-length" in out.reason
+
+
+def test_a_spline_fcl_cannot_decide_is_not_taken_and_the_trapezoids_are(monkeypatch):
+    from motionkit.planners import validate as validate_module
+    from motionkit.planners.scene import CollisionUndecidedError
+
+    robot = load_robot("panda")
+    # a smooth three-waypoint path TOPP-RA times faster than the trapezoids, in free space
+    path = np.array([robot.home, robot.home + [0.4, 0.2, 0.0, 0.2, 0.0, 0.1, 0.0],
+                     robot.home + [0.8, 0.3, 0.1, 0.3, 0.1, 0.2, 0.1]])
+    problem = ArmPlanProblem(robot=robot, scene=Scene((), robot), start=path[0], goal=JointGoal(path[-1:]))
+    assert time_parameterize(problem, path, TimingSettings(), eps_m=0.005).method == "toppra spline"
+    real = validate_module.validate_trajectory
+
+    def undecided_geometry(*args, geometry=True, **kwargs):
+        if geometry:
+            raise CollisionUndecidedError("FCL cannot decide 'a' against 'b': planted", ("a", "b"))
+        return real(*args, geometry=geometry, **kwargs)
+
+    monkeypatch.setattr(validate_module, "validate_trajectory", undecided_geometry)
+    timed = time_parameterize(problem, path, TimingSettings(), eps_m=0.005)
+    assert timed.method == "trapezoid per segment"
+    np.testing.assert_allclose(timed.positions[-1], path[-1], atol=1e-9)

@@ -25,7 +25,9 @@ time parameterization   ``timing.time_parameterize``               ``TimedPath``
 3. The raw path is shortcut, then checked by the FCL validator (discrete at the robot-derived
    resolution plus continuous). A path that fails is never reported: the edge step is halved and
    the segment the validator names is re-planned (fresh random stream) and spliced in, while time
-   and attempts remain; the last failure's segment and contact pair are reported otherwise.
+   and attempts remain; the last failure's segment and contact pair are reported otherwise. A
+   candidate on which FCL contradicts itself (``CollisionUndecidedError``) is not valid either and
+   calls for a fresh search (``undecided``).
    The clock (``budget.RunClock``, from the end of set-up) holds for every stage: the search
    stops early enough to leave a reserve for shortcutting, validation and timing; a validation
    the deadline interrupts makes the run a ``timeout`` (no unfinished check is called solved).
@@ -44,6 +46,7 @@ import numpy as np
 from ..budget import RunClock, ValidationTimeout
 from ..payloads import JointPath
 from ..result import Result, Status, Validation
+from ..scene import CollisionUndecidedError
 from .checkers import motion_checker
 from .endpoints import SphereFreeEnds, check_endpoints, infeasible, sphere_free_ends
 from .goals import goal_configurations
@@ -54,6 +57,14 @@ from .search import Search, SearchOutcome, SearchRequest, SearchStats
 from .settings import ArmPlannerOptions
 from .shortcut import path_length, shortcut_path
 from .timing import TimedPath, Untimed, time_parameterize
+
+
+def undecided(exc: CollisionUndecidedError) -> Validation:
+    """A candidate on which FCL contradicted itself (``scene.CollisionUndecidedError``): not valid,
+    never "free"; it names no segment, so the attempts go on with a fresh search."""
+    return Validation(valid=False, collision_free=False, checked_at="fcl: undecided",
+                      details={"stage": "undecided", "collision": {"stage": "undecided", "pairs": [list(exc.pair)],
+                                                                  "message": str(exc)}})
 
 
 @dataclass
@@ -241,6 +252,8 @@ class _Attempts:
         except ValidationTimeout as exc:
             self.timed_out = exc
             return None
+        except CollisionUndecidedError as exc:
+            validation = undecided(exc)
         finally:
             spent = time.perf_counter() - ts
             self.log.validation_time_s += spent

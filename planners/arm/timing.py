@@ -162,15 +162,20 @@ def _spline_collides(problem: ArmPlanProblem, path: np.ndarray, eps_m: float) ->
 def _validated(problem: ArmPlanProblem, timed: tuple, method: int, settings: TimingSettings,
                eps_m: float) -> TimedPath | str:
     """The ``TimedPath`` of ``timed`` = (trajectory, waypoint times) by ``METHODS[method]`` when it
-    passes ``validate_trajectory``, else the failing stage. The trapezoids (method 1) stay on the
+    passes ``validate_trajectory``, else the failing stage ("undecided" where FCL contradicted
+    itself). The trapezoids (method 1) stay on the
     path's straight segments, which the path's own FCL check (discrete + continuous) validated:
     only their limits are left to check."""
+    from ..scene import CollisionUndecidedError
     from ..validate import validate_trajectory
 
     traj, waypoint_times = timed
     t, q, qd, qdd = traj.sample(settings.period_s)
-    check = validate_trajectory(problem.scene, t, q, qd, qdd, eps_m=eps_m, continuous=True, clearance=False,
-                                geometry=method == 0)
+    try:
+        check = validate_trajectory(problem.scene, t, q, qd, qdd, eps_m=eps_m, continuous=True, clearance=False,
+                                    geometry=method == 0)
+    except CollisionUndecidedError as exc:  # FCL contradicted itself: not valid (never "free")
+        return f"undecided ({exc})"
     if not check.valid:
         return str(check.details.get("stage"))
     return TimedPath(t, q, qd, qdd, waypoint_times, float(traj.duration), METHODS[method], method + 1)
