@@ -6,8 +6,9 @@ The names below are imported on first use (PEP 562): a problem file's parser tha
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING
+
+from ._lazy import lazy_exports
 
 if TYPE_CHECKING:  # the names, for type checkers and readers; imported on first use below
     from .catalog import RobotParameterError, UnknownRobotError, list_robots, load_robot
@@ -141,15 +142,5 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> object:
-    """Import a public name's submodule on first use (PEP 562), then keep the name here."""
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS})
+# Each public name is imported from its submodule on first use (PEP 562), then kept here.
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())

@@ -23,8 +23,9 @@ torque modules.
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING
+
+from motionkit.robots._lazy import lazy_exports
 
 from . import planners as _planners  # noqa: F401  (registers the planners)
 from .lspb import lspb  # the function, bound over the submodule of the same name (imported by planners anyway)
@@ -158,15 +159,5 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> object:
-    """Import a public name's submodule on first use (PEP 562), then keep the name here."""
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS})
+# Each public name is imported from its submodule on first use (PEP 562), then kept here.
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
