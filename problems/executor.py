@@ -444,15 +444,20 @@ def _current_address_space() -> int:
     return pages * os.sysconf("SC_PAGE_SIZE")
 
 
-def _peak_address_space() -> int:
-    """Peak virtual size of this process in bytes (``VmPeak`` of ``/proc/self/status``), 0 if unknown."""
+def _status_kb(field: str) -> int | None:
+    """A ``kB`` field of ``/proc/self/status`` in bytes, None if unknown."""
     try:
         for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith("VmPeak:"):
+            if line.startswith(field + ":"):
                 return int(line.split()[1]) * 1024
     except (OSError, ValueError, IndexError):
         pass
-    return 0
+    return None
+
+
+def _peak_address_space() -> int:
+    """Peak virtual size of this process in bytes (``VmPeak`` of ``/proc/self/status``), 0 if unknown."""
+    return _status_kb("VmPeak") or 0
 
 
 @functools.cache
@@ -620,17 +625,6 @@ def _solve_guarded(loaded: Any, task: RunTask, start_vm: int) -> Result:
     return result
 
 
-def _status_kb(field: str) -> int | None:
-    """A ``kB`` field of ``/proc/self/status`` in bytes, None if unknown."""
-    try:
-        for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith(field + ":"):
-                return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    return None
-
-
 def _reset_peak_rss() -> int:
     """Reset this process's peak resident size to its current one (Linux ``clear_refs`` 5), so a
     worker's later run measures its own peak; returns the resident size now (bytes)."""
@@ -736,12 +730,16 @@ class _Worker:
         self._retire()
 
     def _retire(self) -> None:
+        self._close()
+        _UNREAPED.append(self.pid)
+        reap_finished()
+
+    def _close(self) -> None:
+        """The parent's ends of the worker's pipes; the worker serves no further run."""
         self.alive = False
         for fd in (self._task_w, self.fd):
             with contextlib.suppress(OSError):
                 os.close(fd)
-        _UNREAPED.append(self.pid)
-        reap_finished()
 
     def finish(self, timed_out: bool) -> dict[str, Any]:
         """The current run's record (after its payload, EOF, or a kill on timeout); the worker is
@@ -753,10 +751,7 @@ class _Worker:
             _, wait_status = os.waitpid(self.pid, 0)
             with contextlib.suppress(ProcessLookupError, PermissionError):
                 os.killpg(self.pid, signal.SIGKILL)  # the group may hold grandchildren
-            self.alive = False
-            for fd in (self._task_w, self.fd):
-                with contextlib.suppress(OSError):
-                    os.close(fd)
+            self._close()
         elif self.retiring:
             self._retire()
         elapsed = time.perf_counter() - self.started
