@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import functools
 import struct
+import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -105,6 +106,24 @@ def fcl_geometry(shape: Shape) -> fcl.CollisionGeometry:
         m.endModel()
         return m
     raise SceneError(f"unsupported shape {type(shape).__name__}")
+
+
+# One BVH per robot mesh object, shared by the scenes of every problem of that robot: FCL objects
+# carry their own poses, the geometry is read-only. Per scene, the UR5 + Robotiq's 104,185
+# triangles cost about 55 MB, so a 280-problem split held 15 GB.
+_SHARED_BVH: dict[int, fcl.BVHModel] = {}
+
+
+def shared_fcl_geometry(shape: Shape) -> fcl.CollisionGeometry:
+    """``fcl_geometry`` of ``shape``, built once per ``Mesh`` object while it lives (other shapes: new)."""
+    if not isinstance(shape, Mesh):
+        return fcl_geometry(shape)
+    key = id(shape)
+    bvh = _SHARED_BVH.get(key)
+    if bvh is None:
+        bvh = _SHARED_BVH[key] = fcl_geometry(shape)
+        weakref.finalize(shape, _SHARED_BVH.pop, key, None)
+    return bvh
 
 
 def shape_bounding_sphere(shape: Shape) -> tuple[np.ndarray, float]:
@@ -483,7 +502,7 @@ class _RobotGeometry:
         self.count = len(geoms)
         self.links = np.array([g.link for g in geoms], dtype=int)
         self.offsets = np.array([np.asarray(g.offset, dtype=float) for g in geoms]).reshape(-1, 4, 4)
-        self.objects = [fcl.CollisionObject(fcl_geometry(g.shape)) for g in geoms]
+        self.objects = [fcl.CollisionObject(shared_fcl_geometry(g.shape)) for g in geoms]
         # Bounding-sphere radii; their centres (geometry frame) are the local box centres below.
         self.sphere_radii = np.array([shape_bounding_sphere(g.shape)[1] for g in geoms])
         self.pairs = [

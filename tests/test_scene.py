@@ -548,3 +548,20 @@ def test_the_clearance_search_poses_equal_the_broad_phase_poses_bit_for_bit():
                 T = L[geom.link] @ geom.offset
                 np.testing.assert_allclose(R1[0, g], T[:3, :3], atol=1e-12)
                 np.testing.assert_allclose(p1[0, g], T[:3, 3], atol=1e-12)
+
+
+def test_scenes_of_one_robot_share_its_mesh_bvhs_and_answer_as_fresh_ones():
+    from motionkit.planners import scene as scene_module
+
+    a, b = load_robot("panda"), load_robot("panda")  # two copies of one cached model
+    meshes = [g.shape for g in a.geometries if isinstance(g.shape, Mesh)]
+    assert meshes and all(g1.shape is g2.shape for g1, g2 in zip(a.geometries, b.geometries, strict=True))
+    first = Scene([Obstacle("ball", Sphere(0.15), transform(p=[0.4, 0.0, 0.5]))], a)
+    shared = len(scene_module._SHARED_BVH)
+    obstacles = [Obstacle("table", Box((0.6, 1.0, 0.05)), transform(p=[0.6, 0.0, 0.3])),
+                 Obstacle("post", Cylinder(0.05, 0.8), transform(p=[0.3, 0.3, 0.4]))]
+    second = Scene(obstacles, b)
+    assert len(scene_module._SHARED_BVH) == shared >= len(meshes)  # no new BVH for the second scene
+    Q = a.limits.sample(np.random.default_rng(3), 120)
+    first.in_collision_batch(Q)  # poses set through the shared geometry in between
+    assert_scene_matches_brute_force(second, obstacles, Q)
