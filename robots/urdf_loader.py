@@ -20,6 +20,7 @@ a ``NoSrdfWarning`` says so.
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import threading
 import warnings
@@ -77,7 +78,8 @@ def load_urdf_robot(
         raise SrdfError(f"SRDF file not found: {srdf}")
     if base_pose is not None:
         limits = {**limits, "base_pose": np.asarray(base_pose, dtype=float)}
-    key = _cache_key(urdf, srdf, group, package_dirs, joint_values, ee_frame, name, home, limits)
+    key = _cache_key(urdf, srdf, group, package_dirs, _held(urdf, srdf, group, joint_values), ee_frame, name, home,
+                     limits)
     with _lock:
         arm = _cache.get(key)
     if arm is None:
@@ -96,6 +98,29 @@ _lock = threading.Lock()
 
 def _file_digest(path: str | Path | None) -> str:
     return "" if path is None else hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _held(urdf: Path, srdf, group, joint_values: Mapping[str, float] | None) -> dict[str, float]:
+    """The values among ``joint_values`` that shape the robot: those of joints outside the planned
+    ones (a MoveIt start state names the group's joints too; the MBM UR5 table_under_pick requests
+    start each from its own arm pose, and keying on those built one 115 MB robot per problem)."""
+    values = dict(joint_values or {})
+    planned = _planned_joints(str(urdf.resolve()), _file_digest(urdf), None if srdf is None else str(srdf),
+                              _file_digest(srdf), group)
+    return {k: v for k, v in values.items() if k not in planned}
+
+
+@functools.lru_cache(maxsize=64)
+def _planned_joints(urdf: str, urdf_digest: str, srdf: str | None, srdf_digest: str, group: str | None) -> frozenset:
+    """Names of the joints ``_build`` plans (empty when the files do not load: ``_build`` reports that)."""
+    try:
+        full = load_pinocchio_model(urdf)
+        info = None if srdf is None else read_srdf(srdf)
+        if group is None:
+            return frozenset(full.names[j] for j in range(1, full.njoints) if full.names[j] not in _mimics(Path(urdf)))
+        return frozenset(group_joint_names(info, group, full)) if info is not None else frozenset()
+    except Exception:  # noqa: BLE001 - any failure here is _build's to report, with its own message
+        return frozenset()
 
 
 def _cache_key(urdf, srdf, group, package_dirs, joint_values, ee_frame, name, home, limits) -> tuple:

@@ -153,6 +153,26 @@ def test_a_users_urdf_prismatic_mimic_and_fixed_joints(tmp_path):
         load_urdf_robot(urdf, tmp_path / "slider.srdf", "loop")
 
 
+def test_start_states_differing_in_the_group_share_one_robot_but_held_joints_do_not(tmp_path):
+    # MoveIt start states name the group's joints too; only the held ones shape the robot.
+    from motionkit.planners.scene import Scene
+
+    urdf = tmp_path / "slider.urdf"
+    urdf.write_text(MIMIC_URDF)
+    (tmp_path / "slider.srdf").write_text(SLIDER_SRDF)
+    srdf = tmp_path / "slider.srdf"
+    a = load_urdf_robot(urdf, srdf, "arm", joint_values={"j1": 0.3, "lift": 0.1, "finger": 0.01})
+    b = load_urdf_robot(urdf, srdf, "arm", joint_values={"j1": -1.0, "lift": 0.2, "finger": 0.01})
+    c = load_urdf_robot(urdf, srdf, "arm", joint_values={"j1": 0.3, "lift": 0.1, "finger": 0.03})
+    assert a.geometries is b.geometries  # one model, its meshes loaded once
+    assert a.geometries is not c.geometries
+    k = [g.name for g in a.geometries].index("f1_0")
+    pa, pb, pc = (Scene([], r).geometry_poses(a.home)[k] for r in (a, b, c))
+    # Truth: the finger slides along its joint axis by the held value difference (0.02 m).
+    assert np.isclose(np.linalg.norm(pc[:3, 3] - pa[:3, 3]), 0.02, atol=1e-12)
+    assert np.allclose(pa, pb)
+
+
 def test_no_srdf_warns_and_allows_only_adjacent_links(tmp_path):
     urdf = tmp_path / "slider.urdf"
     urdf.write_text(MIMIC_URDF.replace('<mimic joint="finger" multiplier="2" offset="0.01"/>', ""))
