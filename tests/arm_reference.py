@@ -4,13 +4,17 @@ Kuffner & LaValle 2000, one sample per iteration, written plainly: extend the ac
 step of at most ``step_range`` towards a uniform sample, then connect the other tree greedily to
 the new node along its valid prefix (``MotionChecker.edge_valid_fraction``), nodes every
 ``step_range`` along it, then swap the trees. Samples are drawn in blocks of 256 from ``rng``, as
-the compiled search draws them. Kept in tests only: the product runs the compiled loop (sphere
+the compiled search draws them. Options, as in the product: an extension whose edge collides
+keeps its free prefix (``extend_prefix``), and dynamic-domain sampling (``domain``: a sample
+farther than its nearest node's radius is skipped; radii per Yershova et al. 2005).
+Kept in tests only: the product runs the compiled loop (sphere
 model) or the batched numpy loop (``plan_rrt_connect``).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from motionkit.planners.arm.kernel_tables import UNIFORM, Domain
 from motionkit.planners.arm.rrt_connect import RRTConnectStats, _Tree
 
 
@@ -28,8 +32,16 @@ def _connect(tb, q_new: np.ndarray, checker, step_range: float) -> tuple[int, bo
     return j, frac >= 1.0
 
 
+def _new_radius(r: float, ok: bool, domain: Domain) -> float:
+    """A node's sampling radius after an extension from it succeeded (``ok``) or failed."""
+    if ok:
+        return r * (1.0 + domain.alpha) if np.isfinite(r) else r
+    return domain.radius if not np.isfinite(r) else max(r * (1.0 - domain.alpha), domain.min_radius)
+
+
 def classic_rrt_connect(start: np.ndarray, goals: np.ndarray, checker, rng: np.random.Generator,
-                        step_range: float = 1.0, max_iterations: int = 1_000_000):
+                        step_range: float = 1.0, max_iterations: int = 1_000_000, extend_prefix: bool = False,
+                        domain: Domain = UNIFORM):
     """(path (M, dof) or None, ``RRTConnectStats``) of the classic loop, at most ``max_iterations``."""
     stats = RRTConnectStats()
     ta, tb = _Tree(np.asarray(start, dtype=float)[None]), _Tree(np.atleast_2d(goals))
@@ -47,7 +59,14 @@ def classic_rrt_connect(start: np.ndarray, goals: np.ndarray, checker, rng: np.r
         delta = q_rand - q_near
         dist = float(np.sqrt(delta @ delta))
         q_new = q_rand if dist <= step_range else q_near + delta * (step_range / dist)
-        if checker.edge_valid(q_near, q_new):
+        ok = False
+        if dist <= ta.radius[i_near]:
+            ok = checker.edge_valid(q_near, q_new)
+            ta.radius[i_near] = _new_radius(float(ta.radius[i_near]), ok, domain)
+            if not ok and extend_prefix:
+                frac = checker.edge_valid_fraction(q_near, q_new)
+                q_new, ok = q_near + (q_new - q_near) * frac, frac > 0.0
+        if ok:
             i_new = ta.add(q_new, i_near)
             j, reached = _connect(tb, q_new, checker, step_range)
             if reached:

@@ -16,6 +16,7 @@ from arm_reference import classic_rrt_connect
 from motionkit.planners.arm import ArmPlanProblem, JointGoal, MotionChecker
 from motionkit.planners.arm import rrt_connect as rrt_module
 from motionkit.planners.arm.checkers import motion_checker
+from motionkit.planners.arm.kernel_tables import Domain
 from motionkit.planners.arm.rrt_connect import plan_rrt_connect
 from motionkit.planners.arm.settings import CheckerSettings
 from motionkit.planners.arm.shortcut import shortcut_path
@@ -67,14 +68,19 @@ def _sphere_valid(checker, path: np.ndarray) -> bool:
     return bool((ok | (spheres.edges_first_hit(A, B, counts) == counts)).all())
 
 
-def test_compiled_search_finds_the_numpy_loops_path(problems):
+GROWTH_RULES = [dict(), dict(extend_prefix=True), dict(domain=Domain(0.8, 0.05, 0.3)),
+                dict(extend_prefix=True, domain=Domain(1.5, 0.01, 0.5))]
+
+
+@pytest.mark.parametrize("rules", GROWTH_RULES, ids=["classic", "prefix", "domain", "prefix+domain"])
+def test_compiled_search_finds_the_numpy_loops_path(problems, rules):
     for k, problem in enumerate(problems):
         compiled, numpy_loop = _checkers(problem)
-        args = dict(step_range=1.0, try_direct=False, max_iterations=3000)
+        args = dict(step_range=1.0, try_direct=False, max_iterations=3000, **rules)
         a, sa = plan_rrt_connect(problem.start, problem.goal.configurations, compiled, np.random.default_rng(k),
                                  time.perf_counter() + 30, **args)
         b, sb = classic_rrt_connect(problem.start, problem.goal.configurations, numpy_loop, np.random.default_rng(k),
-                                    step_range=1.0, max_iterations=3000)
+                                    step_range=1.0, max_iterations=3000, **rules)
         assert sa.iterations == sb.iterations
         assert (a is None) == (b is None)
         if a is None:
@@ -152,3 +158,4 @@ def test_a_start_the_spheres_flag_is_left_along_an_fcl_checked_edge():
     path = np.asarray(result.solution["path"])
     assert np.array_equal(path[0], start) and np.array_equal(path[-1], goal)
     assert validate_path(scene, path, continuous=True).valid
+

@@ -131,8 +131,10 @@ def test_the_pipeline_continues_the_sphere_only_trees_with_fcl_and_validates(pan
 
     robot, scene, start, goals = panda_wall
     problem = ArmPlanProblem(robot, scene, start, JointGoal(goals[:1]))
-    # One iteration (16 samples) on the sphere model alone finds no way through the slot.
-    options = {"search": {"sphere_first_iterations": 1, "continue_trees": True}, "timing": {"enabled": False}}
+    # One iteration (16 samples) of classic extensions on the sphere model alone finds no way
+    # through the slot.
+    options = {"search": {"sphere_first_iterations": 1, "continue_trees": True, "extend_prefix": False},
+               "timing": {"enabled": False}}
     runs = [get_planner("arm.rrt_connect").solve(problem, options, seed=3, time_limit=20.0) for _ in range(2)]
     for result in runs:
         assert result.solved, result.message
@@ -170,12 +172,13 @@ def test_a_false_contact_stretch_is_confirmed_in_doubling_windows():
 def test_trees_are_not_continued_unless_asked(checker, panda_wall):
     from motionkit.planners.registry import get_planner
 
-    search = RRTConnectSearch(RRTConnectSearchSettings(range=0.3, batch=1))
+    search = RRTConnectSearch(RRTConnectSearchSettings(range=0.3, batch=1, continue_trees=False))
     first = search(SearchRequest(START, GOAL[None], checker, seed=3, deadline=time.perf_counter() + 5,
                                  max_iterations=3))
     assert first.path is None and first.resume is None
     robot, scene, start, goals = panda_wall
     result = get_planner("arm.rrt_connect").solve(
         ArmPlanProblem(robot, scene, start, JointGoal(goals[:1])),
-        {"search": {"sphere_first_iterations": 1}, "timing": {"enabled": False}}, seed=3, time_limit=20.0)
+        {"search": {"sphere_first_iterations": 1, "continue_trees": False, "extend_prefix": False},
+         "timing": {"enabled": False}}, seed=3, time_limit=20.0)
     assert result.solved and result.stats["sphere_first"] == "not found"

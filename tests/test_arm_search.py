@@ -9,6 +9,7 @@ import time
 
 import numpy as np
 import pytest
+from motionkit.planners.arm.kernel_tables import Domain
 from motionkit.planners.arm.motion_check import MotionChecker
 from motionkit.planners.arm.rrt_connect import plan_rrt_connect
 from motionkit.planners.arm.shortcut import path_length, random_shortcuts, reduce_vertices, shortcut_path
@@ -158,10 +159,12 @@ def test_coarse_to_fine_gives_the_same_answers_as_a_plain_pass(stride):
 
 
 @pytest.mark.parametrize("batch", [4, 16])
-def test_batched_rrt_connect_finds_free_paths_deterministically(checker, batch):
+@pytest.mark.parametrize("rules", [dict(), dict(extend_prefix=True, domain=Domain(0.6, 0.05, 0.2))],
+                         ids=["classic", "prefix+domain"])
+def test_batched_rrt_connect_finds_free_paths_deterministically(checker, batch, rules):
     goals = np.array([[1.0, -0.5], [2.0, 1.0]])
     runs = [plan_rrt_connect(START, goals, checker, np.random.default_rng(s), time.perf_counter() + 5.0,
-                             step_range=0.5, try_direct=False, batch=batch) for s in (5, 5, 6)]
+                             step_range=0.5, try_direct=False, batch=batch, **rules) for s in (5, 5, 6)]
     for path, stats in runs:
         assert path is not None
         assert np.allclose(path[0], START) and np.allclose(path[-1], goals[stats.goal_index])

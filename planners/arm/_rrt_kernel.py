@@ -7,15 +7,16 @@ block of pre-drawn samples, with the sphere kernel's own edge tests (``_sphere_k
 
 - an extension q_near → q_new is kept when ``edges_free`` clears it, swept by default (every
   sphere grown by half the largest point motion between samples, so the continuous motion is
-  free too);
+  free too); with ``Growth.extend_prefix`` an extension it rejects keeps its valid prefix, as a
+  connect does; a sample outside its nearest node's dynamic domain (``Domain``) is skipped;
 - a connect q_from → q_new keeps its valid prefix: the samples before ``edges_first_hit``'s
   first flagged one, tested in order from q_from (the rule of
   ``MotionChecker.edges_valid_fraction`` with the sphere checker), nodes added every ``step``
   rad along that prefix.
 
 Edges get n = max(1, ceil(Σ_j w_j |Δq_j| / resolution)) steps, the validator's motion bound
-(``MotionChecker.sample_counts``). Trees are arrays owned by the caller: ``nodes`` (cap, J),
-``parent`` (cap,) (-1 for a root), and a count; a call returns when the trees connect, when
+(``MotionChecker.sample_counts``). Trees are arrays owned by the caller (``kernel_tables.Tree``)
+and a count; a call returns when the trees connect, when
 the samples run out, or when a tree might overflow (the caller grows it and calls again from
 the returned sample index). The answers equal the numpy ``plan_rrt_connect`` with ``batch=1``
 on the same samples and the sphere checker (up to the rounding of a dot product).
@@ -34,13 +35,22 @@ CONNECTED, EXHAUSTED, FULL = 1, 0, 2
 
 
 @njit(cache=True)
-def _nearest(nodes, n, q):
+def _square_distance(nodes, i, q):
+    d = 0.0
+    for j in range(q.shape[0]):
+        e = nodes[i, j] - q[j]
+        d += e * e
+    return d
+
+
+@njit(cache=True)
+def _nearest(tree, n, q):
+    """The node of ``tree`` (``n`` nodes) nearest to ``q`` (squared L2; the lowest index among equals).
+    A linear scan: a k-d index was slower on these trees (8 joints, a few thousand nodes) and only
+    10 % faster at 40,000."""
     best, best_d = 0, np.inf
     for i in range(n):
-        d = 0.0
-        for j in range(q.shape[0]):
-            e = nodes[i, j] - q[j]
-            d += e * e
+        d = _square_distance(tree.nodes, i, q)
         if d < best_d:
             best, best_d = i, d
     return best
@@ -71,27 +81,55 @@ def _first_hit(A, B, counts, t):
 
 @njit(cache=True)
 def _extend(ta, na, q, step, q_new):
-    """Nearest node of ``ta`` to the sample ``q`` and, in ``q_new``, the point at most ``step`` from it towards q."""
+    """Nearest node of ``ta`` to the sample ``q`` and its distance; in ``q_new``, the point at most
+    ``step`` from it towards q."""
     J = q.shape[0]
     i_near = _nearest(ta, na, q)
+    x = ta.nodes
     d2 = 0.0
     for j in range(J):
-        e = q[j] - ta[i_near, j]
+        e = q[j] - x[i_near, j]
         d2 += e * e
     dist = math.sqrt(d2)
     for j in range(J):
-        q_new[j] = q[j] if dist <= step else ta[i_near, j] + (q[j] - ta[i_near, j]) * (step / dist)
-    return i_near
+        q_new[j] = q[j] if dist <= step else x[i_near, j] + (q[j] - x[i_near, j]) * (step / dist)
+    return i_near, dist
 
 
 @njit(cache=True)
-def _connect(tb, pb, nb, A, B, counts, growth, rule, t):
+def widen_domain(radius, i, ok, domain):
+    """The dynamic domain's update of node ``i``'s radius after an extension from it (``Domain``);
+    the batched numpy loop calls it too."""
+    if ok:
+        if radius[i] < np.inf:
+            radius[i] *= 1.0 + domain.alpha
+    elif radius[i] == np.inf:
+        radius[i] = domain.radius
+    else:
+        radius[i] = max(radius[i] * (1.0 - domain.alpha), domain.min_radius)
+
+
+@njit(cache=True)
+def _free_prefix(A, B, counts, t):
+    """Cut the edge A[0] → B[0] back to its free prefix (B[0] moved to its last free sample);
+    False when its first sample is flagged."""
+    hit = _first_hit(A, B, counts, t)
+    if hit == 0:
+        return False
+    f = hit / counts[0]
+    for j in range(A.shape[1]):
+        B[0, j] = A[0, j] + (B[0, j] - A[0, j]) * f
+    return True
+
+
+@njit(cache=True)
+def _connect(tb, nb, A, B, counts, growth, rule, t):
     """Greedy connect of tree ``tb`` (``nb`` nodes) to B[0]: its valid prefix from the nearest node,
     nodes every ``growth.step`` rad along it. Returns (nodes now, last node added, reached B[0])."""
     J = A.shape[1]
     j_near = _nearest(tb, nb, B[0])
     for j in range(J):
-        A[0, j] = tb[j_near, j]
+        A[0, j] = tb.nodes[j_near, j]
     n = edge_steps(A[0], B[0], t.weights, rule.resolution)
     counts[0] = n
     hit = _first_hit(A, B, counts, t)
@@ -107,19 +145,21 @@ def _connect(tb, pb, nb, A, B, counts, growth, rule, t):
         for s in range(1, m + 1):
             f = frac * s / m
             for j in range(J):
-                tb[nb, j] = A[0, j] + (B[0, j] - A[0, j]) * f
-            pb[nb] = last
+                tb.nodes[nb, j] = A[0, j] + (B[0, j] - A[0, j]) * f
+            tb.parent[nb] = last
+            tb.radius[nb] = np.inf
             last = nb
             nb += 1
     return nb, last, frac > 0.0 and hit == n
 
 
 @njit(cache=True)
-def rrt_connect_block(trees, n_s, n_g, start_active, samples, k0, growth, rule, tables):
-    """Run iterations k0, k0 + 1, … on ``samples`` (K, J) for the start tree (``trees.nodes_s``,
-    ``trees.parent_s``, ``n_s`` nodes) and the goal tree (``*_g``); ``start_active``: which tree
-    extends first. ``growth``: a ``Growth``, ``rule``: an ``EdgeRule``, ``tables``: ``SphereTables``
-    (``kernel_tables``).
+def rrt_connect_block(trees, n_s, n_g, start_active, samples, k0, growth, domain, rule, tables):
+    """Run iterations k0, k0 + 1, … on ``samples`` (K, J) for the start tree (``trees.start``, ``n_s``
+    nodes) and the goal tree (``trees.goal``, ``n_g``); ``start_active``: which tree
+    extends first. ``growth``: a ``Growth``, ``domain``: a ``Domain``, ``rule``: an ``EdgeRule``,
+    ``tables``: ``SphereTables`` (``kernel_tables``). A sample outside its nearest node's domain is
+    skipped (the trees still swap).
 
     Returns (status, k, n_s, n_g, start_active, i_s, i_g): status ``CONNECTED`` (node ``i_s`` of
     the start tree and node ``i_g`` of the goal tree are joined by a valid edge), ``EXHAUSTED``
@@ -133,22 +173,29 @@ def rrt_connect_block(trees, n_s, n_g, start_active, samples, k0, growth, rule, 
     counts = np.empty(1, dtype=np.int64)
     for k in range(k0, samples.shape[0]):
         if start_active:
-            ta, pa, na, tb, pb, nb = trees.nodes_s, trees.parent_s, n_s, trees.nodes_g, trees.parent_g, n_g
+            ta, na, tb, nb = trees.start, n_s, trees.goal, n_g
         else:
-            ta, pa, na, tb, pb, nb = trees.nodes_g, trees.parent_g, n_g, trees.nodes_s, trees.parent_s, n_s
-        if na + 1 > ta.shape[0] or nb + growth.max_connect_nodes > tb.shape[0]:
+            ta, na, tb, nb = trees.goal, n_g, trees.start, n_s
+        if na + 1 > ta.nodes.shape[0] or nb + growth.max_connect_nodes > tb.nodes.shape[0]:
             return FULL, k, n_s, n_g, start_active, -1, -1
-        i_near = _extend(ta, na, samples[k], growth.step, B[0])
+        ra = ta.radius
+        i_near, dist = _extend(ta, na, samples[k], growth.step, B[0])
         for j in range(J):
-            A[0, j] = ta[i_near, j]
+            A[0, j] = ta.nodes[i_near, j]
         counts[0] = edge_steps(A[0], B[0], tables.weights, rule.resolution)
-        if _edge_free(A, B, counts, rule, tables):
+        ok = dist <= ra[i_near] and _edge_free(A, B, counts, rule, tables)
+        if dist <= ra[i_near]:
+            widen_domain(ra, i_near, ok, domain)
+            if not ok and growth.extend_prefix:
+                ok = _free_prefix(A, B, counts, tables)
+        if ok:
             i_new = na
             for j in range(J):
-                ta[i_new, j] = B[0, j]
-            pa[i_new] = i_near
+                ta.nodes[i_new, j] = B[0, j]
+            ta.parent[i_new] = i_near
+            ra[i_new] = np.inf
             na += 1
-            nb, last, reached = _connect(tb, pb, nb, A, B, counts, growth, rule, tables)
+            nb, last, reached = _connect(tb, nb, A, B, counts, growth, rule, tables)
             if reached:
                 if start_active:
                     return CONNECTED, k + 1, na, nb, start_active, i_new, last

@@ -50,13 +50,21 @@ class EdgeRule(NamedTuple):
     swept: bool
 
 
-class Trees(NamedTuple):
-    """The two RRT-Connect trees as arrays owned by the caller: nodes (cap, J), parents (cap,), -1 at a root."""
+class Tree(NamedTuple):
+    """One RRT-Connect tree as arrays owned by the caller (capacity ``cap``): ``nodes`` (cap, J),
+    ``parent`` (cap,) (-1 at a root) and ``radius`` (cap,) each node's sampling radius (rad; inf:
+    unbounded; ``Domain``)."""
 
-    nodes_s: np.ndarray
-    parent_s: np.ndarray
-    nodes_g: np.ndarray
-    parent_g: np.ndarray
+    nodes: np.ndarray
+    parent: np.ndarray
+    radius: np.ndarray
+
+
+class Trees(NamedTuple):
+    """The two trees of a search: ``start`` rooted at the start, ``goal`` at the goals."""
+
+    start: Tree
+    goal: Tree
 
 
 class Growth(NamedTuple):
@@ -65,6 +73,22 @@ class Growth(NamedTuple):
 
     step: float
     max_connect_nodes: int
+    extend_prefix: bool
+
+
+class Domain(NamedTuple):
+    """Dynamic-domain sampling (Yershova, Jaillet, Siméon & LaValle, ICRA 2005): a sample farther
+    than its nearest node's radius (rad, L2) is skipped. A node's radius starts unbounded; a failed
+    extension from it sets it to ``radius`` (then shrinks it by the factor 1 − ``alpha``, down to
+    ``min_radius``), a successful one widens a bounded radius by 1 + ``alpha``. ``radius`` = inf: off."""
+
+    radius: float
+    alpha: float
+    min_radius: float
+
+
+UNIFORM = Domain(np.inf, 0.0, 0.0)
+"""No dynamic domain: every sample is used."""
 
 
 def sphere_tables(spheres, swept: bool) -> SphereTables | None:
