@@ -44,16 +44,35 @@ def _square_distance(nodes, i, q):
 
 
 @njit(cache=True)
-def _nearest(tree, n, q):
-    """The node of ``tree`` (``n`` nodes) nearest to ``q`` (squared L2; the lowest index among equals).
-    A linear scan: a k-d index was slower on these trees (8 joints, a few thousand nodes) and only
-    10 % faster at 40,000."""
+def _nearest(tree, n, q, d):
+    """The node of ``tree`` (``n`` nodes) nearest to ``q`` (squared L2; the lowest index among
+    equals); ``d`` (≥ n,) scratch. A linear scan over the joint-major copy ``tree.columns``, one
+    joint at a time, so the loop over nodes vectorises (1.5-2x the row-by-row scan; each distance
+    is summed in joint order as before, so the same node wins). A k-d index was slower on these
+    trees (8 joints, a few thousand nodes) and only 10 % faster at 40,000."""
+    X = tree.columns
+    q0 = q[0]
+    for i in range(n):
+        e = X[0, i] - q0
+        d[i] = e * e
+    for j in range(1, q.shape[0]):
+        qj = q[j]
+        for i in range(n):
+            e = X[j, i] - qj
+            d[i] += e * e
     best, best_d = 0, np.inf
     for i in range(n):
-        d = _square_distance(tree.nodes, i, q)
-        if d < best_d:
-            best, best_d = i, d
+        if d[i] < best_d:
+            best, best_d = i, d[i]
     return best
+
+
+@njit(cache=True)
+def _put(tree, i, x):
+    """Node ``i`` of ``tree`` := x (J,), in both layouts."""
+    for j in range(x.shape[0]):
+        tree.nodes[i, j] = x[j]
+        tree.columns[j, i] = x[j]
 
 
 @njit(cache=True)
@@ -80,11 +99,11 @@ def _first_hit(A, B, counts, t):
 
 
 @njit(cache=True)
-def _extend(ta, na, q, step, q_new):
+def _extend(ta, na, q, step, q_new, d):
     """Nearest node of ``ta`` to the sample ``q`` and its distance; in ``q_new``, the point at most
     ``step`` from it towards q."""
     J = q.shape[0]
-    i_near = _nearest(ta, na, q)
+    i_near = _nearest(ta, na, q, d)
     x = ta.nodes
     d2 = 0.0
     for j in range(J):
@@ -123,11 +142,11 @@ def _free_prefix(A, B, counts, t):
 
 
 @njit(cache=True)
-def _connect(tb, nb, A, B, counts, growth, rule, t):
+def _connect(tb, nb, A, B, counts, growth, rule, t, d, x):
     """Greedy connect of tree ``tb`` (``nb`` nodes) to B[0]: its valid prefix from the nearest node,
     nodes every ``growth.step`` rad along it. Returns (nodes now, last node added, reached B[0])."""
     J = A.shape[1]
-    j_near = _nearest(tb, nb, B[0])
+    j_near = _nearest(tb, nb, B[0], d)
     for j in range(J):
         A[0, j] = tb.nodes[j_near, j]
     n = edge_steps(A[0], B[0], t.weights, rule.resolution)
@@ -145,7 +164,8 @@ def _connect(tb, nb, A, B, counts, growth, rule, t):
         for s in range(1, m + 1):
             f = frac * s / m
             for j in range(J):
-                tb.nodes[nb, j] = A[0, j] + (B[0, j] - A[0, j]) * f
+                x[j] = A[0, j] + (B[0, j] - A[0, j]) * f
+            _put(tb, nb, x)
             tb.parent[nb] = last
             tb.radius[nb] = np.inf
             last = nb
@@ -171,6 +191,8 @@ def rrt_connect_block(trees, n_s, n_g, start_active, samples, k0, growth, domain
     A = np.empty((1, J))
     B = np.empty((1, J))
     counts = np.empty(1, dtype=np.int64)
+    d = np.empty(max(trees.start.nodes.shape[0], trees.goal.nodes.shape[0]))
+    x = np.empty(J)
     for k in range(k0, samples.shape[0]):
         if start_active:
             ta, na, tb, nb = trees.start, n_s, trees.goal, n_g
@@ -179,7 +201,7 @@ def rrt_connect_block(trees, n_s, n_g, start_active, samples, k0, growth, domain
         if na + 1 > ta.nodes.shape[0] or nb + growth.max_connect_nodes > tb.nodes.shape[0]:
             return FULL, k, n_s, n_g, start_active, -1, -1
         ra = ta.radius
-        i_near, dist = _extend(ta, na, samples[k], growth.step, B[0])
+        i_near, dist = _extend(ta, na, samples[k], growth.step, B[0], d)
         for j in range(J):
             A[0, j] = ta.nodes[i_near, j]
         counts[0] = edge_steps(A[0], B[0], tables.weights, rule.resolution)
@@ -190,12 +212,11 @@ def rrt_connect_block(trees, n_s, n_g, start_active, samples, k0, growth, domain
                 ok = _free_prefix(A, B, counts, tables)
         if ok:
             i_new = na
-            for j in range(J):
-                ta.nodes[i_new, j] = B[0, j]
+            _put(ta, i_new, B[0])
             ta.parent[i_new] = i_near
             ra[i_new] = np.inf
             na += 1
-            nb, last, reached = _connect(tb, nb, A, B, counts, growth, rule, tables)
+            nb, last, reached = _connect(tb, nb, A, B, counts, growth, rule, tables, d, x)
             if reached:
                 if start_active:
                     return CONNECTED, k + 1, na, nb, start_active, i_new, last

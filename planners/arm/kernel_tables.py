@@ -51,11 +51,13 @@ class EdgeRule(NamedTuple):
 
 
 class Tree(NamedTuple):
-    """One RRT-Connect tree as arrays owned by the caller (capacity ``cap``): ``nodes`` (cap, J),
+    """One RRT-Connect tree as arrays owned by the caller (capacity ``cap``): ``nodes`` (cap, J) and
+    the same nodes joint-major in ``columns`` (J, cap) (the nearest-neighbour scan reads these),
     ``parent`` (cap,) (-1 at a root) and ``radius`` (cap,) each node's sampling radius (rad; inf:
     unbounded; ``Domain``)."""
 
     nodes: np.ndarray
+    columns: np.ndarray
     parent: np.ndarray
     radius: np.ndarray
 

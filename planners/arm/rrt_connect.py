@@ -108,8 +108,10 @@ class _Tree:
         self.parent = np.empty(len(self.nodes), dtype=np.int64)
         self.root_id = np.empty(len(self.nodes), dtype=np.int64)
         self.radius = np.full(len(self.nodes), np.inf)
+        self.columns = np.empty((dof, len(self.nodes)))  # the nodes joint-major (kernel_tables.Tree)
         self.n = len(roots)
         self.nodes[: self.n] = roots
+        self.columns[:, : self.n] = roots.T
         self.parent[: self.n] = -1
         self.root_id[: self.n] = np.arange(self.n)
 
@@ -134,12 +136,14 @@ class _Tree:
         self.parent = np.concatenate([self.parent, np.empty_like(self.parent[:grow])])
         self.root_id = np.concatenate([self.root_id, np.empty_like(self.root_id[:grow])])
         self.radius = np.concatenate([self.radius, np.full(grow, np.inf)])
+        self.columns = np.concatenate([self.columns, np.empty_like(self.columns)], axis=1)
 
     def add(self, q: np.ndarray, parent: int) -> int:
         if self.n == len(self.nodes):
             self._grow()
         i = self.n
         self.nodes[i] = q
+        self.columns[:, i] = q
         self.parent[i] = parent
         self.root_id[i] = self.root_id[parent]
         self.radius[i] = np.inf
@@ -148,7 +152,7 @@ class _Tree:
 
     def arrays(self) -> Tree:
         """The compiled loop's view of this tree."""
-        return Tree(self.nodes, self.parent, self.radius)
+        return Tree(self.nodes, self.columns, self.parent, self.radius)
 
     def index_roots(self) -> None:
         """Recompute ``root_id`` from the parents (the compiled loop does not keep it); a parent
