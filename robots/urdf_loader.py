@@ -78,8 +78,9 @@ def load_urdf_robot(
         raise SrdfError(f"SRDF file not found: {srdf}")
     if base_pose is not None:
         limits = {**limits, "base_pose": np.asarray(base_pose, dtype=float)}
-    key = _cache_key(urdf, srdf, group, package_dirs, _held(urdf, srdf, group, joint_values), ee_frame, name, home,
-                     limits)
+    digests = (_file_digest(urdf), _file_digest(srdf))
+    key = _cache_key(urdf, srdf, digests, group, package_dirs, _held(urdf, srdf, digests, group, joint_values),
+                     ee_frame, name, home, limits)
     with _lock:
         arm = _cache.get(key)
     if arm is None:
@@ -100,13 +101,14 @@ def _file_digest(path: str | Path | None) -> str:
     return "" if path is None else hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def _held(urdf: Path, srdf, group, joint_values: Mapping[str, float] | None) -> dict[str, float]:
+def _held(urdf: Path, srdf, digests: tuple[str, str], group,
+          joint_values: Mapping[str, float] | None) -> dict[str, float]:
     """The values among ``joint_values`` that shape the robot: those of joints outside the planned
     ones (a MoveIt start state names the group's joints too; the MBM UR5 table_under_pick requests
     start each from its own arm pose, and keying on those built one 115 MB robot per problem)."""
     values = dict(joint_values or {})
-    planned = _planned_joints(str(urdf.resolve()), _file_digest(urdf), None if srdf is None else str(srdf),
-                              _file_digest(srdf), group)
+    planned = _planned_joints(str(urdf.resolve()), digests[0], None if srdf is None else str(srdf), digests[1],
+                              group)
     return {k: v for k, v in values.items() if k not in planned}
 
 
@@ -114,21 +116,27 @@ def _held(urdf: Path, srdf, group, joint_values: Mapping[str, float] | None) -> 
 def _planned_joints(urdf: str, urdf_digest: str, srdf: str | None, srdf_digest: str, group: str | None) -> frozenset:
     """Names of the joints ``_build`` plans (empty when the files do not load: ``_build`` reports that)."""
     try:
-        full = load_pinocchio_model(urdf)
         info = None if srdf is None else read_srdf(srdf)
-        if group is None:
-            return frozenset(full.names[j] for j in range(1, full.njoints) if full.names[j] not in _mimics(Path(urdf)))
-        return frozenset(group_joint_names(info, group, full)) if info is not None else frozenset()
+        if group is not None and info is None:
+            return frozenset()
+        return frozenset(_planned_names(load_pinocchio_model(urdf), Path(urdf), info, group))
     except Exception:  # noqa: BLE001 - any failure here is _build's to report, with its own message
         return frozenset()
 
 
-def _cache_key(urdf, srdf, group, package_dirs, joint_values, ee_frame, name, home, limits) -> tuple:
+def _planned_names(full, urdf: Path, info: Srdf | None, group: str | None) -> tuple[str, ...]:
+    """The joints of ``group`` in MoveIt's order, or every movable joint but the mimic ones (no group)."""
+    if group is not None:
+        return group_joint_names(info, group, full)
+    return tuple(full.names[j] for j in range(1, full.njoints) if full.names[j] not in _mimics(urdf))
+
+
+def _cache_key(urdf, srdf, digests, group, package_dirs, joint_values, ee_frame, name, home, limits) -> tuple:
     def frozen(v):
         return None if v is None else tuple(np.asarray(v, dtype=float).reshape(-1).tolist())
 
-    return (str(urdf.resolve()), _file_digest(urdf), None if srdf is None else str(Path(srdf).resolve()),
-            _file_digest(srdf), group, tuple(map(str, package_dirs)),
+    return (str(urdf.resolve()), digests[0], None if srdf is None else str(Path(srdf).resolve()), digests[1], group,
+            tuple(map(str, package_dirs)),
             tuple(sorted((k, float(v)) for k, v in (joint_values or {}).items())), ee_frame, name, frozen(home),
             tuple(sorted((k, v if isinstance(v, str) else frozen(v)) for k, v in limits.items())))
 
@@ -144,8 +152,7 @@ def _build(urdf: Path, srdf, group, package_dirs, joint_values: dict[str, float]
     info = _read_srdf_or_warn(srdf, urdf)
     if group is not None and info is None:
         raise SrdfError(f"group {group!r} given without an SRDF to define it")
-    planned = (group_joint_names(info, group, full) if group is not None
-               else tuple(full.names[j] for j in range(1, full.njoints) if full.names[j] not in _mimics(urdf)))
+    planned = _planned_names(full, urdf, info, group)
     held = {k: wrap_continuous(v) if k in continuous else v for k, v in joint_values.items()}
     locked = _locked_values(full, urdf, planned, held)
     dirs = [str(d) for d in package_dirs] + [str(urdf.parent), str(urdf.parent.parent)]
